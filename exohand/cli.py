@@ -1,0 +1,151 @@
+"""The ``exohand`` command: ``demo``, ``urdf``, ``view``.
+
+Degrees appear only here, at the edge (``--deg`` style inputs and printed tables); everything
+passed to the library is SI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, assets
+from .errors import ExohandError
+
+DEFAULT_OUT = Path("exohand-results")
+
+# The demo's sample pose and torques: a relaxed pinch posture of the index finger.
+DEMO_Q_DEG = (5.0, 30.0, 40.0, 20.0)  # MCP ab/ad, MCP f/e, PIP, DIP [deg]
+DEMO_TAU = (0.0, 0.10, 0.05, 0.02)  # [N·m]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "func"):
+        parser.print_help()
+        return 0
+    try:
+        return args.func(args)
+    except ExohandError as exc:
+        print(f"exohand: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="exohand",
+        description="Human finger and hand-exoskeleton models for fingertip position and "
+        "force control.",
+    )
+    p.add_argument("--version", action="version", version=f"exohand {__version__}")
+    sub = p.add_subparsers(title="commands", metavar="COMMAND")
+
+    demo = sub.add_parser(
+        "demo", help="index finger FK, Jacobian and force mapping at a sample pose")
+    demo.add_argument("--q-deg", type=float, nargs=4, default=DEMO_Q_DEG,
+                      metavar=("ABAD", "MCP", "PIP", "DIP"),
+                      help="index joint angles [deg] (default: %(default)s)")
+    demo.add_argument("--tau", type=float, nargs=4, default=DEMO_TAU,
+                      metavar=("ABAD", "MCP", "PIP", "DIP"),
+                      help="joint torques [N·m] (default: %(default)s)")
+    demo.add_argument("--out", type=Path, default=DEFAULT_OUT / "demo",
+                      help="folder for demo.json (default: %(default)s)")
+    demo.set_defaults(func=_demo)
+
+    gen = sub.add_parser("urdf", help="regenerate the URDFs from the anthropometric geometry")
+    gen.add_argument("--out", type=Path, required=True, help="folder to write the URDFs into")
+    gen.add_argument("--hand-length", type=float, default=0.19, help="[m] (default: 0.19)")
+    gen.add_argument("--hand-breadth", type=float, default=0.085, help="[m] (default: 0.085)")
+    gen.add_argument("--side", choices=("right", "left"), default="right")
+    gen.set_defaults(func=_urdf)
+
+    view = sub.add_parser("view", help="open a model in meshcat (hand, index, middle, thumb)")
+    view.add_argument("model", help="one of: " + ", ".join(assets.urdfs()))
+    view.add_argument("--no-sweep", action="store_true", help="show the neutral pose only")
+    view.add_argument("--seconds", type=float, default=None,
+                      help="close after this many seconds (default: run until Ctrl-C)")
+    view.add_argument("--open", action="store_true", help="open the page in a web browser")
+    view.set_defaults(func=_view)
+    return p
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .hand import Hand
+
+    hand = Hand.default()
+    index = hand.finger("index")
+    q = np.radians(args.q_deg)
+    tau = np.asarray(args.tau, dtype=float)
+    p, J = index.fingertip_and_jacobian(q)
+    f = index.fingertip_force(q, tau)
+    residual = tau - index.joint_torques(q, f)
+    p_hand = hand.fingertip_in_hand("index", q)
+
+    print(f"exohand {__version__} — default right hand (HL 0.19 m, HB 0.085 m), index finger\n")
+    print("Joint angles")
+    print(_table(["joint", "angle [deg]", "angle [rad]", "range [deg]"],
+                 [[n, f"{math.degrees(v):8.2f}", f"{v:9.5f}",
+                   f"{math.degrees(lo):6.1f} … {math.degrees(hi):6.1f}"]
+                  for n, v, lo, hi in zip(index.joint_names, q, index.lower, index.upper,
+                                          strict=True)]))
+    print("\nFingertip position (seed Eq. 1)")
+    print(_table(["axis", "index_base [m]", "index_base [mm]", "hand [mm]"],
+                 [[a, f"{p[i]:+.6f}", f"{1e3 * p[i]:+9.3f}", f"{1e3 * p_hand[i]:+9.3f}"]
+                  for i, a in enumerate("xyz")]))
+    print("\nFingertip Jacobian ∂p/∂q in index_base [m/rad] (seed Eq. 2)")
+    print(_table(["", *(n.removeprefix("index_") for n in index.joint_names)],
+                 [[a, *(f"{v:+.6f}" for v in J[i])] for i, a in enumerate("xyz")]))
+    torques = ", ".join(f"{t:g}" for t in tau)
+    print(f"\nFingertip force from joint torques τ = ({torques}) N·m (seed Eq. 3, (Jᵀ)† τ)")
+    print(_table(["axis", "force [N]"], [[a, f"{f[i]:+.5f}"] for i, a in enumerate("xyz")]))
+    print(f"  |f| = {np.linalg.norm(f):.5f} N;  torque no fingertip force balances "
+          f"|τ − Jᵀf| = {np.linalg.norm(residual):.3e} N·m")
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out / "demo.json"
+    out.write_text(json.dumps({
+        "finger": "index", "q_rad": q.tolist(), "tau_Nm": tau.tolist(),
+        "fingertip_m": p.tolist(), "fingertip_in_hand_m": p_hand.tolist(),
+        "jacobian_m_per_rad": J.tolist(), "fingertip_force_N": f.tolist(),
+        "unbalanced_torque_Nm": residual.tolist(),
+    }, indent=2) + "\n")
+    print(f"\nwrote {out.resolve()}")
+    return 0
+
+
+def _urdf(args: argparse.Namespace) -> int:
+    from .urdf import write_urdfs
+
+    written = write_urdfs(args.out, hand_length=args.hand_length,
+                          hand_breadth=args.hand_breadth, side=args.side)
+    for path in written:
+        print(f"wrote {path}")
+    print(f"URDFs in {args.out.resolve()}")
+    return 0
+
+
+def _view(args: argparse.Namespace) -> int:
+    from .viz import view
+
+    view(args.model, seconds=args.seconds, sweep=not args.no_sweep, open_browser=args.open)
+    return 0
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(str(c)) for c in col) for col in zip(header, *rows, strict=True)]
+    line = "  ".join("-" * w for w in widths)
+    fmt = "  ".join(f"{{:>{w}}}" for w in widths)
+    return "\n".join(["  " + fmt.format(*header), "  " + line,
+                      *("  " + fmt.format(*r) for r in rows)])
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

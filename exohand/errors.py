@@ -1,0 +1,67 @@
+"""One error hierarchy for exohand.
+
+Every error derives from :class:`ExohandError`. Errors caused by the caller's input also derive
+from :class:`ValueError`, so ``except ValueError`` keeps working for code that does not know
+exohand. Messages name the argument, the value and what was allowed.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AssemblyError",
+    "ExohandError",
+    "InvalidInputError",
+    "JointLimitError",
+    "ModelError",
+    "SingularityError",
+    "UnreachableTargetError",
+]
+
+
+class ExohandError(Exception):
+    """Base class of every error exohand raises."""
+
+
+class InvalidInputError(ExohandError, ValueError):
+    """NaN/inf, a wrong shape or an unknown name (finger, joint, frame, model)."""
+
+
+class JointLimitError(ExohandError, ValueError):
+    """A joint angle lies outside its range (raised only where strict checking was asked for).
+
+    Parameters
+    ----------
+    joint : str
+        Joint name.
+    value : float
+        Offending angle [rad].
+    lower, upper : float
+        Allowed range [rad].
+    """
+
+    def __init__(self, joint: str, value: float, lower: float, upper: float):
+        self.joint, self.value, self.lower, self.upper = joint, value, lower, upper
+        super().__init__(
+            f"joint '{joint}' = {value:.6g} rad ({_deg(value)}) is outside its range "
+            f"[{lower:.6g}, {upper:.6g}] rad ([{_deg(lower)}, {_deg(upper)}])"
+        )
+
+
+class AssemblyError(ExohandError, ValueError):
+    """A closed linkage cannot assemble at the requested angles; the message names the loop."""
+
+
+class UnreachableTargetError(ExohandError, ValueError):
+    """An IK target lies outside the workspace (raised only with ``strict=True``)."""
+
+
+class SingularityError(ExohandError):
+    """A map would invert an ill-conditioned Jacobian; names the map and the condition number."""
+
+
+class ModelError(ExohandError):
+    """A URDF or Pinocchio model is malformed or lacks the joints and frames a model needs."""
+
+
+def _deg(angle: float) -> str:
+    return f"{angle * 57.29577951308232:.2f}°"

@@ -1,0 +1,148 @@
+"""meshcat visualisation of the shipped models (optional; meshcat is imported lazily).
+
+No module-level state: a :class:`Viewer` starts its own meshcat server and shuts it down when it
+leaves its ``with`` block, so nothing keeps running after the code that started it.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Iterator
+from types import TracebackType
+
+import numpy as np
+import pinocchio as pin
+
+from . import assets
+from .errors import ModelError
+
+__all__ = ["Viewer", "flexion_sweep", "view"]
+
+
+class Viewer:
+    """A meshcat window showing one shipped model (``"hand"``, ``"index"``, ``"thumb"``, ...).
+
+    Use as a context manager; the meshcat server process lives exactly as long as the block.
+
+    Parameters
+    ----------
+    model : str
+        Name of a URDF in ``urdf/`` (see :func:`exohand.assets.urdfs`).
+    open_browser : bool
+        Also open the page in the default web browser.
+    """
+
+    def __init__(self, model: str, *, open_browser: bool = False):
+        self._path = assets.urdf_path(model)
+        self._open_browser = open_browser
+        self.model, self.collision_model, self.visual_model = pin.buildModelsFromUrdf(
+            str(self._path)
+        )
+        self._viz = None
+        self._window = None
+        self.server_proc = None
+
+    def __enter__(self) -> Viewer:
+        try:
+            with warnings.catch_warnings():
+                # meshcat 0.3 imports zmq.eventloop.ioloop, which pyzmq flags as deprecated.
+                warnings.simplefilter("ignore", DeprecationWarning)
+                import meshcat  # lazy: meshcat pulls in zmq and tornado
+            from pinocchio.visualize import MeshcatVisualizer
+        except ImportError as exc:  # pragma: no cover - meshcat is a dependency
+            raise ModelError("meshcat is not installed: pip install meshcat") from exc
+        vis = meshcat.Visualizer()
+        self._window = vis.window
+        self.server_proc = vis.window.server_proc
+        try:
+            self._viz = MeshcatVisualizer(self.model, self.collision_model, self.visual_model)
+            self._viz.initViewer(viewer=vis, open=self._open_browser)
+            self._viz.loadViewerModel(rootNodeName=self.model.name)
+            self.display(pin.neutral(self.model))
+        except BaseException:
+            self._shutdown()
+            raise
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self._shutdown()
+
+    @property
+    def url(self) -> str:
+        """Address of the meshcat page."""
+        return self._viz.viewer.url()
+
+    def display(self, q: np.ndarray) -> None:
+        """Show the model at joint angles ``q`` [rad] (Pinocchio order)."""
+        self._viz.display(np.asarray(q, dtype=float))
+
+    def _shutdown(self) -> None:
+        # meshcat 0.3's Visualizer.close() calls a method its window lacks: close the zmq
+        # socket and stop the server process ourselves.
+        if self._window is not None:
+            self._window.zmq_socket.close(linger=0)
+            self._window = None
+        if self.server_proc is not None and self.server_proc.poll() is None:
+            self.server_proc.terminate()
+            try:
+                self.server_proc.wait(timeout=5)
+            except Exception:  # noqa: BLE001 - escalate whatever made terminate() slow
+                self.server_proc.kill()
+                self.server_proc.wait(timeout=5)
+
+
+def flexion_sweep(
+    model: pin.Model, n_frames: int, *, fraction: float = 0.7
+) -> Iterator[np.ndarray]:
+    """Configurations that flex every joint from 0 to ``fraction`` of its upper limit and back.
+
+    Ab/ad joints stay at zero so the sweep reads as a grasp.
+    """
+    upper = np.array(model.upperPositionLimit, dtype=float)
+    is_abad = np.array([model.names[i].endswith("_abad") for i in range(1, model.njoints)])
+    target = np.where(is_abad, 0.0, fraction * upper)
+    for k in range(n_frames):
+        s = 0.5 - 0.5 * np.cos(2.0 * np.pi * k / max(n_frames, 1))
+        yield s * target
+
+
+def view(model: str, *, seconds: float | None = None, sweep: bool = True,
+         period: float = 4.0, fps: float = 30.0, open_browser: bool = False) -> str:
+    """Open ``model`` in meshcat and optionally animate a flexion sweep.
+
+    Parameters
+    ----------
+    model : str
+        Name of a shipped URDF.
+    seconds : float, optional
+        How long to keep the viewer open [s]; ``None`` runs until Ctrl-C.
+    sweep : bool
+        Animate a flexion sweep of every joint (otherwise show the neutral pose).
+    period : float
+        Duration of one sweep [s].
+    fps : float
+        Frames per second of the animation.
+    open_browser : bool
+        Open the page in a web browser.
+
+    Returns
+    -------
+    str
+        The meshcat URL that was served.
+    """
+    with Viewer(model, open_browser=open_browser) as viewer:
+        print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
+        frames = list(flexion_sweep(viewer.model, max(int(period * fps), 1)))
+        start = time.monotonic()
+        k = 0
+        try:
+            while seconds is None or time.monotonic() - start < seconds:
+                if sweep:
+                    viewer.display(frames[k % len(frames)])
+                    k += 1
+                time.sleep(1.0 / fps)
+        except KeyboardInterrupt:
+            pass
+        return viewer.url

@@ -1,0 +1,61 @@
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import exohand as eh
+from exohand.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_help(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for command in ("demo", "urdf", "view"):
+        assert command in out
+
+
+def test_demo_prints_tables_and_writes_json(tmp_path, capsys, index):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "Fingertip position" in out and "[m/rad]" in out and "force [N]" in out
+    data = json.loads((tmp_path / "demo.json").read_text())
+    q = np.radians([5.0, 30.0, 40.0, 20.0])
+    np.testing.assert_allclose(data["fingertip_m"], index.fingertip(q), atol=0)
+    np.testing.assert_allclose(data["jacobian_m_per_rad"], index.jacobian(q), atol=0)
+    np.testing.assert_allclose(data["fingertip_force_N"],
+                               index.fingertip_force(q, [0.0, 0.10, 0.05, 0.02]), atol=0)
+    assert str(tmp_path.resolve()) in out
+
+
+def test_demo_error_exit_code(capsys, tmp_path):
+    assert main(["demo", "--q-deg", "0", "0", "0", "0", "--out", str(tmp_path)]) == 2
+    assert "exohand: error: fingertip_force" in capsys.readouterr().err
+
+
+def test_urdf_command_regenerates(tmp_path, capsys):
+    assert main(["urdf", "--out", str(tmp_path)]) == 0
+    for name in ("index", "middle", "thumb", "hand"):
+        assert (tmp_path / f"{name}.urdf").read_text() == eh.assets.urdf_path(name).read_text()
+
+
+def test_console_script_runs():
+    exe = Path(sys.executable).parent / "exohand"
+    run = subprocess.run([str(exe), "--version"], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == f"exohand {eh.__version__}"
+
+
+@pytest.mark.parametrize("script", sorted((ROOT / "examples").glob("*.py")), ids=lambda p: p.name)
+def test_example_runs(script, tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         cwd=tmp_path, env=env, timeout=120, check=False)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip()

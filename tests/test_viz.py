@@ -1,0 +1,32 @@
+import numpy as np
+
+from exohand import viz
+
+
+def test_viewer_shows_model_and_stops_its_server():
+    with viz.Viewer("index") as viewer:
+        proc = viewer.server_proc
+        assert proc is not None and proc.poll() is None
+        assert viewer.url.startswith("http://127.0.0.1:")
+        for q in viz.flexion_sweep(viewer.model, 5):
+            viewer.display(q)
+    assert proc.poll() is not None  # the server is gone once the block ends
+
+
+def test_view_runs_for_a_bounded_time(capsys):
+    url = viz.view("hand", seconds=0.2, fps=50.0)
+    assert url in capsys.readouterr().out
+
+
+def test_flexion_sweep_stays_in_limits_and_keeps_abad_zero():
+    import pinocchio as pin
+
+    from exohand import assets
+
+    model = pin.buildModelFromUrdf(str(assets.urdf_path("hand")))
+    frames = np.array(list(viz.flexion_sweep(model, 40)))
+    assert np.all(frames <= model.upperPositionLimit + 1e-15)
+    assert np.all(frames >= np.minimum(0.0, model.lowerPositionLimit))
+    abad = [i - 1 for i in range(1, model.njoints) if model.names[i].endswith("_abad")]
+    assert np.all(frames[:, abad] == 0.0)
+    assert frames[:, 1].max() > 0.5 * model.upperPositionLimit[1]
