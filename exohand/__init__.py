@@ -5,7 +5,7 @@ joint torques and fingertip force — for a human finger wearing a Maestro-style
 SI units throughout (m, rad, N, N·m, s).
 """
 
-from . import anthropometry, assets, errors, urdf
+from . import anthropometry, assets, errors, linkage, rom, urdf
 from .errors import (
     AssemblyError,
     ExohandError,
@@ -15,6 +15,7 @@ from .errors import (
     SingularityError,
     UnreachableTargetError,
 )
+from .exo import ExoGeometry, FingerExo
 from .finger import Finger
 from .hand import Hand
 
@@ -22,8 +23,10 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AssemblyError",
+    "ExoGeometry",
     "ExohandError",
     "Finger",
+    "FingerExo",
     "Hand",
     "InvalidInputError",
     "JointLimitError",
@@ -34,5 +37,7 @@ __all__ = [
     "anthropometry",
     "assets",
     "errors",
+    "linkage",
+    "rom",
     "urdf",
 ]

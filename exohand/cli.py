@@ -67,6 +67,16 @@ def _parser() -> argparse.ArgumentParser:
     gen.add_argument("--side", choices=("right", "left"), default="right")
     gen.set_defaults(func=_urdf)
 
+    exo = sub.add_parser("exo", help="exoskeleton module tools")
+    exo_sub = exo.add_subparsers(title="exo commands", metavar="EXO_COMMAND")
+    rom = exo_sub.add_parser("rom", help="range-of-motion coverage of the index module")
+    rom.add_argument("--grid", type=int, nargs=4, default=(7, 13, 12, 8),
+                     metavar=("ABAD", "MCP", "PIP", "DIP"),
+                     help="grid points per finger joint (default: %(default)s)")
+    rom.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-rom",
+                     help="folder for rom.json and rom.png (default: %(default)s)")
+    rom.set_defaults(func=_exo_rom)
+
     view = sub.add_parser("view", help="open a model in meshcat (hand, index, middle, thumb)")
     view.add_argument("model", help="one of: " + ", ".join(assets.urdfs()))
     view.add_argument("--no-sweep", action="store_true", help="show the neutral pose only")
@@ -119,6 +129,60 @@ def _demo(args: argparse.Namespace) -> int:
     }, indent=2) + "\n")
     print(f"\nwrote {out.resolve()}")
     return 0
+
+
+def _exo_rom(args: argparse.Namespace) -> int:
+    from .exo import START_GEOMETRY, FingerExo
+    from .hand import Hand
+    from .rom import finger_grid, rom_coverage
+
+    index = Hand.default().finger("index")
+    grid = finger_grid(index, tuple(args.grid))
+    print(f"ROM coverage of the index module over {len(grid)} finger configurations inside "
+          "Table I (inverse exists, slider on its rail, every transmission angle in 30…150°)")
+    results = {}
+    for label, geometry in (("fitted (default)", None), ("start of the fit", START_GEOMETRY)):
+        report = rom_coverage(FingerExo.maestro(index, geometry=geometry), grid)
+        cond = report.condition[report.covered]
+        pct = np.percentile(cond, [5, 50, 95, 100]) if cond.size else [np.nan] * 4
+        print(f"\n  {label}: coverage {100 * report.coverage:.1f} %")
+        for reason, count in sorted(report.reasons.items()):
+            print(f"    {reason}: {count} configurations")
+        print("    interaction-Jacobian condition number where covered: "
+              f"p5 {pct[0]:.2f}, median {pct[1]:.2f}, p95 {pct[2]:.2f}, max {pct[3]:.2f}")
+        results[label] = {"coverage": report.coverage, "reasons": report.reasons,
+                          "condition_p5_p50_p95_max": [float(x) for x in pct]}
+        if geometry is None:
+            fitted = report
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "rom.json").write_text(json.dumps(
+        {"grid": list(args.grid), "results": results}, indent=2) + "\n")
+    _rom_figure(fitted, tuple(args.grid), args.out / "rom.png")
+    print(f"\nwrote {(args.out / 'rom.json').resolve()} and rom.png")
+    return 0
+
+
+def _rom_figure(report, shape, path: Path) -> None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - matplotlib is in the dev and plot extras
+        raise ExohandError("the figure needs matplotlib: pip install 'exohand[plot]'") from exc
+    covered = report.covered.reshape(shape).mean(axis=(0, 3))  # over ab/ad and DIP
+    grid = report.grid.reshape(*shape, 4)
+    mcp, pip = np.degrees(grid[0, :, 0, 0, 1]), np.degrees(grid[0, 0, :, 0, 2])
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
+    mesh = ax.pcolormesh(mcp, pip, 100 * covered.T, shading="nearest", vmin=0, vmax=100,
+                         cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="covered over ab/ad and DIP [%]")
+    ax.set_xlabel("finger MCP flexion [deg]")
+    ax.set_ylabel("finger PIP flexion [deg]")
+    ax.set_title(f"Index exo ROM coverage {100 * report.coverage:.1f} %")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 def _urdf(args: argparse.Namespace) -> int:

@@ -59,3 +59,12 @@ def test_example_runs(script, tmp_path):
                          cwd=tmp_path, env=env, timeout=120, check=False)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip()
+
+
+def test_exo_rom_command_writes_report_and_figure(tmp_path, capsys):
+    assert main(["exo", "rom", "--grid", "2", "4", "4", "2", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "fitted (default): coverage" in out and "start of the fit: coverage" in out
+    data = json.loads((tmp_path / "rom.json").read_text())
+    assert 0.0 <= data["results"]["fitted (default)"]["coverage"] <= 1.0
+    assert (tmp_path / "rom.png").stat().st_size > 1000
