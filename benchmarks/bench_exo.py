@@ -8,24 +8,13 @@ with the batch size (a few dozen (N,) and (N, 3) temporaries).
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import numpy as np
+from _timing import per_call_us  # benchmarks/ is on sys.path when run as a script
 
 import exohand as eh
 from exohand.exo import FingerExo
-
-
-def per_call_us(fn, calls: int) -> float:
-    for _ in range(50):
-        fn()
-    samples = []
-    for _ in range(calls):
-        t0 = time.perf_counter_ns()
-        fn()
-        samples.append(time.perf_counter_ns() - t0)
-    return statistics.median(samples) / 1e3
 
 
 def main() -> None:

@@ -10,24 +10,12 @@ from __future__ import annotations
 
 import argparse
 import platform
-import statistics
 import time
 
 import numpy as np
+from _timing import per_call_us  # benchmarks/ is on sys.path when run as a script
 
 import exohand as eh
-
-
-def per_call_us(fn, calls: int) -> float:
-    """Median wall time of one call [µs], over ``calls`` timed calls after a warm-up."""
-    for _ in range(100):
-        fn()
-    samples = []
-    for _ in range(calls):
-        t0 = time.perf_counter_ns()
-        fn()
-        samples.append(time.perf_counter_ns() - t0)
-    return statistics.median(samples) / 1e3
 
 
 def main() -> None:

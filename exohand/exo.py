@@ -31,7 +31,7 @@ import numpy as np
 from ._validate import as_batch
 from .errors import AssemblyError, InvalidInputError, SingularityError
 from .finger import Finger
-from .linkage import FourBar
+from .linkage import FourBar, SliderCrank
 
 __all__ = ["DEFAULT_MAX_CONDITION", "START_GEOMETRY", "ExoGeometry", "FingerExo"]
 
@@ -135,6 +135,8 @@ class FingerExo:
         self._name = name or finger.name
         L = finger.segment_lengths
         self._L1, self._L2 = float(L[0]), float(L[1])
+        self._rail = SliderCrank(geometry.mcp_pivot, geometry.crank, geometry.rail_offset,
+                                 name=f"mcp loop of '{self._name}'")
         self._loops = self._derive()
 
     @classmethod
@@ -255,17 +257,9 @@ class FingerExo:
                 f"mcp loop of '{self._name}': the crank tip is not distal of the finger MCP at "
                 f"exo angles {qe[i].tolist()} rad, so no finger ab/ad puts it in the flexion plane")
         abad = np.arctan2(cz, cx)
-        rho = np.hypot(cx, cz)  # in-plane distal coordinate of C
+        # In the flexion plane the loop is the planar offset inverted slider-crank.
+        mcp, s, mu_mcp = self._rail.rail_from_point(np.hypot(cx, cz), cy)
         c1 = g.rail_offset
-        r2 = rho * rho + cy * cy - c1 * c1
-        if np.any(r2 <= 0.0):
-            i = int(np.flatnonzero(r2 <= 0.0)[0])
-            raise AssemblyError(
-                f"mcp loop of '{self._name}': the crank tip lies inside the rail offset at exo "
-                f"angles {qe[i].tolist()} rad")
-        s = np.sqrt(r2)
-        mcp = _wrap(np.arctan2(cy, rho) - np.arctan2(-c1, s))
-        mu_mcp = np.arccos(np.clip(-c1 / np.hypot(s, c1), -1.0, 1.0))
         # PIP four-bar in the proximal-phalanx frame: ground from C = (s, -c1) to (L1, 0).
         d_pip, gam_pip = np.hypot(self._L1 - s, c1), np.arctan2(c1, self._L1 - s)
         pip_pose = lp.pip.output(lp.pip_zero + lp.pip_sign * qe[:, 2], d=d_pip, gamma=gam_pip)
