@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import AssemblyError, InvalidInputError
 
-__all__ = ["BRANCHES", "FourBar", "FourBarPose", "SliderCrank", "SliderCrankPose"]
+__all__ = ["BRANCHES", "FourBar", "FourBarPose", "SliderCrank", "SliderCrankPose", "wrap_angle"]
 
 BRANCHES = ("open", "crossed")
 
@@ -116,12 +116,12 @@ class FourBar:
         tip E on the side given by :attr:`inverse_branch`. The configuration found must also
         lie on :attr:`branch`; otherwise the output angle is not reachable on this assembly.
         """
-        rev = _solve(self.c, self.b, self.a, -self._sigma_in, theta4, d, _add(gamma, math.pi),
+        if not _is_scalar(theta4):
+            theta4 = np.asarray(theta4, dtype=float)
+        rev = _solve(self.c, self.b, self.a, -self._sigma_in, theta4, d, gamma + math.pi,
                      self.name)
-        theta2 = rev.output
-        fwd = _solve(self.a, self.b, self.c, self._sigma, theta2, d, gamma, self.name)
-        err = _abs_wrap(_add(fwd.output, -theta4 if _is_scalar(theta4)
-                             else -np.asarray(theta4, dtype=float)))
+        fwd = _solve(self.a, self.b, self.c, self._sigma, rev.output, d, gamma, self.name)
+        err = _abs_wrap(fwd.output - theta4)
         if np.any(np.asarray(err) > 1e-9):
             i = 0 if _is_scalar(err) else int(np.flatnonzero(np.asarray(err) > 1e-9)[0])
             value = theta4 if _is_scalar(theta4) else float(np.asarray(theta4).flat[i])
@@ -306,8 +306,8 @@ def _transmission(coupler, output):
     return np.arccos(np.clip(np.cos(np.asarray(coupler) - np.asarray(output)), -1.0, 1.0))
 
 
-def _wrap(x):
-    """Wrap an angle into (−π, π]."""
+def wrap_angle(x):
+    """Wrap an angle (float or array) into (−π, π] [rad]."""
     if _is_scalar(x):
         y = math.remainder(x, 2.0 * math.pi)
         return math.pi if y == -math.pi else y
@@ -315,8 +315,7 @@ def _wrap(x):
     return np.where(y == -np.pi, np.pi, y)
 
 
-def _add(x, y):
-    return x + y
+_wrap = wrap_angle
 
 
 def _abs_wrap(x):

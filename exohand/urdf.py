@@ -22,7 +22,11 @@ from .anthropometry import (
     hand_geometry,
 )
 
-__all__ = ["finger_urdf", "hand_urdf", "urdf_readme", "write_urdfs"]
+__all__ = ["exo_urdf", "finger_urdf", "hand_urdf", "urdf_readme", "write_urdfs"]
+
+_EXO_DENSITY = 0.045  # [kg/m], a 4 mm x 4 mm aluminium bar
+_EXO = "0.35 0.45 0.60 1"
+_EXO_MARGIN = math.radians(10.0)  # exo joint limits: the range over the covered ROM ± this
 
 _EFFORT = 5.0  # [N·m], above the largest human MCP flexion torque
 _VELOCITY = 20.0  # [rad/s], above human finger speeds
@@ -110,11 +114,139 @@ def write_urdfs(
     for name in FINGERS:
         written.append(_write(out / f"{name}.urdf", finger_urdf(geos[name])))
     written.append(_write(out / "hand.urdf", hand_urdf(geos)))
-    written.append(_write(out / "README.md", urdf_readme(geos)))
+    exos = {}
+    for name in ("index", "middle"):
+        from .exo import FingerExo  # late: exo imports the finger model, which needs pinocchio
+        from .finger import Finger
+
+        finger = Finger.from_urdf_string(finger_urdf(geos[name]), name=name)
+        exos[name] = FingerExo.maestro(finger)
+        written.append(_write(out / f"{name}_exo.urdf", exo_urdf(geos[name], exos[name])))
+    written.append(_write(out / "README.md", urdf_readme(geos, exos)))
     return written
 
 
-def urdf_readme(geometries: dict[str, FingerGeometry]) -> str:
+def exo_urdf(geometry: FingerGeometry, exo) -> str:
+    """Return the URDF text of a finger wearing its exo module, loops cut open.
+
+    Each closed loop is cut into a tree; its two cut ends are the frames
+    ``closing_<finger>_<loop>_1`` (on the exo side) and ``closing_<finger>_<loop>_2`` (on the
+    finger side), which must coincide: in 3D for the spherical MCP cut, in the plane of the loop
+    (the closing frame's xy) for the PIP and DIP four-bars. Exo joint zeros and signs are those
+    of :class:`exohand.exo.FingerExo`, so URDF positions are exo angles.
+
+    Parameters
+    ----------
+    geometry : FingerGeometry
+        The finger (index or middle).
+    exo : FingerExo
+        The module on that finger (same dimensions).
+    """
+    f, g, lp = geometry.name, exo.geometry, exo.loop_constants
+    s = 1.0 if geometry.side == "right" else -1.0
+    limits = _exo_limits(exo)
+    bx, by = g.mcp_pivot
+    a, b, c = g.pip_links
+    ad, bd, cd = g.dip_links
+    gx, gy = g.dip_pivot
+    lines = _finger_body(geometry)
+    lines += _exo_joint(f"{f}_exo_mcp", "revolute", f"{f}_base", f"{f}_exo_crank_base",
+                        (bx, by, 0.0), (0.0, 0.0, lp.psi0), (0.0, 0.0, 1.0), limits["mcp"])
+    lines += _exo_link(f"{f}_exo_crank_base", 0.0)
+    lines += _exo_joint(f"{f}_exo_mcp_abad", "revolute", f"{f}_exo_crank_base", f"{f}_exo_crank",
+                        (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, -s, 0.0), limits["abad"])
+    lines += _exo_link(f"{f}_exo_crank", g.crank)
+    lines += _closing(f"closing_{f}_mcp_1", f"{f}_exo_crank", (g.crank, 0.0, 0.0))
+    lines += _exo_joint(f"{f}_exo_mcp_slide", "prismatic", f"{f}_proximal", f"{f}_exo_slider",
+                        (0.0, -g.rail_offset, 0.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0),
+                        g.slide_range)
+    lines += _exo_link(f"{f}_exo_slider", 0.0, box=True)
+    lines += _closing(f"closing_{f}_mcp_2", f"{f}_exo_slider", (0.0, 0.0, 0.0))
+    lines += _exo_joint(f"{f}_exo_pip", "revolute", f"{f}_exo_slider", f"{f}_exo_pip_link",
+                        (0.0, 0.0, 0.0), (0.0, 0.0, lp.pip_zero), (0.0, 0.0, lp.pip_sign),
+                        limits["pip"])
+    lines += _exo_link(f"{f}_exo_pip_link", a)
+    lines += _exo_joint(f"{f}_exo_pip_coupler", "revolute", f"{f}_exo_pip_link",
+                        f"{f}_exo_pip_coupler", (a, 0.0, 0.0), (0.0, 0.0, lp.pip_coupler_zero),
+                        (0.0, 0.0, 1.0), (-math.pi, math.pi))
+    lines += _exo_link(f"{f}_exo_pip_coupler", b)
+    lines += _closing(f"closing_{f}_pip_1", f"{f}_exo_pip_coupler", (b, 0.0, 0.0))
+    lines += _closing(f"closing_{f}_pip_2", f"{f}_intermediate",
+                      (c * math.cos(g.pip_attachment), c * math.sin(g.pip_attachment), 0.0))
+    lines += _exo_joint(f"{f}_exo_dip", "revolute", f"{f}_intermediate", f"{f}_exo_dip_link",
+                        (gx, gy, 0.0), (0.0, 0.0, lp.dip_zero), (0.0, 0.0, lp.dip_sign),
+                        limits["dip"])
+    lines += _exo_link(f"{f}_exo_dip_link", ad)
+    lines += _exo_joint(f"{f}_exo_dip_coupler", "revolute", f"{f}_exo_dip_link",
+                        f"{f}_exo_dip_coupler", (ad, 0.0, 0.0), (0.0, 0.0, lp.dip_coupler_zero),
+                        (0.0, 0.0, 1.0), (-math.pi, math.pi))
+    lines += _exo_link(f"{f}_exo_dip_coupler", bd)
+    lines += _closing(f"closing_{f}_dip_1", f"{f}_exo_dip_coupler", (bd, 0.0, 0.0))
+    lines += _closing(f"closing_{f}_dip_2", f"{f}_distal",
+                      (cd * math.cos(g.dip_attachment), cd * math.sin(g.dip_attachment), 0.0))
+    return _document(f"{f}_exo", _provenance([geometry]) + " Exo module: exohand.exo.",
+                     "\n".join(lines))
+
+
+def _exo_limits(exo) -> dict[str, tuple[float, float]]:
+    """Exo joint ranges: what the covered ROM needs (a coarse grid), widened by a margin."""
+    from .rom import finger_grid, rom_coverage
+
+    report = rom_coverage(exo, finger_grid(exo.finger, (3, 7, 8, 5)))
+    qe = exo.exo_angles(report.grid[report.covered])
+    lo, hi = qe.min(axis=0) - _EXO_MARGIN, qe.max(axis=0) + _EXO_MARGIN
+    return {name: (float(lo[i]), float(hi[i]))
+            for i, name in enumerate(("abad", "mcp", "pip", "dip"))}
+
+
+def _exo_joint(name, kind, parent, child, xyz, rpy, axis, limits) -> list[str]:
+    effort, velocity = (20.0, 0.5) if kind == "prismatic" else (_EFFORT, _VELOCITY)
+    return [
+        f'  <joint name="{name}" type="{kind}">',
+        f'    <parent link="{parent}"/>',
+        f'    <child link="{child}"/>',
+        f'    <origin xyz="{_v(xyz)}" rpy="{_v(rpy)}"/>',
+        f'    <axis xyz="{_v(axis)}"/>',
+        f'    <limit lower="{_f(limits[0])}" upper="{_f(limits[1])}" '
+        f'effort="{_f(effort)}" velocity="{_f(velocity)}"/>',
+        "  </joint>",
+    ]
+
+
+def _exo_link(name: str, length: float, *, box: bool = False) -> list[str]:
+    """An exo bar of ``length`` along +x (a pin sphere when 0), or the slider block."""
+    if box:
+        m, size = 0.005, (0.012, 0.006, 0.010)
+        return [f'  <link name="{name}">', _inertial_box(m, (0, 0, 0), size),
+                _visual(f'<box size="{_v(size)}"/>', (0, 0, 0), (0, 0, 0), "exo"), "  </link>"]
+    if length == 0.0:
+        m, r = 0.001, 0.003
+        inertia = 0.4 * m * r * r
+        return [f'  <link name="{name}">', _inertial(m, (0, 0, 0), (inertia,) * 3),
+                _visual(f'<sphere radius="{_f(r)}"/>', (0, 0, 0), (0, 0, 0), "exo"), "  </link>"]
+    m = _EXO_DENSITY * length
+    return [
+        f'  <link name="{name}">',
+        _inertial(m, (length / 2, 0, 0), (m * 1e-6, m * length**2 / 12, m * length**2 / 12)),
+        _visual(f'<cylinder radius="0.0015" length="{_f(length)}"/>', (length / 2, 0, 0),
+                (0.0, math.pi / 2, 0.0), "exo"),
+        _visual('<sphere radius="0.0025"/>', (0, 0, 0), (0, 0, 0), "exo"),
+        "  </link>",
+    ]
+
+
+def _closing(name: str, parent: str, xyz) -> list[str]:
+    return [
+        f'  <joint name="{name}_joint" type="fixed">',
+        f'    <parent link="{parent}"/>',
+        f'    <child link="{name}"/>',
+        f'    <origin xyz="{_v(xyz)}" rpy="0 0 0"/>',
+        "  </joint>",
+        f'  <link name="{name}"/>',
+    ]
+
+
+def urdf_readme(geometries: dict[str, FingerGeometry], exos: dict | None = None) -> str:
     """The ``urdf/README.md`` text: each model's joints, passive joints and closing frames."""
     geos = list(geometries.values())
     g0 = geos[0]
@@ -134,7 +266,25 @@ def urdf_readme(geometries: dict[str, FingerGeometry]) -> str:
     for g in geos:
         lines.append(_readme_row(f"`{g.name}.urdf`", f"`{g.name}_base`", [g]))
     lines.append(_readme_row("`hand.urdf`", "`hand`", geos))
+    for name in exos or {}:
+        g = geometries[name]
+        f = g.name
+        actuated = "<br>".join(f"`{f}_exo_{j}`" for j in ("mcp_abad", "mcp", "pip", "dip"))
+        passive = "<br>".join([*(f"`{j.name}`" for j in g.joints), f"`{f}_exo_mcp_slide`",
+                               f"`{f}_exo_pip_coupler`", f"`{f}_exo_dip_coupler`"])
+        closing = "<br>".join(f"`closing_{f}_{loop}_{k}`" + (" (3D)" if loop == "mcp" else
+                                                             " (plane xy)")
+                              for loop in ("mcp", "pip", "dip") for k in (1, 2))
+        frames = "<br>".join(f"`{f}_{x}`" for x in ("base", "distal", "tip"))
+        lines.append(f"| `{f}_exo.urdf` | `{f}_base` | {actuated} | {passive} | {closing} | "
+                     f"{frames} |")
     lines += [
+        "",
+        "The `*_exo.urdf` models are cut open into trees: each `closing_<loop>_1` (exo side) must",
+        "coincide with its `closing_<loop>_2` (finger side) — in 3D for the spherical MCP cut, in",
+        "the closing frame's xy plane for the planar PIP and DIP four-bars. Exo joint positions",
+        "are exo angles (zero at the straight finger, positive flexing or abducting it);",
+        "`exohand.loops.ClosedLoopModel` closes them numerically.",
         "",
         "Segment lengths [mm] (Buchholz et al. 1992 ratios of hand length):",
         "",
@@ -227,7 +377,7 @@ def _inertial_box(mass: float, com, size) -> str:
 
 
 def _visual(geometry: str, xyz, rpy, material: str) -> str:
-    rgba = {"skin": _SKIN, "nail": _NAIL, "palm": _PALM}[material]
+    rgba = {"skin": _SKIN, "nail": _NAIL, "palm": _PALM, "exo": _EXO}[material]
     return (
         "    <visual>\n"
         f'      <origin xyz="{_v(xyz)}" rpy="{_v(rpy)}"/>\n'

@@ -5,12 +5,17 @@ import pytest
 
 import exohand as eh
 from exohand import rom
-from exohand.exo import START_GEOMETRY, FingerExo
+from exohand.exo import START_GEOMETRY, FingerExo, ReducedFingerExo
 
 
 @pytest.fixture(scope="module")
 def exo():
     return FingerExo.maestro(eh.Hand.default().finger("index"))
+
+
+@pytest.fixture(scope="module", params=["index", "middle"])
+def any_exo(request):
+    return FingerExo.maestro(eh.Hand.default().finger(request.param))
 
 
 def _assembling(exo, rng, n):
@@ -29,36 +34,37 @@ def _assembling(exo, rng, n):
     return np.array(keep)
 
 
-def test_straight_finger_is_exo_zero(exo):
-    np.testing.assert_allclose(exo.exo_angles(np.zeros(4)), 0.0, atol=1e-15)
-    np.testing.assert_allclose(exo.finger_angles(np.zeros(4)), 0.0, atol=1e-15)
+def test_straight_finger_is_exo_zero(any_exo):
+    np.testing.assert_allclose(any_exo.exo_angles(np.zeros(4)), 0.0, atol=1e-14)
+    np.testing.assert_allclose(any_exo.finger_angles(np.zeros(4)), 0.0, atol=1e-14)
 
 
-def test_round_trips(exo, rng):
-    qf = _assembling(exo, rng, 1000)
-    qe = exo.exo_angles(qf)
-    np.testing.assert_allclose(exo.finger_angles(qe), qf, rtol=0, atol=1e-10)
-    np.testing.assert_allclose(exo.exo_angles(exo.finger_angles(qe)), qe, rtol=0, atol=1e-10)
+def test_round_trips(any_exo, rng):
+    qf = _assembling(any_exo, rng, 1000)
+    qe = any_exo.exo_angles(qf)
+    np.testing.assert_allclose(any_exo.finger_angles(qe), qf, rtol=0, atol=1e-10)
+    back = any_exo.exo_angles(any_exo.finger_angles(qe))
+    np.testing.assert_allclose(back, qe, rtol=0, atol=1e-10)
     # Single configurations agree with the batch.
     for i in range(0, 1000, 97):
-        np.testing.assert_allclose(exo.exo_angles(qf[i]), qe[i], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(any_exo.exo_angles(qf[i]), qe[i], rtol=0, atol=1e-15)
 
 
-def test_jacobian_matches_central_differences(exo, rng):
-    qe = exo.exo_angles(_assembling(exo, rng, 300))
-    J = exo.jacobian(qe)
+def test_jacobian_matches_central_differences(any_exo, rng):
+    qe = any_exo.exo_angles(_assembling(any_exo, rng, 300))
+    J = any_exo.jacobian(qe)
     h = 1e-6
     for i in range(4):
         dq = np.zeros(4)
         dq[i] = h
-        fd = (exo.finger_angles(qe + dq) - exo.finger_angles(qe - dq)) / (2 * h)
+        fd = (any_exo.finger_angles(qe + dq) - any_exo.finger_angles(qe - dq)) / (2 * h)
         scale = np.max(np.abs(J), axis=(1, 2))
         assert np.all(np.max(np.abs(J[:, :, i] - fd), axis=1) <= 1e-6 * scale)
 
 
-def test_jacobian_structure_and_positive_diagonal(exo, rng):
-    qe = exo.exo_angles(_assembling(exo, rng, 300))
-    J = exo.jacobian(qe)
+def test_jacobian_structure_and_positive_diagonal(any_exo, rng):
+    qe = any_exo.exo_angles(_assembling(any_exo, rng, 300))
+    J = any_exo.jacobian(qe)
     assert np.all(np.diagonal(J, axis1=1, axis2=2) > 0.0)
     assert np.all(J[:, :2, 2:] == 0.0)  # the MCP loop ignores the exo PIP and DIP
     assert np.all(J[:, 3, :3] == 0.0)  # the DIP loop is driven by the exo DIP alone
@@ -73,16 +79,16 @@ def test_coupling_is_real(exo):
     assert exo.slide(moved) != exo.slide(qe)
 
 
-def test_virtual_power(exo, rng):
+def test_virtual_power(any_exo, rng):
     """τ_exoᵀ δθ_exo = τ_fᵀ δθ_f for δθ_f = J δθ_exo."""
-    qe = exo.exo_angles(_assembling(exo, rng, 200))
+    qe = any_exo.exo_angles(_assembling(any_exo, rng, 200))
     tau_e = rng.normal(size=(200, 4)) * 0.1
-    tau_f = exo.finger_torques(qe, tau_e, max_condition=1e6)
+    tau_f = any_exo.finger_torques(qe, tau_e, max_condition=1e6)
     de = rng.normal(size=(200, 4)) * 1e-3
-    df = np.einsum("nij,nj->ni", exo.jacobian(qe), de)
+    df = np.einsum("nij,nj->ni", any_exo.jacobian(qe), de)
     np.testing.assert_allclose(np.sum(tau_e * de, axis=1), np.sum(tau_f * df, axis=1),
                                rtol=1e-10, atol=1e-16)
-    np.testing.assert_allclose(exo.exo_torques(qe, tau_f), tau_e, rtol=1e-9, atol=1e-13)
+    np.testing.assert_allclose(any_exo.exo_torques(qe, tau_f), tau_e, rtol=1e-9, atol=1e-13)
 
 
 def test_transmission_angles_in_range_for_a_pinch_posture(exo):
@@ -98,8 +104,10 @@ def test_singularity_error_near_toggle(exo):
 
 
 def test_assembly_error_names_the_loop(exo):
-    with pytest.raises(eh.AssemblyError, match="pip loop of 'index'"):
-        exo.finger_angles(np.array([0.0, 0.0, 3.0, 0.0]))
+    with pytest.raises(eh.AssemblyError, match="pip loop of 'index': cannot assemble"):
+        exo.finger_angles(np.array([0.0, 0.0, -2.5, 0.0]))  # exo PIP swung far back
+    with pytest.raises(eh.AssemblyError, match="dip loop of 'index': cannot assemble"):
+        exo.finger_angles(np.array([0.0, 0.0, 0.0, -1.5]))
     with pytest.raises(eh.AssemblyError, match="mcp loop of 'index': the crank tip is not distal"):
         exo.finger_angles(np.array([1.5, 0.0, 0.0, 0.0]))  # crank swung sideways past the MCP
 
@@ -113,11 +121,93 @@ def test_bad_input(exo):
         FingerExo.maestro(eh.Hand.default().finger("thumb"))
 
 
-def test_fitted_geometry_covers_more_of_the_rom():
-    index = eh.Hand.default().finger("index")
-    grid = rom.finger_grid(index, (3, 7, 8, 5))
-    fitted = rom.rom_coverage(FingerExo.maestro(index), grid)
-    start = rom.rom_coverage(FingerExo(index, START_GEOMETRY), grid)
+@pytest.mark.parametrize("name", ["index", "middle"])
+def test_fitted_geometry_covers_the_rom(name):
+    finger = eh.Hand.default().finger(name)
+    grid = rom.finger_grid(finger, (4, 9, 9, 6))
+    fitted = rom.rom_coverage(FingerExo.maestro(finger), grid)
+    start = rom.rom_coverage(FingerExo(finger, START_GEOMETRY), grid)
     assert fitted.coverage > start.coverage
-    assert fitted.coverage >= 0.9
-    assert np.all(np.isfinite(fitted.condition[fitted.covered]))
+    assert fitted.coverage == 1.0, fitted.reasons
+    assert np.max(fitted.condition) < 50.0
+
+
+def test_rom_reasons_count_failures():
+    finger = eh.Hand.default().finger("index")
+    grid = rom.finger_grid(finger, (2, 5, 5, 2))
+    report = rom.rom_coverage(FingerExo(finger, START_GEOMETRY), grid)
+    failed = int((~report.covered).sum())
+    assert failed > 0 and sum(report.reasons.values()) >= failed
+    assert np.all(np.isnan(report.condition) | report.covered | (report.condition > 0))
+
+
+def test_fit_geometry_improves_a_poor_start():
+    finger = eh.Hand.default().finger("index")
+    grid = rom.finger_grid(finger, (2, 5, 5, 3))
+    fitted = rom.fit_geometry(finger, start=START_GEOMETRY, candidates=15, seed=3,
+                              grid_shape=(2, 5, 5, 3))
+    assert (rom.rom_coverage(FingerExo(finger, fitted), grid).coverage
+            > rom.rom_coverage(FingerExo(finger, START_GEOMETRY), grid).coverage)
+    again = rom.fit_geometry(finger, start=START_GEOMETRY, candidates=15, seed=3,
+                             grid_shape=(2, 5, 5, 3))
+    assert again == fitted  # seeded: deterministic
+
+
+# ---------------------------------------------------------------- the Maestro as built
+@pytest.fixture(scope="module")
+def reduced():
+    index = eh.Hand.default().finger("index")
+    return FingerExo.maestro(index, actuated=("mcp", "pip"), abad=0.1, dip_coupling=0.67)
+
+
+def _pinch_grid():
+    mcp, pip = np.meshgrid(np.radians(np.linspace(-20, 85, 12)),
+                           np.radians(np.linspace(0, 105, 12)))
+    return np.stack([mcp.ravel(), pip.ravel()], axis=1)
+
+
+def test_reduced_round_trip_holds_abad_and_dip_law(reduced):
+    assert isinstance(reduced, ReducedFingerExo)
+    qf2 = _pinch_grid()
+    qe2 = reduced.exo_angles(qf2)
+    np.testing.assert_allclose(reduced.finger_angles(qe2), qf2, rtol=0, atol=1e-10)
+    full = reduced.full_finger_angles(qe2)
+    np.testing.assert_allclose(full[:, 0], 0.1, atol=1e-12)  # ab/ad held by the testbed
+    np.testing.assert_allclose(full[:, 3], 0.67 * full[:, 2], atol=1e-12)
+    # The passive exo ab/ad is what holds the finger ab/ad: it is not zero.
+    assert np.all(np.abs(reduced.full_exo_angles(qe2)[:, 0]) > 1e-3)
+
+
+def test_reduced_jacobian_matches_central_differences(reduced):
+    qe2 = reduced.exo_angles(_pinch_grid()[::7])
+    J = reduced.jacobian(qe2)
+    assert J.shape == (qe2.shape[0], 2, 2)
+    h = 1e-6
+    for i in range(2):
+        dq = np.zeros(2)
+        dq[i] = h
+        fd = (reduced.finger_angles(qe2 + dq) - reduced.finger_angles(qe2 - dq)) / (2 * h)
+        assert np.max(np.abs(J[:, :, i] - fd)) <= 1e-6 * np.max(np.abs(J))
+    assert np.all(J[:, 1, 0] != 0.0)  # the MCP-PIP coupling survives the reduction
+
+
+def test_reduced_virtual_power(reduced, rng):
+    qe2 = reduced.exo_angles(_pinch_grid()[::5])
+    tau_e = rng.normal(size=qe2.shape) * 0.1
+    tau_f = reduced.finger_torques(qe2, tau_e)
+    np.testing.assert_allclose(reduced.exo_torques(qe2, tau_f), tau_e, rtol=1e-10, atol=1e-14)
+    de = rng.normal(size=qe2.shape) * 1e-3
+    df = np.einsum("nij,nj->ni", reduced.jacobian(qe2), de)
+    np.testing.assert_allclose(np.sum(tau_e * de, axis=1), np.sum(tau_f * df, axis=1),
+                               rtol=1e-10, atol=1e-16)
+
+
+def test_maestro_modes_and_errors():
+    index = eh.Hand.default().finger("index")
+    assert isinstance(FingerExo.maestro(index, actuated=("abad", "mcp", "pip", "dip")), FingerExo)
+    with pytest.raises(eh.InvalidInputError, match=r"actuated must be None"):
+        FingerExo.maestro(index, actuated=("pip",))
+    with pytest.raises(eh.InvalidInputError, match="abad must be a finite number"):
+        FingerExo.maestro(index, actuated=("mcp", "pip"), abad=float("nan"))
+    with pytest.raises(eh.InvalidInputError, match=r"qe must have shape \(2,\)"):
+        FingerExo.maestro(index, actuated=("mcp", "pip")).finger_angles(np.zeros(4))
