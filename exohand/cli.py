@@ -69,13 +69,26 @@ def _parser() -> argparse.ArgumentParser:
 
     exo = sub.add_parser("exo", help="exoskeleton module tools")
     exo_sub = exo.add_subparsers(title="exo commands", metavar="EXO_COMMAND")
-    rom = exo_sub.add_parser("rom", help="range-of-motion coverage of the index module")
+    rom = exo_sub.add_parser("rom", help="range-of-motion coverage of the exo modules")
+    rom.add_argument("--finger", choices=("index", "middle"), nargs="+",
+                     default=["index", "middle"], help="modules to report (default: both)")
     rom.add_argument("--grid", type=int, nargs=4, default=(7, 13, 12, 8),
                      metavar=("ABAD", "MCP", "PIP", "DIP"),
                      help="grid points per finger joint (default: %(default)s)")
     rom.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-rom",
                      help="folder for rom.json and rom.png (default: %(default)s)")
     rom.set_defaults(func=_exo_rom)
+    fit = exo_sub.add_parser("fit", help="fit a module's dimensions to a finger (ROM coverage)")
+    fit.add_argument("--finger", choices=("index", "middle"), default="index")
+    fit.add_argument("--hand-length", type=float, default=0.19, help="[m] (default: 0.19)")
+    fit.add_argument("--hand-breadth", type=float, default=0.085, help="[m] (default: 0.085)")
+    fit.add_argument("--start", choices=("default", "maestro"), default="default",
+                     help="start from the finger's fitted default or the Maestro-derived start")
+    fit.add_argument("--candidates", type=int, default=150, help="per round (two rounds)")
+    fit.add_argument("--seed", type=int, default=0)
+    fit.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-fit",
+                     help="folder for geometry.json (default: %(default)s)")
+    fit.set_defaults(func=_exo_fit)
 
     view = sub.add_parser("view", help="open a model in meshcat (hand, index, middle, thumb)")
     view.add_argument("model", help="one of: " + ", ".join(assets.urdfs()))
@@ -136,33 +149,86 @@ def _exo_rom(args: argparse.Namespace) -> int:
     from .hand import Hand
     from .rom import finger_grid, rom_coverage
 
-    index = Hand.default().finger("index")
-    grid = finger_grid(index, tuple(args.grid))
-    print(f"ROM coverage of the index module over {len(grid)} finger configurations inside "
-          "Table I (inverse exists, slider on its rail, every transmission angle in 30…150°)")
-    results = {}
-    for label, geometry in (("fitted (default)", None), ("start of the fit", START_GEOMETRY)):
-        report = rom_coverage(FingerExo.maestro(index, geometry=geometry), grid)
-        cond = report.condition[report.covered]
-        pct = np.percentile(cond, [5, 50, 95, 100]) if cond.size else [np.nan] * 4
-        print(f"\n  {label}: coverage {100 * report.coverage:.1f} %")
-        for reason, count in sorted(report.reasons.items()):
-            print(f"    {reason}: {count} configurations")
-        print("    interaction-Jacobian condition number where covered: "
-              f"p5 {pct[0]:.2f}, median {pct[1]:.2f}, p95 {pct[2]:.2f}, max {pct[3]:.2f}")
-        results[label] = {"coverage": report.coverage, "reasons": report.reasons,
-                          "condition_p5_p50_p95_max": [float(x) for x in pct]}
-        if geometry is None:
-            fitted = report
+    hand = Hand.default()
+    results: dict[str, dict] = {}
     args.out.mkdir(parents=True, exist_ok=True)
+    for name in args.finger:
+        finger = hand.finger(name)
+        grid = finger_grid(finger, tuple(args.grid))
+        print(f"ROM coverage of the {name} module over {len(grid)} finger configurations inside "
+              "Table I (inverse exists, slider on its rail, every transmission angle in 30…150°)")
+        for label, geometry in (("fitted (default)", None), ("start of the fit", START_GEOMETRY)):
+            report = rom_coverage(FingerExo.maestro(finger, geometry=geometry), grid)
+            _print_report(label, report)
+            results.setdefault(name, {})[label] = _report_json(report)
+            if geometry is None:
+                _rom_figure(report, tuple(args.grid), args.out / f"rom_{name}.png", name)
+        print()
     (args.out / "rom.json").write_text(json.dumps(
         {"grid": list(args.grid), "results": results}, indent=2) + "\n")
-    _rom_figure(fitted, tuple(args.grid), args.out / "rom.png")
-    print(f"\nwrote {(args.out / 'rom.json').resolve()} and rom.png")
+    print(f"wrote rom.json and rom_<finger>.png in {args.out.resolve()}")
     return 0
 
 
-def _rom_figure(report, shape, path: Path) -> None:
+def _exo_fit(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from .exo import START_GEOMETRY, FingerExo
+    from .hand import Hand
+    from .rom import finger_grid, fit_geometry, rom_coverage
+
+    hand = Hand.from_dimensions(hand_length=args.hand_length, hand_breadth=args.hand_breadth)
+    finger = hand.finger(args.finger)
+    start = START_GEOMETRY if args.start == "maestro" else FingerExo.maestro(finger).geometry
+    grid = finger_grid(finger)
+    before = rom_coverage(FingerExo(finger, start), grid)
+    print(f"fitting the {args.finger} module (HL {args.hand_length} m, HB {args.hand_breadth} m), "
+          f"2 rounds × {args.candidates} candidates, seed {args.seed}", flush=True)
+    fitted = fit_geometry(finger, start=start, candidates=args.candidates, seed=args.seed,
+                          progress=_progress_bar("fit"))
+    after = rom_coverage(FingerExo(finger, fitted), grid)
+    _print_report("start", before)
+    _print_report("fitted", after)
+    print(f"\n{fitted!r}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out / f"geometry_{args.finger}.json"
+    out.write_text(json.dumps({"finger": args.finger, "hand_length_m": args.hand_length,
+                               "hand_breadth_m": args.hand_breadth, "geometry_SI": asdict(fitted),
+                               "coverage_before": before.coverage,
+                               "coverage_after": after.coverage}, indent=2) + "\n")
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def _print_report(label: str, report) -> None:
+    cond = report.condition[report.covered]
+    pct = np.percentile(cond, [5, 50, 95, 100]) if cond.size else [np.nan] * 4
+    print(f"  {label}: coverage {100 * report.coverage:.1f} %")
+    for reason, count in sorted(report.reasons.items()):
+        print(f"    {reason}: {count} configurations")
+    print("    interaction-Jacobian condition number where covered: "
+          f"p5 {pct[0]:.2f}, median {pct[1]:.2f}, p95 {pct[2]:.2f}, max {pct[3]:.2f}")
+
+
+def _report_json(report) -> dict:
+    cond = report.condition[report.covered]
+    pct = np.percentile(cond, [5, 50, 95, 100]) if cond.size else [np.nan] * 4
+    return {"coverage": report.coverage, "reasons": report.reasons,
+            "condition_p5_p50_p95_max": [float(x) for x in pct]}
+
+
+def _progress_bar(label: str):
+    """A text progress bar on stderr: call with (done, total)."""
+    def update(done: int, total: int) -> None:
+        width = 30
+        filled = int(width * done / max(total, 1))
+        end = "\n" if done >= total else ""
+        print(f"\r  {label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}",
+              end=end, file=sys.stderr, flush=True)
+    return update
+
+
+def _rom_figure(report, shape, path: Path, name: str) -> None:
     try:
         import matplotlib
 
@@ -179,7 +245,7 @@ def _rom_figure(report, shape, path: Path) -> None:
     fig.colorbar(mesh, ax=ax, label="covered over ab/ad and DIP [%]")
     ax.set_xlabel("finger MCP flexion [deg]")
     ax.set_ylabel("finger PIP flexion [deg]")
-    ax.set_title(f"Index exo ROM coverage {100 * report.coverage:.1f} %")
+    ax.set_title(f"{name.capitalize()} exo ROM coverage {100 * report.coverage:.1f} %")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -116,19 +116,26 @@ class FourBar:
         tip E on the side given by :attr:`inverse_branch`. The configuration found must also
         lie on :attr:`branch`; otherwise the output angle is not reachable on this assembly.
         """
+        scalar = _is_scalar(theta4) and _is_scalar(d) and _is_scalar(gamma)
         if not _is_scalar(theta4):
             theta4 = np.asarray(theta4, dtype=float)
         rev = _solve(self.c, self.b, self.a, -self._sigma_in, theta4, d, gamma + math.pi,
                      self.name)
         fwd = _solve(self.a, self.b, self.c, self._sigma, rev.output, d, gamma, self.name)
-        err = _abs_wrap(fwd.output - theta4)
-        if np.any(np.asarray(err) > 1e-9):
-            i = 0 if _is_scalar(err) else int(np.flatnonzero(np.asarray(err) > 1e-9)[0])
-            value = theta4 if _is_scalar(theta4) else float(np.asarray(theta4).flat[i])
-            raise AssemblyError(
-                f"{self.name}: output angle {value:.6g} rad is not reachable on the "
-                f"{self.branch}/{self.inverse_branch} assembly")
+        if scalar:  # plain floats: no numpy on the fast path
+            if abs(_wrap(fwd.output - theta4)) > 1e-9:
+                self._unreachable(theta4)
+            return fwd
+        err = np.abs(_wrap(fwd.output - theta4))
+        if np.any(err > 1e-9):
+            i = int(np.flatnonzero(np.broadcast_to(err, np.shape(err)) > 1e-9)[0])
+            self._unreachable(float(np.broadcast_to(theta4, np.shape(err)).flat[i]))
         return fwd
+
+    def _unreachable(self, value: float) -> None:
+        raise AssemblyError(
+            f"{self.name}: output angle {value:.6g} rad is not reachable on the "
+            f"{self.branch}/{self.inverse_branch} assembly")
 
 
 class SliderCrankPose(NamedTuple):
@@ -316,10 +323,6 @@ def wrap_angle(x):
 
 
 _wrap = wrap_angle
-
-
-def _abs_wrap(x):
-    return abs(_wrap(x)) if _is_scalar(x) else np.abs(_wrap(x))
 
 
 def _is_scalar(x) -> bool:

@@ -8,6 +8,7 @@ transmission angle in [30°, 150°].
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from typing import NamedTuple
 
@@ -86,12 +87,13 @@ def rom_coverage(exo: FingerExo, grid: np.ndarray | None = None) -> ROMReport:
 
 
 def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates: int = 400,
-                 seed: int = 0, grid_shape: tuple[int, ...] = (3, 7, 8, 5)) -> ExoGeometry:
+                 seed: int = 0, grid_shape: tuple[int, ...] = (3, 7, 8, 5),
+                 progress: Callable[[int, int], None] | None = None) -> ExoGeometry:
     """Fit the module's dimensions to a finger by a seeded random search on ROM coverage.
 
     Perturbs every length and attachment angle of ``start`` by up to ±30 % (angles ±25°),
     keeps the best coverage on a coarse grid, then repeats around the best with half the
-    spread. Deterministic for a given seed; about 1 ms per candidate and grid point.
+    spread. Deterministic for a given seed; about 50 µs per candidate and grid point.
 
     Parameters
     ----------
@@ -105,6 +107,8 @@ def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates
         Random seed.
     grid_shape : tuple of int
         Grid for the search (coverage is re-measured by the caller on a fine grid).
+    progress : callable, optional
+        Called with (candidates done, total) after each candidate.
 
     Returns
     -------
@@ -116,6 +120,7 @@ def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates
     best = start or ExoGeometry()
     best_cov = _coverage_or_zero(finger, best, grid)
     spread = 0.3
+    done, total = 0, 2 * candidates
     for _ in range(2):
         centre = best
         for _ in range(candidates):
@@ -123,6 +128,9 @@ def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates
             cov = _coverage_or_zero(finger, cand, grid)
             if cov > best_cov:
                 best, best_cov = cand, cov
+            done += 1
+            if progress is not None:
+                progress(done, total)
         spread /= 2.0
     return best
 

@@ -17,7 +17,7 @@ import pinocchio as pin
 from . import assets
 from .errors import ModelError
 
-__all__ = ["Viewer", "flexion_sweep", "view"]
+__all__ = ["Viewer", "exo_sweep", "flexion_sweep", "sweep_frames", "view"]
 
 
 class Viewer:
@@ -108,6 +108,36 @@ def flexion_sweep(
         yield s * target
 
 
+def exo_sweep(model: pin.Model, n_frames: int, *, fraction: float = 0.7) -> Iterator[np.ndarray]:
+    """Configurations of a ``<finger>_exo`` model along a flexion sweep, loops closed.
+
+    The finger flexes from straight to ``fraction`` of its limits (with a little ab/ad); the exo
+    angles, slide and couplers come from the closed form, so every frame closes every loop.
+    """
+    from .exo import FingerExo
+    from .hand import Hand
+
+    finger_name = model.name.removesuffix("_exo")
+    exo = FingerExo.maestro(Hand.default().finger(finger_name))
+    names = [model.names[i] for i in range(1, model.njoints)]
+    index = {name: model.idx_qs[model.getJointId(name)] for name in names}
+    top = fraction * exo.finger.upper * np.array([0.3, 1.0, 1.0, 1.0])
+    for k in range(n_frames):
+        s = 0.5 - 0.5 * np.cos(2.0 * np.pi * k / max(n_frames, 1))
+        values = exo.urdf_configuration(exo.exo_angles(s * top))
+        q = pin.neutral(model)
+        for name, value in values.items():
+            q[index[name]] = value
+        yield q
+
+
+def sweep_frames(model: pin.Model, n_frames: int) -> Iterator[np.ndarray]:
+    """The sweep :func:`view` animates: :func:`exo_sweep` for exo models, else a flexion sweep."""
+    if model.name.endswith("_exo"):
+        return exo_sweep(model, n_frames)
+    return flexion_sweep(model, n_frames)
+
+
 def view(model: str, *, seconds: float | None = None, sweep: bool = True,
          period: float = 4.0, fps: float = 30.0, open_browser: bool = False) -> str:
     """Open ``model`` in meshcat and optionally animate a flexion sweep.
@@ -134,7 +164,7 @@ def view(model: str, *, seconds: float | None = None, sweep: bool = True,
     """
     with Viewer(model, open_browser=open_browser) as viewer:
         print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
-        frames = list(flexion_sweep(viewer.model, max(int(period * fps), 1)))
+        frames = list(sweep_frames(viewer.model, max(int(period * fps), 1)))
         start = time.monotonic()
         k = 0
         try:

@@ -64,7 +64,18 @@ def test_example_runs(script, tmp_path):
 def test_exo_rom_command_writes_report_and_figure(tmp_path, capsys):
     assert main(["exo", "rom", "--grid", "2", "4", "4", "2", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "fitted (default): coverage" in out and "start of the fit: coverage" in out
+    assert "fitted (default): coverage 100.0 %" in out and "start of the fit: coverage" in out
     data = json.loads((tmp_path / "rom.json").read_text())
-    assert 0.0 <= data["results"]["fitted (default)"]["coverage"] <= 1.0
-    assert (tmp_path / "rom.png").stat().st_size > 1000
+    for name in ("index", "middle"):
+        assert data["results"][name]["fitted (default)"]["coverage"] == 1.0
+        assert (tmp_path / f"rom_{name}.png").stat().st_size > 1000
+
+
+def test_exo_fit_command(tmp_path, capsys):
+    args = ["exo", "fit", "--finger", "middle", "--start", "maestro", "--candidates", "4",
+            "--seed", "1", "--hand-length", "0.2", "--out", str(tmp_path)]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "ExoGeometry(" in captured.out and "fit [" in captured.err
+    data = json.loads((tmp_path / "geometry_middle.json").read_text())
+    assert data["coverage_after"] >= data["coverage_before"]

@@ -30,3 +30,20 @@ def test_flexion_sweep_stays_in_limits_and_keeps_abad_zero():
     abad = [i - 1 for i in range(1, model.njoints) if model.names[i].endswith("_abad")]
     assert np.all(frames[:, abad] == 0.0)
     assert frames[:, 1].max() > 0.5 * model.upperPositionLimit[1]
+
+
+def test_exo_sweep_closes_every_loop_in_every_frame():
+    from exohand import assets
+    from exohand.loops import ClosedLoopModel
+
+    for name in ("index_exo", "middle_exo"):
+        clm = ClosedLoopModel.from_urdf(assets.urdf_path(name))
+        frames = list(viz.sweep_frames(clm.model, 24))
+        assert len(frames) == 24
+        assert max(float(np.max(np.abs(clm.residual(q)))) for q in frames) < 1e-12
+        assert np.ptp(np.array(frames), axis=0).max() > 0.5  # it moves
+
+
+def test_view_exo_model(capsys):
+    url = viz.view("index_exo", seconds=0.2, fps=50.0)
+    assert url in capsys.readouterr().out
