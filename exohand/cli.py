@@ -72,7 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     rom = exo_sub.add_parser("rom", help="range-of-motion coverage of the exo modules")
     rom.add_argument("--finger", choices=("index", "middle"), nargs="+",
                      default=["index", "middle"], help="modules to report (default: both)")
-    rom.add_argument("--grid", type=int, nargs=4, default=(7, 13, 12, 8),
+    rom.add_argument("--grid", type=int, nargs=4, default=(7, 13, 12, 10),
                      metavar=("ABAD", "MCP", "PIP", "DIP"),
                      help="grid points per finger joint (default: %(default)s)")
     rom.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-rom",

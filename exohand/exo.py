@@ -112,10 +112,12 @@ START_GEOMETRY = ExoGeometry(
 )
 # Fitted to the default index finger in two rounds of exohand.rom.fit_geometry, each result
 # rounded to 0.1 mm and 0.1°: from START_GEOMETRY with seed=0, candidates=150 (93.2 % ROM
-# coverage), then from that with seed=1, candidates=300 (100 %). `exohand exo fit` reruns it.
+# coverage on a 7x13x12x8 grid), then from that with seed=1, candidates=300 (100 %).
+# `exohand exo fit` refits a module for another hand size from these defaults.
 INDEX_GEOMETRY = ExoGeometry()
 # Fitted to the default middle finger by exohand.rom.fit_geometry(middle, start=INDEX_GEOMETRY,
-# seed=0, candidates=150) (97.8 % -> 100 % ROM coverage), rounded to 0.1 mm and 0.1°.
+# seed=0, candidates=150) (97.8 % -> 100 % ROM coverage on a 7x13x12x8 grid), rounded to
+# 0.1 mm and 0.1°.
 MIDDLE_GEOMETRY = ExoGeometry(
     mcp_pivot=(-0.0198, -0.0227), crank=0.0529, rail_offset=0.0093,
     pip_links=(0.0326, 0.0378, 0.0082), pip_attachment=math.radians(-70.1),

@@ -47,7 +47,7 @@ class ROMReport(NamedTuple):
     condition: np.ndarray
 
 
-def finger_grid(finger: Finger, shape: tuple[int, ...] = (7, 13, 12, 8)) -> np.ndarray:
+def finger_grid(finger: Finger, shape: tuple[int, ...] = (7, 13, 12, 10)) -> np.ndarray:
     """A regular grid over the finger's joint limits, (prod(shape), 4) [rad]."""
     if len(shape) != finger.nq or min(shape) < 1:
         raise InvalidInputError(f"shape must be {finger.nq} positive counts, got {shape}")
@@ -57,7 +57,7 @@ def finger_grid(finger: Finger, shape: tuple[int, ...] = (7, 13, 12, 8)) -> np.n
 
 
 def rom_coverage(exo: FingerExo, grid: np.ndarray | None = None) -> ROMReport:
-    """ROM coverage of ``exo`` over ``grid`` (default :func:`finger_grid`, 8736 points)."""
+    """ROM coverage of ``exo`` over ``grid`` (default :func:`finger_grid`, 10 920 points)."""
     grid = finger_grid(exo.finger) if grid is None else np.asarray(grid, dtype=float)
     n = grid.shape[0]
     covered = np.zeros(n, dtype=bool)
