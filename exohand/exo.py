@@ -413,22 +413,12 @@ class FingerExo:
             If the interaction Jacobian's condition number exceeds ``max_condition`` (a loop
             near toggle would turn small exo torques into huge finger torques).
         """
-        J = self.jacobian(qe)
-        single = J.ndim == 2
-        Jb = J[None] if single else J
-        tb = self._torques(tau_exo, Jb.shape[0], "tau_exo")
-        _check_condition(Jb, max_condition, "finger_torques", self._name)
-        tau = np.linalg.solve(np.swapaxes(Jb, 1, 2), tb[..., None])[..., 0]
-        return tau[0] if single else tau
+        return _map_torques(self.jacobian(qe), tau_exo, "tau_exo", owner=self._name,
+                            max_condition=max_condition)
 
     def exo_torques(self, qe: np.ndarray, tau_f: np.ndarray) -> np.ndarray:
         """Exo joint torques that produce finger torques ``tau_f``, τ_exo = Jᵀ τ_f [N·m]."""
-        J = self.jacobian(qe)
-        single = J.ndim == 2
-        Jb = J[None] if single else J
-        tb = self._torques(tau_f, Jb.shape[0], "tau_f")
-        tau = np.einsum("nij,ni->nj", Jb, tb)
-        return tau[0] if single else tau
+        return _map_torques(self.jacobian(qe), tau_f, "tau_f", owner=self._name)
 
     # ------------------------------------------------------------------ closed forms
     def _forward(self, beta, e_mcp, e_pip, e_dip, *, ops) -> _Raw:
@@ -555,14 +545,6 @@ class FingerExo:
             dip_coupler_zero=r.dip_pose.coupler - r.dip_pose.input,
             pip_sign=math.copysign(1.0, J[2][2]), dip_sign=math.copysign(1.0, J[3][3]))
 
-    @staticmethod
-    def _torques(tau: np.ndarray, n: int, name: str) -> np.ndarray:
-        tb, _ = as_batch(tau, 4, name, "N·m")
-        if tb.shape[0] != n:
-            raise InvalidInputError(
-                f"{name} must have shape ({n}, 4) to match qe, got {tb.shape}")
-        return tb
-
 
 class ReducedFingerExo:
     """The Maestro as built (seed §IV.A): exo MCP and PIP actuated, finger ab/ad held.
@@ -667,28 +649,34 @@ class ReducedFingerExo:
 
         The held ab/ad and the DIP carry whatever reaction the testbed provides.
         """
-        J = self.jacobian(qe2)
-        single = J.ndim == 2
-        Jb = J[None] if single else J
-        tb, _ = as_batch(tau_exo, 2, "tau_exo", "N·m")
-        if tb.shape[0] != Jb.shape[0]:
-            raise InvalidInputError(
-                f"tau_exo must have shape ({Jb.shape[0]}, 2) to match qe, got {tb.shape}")
-        _check_condition(Jb, max_condition, "finger_torques", self._exo.name)
-        tau = np.linalg.solve(np.swapaxes(Jb, 1, 2), tb[..., None])[..., 0]
-        return tau[0] if single else tau
+        return _map_torques(self.jacobian(qe2), tau_exo, "tau_exo", owner=self._exo.name,
+                            max_condition=max_condition)
 
     def exo_torques(self, qe2: np.ndarray, tau_f: np.ndarray) -> np.ndarray:
         """Exo (MCP, PIP) torques that produce finger (MCP, PIP) torques, Jᵀ τ_f [N·m]."""
-        J = self.jacobian(qe2)
-        single = J.ndim == 2
-        Jb = J[None] if single else J
-        tb, _ = as_batch(tau_f, 2, "tau_f", "N·m")
-        if tb.shape[0] != Jb.shape[0]:
-            raise InvalidInputError(
-                f"tau_f must have shape ({Jb.shape[0]}, 2) to match qe, got {tb.shape}")
-        tau = np.einsum("nij,ni->nj", Jb, tb)
-        return tau[0] if single else tau
+        return _map_torques(self.jacobian(qe2), tau_f, "tau_f", owner=self._exo.name)
+
+
+def _map_torques(J: np.ndarray, tau: np.ndarray, name: str, *, owner: str,
+                 max_condition: float | None = None) -> np.ndarray:
+    """Jᵀ τ (exo torques from finger torques), or J⁻ᵀ τ when ``max_condition`` is given.
+
+    ``J`` is (n, n) or (N, n, n); virtual power τ_exoᵀ δθ_exo = τ_fᵀ δθ_f makes the torque map
+    the transpose of the velocity map.
+    """
+    single = J.ndim == 2
+    Jb = J[None] if single else J
+    n = Jb.shape[-1]
+    tb, _ = as_batch(tau, n, name, "N·m")
+    if tb.shape[0] != Jb.shape[0]:
+        raise InvalidInputError(
+            f"{name} must have shape ({Jb.shape[0]}, {n}) to match qe, got {tb.shape}")
+    if max_condition is None:
+        out = np.einsum("nij,ni->nj", Jb, tb)
+    else:
+        _check_condition(Jb, max_condition, "finger_torques", owner)
+        out = np.linalg.solve(np.swapaxes(Jb, 1, 2), tb[..., None])[..., 0]
+    return out[0] if single else out
 
 
 def _check_finger(finger: Finger) -> None:

@@ -146,9 +146,6 @@ def exo_urdf(geometry: FingerGeometry, exo) -> str:
     s = 1.0 if geometry.side == "right" else -1.0
     limits = _exo_limits(exo)
     bx, by = g.mcp_pivot
-    a, b, c = g.pip_links
-    ad, bd, cd = g.dip_links
-    gx, gy = g.dip_pivot
     lines = _finger_body(geometry)
     lines += _exo_joint(f"{f}_exo_mcp", "revolute", f"{f}_base", f"{f}_exo_crank_base",
                         (bx, by, 0.0), (0.0, 0.0, lp.psi0), (0.0, 0.0, 1.0), limits["mcp"])
@@ -162,30 +159,31 @@ def exo_urdf(geometry: FingerGeometry, exo) -> str:
                         g.slide_range)
     lines += _exo_link(f"{f}_exo_slider", 0.0, box=True)
     lines += _closing(f"closing_{f}_mcp_2", f"{f}_exo_slider", (0.0, 0.0, 0.0))
-    lines += _exo_joint(f"{f}_exo_pip", "revolute", f"{f}_exo_slider", f"{f}_exo_pip_link",
-                        (0.0, 0.0, 0.0), (0.0, 0.0, lp.pip_zero), (0.0, 0.0, lp.pip_sign),
-                        limits["pip"])
-    lines += _exo_link(f"{f}_exo_pip_link", a)
-    lines += _exo_joint(f"{f}_exo_pip_coupler", "revolute", f"{f}_exo_pip_link",
-                        f"{f}_exo_pip_coupler", (a, 0.0, 0.0), (0.0, 0.0, lp.pip_coupler_zero),
-                        (0.0, 0.0, 1.0), (-math.pi, math.pi))
-    lines += _exo_link(f"{f}_exo_pip_coupler", b)
-    lines += _closing(f"closing_{f}_pip_1", f"{f}_exo_pip_coupler", (b, 0.0, 0.0))
-    lines += _closing(f"closing_{f}_pip_2", f"{f}_intermediate",
-                      (c * math.cos(g.pip_attachment), c * math.sin(g.pip_attachment), 0.0))
-    lines += _exo_joint(f"{f}_exo_dip", "revolute", f"{f}_intermediate", f"{f}_exo_dip_link",
-                        (gx, gy, 0.0), (0.0, 0.0, lp.dip_zero), (0.0, 0.0, lp.dip_sign),
-                        limits["dip"])
-    lines += _exo_link(f"{f}_exo_dip_link", ad)
-    lines += _exo_joint(f"{f}_exo_dip_coupler", "revolute", f"{f}_exo_dip_link",
-                        f"{f}_exo_dip_coupler", (ad, 0.0, 0.0), (0.0, 0.0, lp.dip_coupler_zero),
-                        (0.0, 0.0, 1.0), (-math.pi, math.pi))
-    lines += _exo_link(f"{f}_exo_dip_coupler", bd)
-    lines += _closing(f"closing_{f}_dip_1", f"{f}_exo_dip_coupler", (bd, 0.0, 0.0))
-    lines += _closing(f"closing_{f}_dip_2", f"{f}_distal",
-                      (cd * math.cos(g.dip_attachment), cd * math.sin(g.dip_attachment), 0.0))
+    lines += _fourbar(f, "pip", f"{f}_exo_slider", (0.0, 0.0), lp.pip_zero, lp.pip_sign,
+                      lp.pip_coupler_zero, g.pip_links, f"{f}_intermediate", g.pip_attachment,
+                      limits["pip"])
+    lines += _fourbar(f, "dip", f"{f}_intermediate", g.dip_pivot, lp.dip_zero, lp.dip_sign,
+                      lp.dip_coupler_zero, g.dip_links, f"{f}_distal", g.dip_attachment,
+                      limits["dip"])
     return _document(f"{f}_exo", _provenance([geometry]) + " Exo module: exohand.exo.",
                      "\n".join(lines))
+
+
+def _fourbar(f, loop, parent, pivot, zero, sign, coupler_zero, links, output_parent,
+             attachment, limits) -> list[str]:
+    """A four-bar cut at the coupler's far pin: exo input joint, coupler joint, closing frames."""
+    a, b, c = links
+    lines = _exo_joint(f"{f}_exo_{loop}", "revolute", parent, f"{f}_exo_{loop}_link",
+                       (pivot[0], pivot[1], 0.0), (0.0, 0.0, zero), (0.0, 0.0, sign), limits)
+    lines += _exo_link(f"{f}_exo_{loop}_link", a)
+    lines += _exo_joint(f"{f}_exo_{loop}_coupler", "revolute", f"{f}_exo_{loop}_link",
+                        f"{f}_exo_{loop}_coupler", (a, 0.0, 0.0), (0.0, 0.0, coupler_zero),
+                        (0.0, 0.0, 1.0), (-math.pi, math.pi))
+    lines += _exo_link(f"{f}_exo_{loop}_coupler", b)
+    lines += _closing(f"closing_{f}_{loop}_1", f"{f}_exo_{loop}_coupler", (b, 0.0, 0.0))
+    lines += _closing(f"closing_{f}_{loop}_2", output_parent,
+                      (c * math.cos(attachment), c * math.sin(attachment), 0.0))
+    return lines
 
 
 def _exo_limits(exo) -> dict[str, tuple[float, float]]:
