@@ -11,13 +11,18 @@ MCP f/e on intersecting perpendicular axes, PIP and DIP axes perpendicular to th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from ._validate import as_batch, as_vector
+from ._validate import as_batch, as_vector, check_name
 from .errors import InvalidInputError, JointLimitError, ModelError, SingularityError
+
+if TYPE_CHECKING:
+    from .ik import IKResult
 
 __all__ = ["DEFAULT_MAX_CONDITION", "Finger"]
 
@@ -39,20 +44,33 @@ class Finger:
         Finger name (``"index"``, ``"middle"``, ``"thumb"``, ...).
     T_hand_base : numpy.ndarray, optional
         4x4 pose of the finger base frame in the hand frame (identity if omitted).
+    tip : str, optional
+        Frame whose origin is "the fingertip" (default ``<name>_tip``; the reduced testbed
+        finger uses ``<name>_distal``, the end of the middle phalanx where the pen sits).
+    held : mapping of str to float, optional
+        Joints locked out of ``model`` and their values [rad] (see :meth:`reduced`).
+    urdf_text : str, optional
+        The URDF the model came from (placo, which loads URDFs, needs it for the IK).
 
     Notes
     -----
     A ``Finger`` owns a ``pinocchio.Data`` buffer: use one object per thread.
     """
 
-    def __init__(self, model: pin.Model, *, name: str, T_hand_base: np.ndarray | None = None):
+    def __init__(self, model: pin.Model, *, name: str, T_hand_base: np.ndarray | None = None,
+                 tip: str | None = None, held: Mapping[str, float] | None = None,
+                 urdf_text: str | None = None):
         self._model = pin.Model(model)
         self._data = self._model.createData()
         self._name = name
         self._nq = self._model.nq
         self._joint_names = tuple(self._model.names[i] for i in range(1, self._model.njoints))
         self._check_model()
-        self._tip = self._frame_id(f"{name}_tip")
+        self._tip_name = tip or f"{name}_tip"
+        self._tip = self._frame_id(self._tip_name)
+        self._held = {k: float(v) for k, v in (held or {}).items()}
+        self._urdf_text = urdf_text
+        self._ik_cache: dict = {}  # exohand.ik's per-finger state (placo solver, structure)
         self._distal = self._frame_id(f"{name}_distal")
         self._lower = np.array(self._model.lowerPositionLimit, dtype=float)
         self._upper = np.array(self._model.upperPositionLimit, dtype=float)
@@ -73,14 +91,45 @@ class Finger:
         if not path.is_file():
             raise InvalidInputError(f"URDF file not found: {path}")
         model = _build_model(lambda: pin.buildModelFromUrdf(str(path)), str(path))
-        return cls(model, name=name or path.stem, T_hand_base=T_hand_base)
+        return cls(model, name=name or path.stem, T_hand_base=T_hand_base,
+                   urdf_text=path.read_text(encoding="utf-8"))
 
     @classmethod
     def from_urdf_string(cls, text: str, *, name: str,
                          T_hand_base: np.ndarray | None = None) -> Finger:
         """Build a finger from URDF text."""
         model = _build_model(lambda: pin.buildModelFromXML(text), f"URDF text of '{name}'")
-        return cls(model, name=name, T_hand_base=T_hand_base)
+        return cls(model, name=name, T_hand_base=T_hand_base, urdf_text=text)
+
+    def reduced(self, *, held: Mapping[str, float], tip: str | None = None) -> Finger:
+        """Lock some joints of this finger (seed §IV.A.2: the testbed holds ab/ad and DIP).
+
+        Parameters
+        ----------
+        held : mapping of str to float
+            Joints to lock and their values [rad], e.g. ``{"index_mcp_abad": 0.0,
+            "index_dip": 0.0}``.
+        tip : str, optional
+            Frame taken as the fingertip (e.g. ``"index_distal"``: the end of the middle
+            phalanx, where the testbed's pen sits).
+
+        Returns
+        -------
+        Finger
+            A finger over the remaining joints (same base frame, same limits).
+        """
+        q_ref = pin.neutral(self._model)
+        ids = []
+        for joint, value in held.items():
+            check_name(joint, self._joint_names, "joint")
+            jid = self._model.getJointId(joint)
+            q_ref[self._model.idx_qs[jid]] = float(value)
+            ids.append(jid)
+        self.check_limits(q_ref)
+        model = pin.buildReducedModel(self._model, ids, q_ref)
+        return Finger(model, name=self._name, T_hand_base=self._T_hand_base, tip=tip,
+                      held={**self._held, **{k: float(v) for k, v in held.items()}},
+                      urdf_text=self._urdf_text)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -114,6 +163,21 @@ class Finger:
         return self._upper.copy()
 
     @property
+    def tip_frame(self) -> str:
+        """Name of the frame taken as the fingertip."""
+        return self._tip_name
+
+    @property
+    def held(self) -> dict[str, float]:
+        """Joints locked out of this finger and their values [rad] (a copy)."""
+        return dict(self._held)
+
+    @property
+    def urdf_text(self) -> str | None:
+        """The URDF this finger was built from, if known."""
+        return self._urdf_text
+
+    @property
     def segment_lengths(self) -> np.ndarray:
         """Lengths of the segments between consecutive joint centres and to the tip [m]."""
         return self._chain.segment_lengths.copy()
@@ -130,7 +194,8 @@ class Finger:
 
     def __repr__(self) -> str:
         joints = ", ".join(self._joint_names)
-        return f"Finger(name={self._name!r}, joints=[{joints}])"
+        held = f", held={self._held}" if self._held else ""
+        return f"Finger(name={self._name!r}, joints=[{joints}]{held})"
 
     # ------------------------------------------------------------------ kinematics
     def fingertip(self, q: np.ndarray, *, strict: bool = False) -> np.ndarray:
@@ -181,6 +246,25 @@ class Finger:
             return J[:3].copy()
         return self._chain.jacobians(qb)
 
+    def planar_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Jacobian in the plane of motion of a finger with parallel joints (reduced finger).
+
+        Rows run along the plane's distal and palmar axes.
+
+        Returns
+        -------
+        numpy.ndarray, shape (2, n) or (N, 2, n)
+            [m/rad]; square (2×2) for the 2-DOF testbed finger.
+        """
+        axes = self._chain.axes_at_zero
+        if not np.allclose(np.cross(axes, axes[0]), 0.0, atol=1e-12):
+            raise ModelError(
+                f"planar_jacobian needs parallel joint axes; '{self._name}' has "
+                f"{', '.join(self._joint_names)} (use jacobian)")
+        x_axis = self._chain.R[0][:, 0]
+        basis = np.stack([x_axis, np.cross(axes[0], x_axis)])
+        return basis @ self.jacobian(q)
+
     def fingertip_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fingertip position (3,) [m] and Jacobian (3, n) [m/rad] in one kinematics pass."""
         qv = as_vector(q, self._nq, "q", "rad")
@@ -200,7 +284,7 @@ class Finger:
         """Absolute flexion of the distal phalanx θ_mcp + θ_pip + θ_dip [rad] (seed §II.A.3).
 
         Only defined when the flexion axes stay parallel (index, middle); the thumb's are not,
-        so use :meth:`distal_direction` there.
+        so use :meth:`distal_direction` there. Held flexion joints count with their values.
         """
         if self._flexion is None:
             raise ModelError(
@@ -208,7 +292,8 @@ class Finger:
                 "parallel (an ab/ad joint lies between them); use distal_direction(q)"
             )
         qb, single = as_batch(q, self._nq, "q", "rad")
-        total = qb[:, self._flexion].sum(axis=1)
+        held = sum(v for k, v in self._held.items() if not k.endswith("_abad"))
+        total = qb[:, self._flexion].sum(axis=1) + held
         return float(total[0]) if single else total
 
     def distal_direction(self, q: np.ndarray) -> np.ndarray:
@@ -219,6 +304,21 @@ class Finger:
             return pin.updateFramePlacement(
                 self._model, self._data, self._distal).rotation[:, 0].copy()
         return self._chain.tip_rotations(qb)[:, :, 0]
+
+    def ik(self, position: np.ndarray, **options) -> IKResult:
+        """Fingertip inverse kinematics; see :func:`exohand.ik.solve` for the options.
+
+        Parameters
+        ----------
+        position : array_like, shape (3,)
+            Fingertip target in the base frame [m].
+        **options
+            ``distal_flexion`` [rad], ``distal_direction``, ``weights``, ``q0``, ``method``,
+            ``strict``, ``max_iterations``.
+        """
+        from .ik import solve
+
+        return solve(self, position, **options)
 
     # ------------------------------------------------------------------ statics
     def joint_torques(self, q: np.ndarray, f: np.ndarray) -> np.ndarray:

@@ -1,0 +1,492 @@
+"""Fingertip inverse kinematics: position plus fingertip orientation (seed §II.A.3, Eq. 10).
+
+Targets are a fingertip position [m] in the finger base frame and, for the fingers, the
+absolute flexion of the distal phalanx θ_total = θ_mcp + θ_pip + θ_dip [rad] (for the thumb,
+whose axes are not parallel, the distal phalanx's direction, a unit vector). When no exact
+solution exists the weights of Eq. 10 decide the trade-off::
+
+    cost = w_x Δx² + w_y Δy² + w_z Δz² + w_φ Δφ²
+
+Two routes:
+
+* ``"analytic"`` — for 4-DOF fingers with planar flexion and for reduced planar fingers, when
+  the target is exactly reachable inside the limits: ab/ad from the target's lateral direction,
+  then a planar 2R/3R with known end orientation. Written by hand (a closed form no library
+  provides); microseconds.
+* ``"placo"`` — placo's QP task-space solver: soft position tasks per axis and a soft
+  orientation task masked to the flexion axis (or, for the thumb, to the two axes that turn the
+  distal phalanx), weighted by Eq. 10, joint limits on, warm-started, iterated to convergence.
+  Position tasks are soft, never hard: a hard position task with limits on makes the QP
+  infeasible for many targets (REFERENCE §2).
+
+``method="auto"`` (default) tries the analytic route first and falls back to placo.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ._validate import as_vector
+from .errors import InvalidInputError, ModelError, UnreachableTargetError
+from .finger import Finger
+
+__all__ = ["DEFAULT_WEIGHTS", "IKResult", "solve"]
+
+# Eq. 10 weights (w_x, w_y, w_z [1/m²], w_φ [1/rad²]): 1 mm of position error costs as much as
+# 1° of distal flexion error.
+DEFAULT_WEIGHTS = (1.0, 1.0, 1.0, (1e-3 / math.radians(1.0)) ** 2)
+POSITION_TOL = 1e-12  # [m] convergence (the tests ask 1e-9; the routes then agree to ~1e-10 rad)
+FLEXION_TOL = 1e-12  # [rad]
+_AXIS_DEADBAND = 1e-3  # [m]: closer than this to the ab/ad axis, ab/ad is undetermined
+METHODS = ("auto", "analytic", "placo")
+
+
+class IKResult(NamedTuple):
+    """Result of a fingertip IK solve.
+
+    Attributes
+    ----------
+    q : ndarray
+        Joint angles [rad], inside the joint limits.
+    position_error : float
+        |p(q) − p_target| [m].
+    flexion_error : float
+        |θ_total(q) − θ_target| [rad] (for a direction target: the angle between the distal
+        phalanx and the target direction; 0 when no orientation was asked for).
+    converged : bool
+        Both errors below tolerance (1e-12 m, 1e-12 rad) and q inside the limits.
+    iterations : int
+        placo solver steps (0 for the analytic route).
+    method : str
+        ``"analytic"`` or ``"placo"``.
+    """
+
+    q: np.ndarray
+    position_error: float
+    flexion_error: float
+    converged: bool
+    iterations: int
+    method: str
+
+
+def solve(finger: Finger, position: np.ndarray, *, distal_flexion: float | None = None,
+          distal_direction: np.ndarray | None = None,
+          weights: tuple[float, float, float, float] = DEFAULT_WEIGHTS,
+          q0: np.ndarray | None = None, method: str = "auto", strict: bool = False,
+          max_iterations: int = 200) -> IKResult:
+    """Joint angles that put the fingertip at ``position`` with the given orientation.
+
+    Parameters
+    ----------
+    finger : Finger
+        Any finger (4-DOF, reduced, or the 5-DOF thumb).
+    position : array_like, shape (3,)
+        Fingertip target in the finger base frame [m].
+    distal_flexion : float, optional
+        Target θ_total [rad] (fingers with planar flexion; not the reduced 2-DOF finger,
+        whose orientation follows from its position).
+    distal_direction : array_like, shape (3,), optional
+        Target direction of the distal phalanx (the thumb), normalised here.
+    weights : tuple of 4 floats
+        (w_x, w_y, w_z [1/m²], w_φ [1/rad²]) of Eq. 10, non-negative.
+    q0 : array_like, optional
+        Warm start [rad] (default: mid-range). A position-only target's spare DOF stay close
+        to it, and its ab/ad is kept when the target lies on the ab/ad axis.
+    method : str
+        ``"auto"``, ``"analytic"`` or ``"placo"``.
+    strict : bool
+        Raise :class:`UnreachableTargetError` instead of returning ``converged=False``.
+    max_iterations : int
+        Cap on placo steps.
+
+    Returns
+    -------
+    IKResult
+        Never NaN: an unreachable target gives the best weighted solution, ``converged=False``.
+    """
+    p = as_vector(position, 3, "position", "m")
+    if weights is DEFAULT_WEIGHTS:
+        w = _DEFAULT_W
+    else:
+        w = as_vector(weights, 4, "weights", "1/m², 1/rad²")
+        if np.any(w < 0.0) or not np.any(w[:3] > 0.0):
+            raise InvalidInputError(
+                f"weights must be >= 0 with a positive position weight, got {w.tolist()}")
+    if method not in METHODS:
+        raise InvalidInputError(f"unknown method {method!r}; expected one of: "
+                                + ", ".join(METHODS))
+    limits = _limits(finger)
+    q0 = (limits.mid if q0 is None else finger.clip(as_vector(q0, finger.nq, "q0", "rad")))
+    target = _Target(p, *_orientation(finger, distal_flexion, distal_direction))
+    result = None
+    if method in ("auto", "analytic"):
+        q = _analytic(finger, target, q0)
+        if q is not None:
+            result = _result(finger, target, q, 0, "analytic")
+        elif method == "analytic":
+            result = _result(finger, target, q0, 0, "analytic")  # no exact solution here
+    if result is None:
+        result = _placo(finger, target, w, q0, max_iterations)
+    if strict and not result.converged:
+        distance = _workspace_distance(finger, p, q0, result)
+        raise UnreachableTargetError(
+            f"fingertip target {np.round(p, 6).tolist()} m of '{finger.name}' is not reachable "
+            f"with its orientation inside the joint limits: {distance:.6g} m from the workspace; "
+            f"best weighted solution has position error {result.position_error:.3g} m, "
+            f"orientation error {result.flexion_error:.3g} rad")
+    return result
+
+
+# ---------------------------------------------------------------------- targets and errors
+_DEFAULT_W = np.array(DEFAULT_WEIGHTS)
+
+
+class _Limits(NamedTuple):
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    mid: np.ndarray
+
+
+def _limits(finger: Finger) -> _Limits:
+    cache = finger._ik_cache
+    if "limits" not in cache:
+        lo, hi = finger.lower, finger.upper
+        cache["limits"] = _Limits(tuple(lo.tolist()), tuple(hi.tolist()), 0.5 * (lo + hi))
+    return cache["limits"]
+
+
+class _Target(NamedTuple):
+    position: np.ndarray
+    flexion: float | None
+    direction: np.ndarray | None
+
+
+def _orientation(finger, flexion, direction):
+    if flexion is not None and direction is not None:
+        raise InvalidInputError("give distal_flexion or distal_direction, not both")
+    if flexion is not None:
+        if not finger.has_planar_flexion:
+            raise InvalidInputError(
+                f"'{finger.name}' has no planar flexion (its axes are not parallel): give "
+                "distal_direction instead of distal_flexion")
+        if finger.nq < 3:
+            raise InvalidInputError(
+                f"the reduced '{finger.name}' finger has {finger.nq} joints: its distal flexion "
+                "follows from the fingertip position, so give no distal_flexion")
+        value = float(flexion)
+        if not math.isfinite(value):
+            raise InvalidInputError(f"distal_flexion must be finite [rad], got {flexion!r}")
+        return value, None
+    if direction is not None:
+        d = as_vector(direction, 3, "distal_direction")
+        norm = float(np.linalg.norm(d))
+        if norm < 1e-12:
+            raise InvalidInputError("distal_direction must be a non-zero vector")
+        return None, d / norm
+    return None, None
+
+
+def _errors(finger: Finger, target: _Target, q: np.ndarray) -> tuple[float, float]:
+    d = finger.fingertip(q) - target.position
+    pos = math.sqrt(float(d @ d))
+    if target.flexion is not None:
+        ori = abs(_flexion(finger, q) - target.flexion)
+    elif target.direction is not None:
+        ori = _angle(finger.distal_direction(q), target.direction)
+    else:
+        ori = 0.0
+    return pos, ori
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two unit vectors [rad], accurate near 0 (acos is not: √ε ≈ 1.5e-8)."""
+    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(np.dot(a, b)))
+
+
+def _flexion(finger: Finger, q: np.ndarray) -> float:
+    """θ_total of one configuration without the public method's checks (the hot path)."""
+    cache = finger._ik_cache
+    if "flexion" not in cache:
+        held = sum(v for k, v in finger.held.items() if not k.endswith("_abad"))
+        cache["flexion"] = (finger._flexion.tolist(), held)
+    idx, held = cache["flexion"]
+    qs = q.tolist()
+    return sum(qs[i] for i in idx) + held
+
+
+def _result(finger, target, q, iterations, method) -> IKResult:
+    pos, ori = _errors(finger, target, q)
+    lim = _limits(finger)
+    inside = all(lo <= v <= hi
+                 for v, lo, hi in zip(q.tolist(), lim.lower, lim.upper, strict=True))
+    converged = pos <= POSITION_TOL and ori <= FLEXION_TOL and inside
+    return IKResult(np.asarray(q, dtype=float).copy(), pos, ori, converged, iterations, method)
+
+
+# ---------------------------------------------------------------------- analytic route
+def _analytic(finger: Finger, target: _Target, q0: np.ndarray) -> np.ndarray | None:
+    """Exact solution inside the limits, or None (not exactly reachable / not applicable)."""
+    cache = finger._ik_cache
+    if "planar" not in cache:
+        cache["planar"] = _planar_geometry(finger)
+    planar = cache["planar"]
+    if planar is None or target.direction is not None:
+        return None
+    kind, data = planar
+    p = target.position
+    if kind == "reduced":  # 2 DOF in a fixed plane
+        if target.flexion is not None:
+            return None
+        origin, x_axis, normal, lengths = data
+        rel = p - origin
+        if abs(float(np.dot(rel, normal))) > POSITION_TOL:
+            return None  # off the finger's plane of motion
+        y_axis = np.cross(normal, x_axis)
+        sol = _two_link(float(np.dot(rel, x_axis)), float(np.dot(rel, y_axis)), *lengths)
+        return _first_inside(finger, sol)
+    # 4 DOF: ab/ad from the lateral direction, then a planar 3R with known end orientation.
+    if target.flexion is None:
+        return None
+    side, lengths = data
+    px, py, pz = p
+    radial = math.hypot(px, pz)
+    abads = []
+    if radial < _AXIS_DEADBAND:
+        abads.append(float(q0[0]))  # near the ab/ad axis ab/ad is ill-determined: warm start's
+    if radial > 1e-12:
+        a = math.atan2(side * pz, px)
+        abads += [a, math.remainder(a + math.pi, 2 * math.pi)]  # tip distal/proximal of axis
+    candidates = []
+    for a in abads:
+        P = px * math.cos(a) + side * pz * math.sin(a)  # distance along the flexion plane
+        lateral = -px * side * math.sin(a) + pz * math.cos(a)
+        if abs(lateral) > POSITION_TOL:
+            continue
+        L1, L2, L3 = lengths
+        wx = P - L3 * math.cos(target.flexion)
+        wy = py - L3 * math.sin(target.flexion)
+        for mcp, pip in _two_link(wx, wy, L1, L2):
+            candidates.append([a, mcp, pip, target.flexion - mcp - pip])
+    return _first_inside(finger, candidates)
+
+
+def _two_link(x: float, y: float, l1: float, l2: float) -> list[tuple[float, float]]:
+    """Both elbow solutions of a planar 2R reaching (x, y) (empty if out of reach)."""
+    c = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    if abs(c) > 1.0 + 1e-12:
+        return []
+    c = max(-1.0, min(1.0, c))
+    out = []
+    for elbow in (math.acos(c), -math.acos(c)):  # flexed (palmar) elbow first
+        first = math.atan2(y, x) - math.atan2(l2 * math.sin(elbow), l1 + l2 * math.cos(elbow))
+        out.append((first, elbow))
+    return out
+
+
+def _first_inside(finger: Finger, candidates) -> np.ndarray | None:
+    lim = _limits(finger)
+    for cand in candidates:
+        q = [_wrap_into(v, lo, hi) for v, lo, hi in zip(cand, lim.lower, lim.upper, strict=True)]
+        if all(lo <= v <= hi for v, lo, hi in zip(q, lim.lower, lim.upper, strict=True)):
+            return np.array(q)
+    return None
+
+
+def _wrap_into(v: float, lo: float, hi: float) -> float:
+    """Shift v by 2πk into [lo, hi] when some k does it (else wrap it into (−π, π])."""
+    v = math.remainder(v, 2.0 * math.pi)
+    for shifted in (v, v + 2.0 * math.pi, v - 2.0 * math.pi):
+        if lo - 1e-12 <= shifted <= hi + 1e-12:
+            return min(max(shifted, lo), hi)
+    return v
+
+
+def _planar_geometry(finger: Finger):
+    """Structure for the analytic route, read from the finger's chain (or None)."""
+    chain = finger._chain
+    if finger.nq == 4 and finger.has_planar_flexion:
+        axes, t = chain.axes_at_zero, chain.t
+        side = -axes[0][1]
+        if (abs(abs(side) - 1.0) > 1e-12 or not np.allclose(axes[1:], [0, 0, 1], atol=1e-12)
+                or np.any(np.abs(t[:2]) > 1e-15) or not np.allclose(chain.R, np.eye(3))):
+            return None
+        lengths = (float(t[2][0]), float(t[3][0]), float(chain.t_tip[0]))
+        if not np.allclose([t[2][1:], t[3][1:], chain.t_tip[1:]], 0.0, atol=1e-15):
+            return None
+        return "4dof", (float(side), lengths)
+    if finger.nq == 2 and finger.has_planar_flexion:
+        R0 = chain.R[0]
+        normal = chain.axes_at_zero[0]
+        if not np.allclose(chain.R[1], np.eye(3)) or abs(chain.t[1][2]) > 1e-15:
+            return None
+        x_axis = R0 @ np.array([1.0, 0.0, 0.0])
+        lengths = (float(np.linalg.norm(chain.t[1])), float(np.linalg.norm(chain.t_tip)))
+        if abs(chain.t[1][1]) > 1e-15 or np.any(np.abs(chain.t_tip[1:]) > 1e-15):
+            return None
+        return "reduced", (chain.t[0].copy(), x_axis, normal, lengths)
+    return None
+
+
+# ---------------------------------------------------------------------- placo route
+# placo's QP damps each step a little; scaling every Eq. 10 weight by one constant leaves the
+# weighted optimum unchanged and makes that damping negligible (faster, tighter convergence).
+_WEIGHT_SCALE = 1e4
+_RESTARTS = 4  # extra warm starts tried (mid-range, then seeded) when the first one stalls
+
+
+def _placo(finger: Finger, target: _Target, w: np.ndarray, q0: np.ndarray,
+           max_iterations: int) -> IKResult:
+    """Solve with placo from ``q0``, restarting if it stalls short of the target.
+
+    A stall typically happens against a joint limit on the way to another solution branch:
+    restart from mid-range and a few seeded postures and keep the lowest Eq. 10 cost.
+    """
+    solver = _PlacoIK.of(finger)
+    q, iterations = solver.solve(target, w * _WEIGHT_SCALE, q0, max_iterations)
+    best = _result(finger, target, q, iterations, "placo")
+    if best.converged:
+        return best
+    rng = np.random.default_rng(0)  # deterministic restarts
+    starts = [_limits(finger).mid, *finger.random_configurations(_RESTARTS - 1, rng=rng)]
+    best_cost = _cost(finger, target, best.q, w)
+    for start in starts:
+        q, it = solver.solve(target, w * _WEIGHT_SCALE, start, max_iterations)
+        iterations += it
+        cost = _cost(finger, target, q, w)
+        if cost < best_cost:
+            best, best_cost = _result(finger, target, q, iterations, "placo"), cost
+            if best.converged:
+                break
+    return best._replace(iterations=iterations)
+
+
+class _PlacoIK:
+    """A placo KinematicsSolver for one finger, built once and reused (warm starts)."""
+
+    def __init__(self, finger: Finger):
+        import placo  # lazy: the analytic route does not need it
+
+        if finger.urdf_text is None:
+            raise ModelError(
+                f"the placo IK of '{finger.name}' needs the finger's URDF; build it with "
+                "Finger.from_urdf or Finger.from_urdf_string")
+        self._finger = finger
+        self._robot = placo.RobotWrapper("", placo.Flags.ignore_collisions, finger.urdf_text)
+        for joint, value in finger.held.items():
+            self._robot.set_joint(joint, value)
+        s = self._solver = placo.KinematicsSolver(self._robot)
+        s.mask_fbase(True)  # placo always adds a floating base (REFERENCE §2)
+        s.enable_joint_limits(True)
+        for joint in finger.held:
+            s.mask_dof(joint)
+        tip = finger.tip_frame
+        self._position = []
+        for axis in "xyz":
+            task = s.add_position_task(tip, np.zeros(3))
+            task.configure(f"position_{axis}", "soft", 1.0)
+            task.mask.set_axises(axis)
+            self._position.append(task)
+        distal = f"{finger.name}_distal"
+        self._orientation = s.add_orientation_task(distal, np.eye(3))
+        self._orientation.configure("orientation", "soft", 0.0)
+        self._distal = distal
+
+    @classmethod
+    def of(cls, finger: Finger) -> _PlacoIK:
+        cache = finger._ik_cache
+        if "placo" not in cache:
+            cache["placo"] = cls(finger)
+        return cache["placo"]
+
+    def solve(self, target: _Target, w: np.ndarray, q0: np.ndarray,
+              max_iterations: int) -> tuple[np.ndarray, int]:
+        f, robot = self._finger, self._robot
+        names = f.joint_names
+        for name, value in zip(names, q0, strict=True):
+            robot.set_joint(name, float(value))
+        robot.update_kinematics()
+        for task, weight in zip(self._position, w[:3], strict=True):
+            task.target_world = target.position
+            task.configure(task.name, "soft", float(weight))
+        orient = target.flexion is not None or target.direction is not None
+        self._orientation.configure("orientation", "soft", float(w[3]) if orient else 0.0)
+        # A position-only target leaves spare DOF (one for a finger, two for the thumb): placo's
+        # damped steps resolve them by moving as little as possible from the warm start. (A
+        # posture task would keep pulling along the solution manifold and slow convergence to a
+        # crawl.) With an orientation target the problem is square: 4 = 3 + 1, thumb 5 = 3 + 2.
+        q = np.array(q0, dtype=float)
+        best, best_cost, it = q.copy(), math.inf, 0
+        for it in range(1, max_iterations + 1):
+            self._update_orientation_target(target)
+            self._solver.solve(True)
+            robot.update_kinematics()
+            q_new = np.array([robot.get_joint(n) for n in names])
+            step = float(np.max(np.abs(q_new - q)))
+            q = q_new
+            pos, ori = _errors(f, target, q)
+            if pos <= POSITION_TOL and ori <= FLEXION_TOL:
+                return f.clip(q), it
+            cost = _cost(f, target, q, w)
+            if cost < best_cost:
+                best, best_cost = q.copy(), cost
+            if step < 1e-13:
+                break  # stationary: the weighted optimum of an unreachable target
+        return f.clip(best), it
+
+    def _update_orientation_target(self, target: _Target) -> None:
+        """Orientation error limited to what the target constrains, in the distal frame.
+
+        Fingers: the target is the current distal rotation turned about its own z (the
+        flexion axis) to θ_total, masked to local z — so the error is exactly Δθ_total and
+        ab/ad is free. Thumb: the current rotation turned the shortest way so that its x meets
+        the target direction, masked to local y and z (turning about x does not move it).
+        """
+        R = self._robot.get_T_world_frame(self._distal)[:3, :3]
+        if target.flexion is not None:
+            delta = target.flexion - self._finger.distal_flexion(
+                np.array([self._robot.get_joint(n) for n in self._finger.joint_names]))
+            self._orientation.R_world_frame = R @ _rot_z(delta)
+            self._orientation.mask.set_axises("z", "local")
+        elif target.direction is not None:
+            self._orientation.R_world_frame = _align(R[:, 0], target.direction) @ R
+            self._orientation.mask.set_axises("yz", "local")
+
+
+def _cost(finger, target, q, w) -> float:
+    """Eq. 10 at q."""
+    e = finger.fingertip(q) - target.position
+    cost = float(np.dot(w[:3], e * e))
+    if target.flexion is not None:
+        cost += float(w[3]) * (finger.distal_flexion(q) - target.flexion) ** 2
+    elif target.direction is not None:
+        cost += float(w[3]) * _angle(finger.distal_direction(q), target.direction) ** 2
+    return cost
+
+
+def _workspace_distance(finger, p, q0, result) -> float:
+    """Distance from ``p`` to the reachable fingertip positions (a position-only solve)."""
+    only = _placo(finger, _Target(p, None, None), np.array([1.0, 1.0, 1.0, 0.0]), q0, 200)
+    return min(only.position_error, result.position_error)
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation taking unit vector a to unit vector b about a × b (Rodrigues)."""
+    v = np.cross(a, b)
+    s, c = float(np.linalg.norm(v)), float(np.dot(a, b))
+    if s < 1e-15:
+        if c > 0.0:
+            return np.eye(3)
+        perp = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        perp /= np.linalg.norm(perp)
+        return 2.0 * np.outer(perp, perp) - np.eye(3)  # half turn about a perpendicular
+    k = v / s
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + s * K + (1.0 - c) * K @ K
