@@ -90,6 +90,18 @@ def _parser() -> argparse.ArgumentParser:
                      help="folder for geometry.json (default: %(default)s)")
     fit.set_defaults(func=_exo_fit)
 
+    run = sub.add_parser("run", help="run a task from tasks/ (or a .toml path) and save results")
+    run.add_argument("task", help="task name (" + ", ".join(_task_names()) + ") or a path")
+    run.add_argument("--out", type=Path, default=None,
+                     help="output folder (default: exohand-results/<task>)")
+    run.add_argument("--samples", type=int, default=None, help="override the sample count")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--view", action="store_true",
+                     help="animate finger and exo along the path in meshcat")
+    run.add_argument("--seconds", type=float, default=None,
+                     help="with --view: close after this many seconds (default: Ctrl-C)")
+    run.set_defaults(func=_run)
+
     view = sub.add_parser("view", help="open a model in meshcat (hand, index, middle, thumb)")
     view.add_argument("model", help="one of: " + ", ".join(assets.urdfs()))
     view.add_argument("--no-sweep", action="store_true", help="show the neutral pose only")
@@ -141,6 +153,40 @@ def _demo(args: argparse.Namespace) -> int:
         "unbalanced_torque_Nm": residual.tolist(),
     }, indent=2) + "\n")
     print(f"\nwrote {out.resolve()}")
+    return 0
+
+
+def _task_names() -> tuple[str, ...]:
+    from .tasks import names
+
+    try:
+        return names()
+    except ExohandError:  # pragma: no cover - only when the package data is missing
+        return ()
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .tasks import load, run
+
+    task = load(args.task)
+    if args.samples is not None:
+        task = task.with_samples(args.samples)
+    print(f"running {task.name}: {task.samples} samples over {task.duration:g} s")
+    result = run(task, progress=_progress_bar("samples"))
+    out = args.out or DEFAULT_OUT / task.name
+    result.save(out, figures=not args.no_figures)
+    m = result.metrics
+    print(f"  forward models vs desired: max fingertip error {m['max_position_error_m']:.2e} m, "
+          f"max force error {m['max_force_error_N']:.2e} N")
+    print(f"  simulated points: max distance to the surface {m['max_plane_error_m']:.2e} m, "
+          f"to the path {m['max_path_error_m']:.2e} m; IK converged on "
+          f"{100 * m['ik_converged_fraction']:.1f} % of samples")
+    print(f"wrote traces.csv, metrics.json{'' if args.no_figures else ' and figures'} in "
+          f"{Path(out).resolve()}")
+    if args.view:
+        from .viz import view_task
+
+        view_task(result, seconds=args.seconds)
     return 0
 
 
@@ -218,13 +264,22 @@ def _report_json(report) -> dict:
 
 
 def _progress_bar(label: str):
-    """A text progress bar on stderr: call with (done, total)."""
+    """A text progress bar on stderr: call with (done, total).
+
+    Redrawn in place on a terminal; elsewhere (logs, CI) one line per tenth of the work.
+    """
+    tty = sys.stderr.isatty()
+    shown = [-1]
+
     def update(done: int, total: int) -> None:
         width = 30
         filled = int(width * done / max(total, 1))
-        end = "\n" if done >= total else ""
-        print(f"\r  {label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}",
-              end=end, file=sys.stderr, flush=True)
+        bar = f"  {label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}"
+        if tty:
+            print("\r" + bar, end="\n" if done >= total else "", file=sys.stderr, flush=True)
+        elif (tenth := 10 * done // max(total, 1)) > shown[0]:
+            shown[0] = tenth
+            print(bar, file=sys.stderr, flush=True)
     return update
 
 

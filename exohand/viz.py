@@ -17,7 +17,8 @@ import pinocchio as pin
 from . import assets
 from .errors import ModelError
 
-__all__ = ["Viewer", "exo_sweep", "flexion_sweep", "sweep_frames", "view"]
+__all__ = ["TaskScene", "Viewer", "exo_sweep", "flexion_sweep", "sweep_frames", "view",
+           "view_task"]
 
 
 class Viewer:
@@ -68,6 +69,11 @@ class Viewer:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self._shutdown()
+
+    @property
+    def scene(self):
+        """The meshcat ``Visualizer`` (for extra objects: surfaces, paths, arrows)."""
+        return self._viz.viewer
 
     @property
     def url(self) -> str:
@@ -172,6 +178,103 @@ def view(model: str, *, seconds: float | None = None, sweep: bool = True,
                 if sweep:
                     viewer.display(frames[k % len(frames)])
                     k += 1
+                time.sleep(1.0 / fps)
+        except KeyboardInterrupt:
+            pass
+        return viewer.url
+
+
+class TaskScene:
+    """A task drawn in a :class:`Viewer`: surface, path, and finger + exo at each sample.
+
+    Parameters
+    ----------
+    viewer : Viewer
+        Showing ``<finger>_exo`` (see :func:`view_task`).
+    result : exohand.tasks.TaskResult
+        A run of a fingertip-path task.
+    force_scale : float
+        Length of the force arrow per newton [m/N].
+    """
+
+    def __init__(self, viewer: Viewer, result, *, force_scale: float = 0.04):
+        import meshcat.geometry as g
+
+        from .exo import FingerExo
+        from .hand import Hand
+
+        task = result.task
+        exo = FingerExo.maestro(Hand.default().finger(task.finger))
+        qe = np.stack([result.traces[f"{j}_rad"] for j in exo.joint_names], axis=1)
+        values = exo.urdf_configuration(qe)
+        model = viewer.model
+        index = {n: model.idx_qs[model.getJointId(n)] for n in values}
+        self.frames = []
+        for k in range(qe.shape[0]):
+            q = pin.neutral(model)
+            for name, v in values.items():
+                q[index[name]] = v[k]
+            self.frames.append(q)
+        self._viewer, self._g, self._scale = viewer, g, force_scale
+        self._tips = np.stack([result.traces[f"{a}_sim_m"] for a in "xyz"], axis=1)
+        self._forces = np.stack([result.traces[f"f{a}_sim_N"] for a in "xyz"], axis=1)
+        scene = viewer.scene
+        # The surface: a thin box whose z is the plane normal, centred on the path.
+        n, u = task.plane_normal, task.direction
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([u, np.cross(n, u), n])
+        T[:3, 3] = task.center - 0.001 * n
+        scene["task/surface"].set_object(
+            g.Box([0.05, 0.05, 0.002]),
+            g.MeshLambertMaterial(color=0x2244AA, opacity=0.35, transparent=True))
+        scene["task/surface"].set_transform(T)
+        pos, _ = task.path()
+        scene["task/path"].set_object(g.Line(g.PointsGeometry(pos.T.astype(np.float32)),
+                                             g.LineBasicMaterial(color=0xFF3300)))
+
+    def show(self, k: int) -> None:
+        """Show sample ``k`` (modulo the number of samples), with its force arrow."""
+        import meshcat.transformations as tf
+
+        g, scene = self._g, self._viewer.scene
+        i = k % len(self.frames)
+        self._viewer.display(self.frames[i])
+        seg = np.stack([self._tips[i], self._tips[i] + self._scale * self._forces[i]]).T
+        scene["task/force"].set_object(g.Line(g.PointsGeometry(seg.astype(np.float32)),
+                                              g.LineBasicMaterial(color=0x00AA00)))
+        scene["task/force_tip"].set_object(g.Sphere(0.0015),
+                                           g.MeshLambertMaterial(color=0x00AA00))
+        scene["task/force_tip"].set_transform(tf.translation_matrix(seg[:, 1]))
+
+
+def view_task(result, *, seconds: float | None = None, fps: float = 30.0,
+              open_browser: bool = False) -> str:
+    """Animate finger and exo along a task's path with its surface, path and force arrow.
+
+    Parameters
+    ----------
+    result : exohand.tasks.TaskResult
+        A run of a fingertip-path task.
+    seconds : float, optional
+        How long to keep the viewer open [s]; ``None`` runs until Ctrl-C.
+    fps : float
+        Frames per second.
+    open_browser : bool
+        Open the page in a web browser.
+
+    Returns
+    -------
+    str
+        The meshcat URL that was served.
+    """
+    with Viewer(f"{result.task.finger}_exo", open_browser=open_browser) as viewer:
+        scene = TaskScene(viewer, result)
+        print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
+        start, k = time.monotonic(), 0
+        try:
+            while seconds is None or time.monotonic() - start < seconds:
+                scene.show(k)
+                k += 1
                 time.sleep(1.0 / fps)
         except KeyboardInterrupt:
             pass

@@ -79,3 +79,18 @@ def test_exo_fit_command(tmp_path, capsys):
     assert "ExoGeometry(" in captured.out and "fit [" in captured.err
     data = json.loads((tmp_path / "geometry_middle.json").read_text())
     assert data["coverage_after"] >= data["coverage_before"]
+
+
+def test_run_command_writes_results(tmp_path, capsys):
+    assert main(["run", "touchscreen_circle", "--samples", "12", "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    assert "max fingertip error" in captured.out and str(tmp_path.resolve()) in captured.out
+    assert "samples [" in captured.err  # the progress bar
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["samples"] == 12 and metrics["max_position_error_m"] < 1e-9
+    assert (tmp_path / "fig4_fingertip.png").stat().st_size > 1000
+
+
+def test_run_command_reports_bad_task(capsys):
+    assert main(["run", "juggling"]) == 2
+    assert "unknown task 'juggling'" in capsys.readouterr().err

@@ -47,3 +47,17 @@ def test_exo_sweep_closes_every_loop_in_every_frame():
 def test_view_exo_model(capsys):
     url = viz.view("index_exo", seconds=0.2, fps=50.0)
     assert url in capsys.readouterr().out
+
+
+def test_task_scene_draws_and_animates_a_task():
+    from exohand import tasks
+    from exohand.loops import ClosedLoopModel
+
+    result = tasks.run(tasks.load("touchscreen_circle").with_samples(8))
+    with viz.Viewer("index_exo") as viewer:
+        scene = viz.TaskScene(viewer, result)
+        assert len(scene.frames) == 8
+        for k in range(3):
+            scene.show(k)
+    clm = ClosedLoopModel(viewer.model)
+    assert max(float(np.max(np.abs(clm.residual(q)))) for q in scene.frames) < 1e-12

@@ -1,0 +1,121 @@
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import exohand as eh
+from exohand import tasks
+
+ROOT = Path(__file__).resolve().parents[1]
+GOOD = (ROOT / "tasks" / "touchscreen_circle.toml").read_text()
+
+
+def test_touchscreen_task_is_the_seeds():
+    task = tasks.load("touchscreen_circle")
+    assert task.shape == "circle" and task.size == pytest.approx(0.014)
+    assert task.normal_force == 0.5 and task.friction_coefficient == 0.0
+    # The screen plane makes 45° with the finger's XZ plane (normal +y).
+    angle = math.degrees(math.acos(abs(task.plane_normal @ np.array([0.0, 1.0, 0.0]))))
+    assert angle == pytest.approx(45.0, abs=1e-6)
+    # Its centre is the tip of the relaxed posture the file names.
+    index = eh.Hand.default().finger("index")
+    tip = index.fingertip(np.radians([0.0, 30.0, 30.0, 15.0]))
+    np.testing.assert_allclose(task.center, tip, atol=1e-6)
+    assert task.distal_flexion == pytest.approx(math.radians(75.0))
+
+
+def test_short_run_meets_the_validation_figures():
+    task = tasks.load("touchscreen_circle").with_samples(40)
+    result = tasks.run(task)
+    m = result.metrics
+    assert m["ik_converged_fraction"] == 1.0
+    assert m["max_position_error_m"] < 1e-9
+    assert m["max_force_error_N"] < 1e-9
+    assert m["max_plane_error_m"] < 1e-9 and m["max_path_error_m"] < 1e-9
+    assert m["max_unbalanced_torque_Nm"] < 1e-9
+    tr = result.traces
+    f = np.stack([tr[f"f{a}_sim_N"] for a in "xyz"], axis=1)
+    np.testing.assert_allclose(f @ task.plane_normal, -0.5, atol=1e-9)  # 0.5 N into the screen
+    # The path really is traced: the simulated points span the circle's diameter.
+    p = np.stack([tr[f"{a}_sim_m"] for a in "xyz"], axis=1)
+    assert np.ptp(p @ task.direction) == pytest.approx(0.014, rel=1e-2)
+
+
+def test_friction_adds_a_tangential_force():
+    task = tasks.load("touchscreen_circle").with_samples(12)
+    from dataclasses import replace
+
+    rough = replace(task, friction_coefficient=0.3)
+    f = rough.forces()
+    tangential = f - np.outer(f @ task.plane_normal, task.plane_normal)
+    np.testing.assert_allclose(np.linalg.norm(tangential, axis=1), 0.15, atol=1e-12)
+    assert tasks.run(rough).metrics["max_force_error_N"] < 1e-9
+
+
+def test_save_writes_traces_metrics_and_figures(tmp_path):
+    result = tasks.run(tasks.load("touchscreen_circle").with_samples(10))
+    result.save(tmp_path)
+    with open(tmp_path / "traces.csv") as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    assert header[0] == "t_s" and "x_des_m" in header and "tau_index_exo_pip_Nm" in header
+    assert "index_pip_ik_rad" in header and "fy_sim_N" in header
+    assert len(rows) == 11
+    assert json.loads((tmp_path / "metrics.json").read_text())["samples"] == 10
+    for n in range(4, 9):
+        assert len(list(tmp_path.glob(f"fig{n}_*.png"))) == 1
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    return path
+
+
+def test_unknown_key_is_rejected(tmp_path):
+    path = _write(tmp_path, GOOD.replace("size_m = 0.014", "size_m = 0.014\ncolour = 'red'"))
+    with pytest.raises(eh.InvalidInputError) as info:
+        tasks.load(path)
+    assert str(info.value).startswith(f"{path}: unknown key 'path.colour' in [path]")
+
+
+def test_wrong_type_is_rejected(tmp_path):
+    path = _write(tmp_path, GOOD.replace("size_m = 0.014", "size_m = 'big'"))
+    with pytest.raises(eh.InvalidInputError) as info:
+        tasks.load(path)
+    assert str(info.value) == f"{path}: key 'path.size_m' must be a number > 0, got 'big'"
+    path = _write(tmp_path, GOOD.replace("samples = 200", "samples = 1"))
+    with pytest.raises(eh.InvalidInputError, match="key 'samples' must be an integer >= 2"):
+        tasks.load(path)
+    path = _write(tmp_path, GOOD.replace("center_m = [0.058669, 0.064607, 0.0]",
+                                         "center_m = [0.05, 0.06]"))
+    with pytest.raises(eh.InvalidInputError, match="'path.center_m' must be a list of 3 numbers"):
+        tasks.load(path)
+
+
+def test_missing_field_is_rejected(tmp_path):
+    path = _write(tmp_path, GOOD.replace("normal_N = 0.5", ""))
+    with pytest.raises(eh.InvalidInputError) as info:
+        tasks.load(path)
+    assert str(info.value) == f"{path}: missing key 'force.normal_N' (a number >= 0)"
+    text = GOOD.split("[orientation]")[0] + GOOD.split("[force]")[1].join(["[force]", ""])
+    path = _write(tmp_path, text)
+    with pytest.raises(eh.InvalidInputError, match=r"missing table \[orientation\]"):
+        tasks.load(path)
+
+
+def test_bad_toml_and_unknown_task(tmp_path):
+    with pytest.raises(eh.InvalidInputError, match="not valid TOML"):
+        tasks.load(_write(tmp_path, "name = ["))
+    with pytest.raises(eh.InvalidInputError, match="unknown task 'juggling'"):
+        tasks.load("juggling")
+
+
+def test_readme_table_lists_every_task():
+    text = (ROOT / "tasks" / "README.md").read_text()
+    for name in tasks.names():
+        task = tasks.load(name)
+        assert f"| `{name}` | {task.finger} | {task.description} |" in text
