@@ -384,6 +384,26 @@ class FingerExo:
         return np.stack([np.broadcast_to(np.asarray(x, dtype=float), (n,))
                          for row in J for x in row], axis=1).reshape(n, 4, 4)
 
+    def exo_angles_and_jacobian(self, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exo angles for one finger posture and the interaction Jacobian there, in one pass.
+
+        Parameters
+        ----------
+        qf : array_like, shape (4,)
+            Finger angles [rad].
+
+        Returns
+        -------
+        tuple of ndarray
+            Exo angles (4,) [rad] and ∂θ_f/∂θ_exo (4, 4), as :meth:`exo_angles` and
+            :meth:`jacobian` give them, without solving the loops twice.
+        """
+        qb, _ = as_batch(qf, 4, "qf", "rad")
+        if qb.shape[0] != 1:
+            raise InvalidInputError(f"qf must have shape (4,), got {np.shape(qf)}")
+        qe, raw = self._inverse_raw(*qb[0].tolist(), ops=_MATH)
+        return np.array(qe), np.array(self._jacobian_raw(raw, ops=_MATH), dtype=float)
+
     def condition(self, qe: np.ndarray) -> float | np.ndarray:
         """Condition number of the interaction Jacobian (2-norm)."""
         J = self.jacobian(qe)
@@ -451,15 +471,27 @@ class FingerExo:
                     mu_mcp, pip_pose, dip_pose)
 
     def _inverse(self, abad, mcp, pip, dip, *, ops):
+        return self._inverse_raw(abad, mcp, pip, dip, ops=ops)[0]
+
+    def _inverse_raw(self, abad, mcp, pip, dip, *, ops):
+        """Exo angles for finger angles, and the loop state there (for the Jacobian)."""
         g, lp = self._g, self._loops
         psi, beta, s = self._mcp_inverse(abad, mcp, ops=ops)
         c1 = g.rail_offset
         d_pip, gam_pip = ops.hypot(self._L1 - s, c1), ops.atan2(c1, self._L1 - s)
-        phi2 = lp.pip.input(g.pip_attachment + pip, d=d_pip, gamma=gam_pip).input
+        pip_pose = lp.pip.input(g.pip_attachment + pip, d=d_pip, gamma=gam_pip)
         d_dip, gam_dip = self._dip_ground
-        phi2d = lp.dip.input(g.dip_attachment + dip, d=d_dip, gamma=gam_dip).input
-        return (beta, wrap_angle(psi - lp.psi0), lp.pip_sign * wrap_angle(phi2 - lp.pip_zero),
-                lp.dip_sign * wrap_angle(phi2d - lp.dip_zero))
+        dip_pose = lp.dip.input(g.dip_attachment + dip, d=d_dip, gamma=gam_dip)
+        qe = (beta, wrap_angle(psi - lp.psi0),
+              lp.pip_sign * wrap_angle(pip_pose.input - lp.pip_zero),
+              lp.dip_sign * wrap_angle(dip_pose.input - lp.dip_zero))
+        bx, by = g.mcp_pivot
+        cb = ops.cos(beta)
+        cx = bx + g.crank * cb * ops.cos(psi)
+        cy = by + g.crank * cb * ops.sin(psi)
+        cz = g.crank * ops.sin(beta)
+        raw = _Raw(abad, mcp, pip, dip, s, cx, cy, cz, beta, psi, None, pip_pose, dip_pose)
+        return qe, raw
 
     def _mcp_inverse(self, abad, mcp, *, ops):
         """Crank angles (ψ, β) and slide s that put the rail at finger angles (abad, mcp)."""
@@ -486,8 +518,11 @@ class FingerExo:
 
     def _jacobian(self, beta, e_mcp, e_pip, e_dip, *, ops):
         """Rows of ∂θ_f/∂θ_exo as nested tuples (floats or (N,) arrays)."""
+        return self._jacobian_raw(self._forward(beta, e_mcp, e_pip, e_dip, ops=ops), ops=ops)
+
+    def _jacobian_raw(self, r: _Raw, *, ops):
+        """The Jacobian rows from a solved loop state."""
         g, lp = self._g, self._loops
-        r = self._forward(beta, e_mcp, e_pip, e_dip, ops=ops)
         b1, c1 = g.crank, g.rail_offset
         # MCP: C_finger(abad, mcp, s) = C_exo(beta, psi). Columns of ∂C_finger/∂(abad, mcp, s):
         # ω_abad × C with ω_abad = -y; ω_flex × C with ω_flex = (-sin abad, 0, cos abad); x_p.

@@ -119,7 +119,8 @@ def solve(finger: Finger, position: np.ndarray, *, distal_flexion: float | None 
         raise InvalidInputError(f"unknown method {method!r}; expected one of: "
                                 + ", ".join(METHODS))
     limits = _limits(finger)
-    q0 = (limits.mid if q0 is None else finger.clip(as_vector(q0, finger.nq, "q0", "rad")))
+    q0 = (limits.mid if q0 is None
+          else np.clip(as_vector(q0, finger.nq, "q0", "rad"), limits.lower, limits.upper))
     target = _Target(p, *_orientation(finger, distal_flexion, distal_direction))
     result = None
     if method in ("auto", "analytic"):
@@ -392,7 +393,17 @@ class _PlacoIK:
         distal = f"{finger.name}_distal"
         self._orientation = s.add_orientation_task(distal, np.eye(3))
         self._orientation.configure("orientation", "soft", 0.0)
-        self._distal = distal
+        self._distal, self._tip = distal, tip
+        self._offsets = [self._robot.get_joint_offset(n) for n in finger.joint_names]
+        # The tip frame usually turns with the distal phalanx: then one frame query per step
+        # serves both the position error and the orientation.
+        q_mid = 0.5 * (finger.lower + finger.upper)
+        self._tip_is_distal = bool(np.allclose(
+            finger.pose(q_mid, tip)[:3, :3], finger.pose(q_mid, distal)[:3, :3], atol=1e-15))
+        self._limits = (finger.lower, finger.upper)
+        if finger.has_planar_flexion:
+            self._flexion = finger._flexion.tolist()
+            self._held_flexion = sum(v for k, v in finger.held.items() if not k.endswith("_abad"))
 
     @classmethod
     def of(cls, finger: Finger) -> _PlacoIK:
@@ -404,8 +415,7 @@ class _PlacoIK:
     def solve(self, target: _Target, w: np.ndarray, q0: np.ndarray,
               max_iterations: int) -> tuple[np.ndarray, int]:
         f, robot = self._finger, self._robot
-        names = f.joint_names
-        for name, value in zip(names, q0, strict=True):
+        for name, value in zip(f.joint_names, q0, strict=True):
             robot.set_joint(name, float(value))
         robot.update_kinematics()
         for task, weight in zip(self._position, w[:3], strict=True):
@@ -413,30 +423,52 @@ class _PlacoIK:
             task.configure(task.name, "soft", float(weight))
         orient = target.flexion is not None or target.direction is not None
         self._orientation.configure("orientation", "soft", float(w[3]) if orient else 0.0)
+        if target.flexion is not None:
+            self._orientation.mask.set_axises("z", "local")
+        elif target.direction is not None:
+            self._orientation.mask.set_axises("yz", "local")
         # A position-only target leaves spare DOF (one for a finger, two for the thumb): placo's
         # damped steps resolve them by moving as little as possible from the warm start. (A
         # posture task would keep pulling along the solution manifold and slow convergence to a
         # crawl.) With an orientation target the problem is square: 4 = 3 + 1, thumb 5 = 3 + 2.
-        q = np.array(q0, dtype=float)
-        best, best_cost, it = q.copy(), math.inf, 0
+        q = [float(v) for v in q0]
+        best, best_cost, it = q, math.inf, 0
+        px, py, pz = (float(v) for v in target.position)
+        wx, wy, wz, wphi = (float(v) / _WEIGHT_SCALE for v in w)
+        offsets = self._offsets
+        R = robot.get_T_world_frame(self._distal)[:3, :3]
         for it in range(1, max_iterations + 1):
-            self._update_orientation_target(target)
+            self._update_orientation_target(target, q, R)
             self._solver.solve(True)
             robot.update_kinematics()
-            q_new = np.array([robot.get_joint(n) for n in names])
-            step = float(np.max(np.abs(q_new - q)))
+            state = robot.state.q
+            q_new = [float(state[i]) for i in offsets]  # the finger's joints in placo's state
+            step = max(abs(a - b) for a, b in zip(q_new, q, strict=True))
             q = q_new
-            pos, ori = _errors(f, target, q)
-            if pos <= POSITION_TOL and ori <= FLEXION_TOL:
-                return f.clip(q), it
-            cost = _cost(f, target, q, w)
+            # Errors from placo's own kinematics (already updated): no second FK per step.
+            tip = robot.get_T_world_frame(self._tip)
+            ex, ey, ez = tip[0, 3] - px, tip[1, 3] - py, tip[2, 3] - pz
+            R = tip[:3, :3] if self._tip_is_distal else (
+                robot.get_T_world_frame(self._distal)[:3, :3])
+            ori = self._orientation_error(target, q, R)
+            if math.sqrt(ex * ex + ey * ey + ez * ez) <= POSITION_TOL and ori <= FLEXION_TOL:
+                return np.clip(q, *self._limits), it
+            cost = wx * ex * ex + wy * ey * ey + wz * ez * ez + wphi * ori * ori
             if cost < best_cost:
-                best, best_cost = q.copy(), cost
+                best, best_cost = q, cost
             if step < 1e-13:
                 break  # stationary: the weighted optimum of an unreachable target
-        return f.clip(best), it
+        return np.clip(best, *self._limits), it
 
-    def _update_orientation_target(self, target: _Target) -> None:
+    def _orientation_error(self, target: _Target, q: list[float], R: np.ndarray) -> float:
+        if target.flexion is not None:
+            return abs(sum(q[i] for i in self._flexion) + self._held_flexion - target.flexion)
+        if target.direction is not None:
+            return _angle(R[:, 0], target.direction)
+        return 0.0
+
+    def _update_orientation_target(self, target: _Target, q: list[float],
+                                   R: np.ndarray) -> None:
         """Orientation error limited to what the target constrains, in the distal frame.
 
         Fingers: the target is the current distal rotation turned about its own z (the
@@ -444,15 +476,13 @@ class _PlacoIK:
         ab/ad is free. Thumb: the current rotation turned the shortest way so that its x meets
         the target direction, masked to local y and z (turning about x does not move it).
         """
-        R = self._robot.get_T_world_frame(self._distal)[:3, :3]
+        if target.flexion is None and target.direction is None:
+            return
         if target.flexion is not None:
-            delta = target.flexion - self._finger.distal_flexion(
-                np.array([self._robot.get_joint(n) for n in self._finger.joint_names]))
+            delta = target.flexion - sum(q[i] for i in self._flexion) - self._held_flexion
             self._orientation.R_world_frame = R @ _rot_z(delta)
-            self._orientation.mask.set_axises("z", "local")
-        elif target.direction is not None:
+        else:
             self._orientation.R_world_frame = _align(R[:, 0], target.direction) @ R
-            self._orientation.mask.set_axises("yz", "local")
 
 
 def _cost(finger, target, q, w) -> float:

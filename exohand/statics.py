@@ -113,9 +113,9 @@ def fingertip_to_exo(exo: FingerExo, position: np.ndarray, *, distal_flexion: fl
     ik = solve(finger, position, distal_flexion=distal_flexion, weights=weights, q0=q0,
                strict=strict)
     qf = ik.q
-    qe = exo.exo_angles(qf)
+    qe, J_fe = exo.exo_angles_and_jacobian(qf)
     tau_f = finger.jacobian(qf).T @ f
-    tau_exo = exo.jacobian(qe).T @ tau_f  # virtual power: τ_exo = J_feᵀ τ_f
+    tau_exo = J_fe.T @ tau_f  # virtual power: τ_exo = J_feᵀ τ_f
     return ChainSample(qf, qe, tau_f, tau_exo, ik)
 
 

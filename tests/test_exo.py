@@ -211,3 +211,12 @@ def test_maestro_modes_and_errors():
         FingerExo.maestro(index, actuated=("mcp", "pip"), abad=float("nan"))
     with pytest.raises(eh.InvalidInputError, match=r"qe must have shape \(2,\)"):
         FingerExo.maestro(index, actuated=("mcp", "pip")).finger_angles(np.zeros(4))
+
+
+def test_exo_angles_and_jacobian_in_one_pass(any_exo, rng):
+    for qf in _assembling(any_exo, rng, 50):
+        qe, J = any_exo.exo_angles_and_jacobian(qf)
+        np.testing.assert_allclose(qe, any_exo.exo_angles(qf), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(J, any_exo.jacobian(qe), rtol=0, atol=1e-12)
+    with pytest.raises(eh.InvalidInputError, match=r"qf must have shape \(4,\)"):
+        any_exo.exo_angles_and_jacobian(np.zeros((2, 4)))
