@@ -21,9 +21,10 @@ from exohand import ik
 from exohand.statics import fingertip_to_exo
 
 
-def timed(fn) -> tuple[float, object]:
+def timed(fn, *args, **kwargs) -> tuple[float, object]:
+    """Wall time of one call [µs] and its result."""
     t0 = time.perf_counter_ns()
-    out = fn()
+    out = fn(*args, **kwargs)
     return (time.perf_counter_ns() - t0) / 1e3, out
 
 
@@ -64,17 +65,17 @@ def main() -> None:
     # Each route in its own loop over all targets, as a control loop would run it.
     for method in ("analytic", "placo"):
         for p, phi, q0 in targets:
-            dt, res = timed(lambda m=method: index.ik(p, distal_flexion=phi, method=m, q0=q0))
+            dt, res = timed(index.ik, p, distal_flexion=phi, method=method, q0=q0)
             times[method].append(dt)
             worst[method] = max(worst[method], res.position_error)
             if method == "placo":
                 iterations.append(res.iterations)
     for p, phi, q0 in targets:
-        dt, qs = timed(lambda: scipy_ik(index, p, phi, w, q0))
+        dt, qs = timed(scipy_ik, index, p, phi, w, q0)
         times["scipy"].append(dt)
         worst["scipy"] = max(worst["scipy"], float(np.linalg.norm(index.fingertip(qs) - p)))
     for p, phi, q0 in targets:
-        dt, _ = timed(lambda: fingertip_to_exo(exo, p, distal_flexion=phi, force=force, q0=q0))
+        dt, _ = timed(fingertip_to_exo, exo, p, distal_flexion=phi, force=force, q0=q0)
         times["chain"].append(dt)
 
     med = {k: statistics.median(v) for k, v in times.items()}
