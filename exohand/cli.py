@@ -102,6 +102,15 @@ def _parser() -> argparse.ArgumentParser:
                      help="with --view: close after this many seconds (default: Ctrl-C)")
     run.set_defaults(func=_run)
 
+    rep = sub.add_parser("reproduce",
+                         help="rerun the seed's experiments (§IV–V) on the virtual testbed")
+    rep.add_argument("--out", type=Path, default=DEFAULT_OUT / "reproduce",
+                     help="output folder (default: %(default)s)")
+    rep.add_argument("--sweep", action="store_true",
+                     help="also repeat the comparisons with backlash, noise and model mismatch "
+                          "scaled")
+    rep.set_defaults(func=_reproduce)
+
     view = sub.add_parser("view", help="open a model in meshcat (hand, index, middle, thumb)")
     view.add_argument("model", help="one of: " + ", ".join(assets.urdfs()))
     view.add_argument("--no-sweep", action="store_true", help="show the neutral pose only")
@@ -187,6 +196,32 @@ def _run(args: argparse.Namespace) -> int:
         from .viz import view_task
 
         view_task(result, seconds=args.seconds)
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .experiments import RESULT_METRICS, reproduce, sweep, write_figures
+
+    print("rerunning the seed's experiments on the virtual testbed (1 kHz, quasi-static)")
+    results, runs = reproduce(progress=_progress_bar("experiments"))
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in sorted(results, key=lambda n: (n not in RESULT_METRICS, n)):
+        r = results[name]
+        paper = "—" if r["paper"] is None else f"{r['paper']:g}"
+        rows.append([name, f"{r['exohand']:.3g}", paper, r["unit"]])
+    print(_table(["metric", "exohand", "paper", "unit"], rows))
+    (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    write_figures(runs, args.out)
+    if args.sweep:
+        print("\nsensitivity: the orderings with the plant's backlash, noise, mismatch scaled")
+        table = sweep(progress=_progress_bar("sweep"))
+        (args.out / "sweep.json").write_text(json.dumps(table, indent=2) + "\n")
+        keys = [k for k in table[0] if " < " in k]
+        print(_table(["factor", "scale", *keys],
+                     [[r["factor"], f"{r['scale']:g}", *("holds" if r[k] else "FAILS"
+                                                           for k in keys)] for r in table]))
+    print(f"\nwrote results.json and figures in {args.out.resolve()}")
     return 0
 
 

@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._validate import as_batch
+from ._validate import as_batch, as_vector
 from .errors import AssemblyError, InvalidInputError, SingularityError
 from .finger import Finger
 from .linkage import FourBar, FourBarPose, SliderCrank, wrap_angle
@@ -626,18 +626,41 @@ class ReducedFingerExo:
                 f"abad={self._abad:.6g}, dip_coupling={self._k:.6g}, "
                 f"dip_offset={self._dip0:.6g})")
 
+    def finger_angles_and_jacobian(self, qe2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Finger (MCP, PIP) and the 2×2 Jacobian for one exo (MCP, PIP), in one pass [rad].
+
+        The scalar fast path (plain :mod:`math`) the testbed and the controllers step with.
+        """
+        e_mcp, e_pip = as_vector(qe2, 2, "qe", "rad").tolist()
+        full = self._exo
+        beta = self._beta(e_mcp)
+        r = full._forward(beta, e_mcp, e_pip, 0.0, ops=_MATH)
+        J = full._jacobian_raw(r, ops=_MATH)
+        k = -J[0][1] / J[0][0]  # the passive exo ab/ad keeps the finger ab/ad held
+        J2 = np.array([[J[1][1] + J[1][0] * k, 0.0], [J[2][1] + J[2][0] * k, J[2][2]]])
+        return np.array([r.mcp, r.pip]), J2
+
+    def _beta(self, e_mcp):
+        """Passive exo ab/ad that holds the finger ab/ad at ``abad`` (floats or arrays).
+
+        Finger ab/ad = atan2(C_z, C_x) = abad  <=>  sin β − t cos ψ cos β = t b_x / b₁.
+        """
+        g, lp = self._exo.geometry, self._exo.loop_constants
+        if isinstance(e_mcp, float):
+            tc = self._tan * math.cos(lp.psi0 + e_mcp)
+            rhs = self._tan * g.mcp_pivot[0] / g.crank / math.sqrt(1.0 + tc * tc)
+            return math.atan2(tc, 1.0) + math.asin(max(-1.0, min(1.0, rhs)))
+        tc = self._tan * np.cos(lp.psi0 + e_mcp)
+        rhs = self._tan * g.mcp_pivot[0] / g.crank / np.sqrt(1.0 + tc * tc)
+        return np.arctan2(tc, 1.0) + np.arcsin(np.clip(rhs, -1.0, 1.0))
+
     def full_exo_angles(self, qe2: np.ndarray) -> np.ndarray:
         """All four exo angles (the passive exo ab/ad solved so the finger ab/ad is held) [rad].
 
         The exo DIP angle is the one that puts the finger DIP on its law.
         """
         qb, single = as_batch(qe2, 2, "qe", "rad")
-        g, lp = self._exo.geometry, self._exo.loop_constants
-        # Finger ab/ad = atan2(C_z, C_x) = abad  <=>  sin β − t cos ψ cos β = t b_x / b₁.
-        psi = lp.psi0 + qb[:, 0]
-        tc = self._tan * np.cos(psi)
-        rhs = self._tan * g.mcp_pivot[0] / g.crank / np.sqrt(1.0 + tc * tc)
-        beta = np.arctan2(tc, 1.0) + np.arcsin(np.clip(rhs, -1.0, 1.0))
+        beta = self._beta(qb[:, 0])
         partial = np.stack([beta, qb[:, 0], qb[:, 1], np.zeros_like(beta)], axis=1)
         qf = self._exo.finger_angles(partial)
         dip = self._dip0 + self._k * qf[:, 2]
@@ -657,10 +680,13 @@ class ReducedFingerExo:
     def exo_angles(self, qf2: np.ndarray) -> np.ndarray:
         """Exo (MCP, PIP) that hold the finger at (MCP, PIP), (2,) or (N, 2) [rad]."""
         qb, single = as_batch(qf2, 2, "qf", "rad")
+        if single:  # the control loop's path: the full module's scalar closed form
+            mcp, pip = qb[0].tolist()
+            return self._exo.exo_angles(
+                np.array([self._abad, mcp, pip, self._dip0 + self._k * pip]))[1:3]
         full = np.stack([np.full(qb.shape[0], self._abad), qb[:, 0], qb[:, 1],
                          self._dip0 + self._k * qb[:, 1]], axis=1)
-        qe = self._exo.exo_angles(full)[:, 1:3]
-        return qe[0] if single else qe
+        return self._exo.exo_angles(full)[:, 1:3]
 
     def jacobian(self, qe2: np.ndarray) -> np.ndarray:
         """2×2 ∂(finger MCP, PIP)/∂(exo MCP, PIP) with the finger ab/ad held, or (N, 2, 2).

@@ -88,6 +88,7 @@ def rom_coverage(exo: FingerExo, grid: np.ndarray | None = None) -> ROMReport:
 
 def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates: int = 400,
                  seed: int = 0, grid_shape: tuple[int, ...] = (3, 7, 8, 5),
+                 gain_weight: float = 0.0,
                  progress: Callable[[int, int], None] | None = None) -> ExoGeometry:
     """Fit the module's dimensions to a finger by a seeded random search on ROM coverage.
 
@@ -107,6 +108,11 @@ def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates
         Random seed.
     grid_shape : tuple of int
         Grid for the search (coverage is re-measured by the caller on a fine grid).
+    gain_weight : float
+        Trade-off against the exo's angle gain: the score is coverage − gain_weight × the
+        median over the covered grid of max_i |∂θ_f,i/∂θ_exo,i|. A gain near 1 keeps exo
+        angle errors (sensor offsets, backlash, spring deflection) from being amplified at the
+        finger; 0 fits coverage alone.
     progress : callable, optional
         Called with (candidates done, total) after each candidate.
 
@@ -118,14 +124,14 @@ def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates
     rng = np.random.default_rng(seed)
     grid = finger_grid(finger, grid_shape)
     best = start or ExoGeometry()
-    best_cov = _coverage_or_zero(finger, best, grid)
+    best_cov = _score(finger, best, grid, gain_weight)
     spread = 0.3
     done, total = 0, 2 * candidates
     for _ in range(2):
         centre = best
         for _ in range(candidates):
             cand = _perturb(centre, rng, spread)
-            cov = _coverage_or_zero(finger, cand, grid)
+            cov = _score(finger, cand, grid, gain_weight)
             if cov > best_cov:
                 best, best_cov = cand, cov
             done += 1
@@ -135,11 +141,17 @@ def fit_geometry(finger: Finger, *, start: ExoGeometry | None = None, candidates
     return best
 
 
-def _coverage_or_zero(finger: Finger, geometry: ExoGeometry, grid: np.ndarray) -> float:
+def _score(finger: Finger, geometry: ExoGeometry, grid: np.ndarray, gain_weight: float) -> float:
     try:
-        return rom_coverage(FingerExo(finger, geometry), grid).coverage
+        exo = FingerExo(finger, geometry)
+        report = rom_coverage(exo, grid)
     except AssemblyError:
-        return 0.0  # does not even assemble with the finger straight
+        return -np.inf  # does not even assemble with the finger straight
+    if gain_weight == 0.0 or not report.covered.any():
+        return report.coverage
+    J = exo.jacobian(exo.exo_angles(report.grid[report.covered]))
+    gain = np.max(np.abs(np.diagonal(J, axis1=1, axis2=2)), axis=1)
+    return report.coverage - gain_weight * float(np.median(gain))
 
 
 def _perturb(g: ExoGeometry, rng: np.random.Generator, spread: float) -> ExoGeometry:

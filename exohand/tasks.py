@@ -30,7 +30,7 @@ from .statics import exo_to_fingertip, fingertip_to_exo
 
 __all__ = ["FingertipPathTask", "TaskResult", "load", "names", "run"]
 
-KINDS = ("fingertip_path",)
+KINDS = ("fingertip_path", "testbed")
 SHAPES = ("circle", "line")
 
 
@@ -177,7 +177,7 @@ def names() -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in assets.tasks_dir().glob("*.toml")))
 
 
-def load(name_or_path: str | Path) -> FingertipPathTask:
+def load(name_or_path: str | Path):
     """Load a task by name (from ``tasks/``) or from a ``.toml`` path.
 
     Raises
@@ -195,7 +195,80 @@ def load(name_or_path: str | Path) -> FingertipPathTask:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise InvalidInputError(f"{path}: not valid TOML: {exc}") from exc
+    if isinstance(data, dict) and data.get("kind") == "testbed":
+        return _parse_testbed(data, str(path))
     return _parse(data, str(path))
+
+
+def _parse_testbed(data: dict, source: str):
+    """A testbed experiment (seed §IV.B); see :mod:`exohand.experiments`."""
+    from .experiments import PROTOCOLS, TestbedTask
+
+    top = {"name": "str", "description": "str", "kind": "kind", "protocol": "protocol",
+           "duration_s": "positive", "seed": "seed", "reference": None, "paper": None}
+    for key in data:
+        if key not in top:
+            raise InvalidInputError(f"{source}: unknown key '{key}' in the top level; expected "
+                                    f"one of: {', '.join(sorted(top))}")
+    for key in ("name", "kind", "protocol", "duration_s", "reference"):
+        if key not in data:
+            raise InvalidInputError(f"{source}: missing key '{key}'")
+    protocol = data["protocol"]
+    if protocol not in PROTOCOLS:
+        raise InvalidInputError(f"{source}: key 'protocol' must be one of: "
+                                f"{', '.join(PROTOCOLS)}, got {protocol!r}")
+    schema = _TESTBED_SCHEMA["fingertip_path" if protocol == "fingertip_path" else protocol]
+    ref = data["reference"]
+    if not isinstance(ref, dict):
+        raise InvalidInputError(f"{source}: [reference] must be a table")
+    for key in ref:
+        if key not in schema:
+            raise InvalidInputError(
+                f"{source}: unknown key 'reference.{key}' in [reference]; expected one of: "
+                f"{', '.join(sorted(schema))}")
+    reference = {}
+    for key, kind in schema.items():
+        if key not in ref:
+            raise InvalidInputError(f"{source}: missing key 'reference.{key}' ({_EXPECTED[kind]})")
+        value = _check(ref[key], kind, f"reference.{key}", source)
+        name, scale = _si(key)
+        reference[name] = (np.asarray(value) * scale).tolist() if isinstance(value, list) else (
+            value * scale if isinstance(value, float) else value)
+    paper = data.get("paper", {})
+    if not isinstance(paper, dict):
+        raise InvalidInputError(f"{source}: [paper] must be a table of metric = number")
+    for key, value in paper.items():
+        _check(value, "number", f"paper.{key}", source)
+    return TestbedTask(
+        name=_check(data["name"], "str", "name", source),
+        description=_check(data.get("description", ""), "str", "description", source),
+        protocol=protocol, duration=_check(data["duration_s"], "positive", "duration_s", source),
+        seed=_check(data.get("seed", 0), "seed", "seed", source), reference=reference,
+        paper={k: float(v) for k, v in paper.items()}, source=source)
+
+
+def _si(key: str) -> tuple[str, float]:
+    """Strip the unit from a key and give the factor to SI (degrees -> rad)."""
+    for suffix, factor in (("_deg", math.pi / 180.0), ("_hz", 1.0), ("_m", 1.0), ("_N", 1.0)):
+        if key.endswith(suffix):
+            base = key[: -len(suffix)]
+            return {"frequencies": "frequencies"}.get(base, base), factor
+    return key, 1.0
+
+
+_SINES = {"offset_deg": "pair", "amplitude_deg": "pair", "frequency_hz": "pair",
+          "phase_deg": "pair"}
+_TESTBED_SCHEMA = {
+    "exo_joint_tracking": _SINES,
+    "finger_angle_tracking": _SINES,
+    "model_evaluation": _SINES,
+    "fingertip_path": {"shape": "shape", "center_m": "pair", "size_m": "positive",
+                       "direction": "pair", "frequency_hz": "positive"},
+    "fingertip_force": {"contact_deg": "pair", "offset_N": "pair", "amplitude_N": "pair",
+                        "frequency_hz": "pair", "phase_deg": "pair"},
+    "motor_tracking": {"offset_deg": "number", "amplitude_deg": "positive",
+                       "frequencies_hz": "positive_list"},
+}
 
 
 # (key, kind, required, default): kinds below. Units are in the key names.
@@ -217,6 +290,8 @@ _EXPECTED = {
     "nonnegative": "a number >= 0", "number": "a number", "count": "an integer >= 2",
     "shape": "one of: " + ", ".join(SHAPES), "vector": "a list of 3 numbers",
     "unit": "a list of 3 numbers, not all zero", "weights": "a list of 4 numbers >= 0",
+    "protocol": "a protocol name", "seed": "an integer >= 0", "pair": "a list of 2 numbers",
+    "positive_list": "a non-empty list of numbers > 0",
 }
 
 
@@ -286,10 +361,20 @@ def _check(value: Any, kind: str, key: str, source: str) -> Any:
                 kind == "nonnegative" and value < 0):
             raise bad()
         return float(value)
-    if kind == "count":
-        if not isinstance(value, int) or isinstance(value, bool) or value < 2:
+    if kind in ("count", "seed"):
+        low = 2 if kind == "count" else 0
+        if not isinstance(value, int) or isinstance(value, bool) or value < low:
             raise bad()
         return value
+    if kind == "pair":
+        if not isinstance(value, list) or len(value) != 2 or not all(map(number, value)):
+            raise bad()
+        return [float(v) for v in value]
+    if kind == "positive_list":
+        if (not isinstance(value, list) or not value or not all(map(number, value))
+                or min(value) <= 0):
+            raise bad()
+        return [float(v) for v in value]
     if kind in ("vector", "unit", "weights"):
         n = 4 if kind == "weights" else 3
         if not isinstance(value, list) or len(value) != n or not all(map(number, value)):

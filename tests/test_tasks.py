@@ -115,7 +115,12 @@ def test_bad_toml_and_unknown_task(tmp_path):
 
 
 def test_readme_table_lists_every_task():
+    from exohand.experiments import TestbedTask
+
     text = (ROOT / "tasks" / "README.md").read_text()
     for name in tasks.names():
         task = tasks.load(name)
-        assert f"| `{name}` | {task.finger} | {task.description} |" in text
+        if isinstance(task, TestbedTask):
+            assert f"| `{name}` | {task.protocol} | {task.description} |" in text
+        else:
+            assert f"| `{name}` | {task.finger} | {task.description} |" in text

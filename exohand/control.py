@@ -1,0 +1,176 @@
+"""The seed's controllers (§IV.B), each a small object with one ``step()``.
+
+Every controller sees only sensor readings and its :class:`~exohand.testbed.ModelSet` (the
+nominal models), and returns motor position commands [rad] for the exo MCP and PIP.
+
+* :class:`ExoFeedback` — PI on the exo joint angle with the lossless feed-forward (Eq. 11).
+  The seed writes the error as θ_j − θ_j,d, which with positive gains is positive feedback;
+  here e = θ_j,d − θ_j.
+* :class:`ExoFeedbackBacklash` — the same PI with the smooth backlash inverse as feed-forward
+  (Eq. 12, keeping Eq. 11's θ_j0).
+* :class:`LinearFingerFeedback` — the naive linear map δθ_exo ≈ δθ_f (Eq. 13) as feed-forward
+  and PI on the *finger* angle sensors (which a human finger would not offer).
+* :class:`ModelBased` — finger angles → exo inverse kinematics → backlash inverse → PI on the
+  exo sensors (Fig. 11); no finger sensors needed.
+* :class:`FingertipPosition` — fingertip target → finger IK → :class:`ModelBased`.
+* :class:`FingertipForce` — desired fingertip force → finger and exo Jacobians → desired exo
+  torques → SEA torque control (spring-law feed-forward through the backlash inverse + P on the
+  spring torque estimated from motor and joint encoders). No force sensor feedback.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .testbed import Measurement, ModelSet
+from .transmission import SmoothBacklashInverse
+
+__all__ = ["ExoFeedback", "ExoFeedbackBacklash", "FingertipForce", "FingertipPosition",
+           "LinearFingerFeedback", "ModelBased"]
+
+# Gains, chosen once for the testbed's plant and used by every experiment (the seed chose its
+# own "empirically"): PI on joint angle [rad motor / rad joint, 1/s], SEA torque loop
+# proportional gains from the Maestro code (REFERENCE §3) [rad / N·m].
+KP, KI = 0.6, 6.0
+TORQUE_KP = (0.15, 0.05)
+RHO = 50.0  # [s/rad] smoothness of the backlash inverse (see exohand.experiments.tune_rho)
+
+
+class _JointPI:
+    """PI on two joint angles: command = feed-forward + K_P e + K_I ∫e, e = θ_d − θ."""
+
+    def __init__(self, dt: float, kp: float = KP, ki: float = KI):
+        self.dt, self.kp, self.ki = dt, kp, ki
+        self._integral = np.zeros(2)
+
+    def reset(self) -> None:
+        self._integral[:] = 0.0
+
+    def correction(self, target: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        error = target - measured
+        self._integral += error * self.dt
+        return self.kp * error + self.ki * self._integral
+
+
+class ExoFeedback:
+    """Eq. 11: lossless feed-forward (r_j/r_m)(θ_j,d − θ_j0) + PI on the exo joint sensors."""
+
+    def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI):
+        self.models, self.pi = models, _JointPI(dt, kp, ki)
+
+    def feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """Motor angles of the lossless map for desired joint angles [rad]."""
+        return np.array([s.ideal_motor_angle(t) for s, t in zip(self.models.sea, theta_d,
+                                                               strict=True)])
+
+    def step(self, theta_d: np.ndarray, velocity: np.ndarray, meas: Measurement) -> np.ndarray:
+        """Motor commands for desired exo angles ``theta_d`` [rad] moving at ``velocity``."""
+        return self.feedforward(theta_d, velocity) + self.pi.correction(theta_d, meas.exo)
+
+
+class ExoFeedbackBacklash(ExoFeedback):
+    """Eq. 12: the smooth backlash inverse (Eq. 9) as feed-forward + PI on the exo sensors."""
+
+    def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI,
+                 rho: float = RHO):
+        super().__init__(models, dt, kp=kp, ki=ki)
+        self.inverse = [SmoothBacklashInverse(s.alpha, c[0], c[1], rho=rho, theta_0=s.theta_j0)
+                        for s, c in zip(models.sea, models.backlash, strict=True)]
+
+    def feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """Motor angles of the smooth backlash inverse for desired joint angles [rad]."""
+        return np.array([inv.command(float(t), float(v))
+                         for inv, t, v in zip(self.inverse, theta_d, velocity, strict=True)])
+
+
+class LinearFingerFeedback:
+    """Eq. 13: δθ_exo ≈ δθ_f as feed-forward, PI on the finger angle sensors."""
+
+    def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI):
+        self.exo = ExoFeedback(models, dt)
+        self.pi = _JointPI(dt, kp, ki)
+
+    def step(self, qf_d: np.ndarray, velocity: np.ndarray, meas: Measurement) -> np.ndarray:
+        """Motor commands for desired finger (MCP, PIP) angles [rad]."""
+        return self.exo.feedforward(qf_d, velocity) + self.pi.correction(qf_d, meas.finger)
+
+
+class ModelBased:
+    """Fig. 11: exo inverse kinematics of the desired finger angles, then Eq. 12 on the exo."""
+
+    def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI,
+                 rho: float = RHO):
+        self.models, self.dt = models, dt
+        self.exo = ExoFeedbackBacklash(models, dt, kp=kp, ki=ki, rho=rho)
+        self._last = None
+
+    def exo_target(self, qf_d: np.ndarray) -> np.ndarray:
+        """Exo angles for desired finger angles, from the nominal model [rad]."""
+        return self.models.exo.exo_angles(qf_d)
+
+    def step(self, qf_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement) -> np.ndarray:
+        """Motor commands for desired finger (MCP, PIP) angles [rad].
+
+        ``velocity`` is unused: the exo target's velocity is differenced from its history.
+        """
+        qe_d = self.exo_target(qf_d)
+        qe_dot = np.zeros(2) if self._last is None else (qe_d - self._last) / self.dt
+        self._last = qe_d
+        return self.exo.step(qe_d, qe_dot, meas)
+
+
+class FingertipPosition:
+    """Fingertip (pen) target in the finger plane → finger IK → :class:`ModelBased`."""
+
+    def __init__(self, models: ModelSet, dt: float, *, linear: bool = False, **gains):
+        self.models = models
+        self.inner = LinearFingerFeedback(models, dt) if linear else ModelBased(models, dt,
+                                                                                **gains)
+        self._q = None
+
+    def finger_target(self, tip_d: np.ndarray) -> np.ndarray:
+        """Finger angles for a pen tip target, by the planar IK (warm-started) [rad]."""
+        p = np.array([tip_d[0], tip_d[1], 0.0])
+        res = self.models.finger.ik(p, q0=self._q, method="analytic")
+        self._q = res.q
+        return res.q
+
+    def step(self, tip_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement) -> np.ndarray:
+        """Motor commands for a desired pen tip (x, y) in the finger base frame [m]."""
+        return self.inner.step(self.finger_target(tip_d), np.zeros(2), meas)
+
+
+class FingertipForce:
+    """Desired fingertip force (x, y) → exo torques through the models → SEA torque control.
+
+    With ``interaction_model=False`` the exo torques are set equal to the finger torques (no
+    interaction Jacobian): the comparison case.
+    """
+
+    def __init__(self, models: ModelSet, dt: float, *, interaction_model: bool = True,
+                 rho: float = RHO):
+        self.models, self.dt, self.use_model = models, dt, interaction_model
+        self.inverse = [SmoothBacklashInverse(s.alpha, c[0], c[1], rho=rho, theta_0=s.theta_j0)
+                        for s, c in zip(models.sea, models.backlash, strict=True)]
+        self._last = None
+
+    def exo_torques(self, f_d: np.ndarray, qe: np.ndarray) -> np.ndarray:
+        """Exo torques for a desired pen force at exo angles ``qe`` [N·m]."""
+        qf, Jfe = self.models.exo.finger_angles_and_jacobian(qe)
+        tau_f = self.models.finger.planar_jacobian(qf).T @ f_d
+        return Jfe.T @ tau_f if self.use_model else tau_f
+
+    def step(self, f_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement) -> np.ndarray:
+        """Motor commands for a desired pen force (x, y) [N] on the environment."""
+        tau_d = self.exo_torques(np.asarray(f_d, dtype=float), meas.exo)
+        sea = self.models.sea
+        # The cable output that makes the springs carry τ_d at the measured joint angle ...
+        cable_d = np.array([meas.exo[i] + tau_d[i] / s.stiffness for i, s in enumerate(sea)])
+        rate = np.zeros(2) if self._last is None else (cable_d - self._last) / self.dt
+        self._last = cable_d
+        # ... reached through the backlash inverse, plus P on the estimated spring torque.
+        tau_est = np.array([s.torque(m, j) for s, m, j in zip(sea, meas.motor, meas.exo,
+                                                               strict=True)])
+        return np.array([inv.command(float(c), float(r)) + kp * (t - e)
+                         for inv, c, r, kp, t, e in zip(self.inverse, cable_d, rate, TORQUE_KP,
+                                                        tau_d, tau_est, strict=True)])

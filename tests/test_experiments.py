@@ -1,0 +1,66 @@
+import numpy as np
+import pytest
+
+import exohand as eh
+from exohand import tasks
+from exohand.experiments import RESULT_METRICS, pct_rmse, run_protocol
+
+
+def test_pct_rmse_definition():
+    desired = np.stack([np.linspace(0, 2, 5), np.linspace(0, 4, 5)], axis=1)
+    measured = desired + np.array([0.1, -0.2])
+    assert pct_rmse(measured, desired) == pytest.approx(0.5 * (0.1 / 2 + 0.2 / 4) * 100)
+
+
+def test_backlash_inverse_beats_plain_feedback_on_exo_tracking():
+    m = run_protocol(tasks.load("exo_joint_tracking"), duration=6.0).metrics
+    assert m["exo_rmse_pct_fb_bl"] < 0.8 * m["exo_rmse_pct_fb"]
+
+
+def test_fingertip_position_tracking_below_two_millimetres():
+    for name in ("fingertip_line", "fingertip_circle"):
+        m = run_protocol(tasks.load(name), duration=6.0).metrics
+        key = f"fingertip_{name.split('_')[1]}_rmse_mm"
+        assert m[key] < 2.0
+
+
+def test_force_tracking_below_0_3_newton():
+    m = run_protocol(tasks.load("fingertip_force"), duration=8.0).metrics
+    assert m["force_rmse_n"] < 0.3
+
+
+def test_motor_tracking_rises_with_speed():
+    from dataclasses import replace
+
+    task = tasks.load("motor_tracking")
+    fast = replace(task, reference={**task.reference, "frequencies": [0.5, 1.0, 2.0]})
+    m = run_protocol(fast, duration=3.0).metrics
+    speeds = [m[f"motor_rmse_pct_{f}hz"] for f in ("0.5", "1", "2")]
+    assert speeds == sorted(speeds) and m["motor_rmse_pct"] < 5.0
+
+
+def test_model_evaluation_reports_both_models():
+    m = run_protocol(tasks.load("model_evaluation"), duration=4.0).metrics
+    assert 0.0 < m["finger_model_rmse_pct"] < 10.0 and 0.0 < m["exo_model_rmse_pct"] < 20.0
+
+
+def test_every_result_metric_has_a_task_with_the_papers_value():
+    papers = {}
+    for name in tasks.names():
+        task = tasks.load(name)
+        papers.update(getattr(task, "paper", {}))
+    assert set(RESULT_METRICS) <= set(papers)
+
+
+def test_testbed_task_errors(tmp_path):
+    from pathlib import Path
+
+    text = Path(tasks.load("exo_joint_tracking").source).read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("offset_deg = [8.0, 13.0]", "offset_deg = [8.0]"))
+    with pytest.raises(eh.InvalidInputError,
+                       match="'reference.offset_deg' must be a list of 2 numbers"):
+        tasks.load(bad)
+    bad.write_text(text.replace('protocol = "exo_joint_tracking"', 'protocol = "juggle"'))
+    with pytest.raises(eh.InvalidInputError, match="key 'protocol' must be one of"):
+        tasks.load(bad)
