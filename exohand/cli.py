@@ -86,6 +86,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="start from the finger's fitted default or the Maestro-derived start")
     fit.add_argument("--candidates", type=int, default=150, help="per round (two rounds)")
     fit.add_argument("--seed", type=int, default=0)
+    fit.add_argument("--gain-weight", type=float, default=0.1,
+                     help="trade-off against the exo-to-finger angle gain (default: 0.1)")
     fit.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-fit",
                      help="folder for geometry.json (default: %(default)s)")
     fit.set_defaults(func=_exo_fit)
@@ -266,7 +268,7 @@ def _exo_fit(args: argparse.Namespace) -> int:
     print(f"fitting the {args.finger} module (HL {args.hand_length} m, HB {args.hand_breadth} m), "
           f"2 rounds × {args.candidates} candidates, seed {args.seed}", flush=True)
     fitted = fit_geometry(finger, start=start, candidates=args.candidates, seed=args.seed,
-                          progress=_progress_bar("fit"))
+                          gain_weight=args.gain_weight, progress=_progress_bar("fit"))
     after = rom_coverage(FingerExo(finger, fitted), grid)
     _print_report("start", before)
     _print_report("fitted", after)

@@ -89,14 +89,14 @@ class ExoGeometry:
         Travel of the slider along the rail [m].
     """
 
-    mcp_pivot: tuple[float, float] = (-0.0222, -0.0288)
-    crank: float = 0.0499
-    rail_offset: float = 0.0114
-    pip_links: tuple[float, float, float] = (0.0319, 0.0386, 0.0077)
-    pip_attachment: float = math.radians(-80.4)
-    dip_pivot: tuple[float, float] = (0.0057, -0.0107)
-    dip_links: tuple[float, float, float] = (0.0108, 0.0262, 0.0066)
-    dip_attachment: float = math.radians(-113.6)
+    mcp_pivot: tuple[float, float] = (-0.0219, -0.0204)
+    crank: float = 0.0605
+    rail_offset: float = 0.0063
+    pip_links: tuple[float, float, float] = (0.0327, 0.0344, 0.0107)
+    pip_attachment: float = math.radians(-70.4)
+    dip_pivot: tuple[float, float] = (0.0058, -0.0095)
+    dip_links: tuple[float, float, float] = (0.0127, 0.0232, 0.0079)
+    dip_attachment: float = math.radians(-92.4)
     slide_range: tuple[float, float] = (0.005, 0.060)
 
 
@@ -110,10 +110,10 @@ START_GEOMETRY = ExoGeometry(
     dip_pivot=(0.008, -0.012), dip_links=(0.012, 0.020, 0.010),
     dip_attachment=math.radians(-80.0),
 )
-# Fitted to the default index finger in two rounds of exohand.rom.fit_geometry, each result
-# rounded to 0.1 mm and 0.1°: from START_GEOMETRY with seed=0, candidates=150 (93.2 % ROM
-# coverage on a 7x13x12x8 grid), then from that with seed=1, candidates=300 (100 %).
-# `exohand exo fit` refits a module for another hand size from these defaults.
+# Fitted to the default index finger: exohand.rom.fit_geometry(index, start=MIDDLE_GEOMETRY,
+# candidates=200, seed=4, gain_weight=0.1), rounded to 0.1 mm and 0.1° — 100 % ROM coverage with
+# the exo-to-finger angle gain held near 2 (a module with gain 4, fitted on coverage alone,
+# amplified every exo angle error fourfold at the finger). `exohand exo fit` refits a module.
 INDEX_GEOMETRY = ExoGeometry()
 # Fitted to the default middle finger by exohand.rom.fit_geometry(middle, start=INDEX_GEOMETRY,
 # seed=0, candidates=150) (97.8 % -> 100 % ROM coverage on a 7x13x12x8 grid), rounded to

@@ -344,7 +344,8 @@ def reproduce(*, params: PlantParameters | None = None,
 
 ORDERINGS = (("exo_joint_tracking", "exo_rmse_pct_fb_bl", "exo_rmse_pct_fb"),
              ("finger_angle_tracking", "finger_rmse_pct_mbc", "finger_rmse_pct_linear"))
-SWEEP = {"backlash": (0.5, 1.0, 2.0), "noise": (0.0, 1.0, 2.0), "mismatch": (0.0, 1.0, 2.0)}
+SWEEP = {"backlash": (0.5, 1.0, 2.0), "noise": (0.0, 1.0, 2.0),
+         "mismatch": (0.0, 0.25, 0.5, 1.0, 2.0)}
 
 
 def sweep(*, duration: float = 10.0,

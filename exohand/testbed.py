@@ -33,6 +33,10 @@ from .transmission import SEA, Backlash
 
 __all__ = ["Measurement", "ModelSet", "PlantParameters", "Testbed"]
 
+# Exo angles at which the SEA springs are relaxed with the motors at zero [rad] (our mounting
+# choice): mid-range, so that the motors' −30°…+36° reach every exo angle the finger's ROM needs.
+SEA_REST_ANGLE = (math.radians(15.0), math.radians(25.0))
+
 # The finger's mechanical stops engage smoothly over STOP_WIDTH, about 3 widths past its joint
 # limits (a smooth stop keeps the torque balance differentiable).
 STOP_WIDTH = math.radians(1.0)  # [rad]
@@ -132,7 +136,9 @@ def nominal_models(hand: Hand | None = None) -> ModelSet:
     """The controllers' models: default hand, fitted index module, Maestro SEAs."""
     p = PlantParameters()
     finger, exo = _testbed_finger_and_exo(hand or Hand.default(), None)
-    return ModelSet(finger, exo, (SEA.maestro_mcp(), SEA.maestro_pip()),
+    rest = SEA_REST_ANGLE
+    return ModelSet(finger, exo, (replace(SEA.maestro_mcp(), theta_j0=rest[0]),
+                                  replace(SEA.maestro_pip(), theta_j0=rest[1])),
                     (p.backlash_mcp, p.backlash_pip))
 
 
@@ -195,20 +201,22 @@ class Testbed:
         self._k = np.array([s.stiffness for s in self.sea])
         self._motor = np.zeros(2)
         self._lag = 1.0 - math.exp(-2.0 * math.pi * p.motor_bandwidth_hz * p.dt)
-        self._exo = np.zeros(2) if start is None else np.asarray(start, dtype=float).copy()
+        self._theta0 = np.array([sea.theta_j0 for sea in self.sea])
+        self._exo = (self._theta0.copy() if start is None
+                     else np.asarray(start, dtype=float).copy())
         self._contact = None
         if contact is not None:
             self._contact = self.plant_finger.fingertip(np.asarray(contact, dtype=float))[:2]
         self._finger, self._tip, self._force = np.zeros(2), np.zeros(2), np.zeros(2)
         self._lower, self._upper = self.plant_finger.lower, self.plant_finger.upper
         self._B, self._state = None, None
+        # Start at rest: the cable where the joints are, the motors matching (θ_cable is the
+        # cable's output in joint units, measured from the springs' rest angle θ_j0).
+        for i, b in enumerate(self._backlash):
+            b.output = self._exo[i] - self._theta0[i]
+            self._motor[i] = (b.output / b.alpha + 0.5 * (b.c_r + b.c_l)
+                              - self._offsets_motor[i])
         self._cable = np.array([b.output for b in self._backlash])
-        if start is not None:  # start at rest: cable where the joints are, motors matching
-            for i, b in enumerate(self._backlash):
-                b.output = self._exo[i]
-                self._motor[i] = (self._exo[i] / b.alpha + 0.5 * (b.c_r + b.c_l)
-                                  - self._offsets_motor[i])
-            self._cable = self._exo.copy()
         self._equilibrium()
 
     @property
@@ -237,7 +245,7 @@ class Testbed:
     def _equilibrium(self) -> None:
         """Solve the torque balance of springs, linkage, finger and environment for θ_exo.
 
-        G(θ_exo) = k (θ_cable − θ_exo) − J_feᵀ τ_f = 0, with the finger's reaction
+        G(θ_exo) = k (θ_cable − (θ_exo − θ_j0)) − J_feᵀ τ_f = 0, with the finger's reaction
         τ_f = K_f θ_f + stops + J_fᵀ f_env. Quasi-Newton from the last step: the derivative of
         the dominant terms (springs, finger, environment) to start, Broyden updates after.
         """
@@ -280,7 +288,7 @@ class Testbed:
         if self._contact is not None:
             tau_f = tau_f + self.plant_finger.planar_jacobian(qf).T @ f_env
         self._state = (qf, tip, f_env)
-        return self._k * (self._cable - x) - Jfe.T @ tau_f
+        return self._k * (self._cable - (x - self._theta0)) - Jfe.T @ tau_f
 
     def _derivative_estimate(self, x: np.ndarray) -> np.ndarray:
         p = self.params

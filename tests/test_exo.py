@@ -105,9 +105,9 @@ def test_singularity_error_near_toggle(exo):
 
 def test_assembly_error_names_the_loop(exo):
     with pytest.raises(eh.AssemblyError, match="pip loop of 'index': cannot assemble"):
-        exo.finger_angles(np.array([0.0, 0.0, -2.5, 0.0]))  # exo PIP swung far back
+        exo.finger_angles(np.array([0.0, 0.0, 2.2, 0.0]))  # exo PIP swung far over
     with pytest.raises(eh.AssemblyError, match="dip loop of 'index': cannot assemble"):
-        exo.finger_angles(np.array([0.0, 0.0, 0.0, -1.5]))
+        exo.finger_angles(np.array([0.0, 0.0, 0.0, -2.2]))
     with pytest.raises(eh.AssemblyError, match="mcp loop of 'index': the crank tip is not distal"):
         exo.finger_angles(np.array([1.5, 0.0, 0.0, 0.0]))  # crank swung sideways past the MCP
 

@@ -103,9 +103,9 @@
   <joint name="index_exo_mcp" type="revolute">
     <parent link="index_base"/>
     <child link="index_exo_crank_base"/>
-    <origin xyz="-0.0222 -0.0288 0" rpy="0 0 0.3561809057980801"/>
+    <origin xyz="-0.0219 -0.0204 0" rpy="0 0 0.23522094420939643"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-0.5670858892967285" upper="0.6978631382906173" effort="5.0" velocity="20.0"/>
+    <limit lower="-0.5928431180408638" upper="1.0454878074795817" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="index_exo_crank_base">
     <inertial>
@@ -124,17 +124,17 @@
     <child link="index_exo_crank"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1.0 0"/>
-    <limit lower="-0.526997820422466" upper="0.526997820422466" effort="5.0" velocity="20.0"/>
+    <limit lower="-0.572217780886053" upper="0.572217780886053" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="index_exo_crank">
     <inertial>
-      <origin xyz="0.02495 0 0" rpy="0 0 0"/>
-      <mass value="0.0022455"/>
-      <inertia ixx="2.2455e-09" ixy="0" ixz="0" iyy="4.6594312125e-07" iyz="0" izz="4.6594312125e-07"/>
+      <origin xyz="0.03025 0 0" rpy="0 0 0"/>
+      <mass value="0.0027224999999999997"/>
+      <inertia ixx="2.7224999999999996e-09" ixy="0" ixz="0" iyy="8.304192187499999e-07" iyz="0" izz="8.304192187499999e-07"/>
     </inertial>
     <visual>
-      <origin xyz="0.02495 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.0015" length="0.0499"/></geometry>
+      <origin xyz="0.03025 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.0015" length="0.0605"/></geometry>
       <material name="exo"><color rgba="0.35 0.45 0.60 1"/></material>
     </visual>
     <visual>
@@ -146,13 +146,13 @@
   <joint name="closing_index_mcp_1_joint" type="fixed">
     <parent link="index_exo_crank"/>
     <child link="closing_index_mcp_1"/>
-    <origin xyz="0.0499 0 0" rpy="0 0 0"/>
+    <origin xyz="0.0605 0 0" rpy="0 0 0"/>
   </joint>
   <link name="closing_index_mcp_1"/>
   <joint name="index_exo_mcp_slide" type="prismatic">
     <parent link="index_proximal"/>
     <child link="index_exo_slider"/>
-    <origin xyz="0 -0.0114 0" rpy="0 0 0"/>
+    <origin xyz="0 -0.0063 0" rpy="0 0 0"/>
     <axis xyz="1.0 0 0"/>
     <limit lower="0.005" upper="0.06" effort="20.0" velocity="0.5"/>
   </joint>
@@ -177,19 +177,19 @@
   <joint name="index_exo_pip" type="revolute">
     <parent link="index_exo_slider"/>
     <child link="index_exo_pip_link"/>
-    <origin xyz="0 0 0" rpy="0 0 -1.353054278023641"/>
+    <origin xyz="0 0 0" rpy="0 0 -1.7664511734219008"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-0.8937688917869624" upper="0.9143318334138286" effort="5.0" velocity="20.0"/>
+    <limit lower="-1.992025691837947" upper="1.6938581300855227" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="index_exo_pip_link">
     <inertial>
-      <origin xyz="0.01595 0 0" rpy="0 0 0"/>
-      <mass value="0.0014355"/>
-      <inertia ixx="1.4354999999999999e-09" ixy="0" ixz="0" iyy="1.2173159624999999e-07" iyz="0" izz="1.2173159624999999e-07"/>
+      <origin xyz="0.01635 0 0" rpy="0 0 0"/>
+      <mass value="0.0014715"/>
+      <inertia ixx="1.4715e-09" ixy="0" ixz="0" iyy="1.3112168625e-07" iyz="0" izz="1.3112168625e-07"/>
     </inertial>
     <visual>
-      <origin xyz="0.01595 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.0015" length="0.0319"/></geometry>
+      <origin xyz="0.01635 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.0015" length="0.0327"/></geometry>
       <material name="exo"><color rgba="0.35 0.45 0.60 1"/></material>
     </visual>
     <visual>
@@ -201,19 +201,19 @@
   <joint name="index_exo_pip_coupler" type="revolute">
     <parent link="index_exo_pip_link"/>
     <child link="index_exo_pip_coupler"/>
-    <origin xyz="0.0319 0 0" rpy="0 0 2.485751155359551"/>
+    <origin xyz="0.0327 0 0" rpy="0 0 2.7323505364271163"/>
     <axis xyz="0 0 1.0"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="index_exo_pip_coupler">
     <inertial>
-      <origin xyz="0.0193 0 0" rpy="0 0 0"/>
-      <mass value="0.001737"/>
-      <inertia ixx="1.7369999999999999e-09" ixy="0" ixz="0" iyy="2.1567171000000006e-07" iyz="0" izz="2.1567171000000006e-07"/>
+      <origin xyz="0.0172 0 0" rpy="0 0 0"/>
+      <mass value="0.001548"/>
+      <inertia ixx="1.5479999999999998e-09" ixy="0" ixz="0" iyy="1.5265344e-07" iyz="0" izz="1.5265344e-07"/>
     </inertial>
     <visual>
-      <origin xyz="0.0193 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.0015" length="0.0386"/></geometry>
+      <origin xyz="0.0172 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.0015" length="0.0344"/></geometry>
       <material name="exo"><color rgba="0.35 0.45 0.60 1"/></material>
     </visual>
     <visual>
@@ -225,31 +225,31 @@
   <joint name="closing_index_pip_1_joint" type="fixed">
     <parent link="index_exo_pip_coupler"/>
     <child link="closing_index_pip_1"/>
-    <origin xyz="0.0386 0 0" rpy="0 0 0"/>
+    <origin xyz="0.0344 0 0" rpy="0 0 0"/>
   </joint>
   <link name="closing_index_pip_1"/>
   <joint name="closing_index_pip_2_joint" type="fixed">
     <parent link="index_intermediate"/>
     <child link="closing_index_pip_2"/>
-    <origin xyz="0.0012841193497139863 -0.007592169485442888 0" rpy="0 0 0"/>
+    <origin xyz="0.0035893317963277267 -0.010080014744824076 0" rpy="0 0 0"/>
   </joint>
   <link name="closing_index_pip_2"/>
   <joint name="index_exo_dip" type="revolute">
     <parent link="index_intermediate"/>
     <child link="index_exo_dip_link"/>
-    <origin xyz="0.0057 -0.0107 0" rpy="0 0 -1.8091936259354295"/>
+    <origin xyz="0.0058 -0.0095 0" rpy="0 0 -1.3668207610522272"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="-0.17453292519943295" upper="0.9160721147255269" effort="5.0" velocity="20.0"/>
+    <limit lower="-0.17453292519943295" upper="0.904205690022853" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="index_exo_dip_link">
     <inertial>
-      <origin xyz="0.0054 0 0" rpy="0 0 0"/>
-      <mass value="0.000486"/>
-      <inertia ixx="4.86e-10" ixy="0" ixz="0" iyy="4.72392e-09" iyz="0" izz="4.72392e-09"/>
+      <origin xyz="0.00635 0 0" rpy="0 0 0"/>
+      <mass value="0.0005715"/>
+      <inertia ixx="5.714999999999999e-10" ixy="0" ixz="0" iyy="7.681436249999999e-09" iyz="0" izz="7.681436249999999e-09"/>
     </inertial>
     <visual>
-      <origin xyz="0.0054 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.0015" length="0.0108"/></geometry>
+      <origin xyz="0.00635 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.0015" length="0.0127"/></geometry>
       <material name="exo"><color rgba="0.35 0.45 0.60 1"/></material>
     </visual>
     <visual>
@@ -261,19 +261,19 @@
   <joint name="index_exo_dip_coupler" type="revolute">
     <parent link="index_exo_dip_link"/>
     <child link="index_exo_dip_coupler"/>
-    <origin xyz="0.0108 0 0" rpy="0 0 2.4256076291538444"/>
+    <origin xyz="0.0127 0 0" rpy="0 0 2.0170006127807802"/>
     <axis xyz="0 0 1.0"/>
     <limit lower="-3.141592653589793" upper="3.141592653589793" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="index_exo_dip_coupler">
     <inertial>
-      <origin xyz="0.0131 0 0" rpy="0 0 0"/>
-      <mass value="0.001179"/>
-      <inertia ixx="1.179e-09" ixy="0" ixz="0" iyy="6.744273e-08" iyz="0" izz="6.744273e-08"/>
+      <origin xyz="0.0116 0 0" rpy="0 0 0"/>
+      <mass value="0.0010439999999999998"/>
+      <inertia ixx="1.0439999999999997e-09" ixy="0" ixz="0" iyy="4.682687999999999e-08" iyz="0" izz="4.682687999999999e-08"/>
     </inertial>
     <visual>
-      <origin xyz="0.0131 0 0" rpy="0 1.5707963267948966 0"/>
-      <geometry><cylinder radius="0.0015" length="0.0262"/></geometry>
+      <origin xyz="0.0116 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.0015" length="0.0232"/></geometry>
       <material name="exo"><color rgba="0.35 0.45 0.60 1"/></material>
     </visual>
     <visual>
@@ -285,13 +285,13 @@
   <joint name="closing_index_dip_1_joint" type="fixed">
     <parent link="index_exo_dip_coupler"/>
     <child link="closing_index_dip_1"/>
-    <origin xyz="0.0262 0 0" rpy="0 0 0"/>
+    <origin xyz="0.0232 0 0" rpy="0 0 0"/>
   </joint>
   <link name="closing_index_dip_1"/>
   <joint name="closing_index_dip_2_joint" type="fixed">
     <parent link="index_distal"/>
     <child link="closing_index_dip_2"/>
-    <origin xyz="-0.0026423036148755055 -0.006047994015110782 0" rpy="0 0 0"/>
+    <origin xyz="-0.00033081766446067703 -0.007893070357780982 0" rpy="0 0 0"/>
   </joint>
   <link name="closing_index_dip_2"/>
 </robot>
