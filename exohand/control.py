@@ -105,8 +105,8 @@ class ModelBased:
         self._last = None
 
     def exo_target(self, qf_d: np.ndarray) -> np.ndarray:
-        """Exo angles for desired finger angles, from the nominal model [rad]."""
-        return self.models.exo.exo_angles(qf_d)
+        """Exo sensor readings that mean the desired finger angles, by the model [rad]."""
+        return self.models.exo.exo_angles(qf_d) + np.asarray(self.models.exo_offset)
 
     def step(self, qf_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement) -> np.ndarray:
         """Motor commands for desired finger (MCP, PIP) angles [rad].

@@ -18,6 +18,7 @@ averaged over the joints (or axes) of the task.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -203,13 +204,38 @@ def _exo_tracking(task, params, T) -> ProtocolResult:
     return ProtocolResult(task, out, traces)
 
 
+@functools.lru_cache(maxsize=8)
+def calibrated_models(params: PlantParameters, seed: int):
+    """The testbed's models calibrated on a logged sweep (cached per plant and seed)."""
+    from .calibration import calibrate
+
+    nominal, qe_log, qf_log = calibration_run(params, seed)
+    return calibrate(nominal, qe_log, qf_log, max_iterations=15).models
+
+
+def calibration_run(params: PlantParameters, seed: int, *, duration: float = 8.0):
+    """Log exo and finger sensors while the exo sweeps its range (for :func:`calibrate`).
+
+    Both exo joints follow incommensurate sines under FB + backlash inverse, covering the
+    finger's working range; every 10th sample is kept.
+    """
+    ref = _sines({"offset": np.radians([15.0, 27.0]), "amplitude": np.radians([10.0, 12.0]),
+                  "frequency": np.array([0.23, 0.37]), "phase": np.zeros(2)})
+    tb = Testbed(params, seed=seed, start=ref(0.0))
+    rec = _simulate(tb, ExoFeedbackBacklash(tb.model, params.dt), ref, duration)
+    return tb.model, rec["exo"][::10], rec["finger"][::10]
+
+
 def _finger_tracking(task, params, T) -> ProtocolResult:
     ref = _sines(task.reference)
     out, traces = {}, {}
-    for label, ctrl in (("linear", LinearFingerFeedback), ("mbc", ModelBased)):
+    calibrated = calibrated_models(params, task.seed)
+    for label, ctrl, models in (("linear", LinearFingerFeedback, None),
+                                ("mbc", ModelBased, None),
+                                ("mbc_calibrated", ModelBased, calibrated)):
         tb0 = Testbed(params, seed=task.seed)
         tb = Testbed(params, seed=task.seed, start=tb0.model.exo.exo_angles(ref(0.0)))
-        rec = _simulate(tb, ctrl(tb.model, params.dt), ref, T)
+        rec = _simulate(tb, ctrl(models or tb.model, params.dt), ref, T)
         s = _settle(len(rec["t"]), task, params.dt)
         out[f"finger_rmse_pct_{label}"] = pct_rmse(rec["finger"][s], rec["desired"][s])
         traces.update({"t_s": rec["t"], "desired_rad": rec["desired"],
@@ -343,7 +369,9 @@ def reproduce(*, params: PlantParameters | None = None,
 
 
 ORDERINGS = (("exo_joint_tracking", "exo_rmse_pct_fb_bl", "exo_rmse_pct_fb"),
-             ("finger_angle_tracking", "finger_rmse_pct_mbc", "finger_rmse_pct_linear"))
+             ("finger_angle_tracking", "finger_rmse_pct_mbc", "finger_rmse_pct_linear"),
+             ("finger_angle_tracking", "finger_rmse_pct_mbc_calibrated",
+              "finger_rmse_pct_linear"))
 SWEEP = {"backlash": (0.5, 1.0, 2.0), "noise": (0.0, 1.0, 2.0),
          "mismatch": (0.0, 0.25, 0.5, 1.0, 2.0)}
 
@@ -352,8 +380,8 @@ def sweep(*, duration: float = 10.0,
           progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """Repeat the two comparisons with the plant's backlash, noise and mismatch scaled.
 
-    Returns one row per (factor, scale): both orderings' values and whether each holds
-    (FB-BL better than FB; model-based better than the linear map).
+    Returns one row per (factor, scale): each ordering's values and whether it holds
+    (FB-BL better than FB; model-based, nominal and calibrated, better than the linear map).
     """
     tasks = {t.protocol: t for t in testbed_tasks()}
     rows, total, done = [], sum(len(v) for v in SWEEP.values()), 0
@@ -361,8 +389,12 @@ def sweep(*, duration: float = 10.0,
         for scale in scales:
             params = PlantParameters().scaled(**{factor: scale})
             row: dict[str, Any] = {"factor": factor, "scale": scale}
+            metrics: dict[str, dict] = {}
             for protocol, better, worse in ORDERINGS:
-                m = run_protocol(tasks[protocol], params=params, duration=duration).metrics
+                if protocol not in metrics:
+                    metrics[protocol] = run_protocol(tasks[protocol], params=params,
+                                                     duration=duration).metrics
+                m = metrics[protocol]
                 row[better], row[worse] = m[better], m[worse]
                 row[f"{better} < {worse}"] = bool(m[better] < m[worse])
             rows.append(row)

@@ -93,12 +93,16 @@ class ModelSet(NamedTuple):
         MCP and PIP actuators.
     backlash : tuple of tuple
         (c_r, c_l) per joint that the backlash inverse assumes [rad].
+    exo_offset : tuple of float
+        Known zero offsets of the exo joint sensors (reading − truth) [rad]: zero for the
+        nominal models, estimated by :func:`exohand.calibration.calibrate`.
     """
 
     finger: Finger
     exo: ReducedFingerExo
     sea: tuple[SEA, SEA]
     backlash: tuple[tuple[float, float], tuple[float, float]]
+    exo_offset: tuple[float, float] = (0.0, 0.0)
 
 
 class Measurement(NamedTuple):

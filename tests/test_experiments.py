@@ -86,3 +86,10 @@ def test_testbed_task_errors(tmp_path):
     bad.write_text(text.replace('protocol = "exo_joint_tracking"', 'protocol = "juggle"'))
     with pytest.raises(eh.InvalidInputError, match="key 'protocol' must be one of"):
         tasks.load(bad)
+
+
+def test_calibrated_model_based_beats_the_linear_map_at_the_nominal_plant():
+    """Seed §VI's remedy: calibrate the model on a logged sweep, then MBC wins again."""
+    m = run_protocol(tasks.load("finger_angle_tracking"), duration=8.0).metrics
+    assert m["finger_rmse_pct_mbc_calibrated"] <= 0.6 * m["finger_rmse_pct_linear"]
+    assert m["finger_rmse_pct_mbc_calibrated"] < m["finger_rmse_pct_mbc"]
