@@ -171,16 +171,10 @@ def view(model: str, *, seconds: float | None = None, sweep: bool = True,
     with Viewer(model, open_browser=open_browser) as viewer:
         print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
         frames = list(sweep_frames(viewer.model, max(int(period * fps), 1)))
-        start = time.monotonic()
-        k = 0
-        try:
-            while seconds is None or time.monotonic() - start < seconds:
-                if sweep:
-                    viewer.display(frames[k % len(frames)])
-                    k += 1
-                time.sleep(1.0 / fps)
-        except KeyboardInterrupt:
-            pass
+        if sweep:
+            _animate(lambda k: viewer.display(frames[k % len(frames)]), seconds, fps)
+        else:
+            _animate(lambda k: None, seconds, fps)
         return viewer.url
 
 
@@ -270,12 +264,17 @@ def view_task(result, *, seconds: float | None = None, fps: float = 30.0,
     with Viewer(f"{result.task.finger}_exo", open_browser=open_browser) as viewer:
         scene = TaskScene(viewer, result)
         print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
-        start, k = time.monotonic(), 0
-        try:
-            while seconds is None or time.monotonic() - start < seconds:
-                scene.show(k)
-                k += 1
-                time.sleep(1.0 / fps)
-        except KeyboardInterrupt:
-            pass
+        _animate(scene.show, seconds, fps)
         return viewer.url
+
+
+def _animate(show, seconds: float | None, fps: float) -> None:
+    """Call ``show(k)`` at ``fps`` for ``seconds`` (None: until Ctrl-C)."""
+    start, k = time.monotonic(), 0
+    try:
+        while seconds is None or time.monotonic() - start < seconds:
+            show(k)
+            k += 1
+            time.sleep(1.0 / fps)
+    except KeyboardInterrupt:
+        pass
