@@ -277,4 +277,4 @@ def _animate(show, seconds: float | None, fps: float) -> None:
             k += 1
             time.sleep(1.0 / fps)
     except KeyboardInterrupt:
-        pass
+        return  # Ctrl-C ends the animation, and the caller's viewer shuts down
