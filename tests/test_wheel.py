@@ -21,6 +21,8 @@ def test_wheel_ships_data_and_loads_hand(tmp_path):
     for name in ("index", "middle", "thumb", "hand"):
         assert f"exohand/_data/urdf/{name}.urdf" in names
     assert "exohand/_data/tasks/README.md" in names
+    assert "exohand/_data/tasks/touchscreen_circle.toml" in names
+    assert "exohand/_data/urdf/index_exo.urdf" in names
     assert "exohand/py.typed" in names
 
     # A fresh environment with only the wheel installed; the pinned dependencies come from
@@ -41,8 +43,9 @@ def test_wheel_ships_data_and_loads_hand(tmp_path):
     probe = (
         "import json, exohand as eh, numpy as np\n"
         "h = eh.Hand.default()\n"
+        "t = eh.tasks.load('touchscreen_circle')\n"
         "print(json.dumps({'file': eh.__file__, 'urdf': str(eh.assets.urdf_dir()),\n"
-        "  'tasks': str(eh.assets.tasks_dir()),\n"
+        "  'tasks': str(eh.assets.tasks_dir()), 'task': t.source,\n"
         "  'tip': h.finger('index').fingertip(np.zeros(4)).tolist()}))\n"
     )
     run = subprocess.run([str(python), "-c", probe], cwd=tmp_path, check=True,
@@ -51,4 +54,5 @@ def test_wheel_ships_data_and_loads_hand(tmp_path):
     assert out["file"].startswith(site)
     assert out["urdf"] == str(Path(site) / "exohand" / "_data" / "urdf")
     assert out["tasks"] == str(Path(site) / "exohand" / "_data" / "tasks")
+    assert out["task"] == str(Path(out["tasks"]) / "touchscreen_circle.toml")
     assert abs(out["tip"][0] - (0.245 + 0.143 + 0.097) * 0.19) < 1e-15
