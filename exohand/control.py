@@ -493,16 +493,29 @@ class FingertipForce:
 
     ``force_feedback`` [1/s] > 0 adds an outer integral loop on the force sensor's error (the
     reported ``feedback`` variant: the force sensor is then in the loop).
+
+    ``holding`` (a :class:`~exohand.holding.HoldingMap` fitted off contact) replaces the
+    first-step zero: the springs are deflected by y_h(θ_e) + τ_e / K at every step, y_h the
+    deflection that held the posture θ_e still in free space — the motors' zeros and the
+    finger's passive torque and weight there, compensated wherever the finger moves. The map's
+    deflections already sit on the loaded side of the dead band, so no dead-band shift is
+    added with it.
     """
 
     def __init__(self, models: ModelSet, dt: float, *, interaction_model: bool = True,
                  force_feedback: float = 0.0, branch_width: float = 2e-3,
-                 dead_band: bool = True):
+                 dead_band: bool = True, holding=None):
         self.models, self.dt = models, _dt(dt)
         self.use_model = bool(interaction_model)
         self.ki = _gain(force_feedback, "force_feedback")
         self.width = positive(branch_width, "branch_width", "N·m")
-        self.dead_band = bool(dead_band)
+        from .holding import HoldingMap
+
+        if holding is not None and not isinstance(holding, HoldingMap):
+            raise InvalidInputError(f"holding must be a HoldingMap (exohand.holding.fit_holding) "
+                                    f"or None, got {type(holding).__name__}")
+        self.holding = holding
+        self.dead_band = bool(dead_band) and holding is None
         self.maps = ExoMaps.of(models)
         L = models.finger.segment_lengths
         self._l1, self._l2 = float(L[0]), float(L[1])
@@ -550,7 +563,9 @@ class FingertipForce:
                           None if force is None else tuple(force.tolist()))
 
     def _step(self, f_d, exo, motor, force):
-        if self._zero is None:
+        if self.holding is not None:
+            self._zero = self.holding.deflection(exo[0], exo[1])
+        elif self._zero is None:
             self._zero = tuple(a * m - (e - t0) for (a, _, t0, _, _), m, e
                                in zip(self._sea, motor, exo, strict=True))
         tau = self.torques(f_d, exo)
@@ -595,11 +610,18 @@ class FingertipImpedance:
         K [N/m] and D [N·s/m] along x and y of the finger base frame.
     force : tuple of float
         Feed-forward force f_ff [N] (e.g. the normal force to hold on a surface).
+    holding : HoldingMap, optional
+        The free-space holding map (:mod:`exohand.holding`): the torque chain compensates the
+        motors' zeros and the finger's passive torque at every posture instead of taking its
+        zero at the first step.
+    force_feedback : float
+        [1/s] > 0: the torque chain's integral loop on the force sensor (``meas.force``), which
+        makes the force on the environment follow F (see :class:`FingertipForce`).
     """
 
     def __init__(self, models: ModelSet, dt: float, *, stiffness=(200.0, 200.0),
                  damping=(2.0, 2.0), force=(0.0, 0.0), velocity_cutoff: float = 20.0,
-                 interaction_model: bool = True):
+                 interaction_model: bool = True, holding=None, force_feedback: float = 0.0):
         self.models, self.dt = models, _dt(dt)
         self.K = tuple(float(v) for v in as_vector(stiffness, 2, "stiffness", "N/m"))
         self.D = tuple(float(v) for v in as_vector(damping, 2, "damping", "N·s/m"))
@@ -614,10 +636,12 @@ class FingertipImpedance:
         # torque) the spring torque keeps its sign: the torque chain works from that zero
         # without crossing the dead band.
         self.force = FingertipForce(models, dt, interaction_model=interaction_model,
-                                    dead_band=False)
+                                    dead_band=False, holding=holding,
+                                    force_feedback=force_feedback)
         self.limiter = self.force.limiter
         self._p = None
         self._v = (0.0, 0.0)
+        self.F = (0.0, 0.0)
 
     def __repr__(self) -> str:
         return (f"FingertipImpedance(K={self.K} N/m, D={self.D} N·s/m, f_ff={self.f_ff} N, "
@@ -654,7 +678,10 @@ class FingertipImpedance:
         (px, py), (vx, vy) = tip_d.tolist(), v_d
         F = (self.K[0] * (px - p[0]) + self.D[0] * (vx - self._v[0]) + self.f_ff[0],
              self.K[1] * (py - p[1]) + self.D[1] * (vy - self._v[1]) + self.f_ff[1])
-        return self.force._step(F, exo, motor, None)
+        self.F = F  # the virtual force this step [N] (logs)
+        force = (tuple(_vec2(_field(meas, "force"), "meas.force", "N").tolist())
+                 if self.force.ki > 0.0 else None)
+        return self.force._step(F, exo, motor, force)
 
 
 def _field(meas, name):

@@ -52,7 +52,7 @@ __all__ = ["PROTOCOLS", "VARIANTS", "Job", "JobResult", "ProtocolResult", "Testb
            "run_protocol"]
 
 PROTOCOLS = ("exo_joint_tracking", "finger_angle_tracking", "fingertip_path", "fingertip_force",
-             "fingertip_impedance", "model_evaluation", "motor_tracking")
+             "fingertip_impedance", "fingertip_surface", "model_evaluation", "motor_tracking")
 
 
 def _unit(metric: str) -> str:
@@ -292,6 +292,70 @@ def fingertip_calibration_run(seed: int, *, plant: str = "mujoco", duration: flo
     return rec["exo"][keep], rec["finger"][keep], rec["tip"][keep]
 
 
+# Finger postures held off contact for the holding map (exohand.holding): MCP × PIP [deg],
+# spanning the fingertip and surface tasks' postures.
+HOLD_GRID_DEG = ((10.0, 25.0, 40.0, 55.0), (10.0, 30.0, 50.0))
+_HOLD_MOVE, _HOLD_STILL, _HOLD_AVERAGE = 0.25, 0.35, 0.2  # [s] per posture
+
+
+def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
+                gravity=(0.0, 1.0, 0.0), values: dict[str, float] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Hold a grid of postures still off contact; log exo and motor readings [rad].
+
+    The exo visits :data:`HOLD_GRID_DEG` (as exo angles through the models) under FB +
+    backlash inverse, in a serpentine and then back, so each posture is approached from both
+    sides; each move takes 0.25 s (minimum jerk), each hold 0.35 s, and the readings are
+    averaged over its last 0.2 s. Returns (exo, motor), each (2 × 12, 2), for
+    :func:`exohand.holding.fit_holding`.
+    """
+    models = models or _nominal()
+    rows = [(a, b) for i, a in enumerate(HOLD_GRID_DEG[0])
+            for b in (HOLD_GRID_DEG[1] if i % 2 == 0 else HOLD_GRID_DEG[1][::-1])]
+    rows = rows + rows[::-1][1:] + rows[:1]  # back again; the first posture from the other side
+    targets = models.exo.exo_angles(np.radians(rows)) + np.asarray(models.exo_offset)
+    if values is not None:
+        from .plant import Plant
+
+        tb = Plant(seed=seed, exo=targets[0], gravity=tuple(gravity), values=values)
+    else:
+        tb = _plant(plant, seed, exo=targets[0], gravity=gravity)
+    ctrl = ExoFeedbackBacklash(models, DT)
+    meas = tb.measure()
+    n_move, n_still = int(round(_HOLD_MOVE / DT)), int(round(_HOLD_STILL / DT))
+    n_avg = int(round(_HOLD_AVERAGE / DT))
+    exo, motor = [], []
+    last = targets[0]
+    for target in targets:
+        for k in range(n_move + n_still):
+            s = min(1.0, (k + 1) / n_move)
+            r = last + (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5) * (target - last)
+            meas = tb.step(ctrl.step(r, np.zeros(2), meas))
+            if k >= n_move + n_still - n_avg:
+                exo.append(meas.exo)
+                motor.append(meas.motor)
+        last = target
+    e = np.array(exo).reshape(len(targets), n_avg, 2).mean(axis=1)
+    m = np.array(motor).reshape(len(targets), n_avg, 2).mean(axis=1)
+    return e, m
+
+
+@functools.lru_cache(maxsize=8)
+def _nominal_holding_map(seed: int, plant: str, gravity: tuple[float, float, float]):
+    """One seed's holding map on the nominal models, once per process (variants share it)."""
+    return holding_map(seed, plant=plant, gravity=gravity)
+
+
+def holding_map(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
+                gravity=(0.0, 1.0, 0.0)):
+    """The holding map of one plant seed (:func:`holding_run` → ``fit_holding``)."""
+    from .holding import fit_holding
+
+    models = models or _nominal()
+    exo, motor = holding_run(seed, plant=plant, models=models, gravity=gravity)
+    return fit_holding(models, exo, motor)
+
+
 def calibration_vector(seed: int, plant: str = "mujoco") -> tuple[float, ...]:
     """Calibrate on logged sweeps of this plant: every fitted parameter, as one tuple.
 
@@ -342,6 +406,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "fingertip_path": ("mbc_nominal", "mbc_calibrated", "mbc_calibrated_ff", "linear"),
     "fingertip_force": ("model", "no_model", "feedback", "feedback_no_model"),
     "fingertip_impedance": ("impedance",),
+    "fingertip_surface": ("impedance", "impedance_holding", "impedance_feedback",
+                          "impedance_holding_feedback"),
     "model_evaluation": ("nominal",),
     "motor_tracking": ("servo",),
 }
@@ -382,6 +448,7 @@ def run_job(job: Job) -> JobResult:
     runner = {"exo_joint_tracking": _exo_tracking, "finger_angle_tracking": _finger_tracking,
               "fingertip_path": _fingertip_path, "fingertip_force": _fingertip_force,
               "fingertip_impedance": _fingertip_impedance,
+              "fingertip_surface": _fingertip_surface,
               "model_evaluation": _model_evaluation, "motor_tracking": _motor_tracking}
     if "calibrated" in job.variant:
         calibrated_models(job.seed, job.plant, job.calibration)  # warm the cache
@@ -534,6 +601,113 @@ def _stiffness_probe(seed, ref, K, D, F, T, gravity):
                                    "force_N": np.array(f), "stiffness_N_per_m": np.full(1, K)}
 
 
+def surface_reference(ref: dict, start: np.ndarray, pen_radius: float, scale: float = 1.0
+                      ) -> Callable[[float], np.ndarray]:
+    """The virtual pen-centre target of a ``fingertip_surface`` task at time t [m].
+
+    From ``start`` (the pen tip the controller estimates at t = 0) to the contact point —
+    the surface point lifted by the pen's radius and pushed δ = F_n / K_n behind the surface,
+    K_n the commanded stiffness along the normal — in ``approach_s``; held ``hold_s``; slid
+    ``slide_length_m`` along ``slide_direction`` in ``slide_s``; held to the end. Moves are
+    minimum jerk. ``scale`` < 1 shortens every phase alike (a run shorter than the task).
+    """
+    n = np.asarray(ref["surface_normal"], dtype=float)
+    n = n / np.linalg.norm(n)
+    u = np.asarray(ref["slide_direction"], dtype=float)
+    u = u - (u @ n) * n
+    u = u / np.linalg.norm(u)
+    k_n = float(n @ (np.asarray(ref["stiffness"]) * n))
+    contact = (np.asarray(ref["surface_point"]) + pen_radius * n
+               - ref["normal_force"] / k_n * n)
+    t_a, t_h, t_s = (scale * ref[k] for k in ("approach_s", "hold_s", "slide_s"))
+    slide = ref["slide_length"] * u
+    start = np.asarray(start, dtype=float)
+
+    def mj(s: float) -> float:
+        s = min(max(s, 0.0), 1.0)
+        return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+    def reference(t: float) -> np.ndarray:
+        if t < t_a:
+            return start + mj(t / t_a) * (contact - start)
+        return contact + mj((t - t_a - t_h) / t_s) * slide
+    return reference
+
+
+def _fingertip_surface(task, variant, seed, plant, T, vector=None):
+    """Touch a rigid plate, hold the normal force, slide along a line (impedance control).
+
+    The plant carries the plate on a rigid force sensor (``Plant(surface=...)``); the
+    controller is :class:`~exohand.control.FingertipImpedance` with the task's K and D on the
+    nominal models, and by variant the free-space holding map (``_holding``: motor zeros and
+    passive torque compensated, :mod:`exohand.holding`) and the force-sensor integral loop
+    (``_feedback``). Scored from 0.3 s after the approach ends: the normal force (sensor)
+    against the task's, the pen tip (motion capture) along the slide against the target's
+    slide coordinate, and the share of steps in contact (true normal force > 10 % of the
+    task's).
+    """
+    if plant != "mujoco":
+        raise InvalidInputError("fingertip_surface needs the plate: the MuJoCo plant "
+                                "(plant='mujoco')")
+    from .control import FingertipImpedance
+    from .plant import PEN_RADIUS, Plant
+
+    ref = task.reference
+    models = _nominal()
+    n = np.asarray(ref["surface_normal"], dtype=float)
+    n = n / np.linalg.norm(n)
+    point = np.asarray(ref["surface_point"], dtype=float)
+    start = point + (PEN_RADIUS + ref["gap"]) * n
+    ctrl_probe = FingertipPosition(models, DT)
+    holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
+               if "holding" in variant else None)
+    tb = Plant(seed=seed, finger=ctrl_probe.finger_target(start), gravity=tuple(task.gravity),
+               surface=(tuple(point), tuple(n)))
+    ctrl = FingertipImpedance(models, DT, stiffness=tuple(ref["stiffness"]),
+                              damping=tuple(ref["damping"]), holding=holding,
+                              force_feedback=FORCE_FEEDBACK if "feedback" in variant else 0.0)
+    meas = tb.measure()
+    scale = min(1.0, T / task.duration)
+    reference = surface_reference(ref, np.array(ctrl.tip_estimate(tuple(meas.exo.tolist()))),
+                                  PEN_RADIUS, scale)
+    rec = _simulate(tb, ctrl, reference, T)
+    u = np.asarray(ref["slide_direction"], dtype=float)
+    u = u - (u @ n) * n
+    u = u / np.linalg.norm(u)
+    s = slice(int(round((scale * ref["approach_s"] + 0.3) / DT)), len(rec["t"]))
+    f_n = -(rec["force"] @ n)  # the pen pushes into the plate: along −n
+    k_n = float(n @ (np.asarray(ref["stiffness"]) * n))
+    true_n = -(rec["true_force"] @ n)
+    force_rmse = float(np.sqrt(np.mean((f_n[s] - ref["normal_force"]) ** 2)))
+    along = (rec["tip"][s] - rec["desired"][s]) @ u
+    p_hat = _model_tips(models, rec["exo"][s])
+    rms = lambda a: 1e3 * float(np.sqrt(np.mean(a ** 2)))  # noqa: E731
+    metrics = {
+        f"surface_force_rmse_n_{variant}": force_rmse,
+        f"surface_slide_rmse_mm_{variant}": rms(along),
+        f"surface_contact_pct_{variant}": 100.0 * float(np.mean(true_n[s] > 0.1 * ref[
+            "normal_force"])),
+        # Where the slide error comes from: the loop against its own pen-tip estimate, and
+        # that estimate against motion capture.
+        f"surface_loop_rmse_mm_{variant}": rms((p_hat - rec["desired"][s]) @ u),
+        f"surface_model_rmse_mm_{variant}": rms((p_hat - rec["tip"][s]) @ u),
+        # The plate's friction against the slide, over the tangential stiffness: the lag a
+        # spring K_t must have to drag the pen (measured friction force, not a model).
+        f"surface_friction_lag_mm_{variant}": rms((rec["force"][s] @ u)
+                                                  / float(u @ (np.asarray(ref["stiffness"]) * u))),
+        # Where the normal force error comes from: the torque chain against the impedance
+        # law's force K_n (p_d − p̂)·(−n) (the damping term is < 1 % of it here), and the
+        # models' pen tip against motion capture along the normal (× K_n: its force share).
+        f"surface_chain_rmse_n_{variant}": float(np.sqrt(np.mean(
+            (f_n[s] - k_n * ((rec["desired"][s] - p_hat) @ -n)) ** 2))),
+        f"surface_normal_model_rmse_mm_{variant}": rms((p_hat - rec["tip"][s]) @ n),
+        f"surface_saturated_pct_{variant}": _saturated_pct(rec["command"][s]),
+    }
+    return metrics, {"t_s": rec["t"], "normal_force_N": f_n, "along_m": rec["tip"] @ u,
+                     "desired_along_m": rec["desired"] @ u,
+                     "target_force_N": np.full(1, ref["normal_force"])}
+
+
 def _model_evaluation(task, variant, seed, plant, T, vector=None):
     """Seed §IV.B.5: motion-capture ground truth through the forward and inverse models.
 
@@ -623,6 +797,9 @@ RESULT_METRICS = (
     "force_rmse_n", "force_rmse_n_no_model", "force_rmse_n_feedback",
     "force_rmse_n_feedback_no_model",
     "fingertip_stiffness_pct_impedance", "fingertip_own_stiffness_pct_impedance",
+    *(f"surface_{m}_{v}" for m in ("force_rmse_n", "slide_rmse_mm", "contact_pct")
+      for v in ("impedance", "impedance_holding", "impedance_feedback",
+                "impedance_holding_feedback")),
     "finger_model_rmse_pct", "exo_model_rmse_pct", "motor_rmse_pct")
 DEFAULT_SEEDS = tuple(range(1, 11))
 QUICK_SEEDS = (1, 2, 3)
@@ -750,6 +927,13 @@ _DESCRIPTIONS = {
     "exo_model_rmse_pct": "finger-exo model vs motion capture (finger angles)",
     "motor_rmse_pct": "motor encoders vs commands, 0.1–1 Hz",
 }
+for _v, _d in (("impedance", "impedance, zero at the first step"),
+               ("impedance_holding", "impedance + free-space holding map"),
+               ("impedance_feedback", "impedance + force-sensor integral loop"),
+               ("impedance_holding_feedback", "holding map + force-sensor loop")):
+    _DESCRIPTIONS[f"surface_force_rmse_n_{_v}"] = f"surface: normal force vs 0.5 N, {_d}"
+    _DESCRIPTIONS[f"surface_slide_rmse_mm_{_v}"] = f"surface: slide, pen tip along it, {_d}"
+    _DESCRIPTIONS[f"surface_contact_pct_{_v}"] = f"surface: steps in contact, {_d}"
 for _shape in ("line", "circle"):
     for _v, _d in (("mbc_nominal", "model-based, nominal model"),
                    ("mbc_calibrated", "model-based, calibrated finger and exo"),
@@ -773,6 +957,13 @@ COMPARISONS = (
     ("force_rmse_n", "force_rmse_n_no_model"),
     ("force_rmse_n_feedback", "force_rmse_n"),
     ("force_rmse_n_feedback", "force_rmse_n_feedback_no_model"),
+    ("surface_force_rmse_n_impedance_holding", "surface_force_rmse_n_impedance"),
+    ("surface_force_rmse_n_impedance_feedback", "surface_force_rmse_n_impedance"),
+    ("surface_force_rmse_n_impedance_holding_feedback", "surface_force_rmse_n_impedance_feedback"),
+    ("surface_slide_rmse_mm_impedance_holding", "surface_slide_rmse_mm_impedance"),
+    ("surface_slide_rmse_mm_impedance_feedback", "surface_slide_rmse_mm_impedance"),
+    ("surface_slide_rmse_mm_impedance_holding_feedback",
+     "surface_slide_rmse_mm_impedance_feedback"),
 )
 
 
@@ -790,6 +981,14 @@ DIAGNOSTICS = (
     ("force_corr_pct_y_model", "the same, FY"),
     ("force_corr_pct_x_feedback", "force with the force-sensor loop: corr(FX, desired) × 100"),
     ("force_corr_pct_y_feedback", "the same, FY"),
+    *((f"surface_{m}_{v}", f"surface, {v}: {w}")
+      for v in ("impedance", "impedance_holding", "impedance_feedback",
+                "impedance_holding_feedback")
+      for m, w in (("loop_rmse_mm", "the models' pen tip vs the target along the slide"),
+                   ("model_rmse_mm", "motion capture vs the models' pen tip along the slide"),
+                   ("friction_lag_mm", "measured plate friction / K_t (the lag it forces)"),
+                   ("chain_rmse_n", "normal force vs the impedance law's K_n (p_d − p̂)"),
+                   ("normal_model_rmse_mm", "motion capture vs the models' pen tip, normal"))),
 )
 
 

@@ -24,7 +24,12 @@ graph). What it builds from the URDF:
 * **sensors** as MuJoCo sensors: ``jointpos`` of the motors, the exo joints and the finger
   joints (quantised, with noise and zero offsets applied here), ``framepos`` of the pen tip
   ("motion capture", with marker noise), and a ``force`` sensor on the force-sensor body whose
-  socket the pen tip really contacts (force tasks only).
+  socket the pen tip really contacts (force tasks only), or on the rigid plate of a touch
+  surface (surface tasks only).
+
+The force sensor's socket and the touch surface are the *environment* of a task, not plant
+numbers: each is an option of :class:`Plant` (``force_sensor=``, ``surface=``), and neither
+changes :data:`PARAMETERS` or what the plant is made of.
 
 Every number is sampled per seed within the range in :data:`PARAMETERS`, each marked [R]
 (sourced; the source named) or [E] (our estimate). The table is fixed by issue 10: later work
@@ -54,6 +59,8 @@ HELD_JOINTS = ("index_mcp_abad", "index_dip", "index_exo_mcp_abad")  # the pen f
 REMOVED_BODIES = ("index_exo_dip_link",)  # the exo DIP four-bar: the DIP is held
 
 CONTROL_DT = 1e-3  # [s] the seed's 1 kHz loop
+PEN_RADIUS = 1.5e-3  # [m] the pen tip's contact sphere
+PLATE_THICKNESS = 4e-3  # [m] the touch surface's plate
 PALM_DOWN = (0.0, 9.81, 0.0)  # [m/s²] gravity in the finger base frame (y palmar points down)
 
 _PMC = "PMC7775510 Table 2 (healthy index MCP passive stiffness)"
@@ -221,6 +228,12 @@ class Plant:
         angles).
     force_sensor : bool
         Mount the force sensor so that the pen tip sits in its socket at the start posture.
+    surface : tuple, optional
+        ``(point, normal)``: a rigid flat plate (a touchscreen on a table) whose face passes
+        through ``point`` (x, y) [m] with unit ``normal`` (x, y) pointing out of it, both in the
+        finger base frame, on a rigid force sensor (the ``force`` reading: the pen's force on
+        the plate, tared at the start). The pen tip must start off the plate. Not with
+        ``force_sensor``.
     gravity : array_like, shape (3,)
         Gravity direction in the finger base frame (scaled to the table's magnitude).
     settle : float
@@ -232,7 +245,12 @@ class Plant:
     def __init__(self, *, seed: int = 0, finger: np.ndarray | None = None,
                  exo: np.ndarray | None = None, force_sensor: bool = False,
                  gravity: tuple[float, float, float] = PALM_DOWN, settle: float = 0.3,
-                 values: dict[str, float] | None = None):
+                 values: dict[str, float] | None = None,
+                 surface: tuple[tuple[float, float], tuple[float, float]] | None = None):
+        if surface is not None and force_sensor:
+            raise InvalidInputError("a plant has the force sensor's socket or a touch surface, "
+                                    "not both")
+        plate = None if surface is None else _plate(surface)
         v = sample_parameters(seed)
         for name, value in (values or {}).items():
             if name not in v:
@@ -242,7 +260,8 @@ class Plant:
         self.dt = CONTROL_DT
         self.substeps = int(round(CONTROL_DT / v["timestep"]))
         self._noise = np.random.default_rng([int(seed), 11])
-        self.model = _build(v, gravity=np.asarray(gravity, dtype=float), force_sensor=force_sensor)
+        self.model = _build(v, gravity=np.asarray(gravity, dtype=float), force_sensor=force_sensor,
+                            plate=plate)
         self.data = mujoco.MjData(self.model)
         self._ids = _ids(self.model)
         self._distal = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "index_distal")
@@ -266,9 +285,14 @@ class Plant:
         self._center_cables()
         if force_sensor:
             self._mount_force_sensor()
+        if plate is not None:
+            self._check_off_plate(plate)
         self.settle(settle)
-        if force_sensor:
+        if plate is not None:
+            self._check_off_plate(plate)  # also after settling: the tare is taken off contact
+        if force_sensor or plate is not None:
             self._force_tare = self._raw_force()
+        if force_sensor:
             self._spring_rest = self.joint_positions(("force_x", "force_y"))
         self._reading = self._read()
 
@@ -438,6 +462,17 @@ class Plant:
         m.body_pos[body] = d.site_xpos[tip] - d.xpos[base]
         mujoco.mj_forward(m, d)
 
+    def _check_off_plate(self, plate: tuple[np.ndarray, np.ndarray]) -> None:
+        point, normal = plate
+        tip = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "pen_tip")
+        base = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "index_base")
+        p = self.data.site_xpos[tip] - self.data.xpos[base]
+        clearance = float((p[:2] - point) @ normal) - PEN_RADIUS
+        if clearance <= 0.0:
+            raise InvalidInputError(
+                f"surface: the pen tip starts {-clearance * 1e3:.2f} mm inside the plate (at "
+                f"t = {self.time:g} s); place the surface so that the start posture clears it")
+
     def _raw_force(self) -> np.ndarray:
         a = self._ids.sensor["force"]
         return -self.data.sensordata[a:a + 3].copy()
@@ -481,7 +516,30 @@ def _urdf_spec() -> mujoco.MjSpec:
     return mujoco.MjSpec.from_string(text)
 
 
-def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool) -> mujoco.MjModel:
+def _plate(surface) -> tuple[np.ndarray, np.ndarray]:
+    """A touch surface's (point, unit normal) in the finger base plane, checked."""
+    try:
+        point, normal = surface
+        point = np.asarray(point, dtype=float)
+        normal = np.asarray(normal, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"surface must be (point (x, y) [m], normal (x, y)), got "
+                                f"{surface!r}") from exc
+    if point.shape != (2,) or normal.shape != (2,) or not (
+            np.all(np.isfinite(point)) and np.all(np.isfinite(normal))):
+        raise InvalidInputError(f"surface point and normal must be finite (x, y) pairs, got "
+                                f"{surface!r}")
+    if np.max(np.abs(point)) > 1.0:
+        raise InvalidInputError(f"surface point must lie within 1 m of the finger base, got "
+                                f"{point.tolist()} m")
+    norm = float(np.linalg.norm(normal))
+    if not norm > 1e-9:
+        raise InvalidInputError(f"surface normal must be non-zero, got {normal.tolist()}")
+    return point, normal / norm
+
+
+def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool,
+           plate: tuple[np.ndarray, np.ndarray] | None = None) -> mujoco.MjModel:
     spec = _urdf_spec()
     spec.option.timestep = v["timestep"]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -520,7 +578,7 @@ def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool) -> m
 
     # Pen tip (end of the middle phalanx): a site for motion capture, a sphere for contact.
     distal.add_site(name="pen_tip", pos=[0.0, 0.0, 0.0], size=[1e-3, 0, 0])
-    distal.add_geom(name="pen", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[1.5e-3, 0, 0],
+    distal.add_geom(name="pen", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[PEN_RADIUS, 0, 0],
                     contype=1, conaffinity=2, condim=3, friction=[0.3, 0.005, 0.0001],
                     mass=0.0, solref=[v["contact_timeconst"], 1.0])
 
@@ -569,12 +627,30 @@ def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool) -> m
             fs.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis,
                          stiffness=[v["force_springs"], 0.0, 0.0],
                          damping=[2.0 * math.sqrt(v["force_springs"] * 0.02), 0.0, 0.0])
-        gap = 1.5e-3 + 3.0e-3  # pen radius + half a wall
+        gap = PEN_RADIUS + 3.0e-3  # pen radius + half a wall
         for pos, size in (([gap, 0, 0], [3e-3, 6e-3, 5e-3]), ([-gap, 0, 0], [3e-3, 6e-3, 5e-3]),
                           ([0, gap, 0], [6e-3, 3e-3, 5e-3]), ([0, -gap, 0], [6e-3, 3e-3, 5e-3])):
             fs.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size, contype=2,
                         conaffinity=1, condim=3, mass=0.0, friction=[0.3, 0.005, 0.0001],
                         solref=[v["contact_timeconst"], 1.0])
+        spec.add_sensor(name="force", type=mujoco.mjtSensor.mjSENS_FORCE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname="force_site")
+
+    # The touch surface: a plate fixed to the hand's base through a rigid force sensor.
+    if plate is not None:
+        point, normal = plate
+        angle = math.atan2(normal[1], normal[0])
+        half = (PLATE_THICKNESS / 2, 0.05, 0.01)  # [m] 10 cm long, 2 cm wide, 4 mm thick
+        center = point - half[0] * normal
+        # The body keeps the base frame's axes (the sensor reads x, y of the finger base frame);
+        # the plate geom is turned to face the normal.
+        body = spec.body("index_base").add_body(name="force_sensor",
+                                                pos=[center[0], center[1], 0.0])
+        body.add_site(name="force_site", pos=[0, 0, 0])
+        body.add_geom(name="surface", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half),
+                      quat=[math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)],
+                      contype=2, conaffinity=1, condim=3, mass=0.01,
+                      friction=[0.3, 0.005, 0.0001], solref=[v["contact_timeconst"], 1.0])
         spec.add_sensor(name="force", type=mujoco.mjtSensor.mjSENS_FORCE,
                         objtype=mujoco.mjtObj.mjOBJ_SITE, objname="force_site")
 

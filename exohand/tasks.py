@@ -349,6 +349,11 @@ _TESTBED_SCHEMA = {
                        "frequencies_hz": "positive_list"},
     "fingertip_impedance": {"contact_deg": "pair", "stiffness": "positive",
                             "damping": "positive", "force_N": "positive"},
+    "fingertip_surface": {"surface_point_m": "pair", "surface_normal": "pair",
+                          "slide_direction": "pair", "slide_length_m": "positive",
+                          "gap_m": "positive", "normal_force_N": "positive",
+                          "stiffness": "pair", "damping": "pair", "approach_s": "positive",
+                          "hold_s": "positive", "slide_s": "positive"},
 }
 
 

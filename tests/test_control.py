@@ -171,3 +171,24 @@ def test_every_command_is_inside_the_motor_limits_and_saturation_is_reported():
         force.step(np.array([np.nan, 0.0]), None, meas)
     with pytest.raises(InvalidInputError, match="meas.exo"):
         force.step(np.zeros(2), None, meas._replace(exo=np.array([0.1, np.nan])))
+
+
+def test_surface_task_touches_and_the_force_loop_delivers_the_impedance_force():
+    """Touch and hold (no slide within the run): the pen lands on the plate and stays, and with
+    the force-sensor loop the plate's normal force is the impedance law's K_n (p_d − p̂) to
+    0.06 N (six times the sensor's noise σ; measured 0.03 N on seed 1). What remains
+    between that and the task's 0.5 N is the models' pen-tip error along the normal × K_n,
+    which the run reports as ``surface_normal_model_rmse_mm``."""
+    from dataclasses import replace
+
+    task = tasks.load("fingertip_surface")
+    hold = replace(task, duration=2.4, reference={**task.reference, "approach_s": 0.6,
+                                                  "hold_s": 5.0, "slide_s": 1.0})
+    m = experiments.run_job(experiments.Job(hold, "impedance_holding_feedback", 1)).metrics
+    assert m["surface_contact_pct_impedance_holding_feedback"] == 100.0
+    assert m["surface_chain_rmse_n_impedance_holding_feedback"] < 0.06
+    k_n = task.reference["stiffness"][1]
+    # The force error is the normal model error's share (within the chain's own error).
+    f_err = m["surface_force_rmse_n_impedance_holding_feedback"]
+    model_share = k_n * 1e-3 * m["surface_normal_model_rmse_mm_impedance_holding_feedback"]
+    assert abs(f_err - model_share) < m["surface_chain_rmse_n_impedance_holding_feedback"] + 0.02

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
+from exohand.errors import InvalidInputError
 from exohand.models import nominal_models
 
 mujoco = pytest.importorskip("mujoco")
@@ -239,3 +240,50 @@ def test_import_exohand_does_not_load_mujoco():
     code = "import sys, exohand; print('mujoco' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def _plate_plant(seed=4, **kw):
+    probe = pl.Plant(seed=seed, finger=np.radians([35.0, 45.0]), settle=0.0)
+    tip = probe.measure().true_tip
+    # The plate's face 1 mm below the assembled pen (palmar side), facing the finger; settling
+    # lifts the pen further off it.
+    face = (float(tip[0]), float(tip[1]) + pl.PEN_RADIUS + 1e-3)
+    return pl.Plant(seed=seed, finger=np.radians([35.0, 45.0]), surface=(face, (0.0, -1.0)),
+                    **kw), face
+
+
+def test_touch_surface_force_sensor_carries_an_added_push():
+    """A blocked pen: a push added at the tip goes into the plate, and the sensor reads it.
+
+    With the motors holding, the pen pressed onto the rigid plate cannot move, so the finger's
+    joint torques barely change: an extra (0, +1 N) at the tip must appear in the plate's
+    sensor. Tolerance 5 %: the soft contact (2 ms time constant) lets the pen sink further
+    (asserted < 0.1 mm), and that travel loads the finger's compliant chain (straps, SEA
+    springs), which then carries ≈ 4 % of the added push (measured 0.962 N of 1 N, seed 4).
+    """
+    plant, face = _plate_plant()
+    assert np.max(np.abs(plant.measure().true_force)) < 1e-9  # tared, off the plate
+    hold = plant.measure().true_motor
+
+    def press(f):
+        plant.apply_tip_force(np.array([0.1, f, 0.0]))
+        for _ in range(400):
+            r = plant.step(hold)
+        return r
+
+    a, b = press(1.0), press(2.0)
+    assert a.true_tip[1] + pl.PEN_RADIUS == pytest.approx(face[1], abs=2e-4)  # on the plate
+    assert 0.0 < b.true_tip[1] - a.true_tip[1] < 1e-4
+    np.testing.assert_allclose(b.true_force - a.true_force, [0.0, 1.0], atol=0.05)
+    assert a.true_force[1] > 0.3  # it carries the push (the pen's force on the plate: +y)
+
+
+def test_touch_surface_rejects_bad_placements():
+    with pytest.raises(InvalidInputError, match="not both"):
+        pl.Plant(seed=1, force_sensor=True, surface=((0.04, 0.05), (0.0, -1.0)))
+    with pytest.raises(InvalidInputError, match="inside the plate"):
+        pl.Plant(seed=1, finger=np.radians([35.0, 45.0]), surface=((0.04, 0.02), (0.0, -1.0)))
+    for bad in (((0.04, 0.05), (0.0, 0.0)), ((0.04, np.nan), (0.0, -1.0)), ((0.04,), (0, 1)),
+                "plate", ((5.0, 0.0), (0.0, -1.0))):
+        with pytest.raises(InvalidInputError, match="surface"):
+            pl.Plant(seed=1, surface=bad)
