@@ -639,6 +639,9 @@ class FingertipImpedance:
                                     dead_band=False, holding=holding,
                                     force_feedback=force_feedback)
         self.limiter = self.force.limiter
+        x0, y0, phi = (float(v) for v in models.mocap_frame)
+        self._frame = None if (x0, y0, phi) == (0.0, 0.0, 0.0) else (
+            x0, y0, math.cos(phi), math.sin(phi))
         self._p = None
         self._v = (0.0, 0.0)
         self.F = (0.0, 0.0)
@@ -648,12 +651,28 @@ class FingertipImpedance:
                 f"dt={self.dt:g} s)")
 
     def tip_estimate(self, exo: tuple[float, float]) -> tuple[float, float]:
-        """Pen tip (x, y) in the finger base frame from exo sensor readings [m]."""
+        """Pen tip (x, y) from exo sensor readings [m], in the motion-capture frame.
+
+        That is the finger base frame for the nominal models; calibrated models
+        (:func:`exohand.calibration.fingertip_models`) carry the fitted ``mocap_frame``, the
+        MCP's place and the frame's turn, and targets and forces are in that frame too.
+        """
         off = self.models.exo_offset
         q1, q2, *_ = self.force.maps.forward(exo[0] - off[0], exo[1] - off[1], self.force._guess)
         l1, l2 = self.force._l1, self.force._l2
-        return (l1 * math.cos(q1) + l2 * math.cos(q1 + q2),
-                l1 * math.sin(q1) + l2 * math.sin(q1 + q2))
+        x = l1 * math.cos(q1) + l2 * math.cos(q1 + q2)
+        y = l1 * math.sin(q1) + l2 * math.sin(q1 + q2)
+        if self._frame is None:
+            return x, y
+        x0, y0, c, s = self._frame
+        return x0 + c * x - s * y, y0 + s * x + c * y
+
+    def _to_model(self, f: tuple[float, float]) -> tuple[float, float]:
+        """A force in the motion-capture frame, in the model's finger base frame [N]."""
+        if self._frame is None:
+            return f
+        _, _, c, s = self._frame
+        return c * f[0] + s * f[1], -s * f[0] + c * f[1]
 
     def step(self, tip_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement
              ) -> np.ndarray:
@@ -678,10 +697,10 @@ class FingertipImpedance:
         (px, py), (vx, vy) = tip_d.tolist(), v_d
         F = (self.K[0] * (px - p[0]) + self.D[0] * (vx - self._v[0]) + self.f_ff[0],
              self.K[1] * (py - p[1]) + self.D[1] * (vy - self._v[1]) + self.f_ff[1])
-        self.F = F  # the virtual force this step [N] (logs)
-        force = (tuple(_vec2(_field(meas, "force"), "meas.force", "N").tolist())
+        self.F = F  # the virtual force this step, motion-capture frame [N] (logs)
+        force = (self._to_model(tuple(_vec2(_field(meas, "force"), "meas.force", "N").tolist()))
                  if self.force.ki > 0.0 else None)
-        return self.force._step(F, exo, motor, force)
+        return self.force._step(self._to_model(F), exo, motor, force)
 
 
 def _field(meas, name):

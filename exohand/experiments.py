@@ -293,8 +293,9 @@ def fingertip_calibration_run(seed: int, *, plant: str = "mujoco", duration: flo
 
 
 # Finger postures held off contact for the holding map (exohand.holding): MCP × PIP [deg],
-# spanning the fingertip and surface tasks' postures.
-HOLD_GRID_DEG = ((10.0, 25.0, 40.0, 55.0), (10.0, 30.0, 50.0))
+# spanning the fingertip and surface tasks' postures (the map holds its edge value outside),
+# within the exo's reach at the motor limits.
+HOLD_GRID_DEG = ((10.0, 30.0, 50.0, 70.0), (5.0, 30.0, 55.0, 80.0))
 _HOLD_MOVE, _HOLD_STILL, _HOLD_AVERAGE = 0.25, 0.35, 0.2  # [s] per posture
 
 
@@ -306,13 +307,14 @@ def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
     The exo visits :data:`HOLD_GRID_DEG` (as exo angles through the models) under FB +
     backlash inverse, in a serpentine and then back, so each posture is approached from both
     sides; each move takes 0.25 s (minimum jerk), each hold 0.35 s, and the readings are
-    averaged over its last 0.2 s. Returns (exo, motor), each (2 × 12, 2), for
+    averaged over its last 0.2 s. Returns (exo, motor), each (2 × 16, 2), for
     :func:`exohand.holding.fit_holding`.
     """
     models = models or _nominal()
     rows = [(a, b) for i, a in enumerate(HOLD_GRID_DEG[0])
             for b in (HOLD_GRID_DEG[1] if i % 2 == 0 else HOLD_GRID_DEG[1][::-1])]
     rows = rows + rows[::-1][1:] + rows[:1]  # back again; the first posture from the other side
+    # (2 × 16 holds: the first posture is visited three times, the last twice in a row.)
     targets = models.exo.exo_angles(np.radians(rows)) + np.asarray(models.exo_offset)
     if values is not None:
         from .plant import Plant
@@ -400,14 +402,16 @@ def calibrated_models(seed: int, plant: str = "mujoco",
 FORCE_FEEDBACK = 10.0
 
 # ---------------------------------------------------------------------- jobs
+SURFACE_VARIANTS = ("impedance", "impedance_holding", "impedance_feedback",
+                    "impedance_holding_feedback", "impedance_calibrated_holding_feedback")
 VARIANTS: dict[str, tuple[str, ...]] = {
     "exo_joint_tracking": ("fb", "fb_bl"),
     "finger_angle_tracking": ("linear", "mbc", "mbc_calibrated"),
     "fingertip_path": ("mbc_nominal", "mbc_calibrated", "mbc_calibrated_ff", "linear"),
-    "fingertip_force": ("model", "no_model", "feedback", "feedback_no_model"),
+    "fingertip_force": ("model", "no_model", "feedback", "feedback_no_model", "holding",
+                        "feedback_holding"),
     "fingertip_impedance": ("impedance",),
-    "fingertip_surface": ("impedance", "impedance_holding", "impedance_feedback",
-                          "impedance_holding_feedback"),
+    "fingertip_surface": SURFACE_VARIANTS,
     "model_evaluation": ("nominal",),
     "motor_tracking": ("servo",),
 }
@@ -536,9 +540,11 @@ def _fingertip_force(task, variant, seed, plant, T, vector=None):
     ref = _sines(task.reference)
     contact = np.asarray(task.reference["contact"])
     tb = _plant(plant, seed, finger=contact, force_sensor=True, gravity=task.gravity)
+    holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
+               if variant.endswith("holding") else None)
     ctrl = FingertipForce(_nominal(), DT, interaction_model=not variant.endswith("no_model"),
                           force_feedback=FORCE_FEEDBACK if variant.startswith("feedback")
-                          else 0.0)
+                          else 0.0, holding=holding)
     rec = _simulate(tb, ctrl, ref, T)
     s = _scored(len(rec["t"]))
     rmse = np.sqrt(np.mean((rec["force"][s] - rec["desired"][s]) ** 2, axis=0))
@@ -548,7 +554,10 @@ def _fingertip_force(task, variant, seed, plant, T, vector=None):
     # Correlation of measured with desired force per axis, × 100 (does FX follow at all?).
     return ({name: float(np.mean(rmse)), f"force_corr_pct_x_{variant}": 100.0 * corr[0],
              f"force_corr_pct_y_{variant}": 100.0 * corr[1],
-             f"force_saturated_pct_{variant}": _saturated_pct(rec["command"][s])},
+             f"force_saturated_pct_{variant}": _saturated_pct(rec["command"][s]),
+             # The error's constant part (mean over the axes of |mean(measured − desired)|).
+             f"force_bias_n_{variant}": float(np.mean(np.abs(np.mean(
+                 rec["force"][s] - rec["desired"][s], axis=0))))},
             {"t_s": rec["t"], "desired_N": rec["desired"], "force_N": rec["force"]})
 
 
@@ -639,7 +648,8 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
 
     The plant carries the plate on a rigid force sensor (``Plant(surface=...)``); the
     controller is :class:`~exohand.control.FingertipImpedance` with the task's K and D on the
-    nominal models, and by variant the free-space holding map (``_holding``: motor zeros and
+    nominal models (``_calibrated``: the fingertip calibration's, as in the fingertip tasks'
+    recommended variant), and by variant the free-space holding map (``_holding``: motor zeros and
     passive torque compensated, :mod:`exohand.holding`) and the force-sensor integral loop
     (``_feedback``). Scored from 0.3 s after the approach ends: the normal force (sensor)
     against the task's, the pen tip (motion capture) along the slide against the target's
@@ -653,14 +663,16 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
     from .plant import PEN_RADIUS, Plant
 
     ref = task.reference
-    models = _nominal()
+    models = _models_for(variant, seed, plant, vector, fingertip=True)
     n = np.asarray(ref["surface_normal"], dtype=float)
     n = n / np.linalg.norm(n)
     point = np.asarray(ref["surface_point"], dtype=float)
     start = point + (PEN_RADIUS + ref["gap"]) * n
     ctrl_probe = FingertipPosition(models, DT)
-    holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
-               if "holding" in variant else None)
+    holding = None
+    if "holding" in variant:
+        holding = (_nominal_holding_map(seed, plant, tuple(task.gravity)) if models is _nominal()
+                   else holding_map(seed, plant=plant, models=models, gravity=task.gravity))
     tb = Plant(seed=seed, finger=ctrl_probe.finger_target(start), gravity=tuple(task.gravity),
                surface=(tuple(point), tuple(n)))
     ctrl = FingertipImpedance(models, DT, stiffness=tuple(ref["stiffness"]),
@@ -795,11 +807,10 @@ RESULT_METRICS = (
     "fingertip_circle_rmse_mm_linear",
     "fingertip_line_rmse_mm_mbc_calibrated_ff", "fingertip_circle_rmse_mm_mbc_calibrated_ff",
     "force_rmse_n", "force_rmse_n_no_model", "force_rmse_n_feedback",
-    "force_rmse_n_feedback_no_model",
+    "force_rmse_n_feedback_no_model", "force_rmse_n_holding", "force_rmse_n_feedback_holding",
     "fingertip_stiffness_pct_impedance", "fingertip_own_stiffness_pct_impedance",
     *(f"surface_{m}_{v}" for m in ("force_rmse_n", "slide_rmse_mm", "contact_pct")
-      for v in ("impedance", "impedance_holding", "impedance_feedback",
-                "impedance_holding_feedback")),
+      for v in SURFACE_VARIANTS),
     "finger_model_rmse_pct", "exo_model_rmse_pct", "motor_rmse_pct")
 DEFAULT_SEEDS = tuple(range(1, 11))
 QUICK_SEEDS = (1, 2, 3)
@@ -921,6 +932,9 @@ _DESCRIPTIONS = {
     "force_rmse_n_no_model": "force, exo torques = finger torques (no interaction model)",
     "force_rmse_n_feedback": "force, with the interaction model + integral force-sensor loop",
     "force_rmse_n_feedback_no_model": "force, force-sensor loop without the interaction model",
+    "force_rmse_n_holding": "force, interaction model, zero and passive torque from the "
+                            "free-space holding map (no sensor)",
+    "force_rmse_n_feedback_holding": "force, holding map + force-sensor loop",
     "fingertip_stiffness_pct_impedance": "impedance: measured / commanded tip stiffness (tangent)",
     "fingertip_own_stiffness_pct_impedance": "impedance off (K = 0): the plant's own, / commanded",
     "finger_model_rmse_pct": "finger model vs motion capture (tip)",
@@ -930,7 +944,9 @@ _DESCRIPTIONS = {
 for _v, _d in (("impedance", "impedance, zero at the first step"),
                ("impedance_holding", "impedance + free-space holding map"),
                ("impedance_feedback", "impedance + force-sensor integral loop"),
-               ("impedance_holding_feedback", "holding map + force-sensor loop")):
+               ("impedance_holding_feedback", "holding map + force-sensor loop"),
+               ("impedance_calibrated_holding_feedback",
+                "calibrated models + holding map + force-sensor loop")):
     _DESCRIPTIONS[f"surface_force_rmse_n_{_v}"] = f"surface: normal force vs 0.5 N, {_d}"
     _DESCRIPTIONS[f"surface_slide_rmse_mm_{_v}"] = f"surface: slide, pen tip along it, {_d}"
     _DESCRIPTIONS[f"surface_contact_pct_{_v}"] = f"surface: steps in contact, {_d}"
@@ -957,6 +973,8 @@ COMPARISONS = (
     ("force_rmse_n", "force_rmse_n_no_model"),
     ("force_rmse_n_feedback", "force_rmse_n"),
     ("force_rmse_n_feedback", "force_rmse_n_feedback_no_model"),
+    ("force_rmse_n_holding", "force_rmse_n"),
+    ("force_rmse_n_feedback_holding", "force_rmse_n_feedback"),
     ("surface_force_rmse_n_impedance_holding", "surface_force_rmse_n_impedance"),
     ("surface_force_rmse_n_impedance_feedback", "surface_force_rmse_n_impedance"),
     ("surface_force_rmse_n_impedance_holding_feedback", "surface_force_rmse_n_impedance_feedback"),
@@ -964,6 +982,10 @@ COMPARISONS = (
     ("surface_slide_rmse_mm_impedance_feedback", "surface_slide_rmse_mm_impedance"),
     ("surface_slide_rmse_mm_impedance_holding_feedback",
      "surface_slide_rmse_mm_impedance_feedback"),
+    ("surface_force_rmse_n_impedance_calibrated_holding_feedback",
+     "surface_force_rmse_n_impedance_holding_feedback"),
+    ("surface_slide_rmse_mm_impedance_calibrated_holding_feedback",
+     "surface_slide_rmse_mm_impedance_holding_feedback"),
 )
 
 
@@ -981,9 +1003,12 @@ DIAGNOSTICS = (
     ("force_corr_pct_y_model", "the same, FY"),
     ("force_corr_pct_x_feedback", "force with the force-sensor loop: corr(FX, desired) × 100"),
     ("force_corr_pct_y_feedback", "the same, FY"),
+    ("force_corr_pct_x_holding", "force, holding map, no sensor: corr(FX, desired) × 100"),
+    ("force_corr_pct_y_holding", "the same, FY"),
+    ("force_bias_n_model", "force, interaction model, no sensor: the error's constant part"),
+    ("force_bias_n_holding", "force, holding map, no sensor: the error's constant part"),
     *((f"surface_{m}_{v}", f"surface, {v}: {w}")
-      for v in ("impedance", "impedance_holding", "impedance_feedback",
-                "impedance_holding_feedback")
+      for v in SURFACE_VARIANTS
       for m, w in (("loop_rmse_mm", "the models' pen tip vs the target along the slide"),
                    ("model_rmse_mm", "motion capture vs the models' pen tip along the slide"),
                    ("friction_lag_mm", "measured plate friction / K_t (the lag it forces)"),

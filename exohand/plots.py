@@ -173,27 +173,31 @@ def testbed_figures(job_results, out_dir: Path) -> list[Path]:
         files.append(_save(fig, out_dir / "fig_impedance.png"))
     surface = by.get("fingertip_surface", {})
     if surface:
-        fig, axes = plt.subplots(2, 1, figsize=(7, 6), dpi=110, sharex=True)
-        for c, (variant, runs) in enumerate(sorted(surface.items())):
-            for j, tr in enumerate(runs):
-                label = f"{variant} (n={len(runs)})" if j == 0 else None
-                axes[0].plot(tr["t_s"], tr["normal_force_N"], lw=0.5, alpha=0.6,
-                             color=f"C{c}", label=label)
-                axes[1].plot(tr["t_s"], 1e3 * (tr["along_m"] - tr["desired_along_m"][0]),
-                             lw=0.5, alpha=0.6, color=f"C{c}")
-        tr = next(iter(surface.values()))[0]
-        axes[0].axhline(float(tr["target_force_N"][0]), color="k", ls="--", lw=1.2,
-                        label="task: 0.5 N")
-        axes[1].plot(tr["t_s"], 1e3 * (tr["desired_along_m"] - tr["desired_along_m"][0]), "k--",
-                     lw=1.2, label="target")
-        axes[0].set_ylabel("normal force on the plate [N]")
-        axes[1].set_ylabel("pen tip along the slide [mm]")
-        axes[1].set_xlabel("time [s]")
-        axes[0].set_title("touch, hold 0.5 N, slide: fingertip impedance, every seed "
-                          "(force sensor, motion capture)", fontsize=9)
-        for ax in axes:
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=6)
+        order = [v for v in ("impedance", "impedance_holding", "impedance_feedback",
+                             "impedance_holding_feedback",
+                             "impedance_calibrated_holding_feedback") if v in surface]
+        order += sorted(v for v in surface if v not in order)
+        fig, axes = plt.subplots(2, len(order), figsize=(3.2 * len(order), 5.5), dpi=110,
+                                 sharex=True, sharey="row", squeeze=False)
+        for c, variant in enumerate(order):
+            runs = surface[variant]
+            for tr in runs:
+                axes[0, c].plot(tr["t_s"], tr["normal_force_N"], lw=0.5, alpha=0.6, color="C0")
+                axes[1, c].plot(tr["t_s"], 1e3 * (tr["along_m"] - tr["desired_along_m"][0]),
+                                lw=0.5, alpha=0.6, color="C0")
+            tr = runs[0]
+            axes[0, c].axhline(float(tr["target_force_N"][0]), color="k", ls="--", lw=1.0)
+            axes[1, c].plot(tr["t_s"], 1e3 * (tr["desired_along_m"] - tr["desired_along_m"][0]),
+                            "k--", lw=1.0)
+            axes[0, c].set_title(f"{variant.replace('impedance_', '+ ')} (n={len(runs)})",
+                                 fontsize=7)
+            axes[1, c].set_xlabel("time [s]")
+            for ax in axes[:, c]:
+                ax.grid(alpha=0.3)
+        axes[0, 0].set_ylabel("normal force on the plate [N]\n(dashed: the task's 0.5 N)")
+        axes[1, 0].set_ylabel("pen tip along the slide [mm]\n(dashed: the target)")
+        fig.suptitle("touch, hold 0.5 N, slide 15 mm: fingertip impedance, every seed "
+                     "(force sensor, motion capture)", fontsize=9)
         files.append(_save(fig, out_dir / "fig_surface.png"))
     paths = [n for n in ("fingertip_line", "fingertip_circle") if n in by]
     if paths:
