@@ -564,7 +564,7 @@ class FingertipForce:
 
     def _step(self, f_d, exo, motor, force):
         if self.holding is not None:
-            self._zero = self.holding.deflection(exo[0], exo[1])
+            self._zero = self.holding._deflection(exo[0], exo[1])
         elif self._zero is None:
             self._zero = tuple(a * m - (e - t0) for (a, _, t0, _, _), m, e
                                in zip(self._sea, motor, exo, strict=True))

@@ -22,13 +22,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._validate import as_array
+from ._validate import as_array, as_float
 from .errors import InvalidInputError
 from .models import ModelSet
 
 __all__ = ["HoldingMap", "fit_holding", "holding_deflections"]
 
 N_TERMS = 6  # 1, e1, e2, e1², e1 e2, e2²
+MAX_ANGLE = 4.0 * np.pi  # [rad] readings past two turns are not joint angles
 
 
 def _features(e1: float, e2: float) -> tuple[float, ...]:
@@ -65,7 +66,17 @@ class HoldingMap(NamedTuple):
     n: int
 
     def deflection(self, e1: float, e2: float) -> tuple[float, float]:
-        """Holding deflection (MCP, PIP) at exo readings (e1, e2) [rad] (plain floats)."""
+        """Holding deflection (MCP, PIP) at exo readings (e1, e2) [rad].
+
+        Raises
+        ------
+        InvalidInputError
+            A reading that is not a finite real number.
+        """
+        return self._deflection(as_float(e1, "e1", "rad"), as_float(e2, "e2", "rad"))
+
+    def _deflection(self, e1: float, e2: float) -> tuple[float, float]:
+        """:meth:`deflection` unchecked, for the 1 kHz loop (its inputs are validated)."""
         e1 = min(max(e1, self.lo[0]), self.hi[0])
         e2 = min(max(e2, self.lo[1]), self.hi[1])
         f = _features(e1, e2)
@@ -87,6 +98,10 @@ def holding_deflections(models: ModelSet, exo: np.ndarray, motor: np.ndarray) ->
     if exo.ndim != 2 or exo.shape[1] != 2 or motor.shape != exo.shape:
         raise InvalidInputError(f"exo and motor readings must both be (N, 2), got {exo.shape} "
                                 f"and {motor.shape}")
+    for a, name in ((exo, "exo"), (motor, "motor")):
+        if a.size and np.max(np.abs(a)) > MAX_ANGLE:
+            raise InvalidInputError(f"{name} readings must be angles within ±{MAX_ANGLE:g} rad, "
+                                    f"got {np.max(np.abs(a)):.3g}")
     alpha = np.array([s.alpha for s in models.sea])
     theta0 = np.array([s.theta_j0 for s in models.sea])
     return alpha * motor - (exo - theta0)

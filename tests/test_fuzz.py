@@ -208,11 +208,24 @@ def test_statics(qe, tau, p, flexion, force):
               strict=False)
 
 
+def _holding_map():
+    """A holding map fitted to a synthetic grid (the fuzz needs one, not the plant's)."""
+    from exohand.holding import fit_holding
+
+    a, b = np.meshgrid(np.linspace(0.0, 0.6, 4), np.linspace(0.1, 0.7, 4))
+    exo = np.column_stack([a.ravel(), b.ravel()])
+    return fit_holding(BENCH.model, exo, 0.5 * exo + 0.01 * exo ** 2)
+
+
+HOLDING = _holding_map()
 CONTROLLERS = [control.ExoFeedback, control.ExoFeedbackBacklash, control.LinearFingerFeedback,
                control.ModelBased, control.FingertipPosition, control.FingertipForce,
                control.FingertipImpedance,
                functools.partial(control.FingertipPosition, feedforward=True),
-               functools.partial(control.FingertipForce, force_feedback=10.0)]
+               functools.partial(control.FingertipForce, force_feedback=10.0),
+               functools.partial(control.FingertipForce, holding=HOLDING),
+               functools.partial(control.FingertipImpedance, holding=HOLDING,
+                                 force_feedback=10.0)]
 LOW, HIGH = control.MOTOR_LIMITS
 
 
@@ -233,6 +246,22 @@ def test_controllers(kind, dt, target, velocity, exo, motor):
         cmd = check(ctrl.step, target, velocity, meas)
         if cmd is not None:  # every command a controller returns is inside the motor limits
             assert cmd.shape == (2,) and np.all((cmd >= LOW) & (cmd <= HIGH)), (kind, cmd)
+
+
+@fuzz(80)
+@given(exo=vector(2), motor=vector(2), n=st.integers(0, 20))
+def test_holding_fit(exo, motor, n):
+    from exohand.holding import fit_holding
+
+    if (isinstance(exo, np.ndarray) and exo.shape == (2,) and exo.dtype == np.float64
+            and isinstance(motor, np.ndarray) and motor.dtype == np.float64):
+        # Grow a (2,) draw into an (n, 2) log: repeated rows are degenerate, jitter is not.
+        jitter = np.linspace(0.0, 0.3, n)[:, None] * np.array([[1.0, -0.7]])
+        if motor.shape == exo.shape:
+            exo, motor = exo + jitter ** 2 + jitter, motor + jitter
+    check(fit_holding, BENCH.model, exo, motor)
+    e = exo.ravel()[:2] if isinstance(exo, np.ndarray) and exo.size >= 2 else (exo, motor)
+    check(HOLDING.deflection, *e)
 
 
 @fuzz(150)
