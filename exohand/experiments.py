@@ -342,10 +342,21 @@ def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
     return e, m
 
 
-@functools.lru_cache(maxsize=8)
+_HOLDING_MAPS: dict[tuple, Any] = {}
+
+
 def _nominal_holding_map(seed: int, plant: str, gravity: tuple[float, float, float]):
-    """One seed's holding map on the nominal models, once per process (variants share it)."""
-    return holding_map(seed, plant=plant, gravity=gravity)
+    """One seed's holding map, once per process (variants share it; a :class:`Job` may bring it).
+
+    Run on the nominal models: the map is a function of the raw exo readings, so the
+    calibrated variants use the same one.
+    """
+    key = (int(seed), plant, tuple(float(g) for g in gravity))
+    if key not in _HOLDING_MAPS:
+        if len(_HOLDING_MAPS) > 32:
+            _HOLDING_MAPS.clear()
+        _HOLDING_MAPS[key] = holding_map(seed, plant=plant, gravity=gravity)
+    return _HOLDING_MAPS[key]
 
 
 def holding_map(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
@@ -356,6 +367,11 @@ def holding_map(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
     models = models or _nominal()
     exo, motor = holding_run(seed, plant=plant, models=models, gravity=gravity)
     return fit_holding(models, exo, motor)
+
+
+def holding_map_of(seed: int, plant: str, gravity: tuple[float, float, float]):
+    """:func:`holding_map` on the nominal models (a picklable preparation job)."""
+    return holding_map(seed, plant=plant, gravity=gravity)
 
 
 def calibration_vector(seed: int, plant: str = "mujoco") -> tuple[float, ...]:
@@ -429,6 +445,7 @@ class Job(NamedTuple):
     plant: str = "mujoco"
     duration: float | None = None
     calibration: tuple[float, ...] | None = None  # the fitted parameters, for *_calibrated
+    holding: Any = None  # the seed's HoldingMap, for *_holding* (else run in the job)
 
 
 class JobResult(NamedTuple):
@@ -456,6 +473,8 @@ def run_job(job: Job) -> JobResult:
               "model_evaluation": _model_evaluation, "motor_tracking": _motor_tracking}
     if "calibrated" in job.variant:
         calibrated_models(job.seed, job.plant, job.calibration)  # warm the cache
+    if job.holding is not None:
+        _HOLDING_MAPS[(job.seed, job.plant, tuple(float(g) for g in task.gravity))] = job.holding
     metrics, traces = runner[task.protocol](task, job.variant, job.seed, job.plant, T,
                                             job.calibration)
     return JobResult(task.name, task.protocol, job.variant, job.seed, metrics,
@@ -669,10 +688,8 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
     point = np.asarray(ref["surface_point"], dtype=float)
     start = point + (PEN_RADIUS + ref["gap"]) * n
     ctrl_probe = FingertipPosition(models, DT)
-    holding = None
-    if "holding" in variant:
-        holding = (_nominal_holding_map(seed, plant, tuple(task.gravity)) if models is _nominal()
-                   else holding_map(seed, plant=plant, models=models, gravity=task.gravity))
+    holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
+               if "holding" in variant else None)
     tb = Plant(seed=seed, finger=ctrl_probe.finger_target(start), gravity=tuple(task.gravity),
                surface=(tuple(point), tuple(n)))
     ctrl = FingertipImpedance(models, DT, stiffness=tuple(ref["stiffness"]),
@@ -870,14 +887,30 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
     own = executor is None
     if own:
         executor = concurrent.futures.ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
-    # Calibrated variants wait for their seed's calibration (one job per seed).
-    waiting: dict[int, list[Job]] = {}
+    # Calibrated variants wait for their seed's calibration, holding variants for its holding
+    # map (one preparation job per seed each, shared by every variant that needs it).
+    prep_calls = {"calibration": lambda seed, gravity: (calibration_vector, seed, plant),
+                  "holding": lambda seed, gravity: (holding_map_of, seed, plant, gravity)}
+    needs: list[tuple[Job, set[tuple]]] = []  # (a Job holds dicts: not hashable)
     first = []
     for j in todo:
-        (waiting.setdefault(j.seed, []) if "calibrated" in j.variant else first).append(j)
-    total = len(todo) + len(waiting)
+        want = set()
+        if "calibrated" in j.variant:
+            want.add(("calibration", j.seed, None))
+        if "holding" in j.variant:
+            want.add(("holding", j.seed, tuple(j.task.gravity)))
+        if want:
+            needs.append((j, want))
+        else:
+            first.append(j)
+    preps = sorted({w for _, want in needs for w in want}, key=str)
+    total = len(todo) + len(preps)
+    ready: dict[tuple, Any] = {}
     try:
-        pending = {executor.submit(calibration_vector, s, plant): s for s in waiting}
+        pending = {}
+        for key in preps:
+            fn, *args = prep_calls[key[0]](key[1], key[2])
+            pending[executor.submit(fn, *args)] = key
         pending.update({executor.submit(run_job, j): None for j in first})
         done: list[JobResult] = []
         count = 0
@@ -885,13 +918,18 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
             finished, _ = concurrent.futures.wait(
                 pending, return_when=concurrent.futures.FIRST_COMPLETED)
             for fut in finished:
-                seed = pending.pop(fut)
-                if seed is None:
+                key = pending.pop(fut)
+                if key is None:
                     done.append(fut.result())
                 else:
-                    vector = fut.result()
-                    pending.update({executor.submit(run_job, j._replace(calibration=vector)):
-                                    None for j in waiting[seed]})
+                    ready[key] = fut.result()
+                    go = [j for j, want in needs if want <= ready.keys()]
+                    needs = [(j, want) for j, want in needs if not want <= ready.keys()]
+                    for j in go:
+                        pending[executor.submit(run_job, j._replace(
+                            calibration=ready.get(("calibration", j.seed, None)),
+                            holding=ready.get(("holding", j.seed, tuple(j.task.gravity)))))
+                        ] = None
                 count += 1
                 if progress is not None:
                     progress(count, total)
