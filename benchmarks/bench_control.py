@@ -68,6 +68,32 @@ def main() -> None:
     imp = FingertipImpedance(tb.model, dt)
     rows.append(("FingertipImpedance.step (K, D at the pen tip → FingertipForce chain)",
                  per_call_us(moving(imp, np.zeros(2)), args.steps)))
+    # The rows above read one fixed measurement: the exo-to-finger map of the force and
+    # impedance steps (Newton on the table from its last answer) then converges at once, and
+    # repeats are remembered. In a closed loop the readings change every step and it takes a
+    # few Newton steps: the same steps on 800 readings recorded from a closed loop.
+    rec = IdealPlant(seed=1, start=np.radians([8.0, 13.0]))
+    follow, reading, recorded = FingertipPosition(rec.model, dt), rec.measure(), []
+    for i in range(800):
+        reading = rec.step(follow.step(line[(5 * i) % len(line)], None, reading))
+        recorded.append(reading)
+
+    def changing(ctrl, target, v=None):
+        def call():
+            k[0] = (k[0] + 1) % len(line)
+            return ctrl.step(target(k[0]), v, recorded[k[0] % len(recorded)])
+        return call
+
+    f_d = np.array([0.3, 0.3])
+    for label, ctrl, target, v in (
+            ("FingertipPosition.step", FingertipPosition(tb.model, dt), line.__getitem__, None),
+            ("FingertipForce.step", FingertipForce(tb.model, dt), lambda _: f_d, None),
+            ("FingertipForce.step, + force-sensor integral loop",
+             FingertipForce(tb.model, dt, force_feedback=10.0), lambda _: f_d, None),
+            ("FingertipImpedance.step", FingertipImpedance(tb.model, dt), line.__getitem__,
+             np.zeros(2))):
+        rows.append((f"{label}, readings changing every step (recorded closed loop)",
+                     per_call_us(changing(ctrl, target, v), args.steps)))
     cmd = mbc.step(qf_d, None, meas)
     samples = []
     for k in range(args.steps):

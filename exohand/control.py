@@ -83,15 +83,20 @@ class MotorLimits:
 
     def apply(self, cmd, pi: _JointPI | None = None) -> np.ndarray:
         """The command clipped to the limits [rad] (raises if it is not finite)."""
-        a, b = (float(v) for v in cmd)
+        a, b = cmd  # unpacked directly: a generator over ``cmd`` costs ≈ 1 µs at 1 kHz
+        a, b = float(a), float(b)
         if not (a - a == 0.0 and b - b == 0.0):
             raise InvalidInputError(
                 f"the motor command overflowed to {[a, b]} rad: the target or a reading is far "
                 "outside the range this controller can track")
         lo, hi = self.lower, self.upper
-        ca, cb = min(max(a, lo), hi), min(max(b, lo), hi)
-        self.saturated = ca != a or cb != b
-        if self.saturated:
+        # min(max(a, lo), hi) spelt out: the four builtin calls cost more at 1 kHz.
+        ca = lo if lo > a else a
+        ca = hi if hi < ca else ca
+        cb = lo if lo > b else b
+        cb = hi if hi < cb else cb
+        saturated = self.saturated = ca != a or cb != b
+        if saturated:
             self.count += 1
             if pi is not None:
                 pi.undo()
@@ -127,11 +132,13 @@ class _JointPI:
         """:meth:`correction` on plain floats (the 1 kHz path)."""
         e0, e1 = t0 - m0, t1 - m1
         dt, acc = self.dt, self._integral
-        self._last = (e0 * dt, e1 * dt)
-        i0 = float(acc[0]) + e0 * dt
-        i1 = float(acc[1]) + e1 * dt
+        d0, d1 = e0 * dt, e1 * dt
+        self._last = (d0, d1)
+        a0, a1 = acc.tolist()  # one conversion, not two indexings of the array
+        i0, i1 = a0 + d0, a1 + d1
         acc[0], acc[1] = i0, i1
-        return self.kp * e0 + self.ki * i0, self.kp * e1 + self.ki * i1
+        kp, ki = self.kp, self.ki
+        return kp * e0 + ki * i0, kp * e1 + ki * i1
 
 
 class ExoFeedback:
@@ -183,11 +190,11 @@ class ExoFeedbackBacklash(ExoFeedback):
     def fast_step(self, theta_d: tuple[float, float], velocity: tuple[float, float],
                   exo: np.ndarray) -> tuple[float, float]:
         """:meth:`step` on validated plain floats, unchecked (the fingertip loop's path)."""
+        (t0, t1), (v0, v1) = theta_d, velocity
         m0, m1 = exo.tolist()
-        p0, p1 = self.pi.fast(theta_d[0], theta_d[1], m0, m1)
+        p0, p1 = self.pi.fast(t0, t1, m0, m1)
         i0, i1 = self.inverse
-        return (i0.command(theta_d[0], velocity[0]) + p0,
-                i1.command(theta_d[1], velocity[1]) + p1)
+        return i0.command(t0, v0) + p0, i1.command(t1, v1) + p1
 
 
 class LinearFingerFeedback:
@@ -334,22 +341,25 @@ class FingertipPosition:
             is unchanged.
         """
         tip_d = _vec2(tip_d, "tip_d", "m")
-        if self.feedforward:
+        ff = self.feedforward
+        if ff:
             velocity = _vec2(velocity, "velocity", "m/s", MAX_RATE)
         if self.linear:
             _reading(meas, "finger")
             q = self.finger_target(tip_d)
             return self.limiter.apply(self.inner.step(q, np.zeros(2), meas), self.inner.pi)
         exo = _reading(meas, "exo")
+        # Validated: plain floats and local names from here on (the 1 kHz path).
         x0, y0, c, s_ = self._frame
-        tx, ty = tip_d.tolist()  # validated: plain floats from here on
+        tx, ty = tip_d.tolist()
         dx, dy = tx - x0, ty - y0
         q1, q2 = self._ik(c * dx + s_ * dy, -s_ * dx + c * dy)
         self._q = (q1, q2)
         qe1, qe2, j11, j12, j21, j22 = self.maps.inverse(q1, q2)
         off = self.models.exo_offset
         qe_d = (qe1 + off[0], qe2 + off[1])
-        if self.feedforward:
+        last = self._last_qe
+        if ff:
             # q̇_e = (∂q_f/∂q_e)⁻¹ q̇_f, q̇_f = J_ik ṗ (the 2-link Jacobian inverted).
             vx, vy = velocity.tolist()
             vx, vy = c * vx + s_ * vy, -s_ * vx + c * vy
@@ -364,16 +374,18 @@ class FingertipPosition:
                 rate = ((j22 * w1 - j12 * w2) / det_e, (-j21 * w1 + j11 * w2) / det_e)
             else:
                 rate = (0.0, 0.0)
-        elif self._last_qe is None:
+        elif last is None:
             rate = (0.0, 0.0)
         else:
-            rate = ((qe_d[0] - self._last_qe[0]) / self.dt, (qe_d[1] - self._last_qe[1]) / self.dt)
+            dt = self.dt
+            rate = ((qe_d[0] - last[0]) / dt, (qe_d[1] - last[1]) / dt)
         self._last_qe = qe_d
-        c0, c1 = self.inner.exo.fast_step(qe_d, rate, exo)
-        if self.feedforward:
-            a0, a1 = self.inner.exo.inverse[0].alpha, self.inner.exo.inverse[1].alpha
+        fb = self.inner.exo
+        c0, c1 = fb.fast_step(qe_d, rate, exo)
+        if ff:
+            a0, a1 = fb.inverse[0].alpha, fb.inverse[1].alpha
             c0, c1 = c0 + MOTOR_LAG * rate[0] / a0, c1 + MOTOR_LAG * rate[1] / a1
-        return self.limiter.apply((c0, c1), self.inner.exo.pi)
+        return self.limiter.apply((c0, c1), fb.pi)
 
 
 class ExoMaps:
@@ -383,9 +395,11 @@ class ExoMaps:
     angles, from a table of the closed forms over the finger's range; ``forward(qe_mcp,
     qe_pip, guess)`` → finger angles and the same Jacobian for exo angles, by Newton on that
     table (the Jacobian is the Newton matrix; warm-started from the caller's ``guess``, its last
-    answer: one or two steps). The tables hold no state: results depend on the inputs only.
+    answer: three or four table evaluations when the readings change every step, one when they
+    repeat). The tables hold no state: results depend on the inputs only.
     The table is built once per model (vectorised closed forms, ≈ 0.1 s) and shared; a point
-    off the table falls back to the closed form.
+    off the table falls back to the closed form. ``forward`` remembers its last answer: the
+    impedance step asks it twice per step for the same readings (pen-tip estimate, torques).
     """
 
     STEP = math.radians(0.5)  # [rad] grid spacing
@@ -396,6 +410,7 @@ class ExoMaps:
         lo, hi = models.finger.lower, models.finger.upper
         self._inv = _Table(lambda q: _inverse_batch(models, q), lo, hi, self.STEP)
         self.middle = (0.5 * float(lo[0] + hi[0]), 0.5 * float(lo[1] + hi[1]))
+        self._last_forward = ((), ())  # (inputs, answer) of the last forward call
 
     @classmethod
     def of(cls, models: ModelSet) -> ExoMaps:
@@ -420,14 +435,28 @@ class ExoMaps:
                 ) -> tuple[float, ...]:
         """(q_mcp, q_pip, J11, J12, J21, J22) for exo angles [rad], from finger ``guess``."""
         q1, q2 = self.middle if guess is None else guess
+        # The same inputs as the last call give its answer (a pure function of them). Zeros are
+        # never matched: 0.0 == -0.0, yet the two could round differently.
+        key = (e1, e2, q1, q2)
+        last_key, last = self._last_forward
+        if key == last_key and 0.0 not in key:
+            return last
+        out = self._forward(e1, e2, q1, q2)
+        self._last_forward = (key, out)
+        return out
+
+    def _forward(self, e1: float, e2: float, q1: float, q2: float) -> tuple[float, ...]:
+        """:meth:`forward` computed: Newton on the table from (q1, q2), else the closed form."""
+        table = self._inv
         for _ in range(8):
-            out = self._inv(q1, q2)
+            out = table(q1, q2)
             if out is None:
                 break
-            r1, r2 = out[0] - e1, out[1] - e2
-            if abs(r1) < 1e-10 and abs(r2) < 1e-10:
-                return (q1, q2, *out[2:])
-            q1, q2 = q1 - out[2] * r1 - out[3] * r2, q2 - out[4] * r1 - out[5] * r2
+            qe1, qe2, j11, j12, j21, j22 = out
+            r1, r2 = qe1 - e1, qe2 - e2
+            if -1e-10 < r1 < 1e-10 and -1e-10 < r2 < 1e-10:  # |r| < 1e-10, without abs()
+                return (q1, q2, j11, j12, j21, j22)
+            q1, q2 = q1 - j11 * r1 - j12 * r2, q2 - j21 * r1 - j22 * r2
         qf, J = self.models.exo.finger_angles_and_jacobian(np.array([e1, e2]))
         return (float(qf[0]), float(qf[1]), *J.ravel().tolist())
 
@@ -455,23 +484,39 @@ class _Table:
         values[~ok] = np.nan
         self.rows = [tuple(row) if good else None for row, good in
                      zip(values.tolist(), ok.tolist(), strict=True)]
+        # What a call reads, in one tuple (one attribute lookup on the 1 kHz path).
+        self._grid = (*self.lo, self.inv_step, self.n[0] - 1, self.n[1] - 1, self.n[1],
+                      self.rows)
 
     def __call__(self, x: float, y: float) -> tuple[float, ...] | None:
-        u = (x - self.lo[0]) * self.inv_step
-        v = (y - self.lo[1]) * self.inv_step
+        lo0, lo1, inv_step, last_i, last_j, n1, rows = self._grid
+        u = (x - lo0) * inv_step
+        v = (y - lo1) * inv_step
         i, j = int(u), int(v)
-        n0, n1 = self.n
-        if not (0 <= i < n0 - 1 and 0 <= j < n1 - 1 and u >= 0.0 and v >= 0.0):
+        if not (0 <= i < last_i and 0 <= j < last_j and u >= 0.0 and v >= 0.0):
             return None
         fu, fv = u - i, v - j
-        rows = self.rows
-        r00, r01 = rows[i * n1 + j], rows[i * n1 + j + 1]
-        r10, r11 = rows[(i + 1) * n1 + j], rows[(i + 1) * n1 + j + 1]
+        k = i * n1 + j
+        r00, r01, r10, r11 = rows[k], rows[k + 1], rows[k + n1], rows[k + n1 + 1]
         if r00 is None or r01 is None or r10 is None or r11 is None:
             return None
-        w00, w01, w10, w11 = (1 - fu) * (1 - fv), (1 - fu) * fv, fu * (1 - fv), fu * fv
-        return tuple(w00 * a + w01 * b + w10 * c + w11 * d
-                     for a, b, c, d in zip(r00, r01, r10, r11, strict=True))
+        gu, gv = 1.0 - fu, 1.0 - fv  # (1.0, not 1: float-only arithmetic is faster)
+        w00, w01, w10, w11 = gu * gv, gu * fv, fu * gv, fu * fv
+        if self.k == 6:
+            # The exo table's six columns (angles, Jacobian) written out: the same sums in the
+            # same order as the general case below, in half its time (the 1 kHz loop's path).
+            a0, a1, a2, a3, a4, a5 = r00
+            b0, b1, b2, b3, b4, b5 = r01
+            c0, c1, c2, c3, c4, c5 = r10
+            d0, d1, d2, d3, d4, d5 = r11
+            return (w00 * a0 + w01 * b0 + w10 * c0 + w11 * d0,
+                    w00 * a1 + w01 * b1 + w10 * c1 + w11 * d1,
+                    w00 * a2 + w01 * b2 + w10 * c2 + w11 * d2,
+                    w00 * a3 + w01 * b3 + w10 * c3 + w11 * d3,
+                    w00 * a4 + w01 * b4 + w10 * c4 + w11 * d4,
+                    w00 * a5 + w01 * b5 + w10 * c5 + w11 * d5)
+        return tuple([w00 * a + w01 * b + w10 * c + w11 * d
+                      for a, b, c, d in zip(r00, r01, r10, r11, strict=True)])
 
 
 class FingertipForce:
@@ -625,11 +670,11 @@ class FingertipImpedance:
 
     def tip_estimate(self, exo: tuple[float, float]) -> tuple[float, float]:
         """Pen tip (x, y) in the finger base frame from exo sensor readings [m]."""
-        off = self.models.exo_offset
-        q1, q2, *_ = self.force.maps.forward(exo[0] - off[0], exo[1] - off[1], self.force._guess)
-        l1, l2 = self.force._l1, self.force._l2
-        return (l1 * math.cos(q1) + l2 * math.cos(q1 + q2),
-                l1 * math.sin(q1) + l2 * math.sin(q1 + q2))
+        off, force = self.models.exo_offset, self.force
+        q1, q2, *_ = force.maps.forward(exo[0] - off[0], exo[1] - off[1], force._guess)
+        l1, l2 = force._l1, force._l2
+        q12 = q1 + q2
+        return (l1 * math.cos(q1) + l2 * math.cos(q12), l1 * math.sin(q1) + l2 * math.sin(q12))
 
     def step(self, tip_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement
              ) -> np.ndarray:
@@ -645,15 +690,16 @@ class FingertipImpedance:
             _vec2(velocity, "velocity", "m/s", MAX_RATE).tolist())
         exo = tuple(_reading(meas, "exo").tolist())
         motor = tuple(_reading(meas, "motor").tolist())
-        p = self.tip_estimate(exo)
-        if self._p is not None:
+        p0, p1 = p = self.tip_estimate(exo)
+        last = self._p
+        if last is not None:  # the low-passed difference, per axis, on plain floats
             a, dt = self._a, self.dt
-            self._v = tuple(v + a * ((x - x0) / dt - v)
-                            for v, x, x0 in zip(self._v, p, self._p, strict=True))
+            w0, w1 = self._v
+            self._v = (w0 + a * ((p0 - last[0]) / dt - w0), w1 + a * ((p1 - last[1]) / dt - w1))
         self._p = p
-        (px, py), (vx, vy) = tip_d.tolist(), v_d
-        F = (self.K[0] * (px - p[0]) + self.D[0] * (vx - self._v[0]) + self.f_ff[0],
-             self.K[1] * (py - p[1]) + self.D[1] * (vy - self._v[1]) + self.f_ff[1])
+        (px, py), (vx, vy), (w0, w1) = tip_d.tolist(), v_d, self._v
+        (k0, k1), (d0, d1), (f0, f1) = self.K, self.D, self.f_ff
+        F = (k0 * (px - p0) + d0 * (vx - w0) + f0, k1 * (py - p1) + d1 * (vy - w1) + f1)
         return self.force._step(F, exo, motor, None)
 
 

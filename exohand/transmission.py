@@ -270,7 +270,10 @@ class SmoothBacklashInverse:
             if type(theta_d) is not float or type(velocity) is not float:
                 raise InvalidInputError("command takes one theta_d [rad] and one velocity "
                                         "[rad/s] (use the call for arrays)")
-        x = max(-700.0, min(700.0, self.rho * velocity))
+        # max(-700, min(700, ρ θ̇)) spelt out (the builtin calls cost more at 1 kHz).
+        x = self.rho * velocity
+        x = x if x < 700.0 else 700.0
+        x = x if x > -700.0 else -700.0
         g = 1.0 / (1.0 + math.exp(-x))
         return (theta_d - self.theta_0) / self.alpha + self.c_r * g + self.c_l * (1.0 - g)
 
