@@ -22,6 +22,7 @@ from exohand.control import (
     FingertipPosition,
     ModelBased,
 )
+from exohand.holding import fit_holding
 from exohand.testbed import IdealPlant
 
 
@@ -94,6 +95,15 @@ def main() -> None:
              np.zeros(2))):
         rows.append((f"{label}, readings changing every step (recorded closed loop)",
                      per_call_us(changing(ctrl, target, v), args.steps)))
+    # The surface task's controller: + the holding map (a synthetic one: the cost does not
+    # depend on its numbers) and the force-sensor loop.
+    grid = np.stack(np.meshgrid(np.linspace(0.0, 0.6, 4), np.linspace(0.1, 0.7, 4)),
+                    axis=-1).reshape(-1, 2)
+    holding = fit_holding(tb.model, grid, 0.5 * grid + 0.01 * grid ** 2)
+    surface = FingertipImpedance(tb.model, dt, holding=holding, force_feedback=10.0)
+    rows.append(("FingertipImpedance.step, + holding map + force-sensor loop, readings changing "
+                 "every step", per_call_us(changing(surface, line.__getitem__, np.zeros(2)),
+                                           args.steps)))
     cmd = mbc.step(qf_d, None, meas)
     samples = []
     for k in range(args.steps):

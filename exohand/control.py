@@ -578,6 +578,10 @@ class FingertipForce:
 
     def torques(self, f: tuple[float, float], exo: tuple[float, float]) -> tuple[float, float]:
         """Exo torques for a pen force ``f`` [N] at exo sensor readings ``exo`` [rad] [N·m]."""
+        return self._apply(self._chain(exo), f)
+
+    def _chain(self, exo: tuple[float, float]) -> tuple[float, ...]:
+        """Jᵀ's entries and J_fexo at the posture the exo readings give (once per step)."""
         off = self.models.exo_offset
         q1, q2, j11, j12, j21, j22 = self.maps.forward(exo[0] - off[0], exo[1] - off[1],
                                                        self._guess)
@@ -585,9 +589,14 @@ class FingertipForce:
         l1, l2 = self._l1, self._l2
         s1, c1 = math.sin(q1), math.cos(q1)
         s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+        return (-l1 * s1 - l2 * s12, l1 * c1 + l2 * c12, -l2 * s12, l2 * c12,
+                j11, j12, j21, j22)
+
+    def _apply(self, chain: tuple[float, ...], f: tuple[float, float]) -> tuple[float, float]:
+        a, b, c, d, j11, j12, j21, j22 = chain
         # τ_f = Jᵀ f, J the planar pen-tip Jacobian.
-        t1 = (-l1 * s1 - l2 * s12) * f[0] + (l1 * c1 + l2 * c12) * f[1]
-        t2 = -l2 * s12 * f[0] + l2 * c12 * f[1]
+        t1 = a * f[0] + b * f[1]
+        t2 = c * f[0] + d * f[1]
         if not self.use_model:
             return t1, t2
         return j11 * t1 + j21 * t2, j12 * t1 + j22 * t2  # τ_e = J_fexoᵀ τ_f
@@ -613,12 +622,13 @@ class FingertipForce:
         elif self._zero is None:
             self._zero = tuple(a * m - (e - t0) for (a, _, t0, _, _), m, e
                                in zip(self._sea, motor, exo, strict=True))
-        tau = self.torques(f_d, exo)
+        chain = self._chain(exo)
+        tau = self._apply(chain, f_d)
         self.tau_d = tau
         if force is not None:
             # Integral of the force error, mapped to exo torques like the force itself; it
             # integrates the springs' deflection, so it also walks through the dead band.
-            e_tau = self.torques((f_d[0] - force[0], f_d[1] - force[1]), exo)
+            e_tau = self._apply(chain, (f_d[0] - force[0], f_d[1] - force[1]))
             self._last_integral = tuple(self._integral)
             self._integral = [i + self.ki * e * self.dt
                               for i, e in zip(self._integral, e_tau, strict=True)]

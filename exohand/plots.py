@@ -194,7 +194,10 @@ def testbed_figures(job_results, out_dir: Path) -> list[Path]:
             axes[1, c].set_xlabel("time [s]")
             for ax in axes[:, c]:
                 ax.grid(alpha=0.3)
-        axes[0, 0].set_ylabel("normal force on the plate [N]\n(dashed: the task's 0.5 N)")
+        # The touch's impact peaks (tens of N for a few ms) would hide the hold: clipped.
+        axes[0, 0].set_ylim(-0.1, 1.6)
+        axes[0, 0].set_ylabel("normal force on the plate [N]\n(dashed: the task's 0.5 N; "
+                              "impact peaks clipped)")
         axes[1, 0].set_ylabel("pen tip along the slide [mm]\n(dashed: the target)")
         fig.suptitle("touch, hold 0.5 N, slide 15 mm: fingertip impedance, every seed "
                      "(force sensor, motion capture)", fontsize=9)
