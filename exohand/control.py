@@ -37,6 +37,7 @@ import numpy as np
 
 from ._validate import as_vector, nonnegative, positive
 from .errors import InvalidInputError
+from .holding import HoldingMap
 from .models import Measurement, ModelSet
 from .transmission import SmoothBacklashInverse
 
@@ -549,13 +550,11 @@ class FingertipForce:
 
     def __init__(self, models: ModelSet, dt: float, *, interaction_model: bool = True,
                  force_feedback: float = 0.0, branch_width: float = 2e-3,
-                 dead_band: bool = True, holding=None):
+                 dead_band: bool = True, holding: HoldingMap | None = None):
         self.models, self.dt = models, _dt(dt)
         self.use_model = bool(interaction_model)
         self.ki = _gain(force_feedback, "force_feedback")
         self.width = positive(branch_width, "branch_width", "N·m")
-        from .holding import HoldingMap
-
         if holding is not None and not isinstance(holding, HoldingMap):
             raise InvalidInputError(f"holding must be a HoldingMap (exohand.holding.fit_holding) "
                                     f"or None, got {type(holding).__name__}")
@@ -570,6 +569,7 @@ class FingertipForce:
         self._zero: tuple[float, float] | None = None
         self._guess: tuple[float, float] | None = None  # finger angles: the forward map's start
         self._integral = [0.0, 0.0]
+        self._last_integral: tuple[float, float] | None = None  # before this step's integration
         self.tau_d = (0.0, 0.0)
 
     def __repr__(self) -> str:
@@ -644,8 +644,9 @@ class FingertipForce:
                 shift = c_r * g + c_l * (1.0 - g) - 0.5 * (c_r + c_l)
             out.append(((e - t0) + y0 + (t + i) / K) / a + shift)
         cmd = self.limiter.apply(out)
-        if self.limiter.saturated and force is not None:
+        if self.limiter.saturated and self._last_integral is not None:
             self._integral = list(self._last_integral)  # no wind-up against the limits
+        self._last_integral = None
         return cmd
 
 
@@ -662,7 +663,8 @@ class FingertipImpedance:
     Parameters
     ----------
     stiffness, damping : tuple of float
-        K [N/m] and D [N·s/m] along x and y of the finger base frame.
+        K [N/m] and D [N·s/m] along x and y of the motion-capture frame (the finger base
+        frame for the nominal models).
     force : tuple of float
         Feed-forward force f_ff [N] (e.g. the normal force to hold on a surface).
     holding : HoldingMap, optional
@@ -676,7 +678,8 @@ class FingertipImpedance:
 
     def __init__(self, models: ModelSet, dt: float, *, stiffness=(200.0, 200.0),
                  damping=(2.0, 2.0), force=(0.0, 0.0), velocity_cutoff: float = 20.0,
-                 interaction_model: bool = True, holding=None, force_feedback: float = 0.0):
+                 interaction_model: bool = True, holding: HoldingMap | None = None,
+                 force_feedback: float = 0.0):
         self.models, self.dt = models, _dt(dt)
         self.K = tuple(float(v) for v in as_vector(stiffness, 2, "stiffness", "N/m"))
         self.D = tuple(float(v) for v in as_vector(damping, 2, "damping", "N·s/m"))
@@ -743,6 +746,9 @@ class FingertipImpedance:
             _vec2(velocity, "velocity", "m/s", MAX_RATE).tolist())
         exo = tuple(_reading(meas, "exo").tolist())
         motor = tuple(_reading(meas, "motor").tolist())
+        # Every reading checked before any state changes (the force too, when it is used).
+        force = (self._to_model(tuple(_vec2(_field(meas, "force"), "meas.force", "N").tolist()))
+                 if self.force.ki > 0.0 else None)
         p0, p1 = p = self.tip_estimate(exo)
         last = self._p
         if last is not None:  # the low-passed difference, per axis, on plain floats
@@ -754,8 +760,6 @@ class FingertipImpedance:
         (k0, k1), (d0, d1), (f0, f1) = self.K, self.D, self.f_ff
         F = (k0 * (px - p0) + d0 * (vx - w0) + f0, k1 * (py - p1) + d1 * (vy - w1) + f1)
         self.F = F  # the virtual force this step, motion-capture frame [N] (logs)
-        force = (self._to_model(tuple(_vec2(_field(meas, "force"), "meas.force", "N").tolist()))
-                 if self.force.ki > 0.0 else None)
         return self.force._step(self._to_model(F), exo, motor, force)
 
 

@@ -45,6 +45,7 @@ from .control import (
     ModelBased,
 )
 from .errors import InvalidInputError
+from .holding import HoldingMap, fit_holding
 from .models import ModelSet, nominal_models
 
 __all__ = ["PROTOCOLS", "VARIANTS", "Job", "JobResult", "ProtocolResult", "TestbedTask",
@@ -300,21 +301,22 @@ _HOLD_MOVE, _HOLD_STILL, _HOLD_AVERAGE = 0.25, 0.35, 0.2  # [s] per posture
 
 
 def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
-                gravity=(0.0, 1.0, 0.0), values: dict[str, float] | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
+                gravity: tuple[float, float, float] = (0.0, 1.0, 0.0),
+                values: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Hold a grid of postures still off contact; log exo and motor readings [rad].
 
     The exo visits :data:`HOLD_GRID_DEG` (as exo angles through the models) under FB +
     backlash inverse, in a serpentine and then back, so each posture is approached from both
-    sides; each move takes 0.25 s (minimum jerk), each hold 0.35 s, and the readings are
-    averaged over its last 0.2 s. Returns (exo, motor), each (2 × 16, 2), for
-    :func:`exohand.holding.fit_holding`.
+    sides (but the turnaround posture, held twice in a row); each move takes 0.25 s (minimum
+    jerk), each hold 0.35 s, and the readings are averaged over its last 0.2 s. Returns
+    (exo, motor), each (2 × 16, 2), for :func:`exohand.holding.fit_holding`.
     """
     models = models or _nominal()
     rows = [(a, b) for i, a in enumerate(HOLD_GRID_DEG[0])
             for b in (HOLD_GRID_DEG[1] if i % 2 == 0 else HOLD_GRID_DEG[1][::-1])]
-    rows = rows + rows[::-1][1:] + rows[:1]  # back again; the first posture from the other side
-    # (2 × 16 holds: the first posture is visited three times, the last twice in a row.)
+    # And back: every posture twice, from the two sides (the turnaround's two holds are
+    # consecutive; the first hold is the start posture itself).
+    rows = rows + rows[::-1]
     targets = models.exo.exo_angles(np.radians(rows)) + np.asarray(models.exo_offset)
     if values is not None:
         from .plant import Plant
@@ -345,7 +347,8 @@ def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
 _HOLDING_MAPS: dict[tuple, Any] = {}
 
 
-def _nominal_holding_map(seed: int, plant: str, gravity: tuple[float, float, float]):
+def _nominal_holding_map(seed: int, plant: str, gravity: tuple[float, float, float]
+                         ) -> HoldingMap:
     """One seed's holding map, once per process (variants share it; a :class:`Job` may bring it).
 
     Run on the nominal models: the map is a function of the raw exo readings, so the
@@ -360,16 +363,14 @@ def _nominal_holding_map(seed: int, plant: str, gravity: tuple[float, float, flo
 
 
 def holding_map(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
-                gravity=(0.0, 1.0, 0.0)):
+                gravity: tuple[float, float, float] = (0.0, 1.0, 0.0)) -> HoldingMap:
     """The holding map of one plant seed (:func:`holding_run` → ``fit_holding``)."""
-    from .holding import fit_holding
-
     models = models or _nominal()
     exo, motor = holding_run(seed, plant=plant, models=models, gravity=gravity)
     return fit_holding(models, exo, motor)
 
 
-def holding_map_of(seed: int, plant: str, gravity: tuple[float, float, float]):
+def holding_map_of(seed: int, plant: str, gravity: tuple[float, float, float]) -> HoldingMap:
     """:func:`holding_map` on the nominal models (a picklable preparation job)."""
     return holding_map(seed, plant=plant, gravity=gravity)
 
@@ -413,8 +414,10 @@ def calibrated_models(seed: int, plant: str = "mujoco",
 
 
 # The outer force loop's integral gain [1/s] (the ``feedback`` variants), fixed once for every
-# seed before the 10-seed run: the lower of the two gains tried (10 and 20 1/s on seeds 1–2,
-# both tracked with correlation > 0.98), for margin against the plant's spread.
+# seed: the lower of the two gains tried that both track, for margin against the plant's
+# spread. First applied on seeds 1–2 (reported seeds); applied again on held-out seeds 101–102
+# (10 and 20 1/s: RMSE 0.041 / 0.050 and 0.033 / 0.032 N, correlation ≥ 0.96 on both axes)
+# the rule gives the same 10 1/s.
 FORCE_FEEDBACK = 10.0
 
 # ---------------------------------------------------------------------- jobs
@@ -629,6 +632,21 @@ def _stiffness_probe(seed, ref, K, D, F, T, gravity):
                                    "force_N": np.array(f), "stiffness_N_per_m": np.full(1, K)}
 
 
+def _surface_axes(ref: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The surface's unit normal n and the slide's unit direction u ⟂ n (checked)."""
+    n = np.asarray(ref["surface_normal"], dtype=float)
+    u = np.asarray(ref["slide_direction"], dtype=float)
+    if not np.linalg.norm(n) > 1e-9:
+        raise InvalidInputError(f"fingertip_surface: surface_normal must be non-zero, got "
+                                f"{n.tolist()}")
+    n = n / np.linalg.norm(n)
+    u = u - (u @ n) * n  # the slide stays on the surface
+    if not np.linalg.norm(u) > 1e-9:
+        raise InvalidInputError(f"fingertip_surface: slide_direction must not be along the "
+                                f"normal (nor zero), got {ref['slide_direction']}")
+    return n, u / np.linalg.norm(u)
+
+
 def surface_reference(ref: dict, start: np.ndarray, pen_radius: float, scale: float = 1.0
                       ) -> Callable[[float], np.ndarray]:
     """The virtual pen-centre target of a ``fingertip_surface`` task at time t [m].
@@ -639,12 +657,11 @@ def surface_reference(ref: dict, start: np.ndarray, pen_radius: float, scale: fl
     ``slide_length_m`` along ``slide_direction`` in ``slide_s``; held to the end. Moves are
     minimum jerk. ``scale`` < 1 shortens every phase alike (a run shorter than the task).
     """
-    n = np.asarray(ref["surface_normal"], dtype=float)
-    n = n / np.linalg.norm(n)
-    u = np.asarray(ref["slide_direction"], dtype=float)
-    u = u - (u @ n) * n
-    u = u / np.linalg.norm(u)
+    n, u = _surface_axes(ref)
     k_n = float(n @ (np.asarray(ref["stiffness"]) * n))
+    if not k_n > 0.0:
+        raise InvalidInputError(f"fingertip_surface: the stiffness along the normal must be > 0 "
+                                f"N/m (it sets the target's depth F_n / K_n), got {k_n:g}")
     contact = (np.asarray(ref["surface_point"]) + pen_radius * n
                - ref["normal_force"] / k_n * n)
     t_a, t_h, t_s = (scale * ref[k] for k in ("approach_s", "hold_s", "slide_s"))
@@ -683,8 +700,7 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
 
     ref = task.reference
     models = _models_for(variant, seed, plant, vector, fingertip=True)
-    n = np.asarray(ref["surface_normal"], dtype=float)
-    n = n / np.linalg.norm(n)
+    n, u = _surface_axes(ref)
     point = np.asarray(ref["surface_point"], dtype=float)
     start = point + (PEN_RADIUS + ref["gap"]) * n
     ctrl_probe = FingertipPosition(models, DT)
@@ -700,12 +716,9 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
     reference = surface_reference(ref, np.array(ctrl.tip_estimate(tuple(meas.exo.tolist()))),
                                   PEN_RADIUS, scale)
     rec = _simulate(tb, ctrl, reference, T)
-    u = np.asarray(ref["slide_direction"], dtype=float)
-    u = u - (u @ n) * n
-    u = u / np.linalg.norm(u)
     s = slice(int(round((scale * ref["approach_s"] + 0.3) / DT)), len(rec["t"]))
     f_n = -(rec["force"] @ n)  # the pen pushes into the plate: along −n
-    k_n = float(n @ (np.asarray(ref["stiffness"]) * n))
+    stiffness = np.asarray(ref["stiffness"], dtype=float)
     true_n = -(rec["true_force"] @ n)
     force_rmse = float(np.sqrt(np.mean((f_n[s] - ref["normal_force"]) ** 2)))
     along = (rec["tip"][s] - rec["desired"][s]) @ u
@@ -725,10 +738,11 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
         f"surface_friction_lag_mm_{variant}": rms((rec["force"][s] @ u)
                                                   / float(u @ (np.asarray(ref["stiffness"]) * u))),
         # Where the normal force error comes from: the torque chain against the impedance
-        # law's force K_n (p_d − p̂)·(−n) (the damping term is < 1 % of it here), and the
-        # models' pen tip against motion capture along the normal (× K_n: its force share).
+        # law's stiffness force (K (p_d − p̂))·(−n) (its damping term is ≈ 2 % of that
+        # here, measured on seed 1), and the models' pen tip against motion capture along
+        # the normal (× K_n: its force share).
         f"surface_chain_rmse_n_{variant}": float(np.sqrt(np.mean(
-            (f_n[s] - k_n * ((rec["desired"][s] - p_hat) @ -n)) ** 2))),
+            (f_n[s] - ((rec["desired"][s] - p_hat) * stiffness) @ -n) ** 2))),
         f"surface_normal_model_rmse_mm_{variant}": rms((p_hat - rec["tip"][s]) @ n),
         f"surface_saturated_pct_{variant}": _saturated_pct(rec["command"][s]),
     }

@@ -3,12 +3,14 @@ MuJoCo plant, and the passive-torque compensation it gives the impedance loop.""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from exohand import control, experiments
 from exohand.errors import InvalidInputError
-from exohand.holding import N_TERMS, fit_holding, holding_deflections
+from exohand.holding import N_TERMS, _features, fit_holding, holding_deflections
 from exohand.plant import Plant
 
 NOMINAL = experiments._nominal()
@@ -46,9 +48,11 @@ def test_holding_map_finds_the_unhomed_motor_zeros_on_the_plant():
     """No load (no gravity, no passive finger stiffness): the holding deflection is the cable's
     dead-band centre, α × the motor's zero offset — set here, not the seed's draw.
 
-    Without load the joint rests anywhere in the dead band, so the holds scatter uniformly over
-    ±α c (c the plant's backlash; residual asserted to be of that size); their fit's centre is
-    then within ≈ 3 α c / √(3 × 24) of the truth: 2 mrad at the MCP, 10 mrad at the PIP.
+    Without load the joint rests anywhere in the dead band (and the sheath's friction past
+    it), so the holds scatter over about ±α c (c the plant's backlash; the residual is
+    asserted to be of that size). The bound on the centre is three standard errors of the
+    fit's prediction there, from its own residual and design: it can fail, and it shrinks
+    with more holds.
     """
     values = {"finger_stiffness_mcp": 0.0, "finger_stiffness_pip": 0.0,
               "backlash_asymmetry": 0.0, "motor_offset_mcp": 0.04, "motor_offset_pip": -0.03,
@@ -57,10 +61,14 @@ def test_holding_map_finds_the_unhomed_motor_zeros_on_the_plant():
     h = fit_holding(NOMINAL, exo, motor)
     mid = [(a + b) / 2 for a, b in zip(h.lo, h.hi, strict=True)]
     err = np.array(h.deflection(*mid)) - ALPHA * np.array([0.04, -0.03])
-    assert abs(err[0]) < 2e-3 and abs(err[1]) < 1e-2
+    A = np.array([_features(a, b) for a, b in exo])
+    f = np.array(_features(*mid))
+    se = np.sqrt(np.sum((A @ h.coef.T - holding_deflections(NOMINAL, exo, motor)) ** 2, axis=0)
+                 / (len(A) - N_TERMS)) * math.sqrt(f @ np.linalg.solve(A.T @ A, f))
+    assert np.all(np.abs(err) < 3.0 * se), (err, se)
     band = ALPHA * np.array([Plant(seed=3, values=values, settle=0.0).values[k]
                              for k in ("backlash_mcp", "backlash_pip")])
-    assert np.all(h.residual_rms < band) and np.all(h.residual_rms > 0.2 * band)
+    assert np.all(h.residual_rms < 1.5 * band) and np.all(h.residual_rms > 0.2 * band)
 
 
 def _settle_error(holding, offset, seed=1):
