@@ -192,3 +192,20 @@ def test_surface_task_touches_and_the_force_loop_delivers_the_impedance_force():
         chain[variant] = m[f"surface_chain_rmse_n_{variant}"]
     assert chain["impedance_holding_feedback"] < 0.03
     assert chain["impedance_holding_feedback"] < 0.5 * chain["impedance_holding"]
+
+
+def test_impedance_rejects_a_bad_force_reading_before_any_state_changes():
+    from exohand.testbed import IdealPlant
+
+    plant = IdealPlant(seed=1, start=np.radians([8.0, 13.0]))
+    ctrl = control.FingertipImpedance(NOMINAL, 1e-3, force_feedback=10.0)
+    meas = plant.measure()
+    target = np.array([0.036, 0.05])
+    for _ in range(3):
+        meas = plant.step(ctrl.step(target, np.zeros(2), meas))
+    state = (ctrl._p, ctrl._v, ctrl.F, tuple(ctrl.force._integral), ctrl.force._guess)
+    for bad in (np.array([np.nan, 0.0]), np.zeros(3), "force"):
+        with pytest.raises(InvalidInputError, match="meas.force"):
+            ctrl.step(target, np.zeros(2), meas._replace(force=bad))
+        assert (ctrl._p, ctrl._v, ctrl.F, tuple(ctrl.force._integral),
+                ctrl.force._guess) == state

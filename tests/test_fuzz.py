@@ -8,6 +8,7 @@ complex numbers, numeric strings, booleans, None, object arrays, wrong shapes.
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 
@@ -232,20 +233,46 @@ LOW, HIGH = control.MOTOR_LIMITS
 @fuzz(300)
 @given(kind=st.sampled_from(CONTROLLERS), dt=scalar(st.floats(1e-4, 1e-2)),
        target=vector(2, st.floats(-0.1, 0.8)), velocity=vector(2),
-       exo=vector(2, st.floats(-0.3, 0.6)), motor=vector(2, st.floats(-0.5, 0.6)))
-def test_controllers(kind, dt, target, velocity, exo, motor):
+       exo=vector(2, st.floats(-0.3, 0.6)), motor=vector(2, st.floats(-0.5, 0.6)),
+       force=vector(2, st.floats(-2.0, 2.0)))
+def test_controllers(kind, dt, target, velocity, exo, motor, force):
     ctrl = check(kind, BENCH.model, dt)
     if ctrl is None:
         return
     meas = BENCH.measure()
     if isinstance(exo, np.ndarray) and exo.shape == (2,) and exo.dtype == np.float64:
-        meas = meas._replace(exo=exo, motor=motor, finger=exo)
+        meas = meas._replace(exo=exo, motor=motor, finger=exo, force=force)
     else:
-        meas = meas._replace(exo=exo)
+        meas = meas._replace(exo=exo, force=force)
     for _ in range(2):
+        before = _state(ctrl)
         cmd = check(ctrl.step, target, velocity, meas)
         if cmd is not None:  # every command a controller returns is inside the motor limits
             assert cmd.shape == (2,) and np.all((cmd >= LOW) & (cmd <= HIGH)), (kind, cmd)
+        else:  # a rejected input leaves the controller as it was
+            assert _same(before, _state(ctrl)), kind
+
+
+def _state(obj, depth=0) -> dict:
+    """A controller's numeric state (its integrators, filters, memories), nested objects of
+    exohand.control included; models and tables (which a step never changes) left out."""
+    out = {}
+    for key, value in vars(obj).items():
+        if type(value).__module__ == "exohand.control" and depth < 3:
+            out[key] = _state(value, depth + 1)
+        elif isinstance(value, (float, int, tuple, list, np.ndarray)) or value is None:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    try:
+        return np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float),
+                              equal_nan=True)
+    except (TypeError, ValueError):
+        return repr(a) == repr(b)
 
 
 @fuzz(80)
