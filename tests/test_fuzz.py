@@ -258,6 +258,8 @@ def _state(obj, depth=0) -> dict:
     exohand.control included; models and tables (which a step never changes) left out."""
     out = {}
     for key, value in vars(obj).items():
+        if isinstance(value, (control.ExoMaps, control._Table)):
+            continue  # shared lookup tables (and ExoMaps' one-entry memo of a pure function)
         if type(value).__module__ == "exohand.control" and depth < 3:
             out[key] = _state(value, depth + 1)
         elif isinstance(value, (float, int, tuple, list, np.ndarray)) or value is None:
