@@ -15,15 +15,15 @@ import time
 import numpy as np
 from _timing import per_call_us  # benchmarks/ is on sys.path when run as a script
 
-from exohand.control import (
+from exohand.control.controllers import (
     ExoFeedbackBacklash,
     FingertipForce,
     FingertipImpedance,
     FingertipPosition,
     ModelBased,
 )
-from exohand.holding import fit_holding
-from exohand.testbed import IdealPlant
+from exohand.control.holding import fit_holding
+from exohand.testbed.ideal import IdealPlant
 
 
 def main() -> None:

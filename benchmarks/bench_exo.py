@@ -16,7 +16,7 @@ from _timing import per_call_us  # benchmarks/ is on sys.path when run as a scri
 
 import exohand as eh
 from exohand import assets
-from exohand.loops import ClosedLoopModel, PlacoClosure
+from exohand.exo.loops import ClosedLoopModel, PlacoClosure
 
 
 def main() -> None:

@@ -22,7 +22,7 @@ from _timing import per_call_us  # benchmarks/ is on sys.path when run as a scri
 
 import exohand as eh
 from exohand import grasp
-from exohand.hand_ik import HandIK
+from exohand.hand.hand_ik import HandIK
 
 
 def main() -> None:

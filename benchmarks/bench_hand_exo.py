@@ -16,7 +16,7 @@ import numpy as np
 from _timing import per_call_us  # benchmarks/ is on sys.path when run as a script
 
 import exohand as eh
-from exohand import rom
+from exohand.exo import rom
 
 
 def main() -> None:

@@ -17,8 +17,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 import exohand as eh
-from exohand import ik
-from exohand.statics import fingertip_to_exo
+from exohand.exo.statics import fingertip_to_exo
+from exohand.hand import ik
 
 
 def timed(fn, *args, **kwargs) -> tuple[float, object]:

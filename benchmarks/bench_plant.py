@@ -14,10 +14,10 @@ import mujoco
 import numpy as np
 
 from exohand import tasks
-from exohand.control import ExoFeedbackBacklash, FingertipPosition
-from exohand.experiments import DT, path_reference
-from exohand.models import nominal_models
-from exohand.plant import Plant
+from exohand.control.controllers import ExoFeedbackBacklash, FingertipPosition
+from exohand.control.nominal import nominal_models
+from exohand.testbed.experiments import DT, path_reference
+from exohand.testbed.plant import Plant
 
 
 def _split(plant, controller, reference, seconds):

@@ -21,10 +21,10 @@ import argparse
 
 import numpy as np
 
-from exohand import experiments as ex
 from exohand import tasks
-from exohand.control import FingertipForce, ModelBased
-from exohand.plant import Plant
+from exohand.control.controllers import FingertipForce, ModelBased
+from exohand.testbed import experiments as ex
+from exohand.testbed.plant import Plant
 
 
 def spring_torques(plant: Plant) -> np.ndarray:

@@ -7,7 +7,7 @@ import numpy as np
 
 import exohand as eh
 from exohand import assets
-from exohand.loops import ClosedLoopModel
+from exohand.exo.loops import ClosedLoopModel
 
 
 def main() -> None:

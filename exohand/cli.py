@@ -200,7 +200,7 @@ def _parser() -> argparse.ArgumentParser:
                           "the finger's fitted default")
     fit.add_argument("--candidates", type=_int_at_least(1), default=None,
                      help="candidates per round (default: the shipped fit's, "
-                          "exohand.rom.FIT_SETTINGS)")
+                          "exohand.exo.rom.FIT_SETTINGS)")
     fit.add_argument("--rounds", type=_int_at_least(1), default=None,
                      help="search rounds (default: the shipped fit's)")
     fit.add_argument("--seed", type=_int_at_least(0), default=None,
@@ -252,7 +252,9 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--workers", type=int, default=None,
                      help="processes in the pool (default: every core)")
     rep.add_argument("--markdown", action="store_true",
-                     help="print only the README's results block to stdout")
+                     help="print only the results page's block (docs/results.md) to stdout")
+    rep.add_argument("--headline", action="store_true",
+                     help="with --markdown: the README's short table instead")
     rep.add_argument("--results", type=Path, default=None,
                      help="with --markdown: format this results.json instead of rerunning")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -283,7 +285,7 @@ def _output_options(parser: argparse.ArgumentParser, view_help: str) -> None:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from .hand import Hand
+    from .hand.hand import Hand
 
     hand = Hand.default()
     index = hand.finger("index")
@@ -347,7 +349,8 @@ def _task_names(kind: str | None = None) -> tuple[str, ...]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .tasks import FingertipPathTask, load, run
+    from .tasks import load, run
+    from .tasks.fingertip_path import FingertipPathTask
 
     task = load(args.task)
     if type(task).__name__ == "GraspTask":
@@ -373,7 +376,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"wrote traces.csv, metrics.json{'' if args.no_figures else ' and figures'} in "
           f"{Path(out).resolve()}")
     if args.view:
-        from .viz import view_task
+        from .viz.viewer import view_task
 
         view_task(result, seconds=args.seconds, host=args.host)
     return 0
@@ -391,7 +394,7 @@ def _grasp(args: argparse.Namespace) -> int:
 
 def _grasp_task(task, args: argparse.Namespace) -> int:
     """``exohand grasp`` (and ``exohand run`` on a grasp task): plan, evaluate, save, view."""
-    from .grasp.task import run_grasp_task
+    from .tasks.grasp import run_grasp_task
 
     out = _out_dir(args.out or DEFAULT_OUT / task.name)
     samples = task.samples if args.samples is None else args.samples
@@ -416,7 +419,7 @@ def _grasp_task(task, args: argparse.Namespace) -> int:
     if args.view:
         if not result.plans:
             raise CommandLineError(f"--view: no grasp to show ({result.plans.why})")
-        from .viz import view_grasp
+        from .viz.viewer import view_grasp
 
         view_grasp(result, seconds=args.seconds, host=args.host)
     return 0
@@ -450,15 +453,18 @@ def _run_testbed(task, args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     import concurrent.futures
 
-    from .experiments import RESULT_METRICS, markdown, reproduce, write_figures
+    from .testbed.experiments import RESULT_METRICS, markdown, reproduce, write_figures
 
     if args.results is None:
         _out_dir(args.out)  # checked before any work
     if args.results is not None:
         if not args.markdown:
             raise ExohandError("--results needs --markdown")
-        print(markdown(json.loads(args.results.read_text(encoding="utf-8"))), end="")
+        print(markdown(json.loads(args.results.read_text(encoding="utf-8")),
+                       headline=args.headline), end="")
         return 0
+    if args.headline and not args.markdown:
+        raise ExohandError("--headline needs --markdown")
     if args.seeds < 2:
         raise ExohandError(f"--seeds must be at least 2 (a spread needs two), got {args.seeds}")
     log = sys.stderr if args.markdown else sys.stdout
@@ -474,7 +480,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     _write_text(args.out / "results.json", json.dumps(results, indent=2) + "\n")
     if args.markdown:
-        print(markdown(results), end="")
+        print(markdown(results, headline=args.headline), end="")
         return 0
     rows = []
     for name in sorted(results, key=lambda n: (n not in RESULT_METRICS, n)):
@@ -486,15 +492,15 @@ def _reproduce(args: argparse.Namespace) -> int:
     if not args.no_figures:
         write_figures(runs, args.out)
     print(f"\nwrote results.json{'' if args.no_figures else ' and figures'} in "
-          f"{args.out.resolve()} (README block: exohand reproduce --markdown --results "
-          f"{args.out / 'results.json'})")
+          f"{args.out.resolve()} (docs/results.md block: exohand reproduce --markdown --results "
+          f"{args.out / 'results.json'}; README block: the same with --headline)")
     return 0
 
 
 def _exo_rom(args: argparse.Namespace) -> int:
-    from .exo import START_GEOMETRY, THUMB_START_GEOMETRY, maestro_module
-    from .hand import Hand
-    from .rom import default_grid, finger_grid, module_for, rom_coverage
+    from .exo.modules import START_GEOMETRY, THUMB_START_GEOMETRY, maestro_module
+    from .exo.rom import default_grid, finger_grid, module_for, rom_coverage
+    from .hand.hand import Hand
 
     _out_dir(args.out)
     hand = Hand.default()
@@ -526,9 +532,9 @@ def _exo_rom(args: argparse.Namespace) -> int:
 def _exo_fit(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from .exo import maestro_module
-    from .hand import Hand
-    from .rom import FIT_SETTINGS, fit_geometry, module_for, rom_coverage, rounded
+    from .exo.modules import maestro_module
+    from .exo.rom import FIT_SETTINGS, fit_geometry, module_for, rom_coverage, rounded
+    from .hand.hand import Hand
 
     _out_dir(args.out)
     hand = Hand.from_dimensions(hand_length=args.hand_length, hand_breadth=args.hand_breadth)
@@ -626,7 +632,7 @@ def _rom_figure(report, path: Path, name: str) -> None:
 
 
 def _urdf(args: argparse.Namespace) -> int:
-    from .urdf import write_urdfs
+    from .models.urdfs import write_urdfs
 
     _out_dir(args.out)
     written = write_urdfs(args.out, hand_length=args.hand_length,
@@ -638,7 +644,7 @@ def _urdf(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from .viz import view
+    from .viz.viewer import view
 
     assets.urdf_path(args.model)  # an unknown model fails before a server starts
     view(args.model, seconds=args.seconds, sweep=not args.no_sweep, open_browser=args.open,

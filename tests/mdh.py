@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from exohand.anthropometry import FingerGeometry
+from exohand.hand.anthropometry import FingerGeometry
 
 
 def rot_x(a):

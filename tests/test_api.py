@@ -22,7 +22,7 @@ def test_design_public_api():
     np.testing.assert_allclose(exo.finger_angles(qe), q, atol=1e-12)
     assert exo.jacobian(qe).shape == (4, 4)
     assert exo.finger_torques(qe, [0.0, 0.05, 0.03, 0.01]).shape == (4,)
-    loops = eh.loops.ClosedLoopModel.from_urdf(eh.assets.urdf_path("index_exo"))
+    loops = eh.exo.loops.ClosedLoopModel.from_urdf(eh.assets.urdf_path("index_exo"))
     start = loops.configuration(dict(zip(exo.joint_names, qe, strict=True)))
     res = loops.close(start, fixed=exo.joint_names)
     assert res.converged

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.calibration import SCALES, calibrate, identifiability
-from exohand.experiments import calibration_run
-from exohand.models import nominal_models
+from exohand.control.calibration import SCALES, calibrate, identifiability
+from exohand.control.nominal import nominal_models
+from exohand.testbed.experiments import calibration_run
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +63,7 @@ def test_calibration_recovers_identifiable_combinations_of_a_known_model():
     true_z = np.zeros(12)
     # A fifth of the prior (where the model is close to linear), identifiable part only.
     true_z[:k] = rng.uniform(-0.2, 0.2, size=k)
-    from exohand.calibration import _models, _nominal_vector
+    from exohand.control.calibration import _models, _nominal_vector
 
     x_true = _nominal_vector(nominal, 0.19) + SCALES * (ident.directions.T @ true_z)
     truth = _models(nominal, x_true)

@@ -103,7 +103,7 @@ def test_run_command_reports_bad_task(capsys):
 
 
 def test_reproduce_markdown_formats_a_results_file(tmp_path, capsys):
-    from exohand.experiments import RESULT_METRICS, markdown
+    from exohand.testbed.experiments import RESULT_METRICS, markdown
 
     results = {m: {"exohand": 1.0 + i, "sd": 0.5, "seeds": [0.5 + i, 1.5 + i], "paper": None,
                    "unit": "%"} for i, m in enumerate(RESULT_METRICS)}

@@ -1,7 +1,7 @@
 """The issue-11 controllers on the MuJoCo plant: fingertip calibration, the fast fingertip path,
 the force loop, fingertip impedance, motor limits.
 
-Every check here runs against :mod:`exohand.plant` (MuJoCo; shares no model code) or against
+Every check here runs against :mod:`exohand.testbed.plant` (MuJoCo; shares no model code) or against
 the models' own closed forms — never a plant that is the model.
 """
 
@@ -12,10 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from exohand import control, experiments, tasks
-from exohand.calibration import FINGERTIP_PARAMETERS, calibrate_fingertip
+from exohand import control, tasks
+from exohand.control.calibration import FINGERTIP_PARAMETERS, calibrate_fingertip
 from exohand.errors import InvalidInputError
-from exohand.plant import Plant
+from exohand.testbed import experiments
+from exohand.testbed.plant import Plant
 
 NOMINAL = experiments._nominal()
 URDF_PROXIMAL, URDF_MIDDLE = 0.04655, 0.02717  # [m] the nominal pen finger's phalanges
@@ -195,7 +196,7 @@ def test_surface_task_touches_and_the_force_loop_delivers_the_impedance_force():
 
 
 def test_impedance_rejects_a_bad_force_reading_before_any_state_changes():
-    from exohand.testbed import IdealPlant
+    from exohand.testbed.ideal import IdealPlant
 
     plant = IdealPlant(seed=1, start=np.radians([8.0, 13.0]))
     ctrl = control.FingertipImpedance(NOMINAL, 1e-3, force_feedback=10.0)

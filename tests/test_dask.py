@@ -6,7 +6,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from exohand import tasks  # noqa: E402
-from exohand.experiments import reproduce  # noqa: E402
+from exohand.testbed.experiments import reproduce  # noqa: E402
 
 
 def test_reproduce_on_a_local_dask_cluster_matches_the_process_pool():

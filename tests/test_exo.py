@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand import rom
-from exohand.exo import START_GEOMETRY, FingerExo, ReducedFingerExo
+from exohand.exo import rom
+from exohand.exo.modules import START_GEOMETRY, FingerExo, ReducedFingerExo
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,9 @@ import pytest
 
 import exohand as eh
 from exohand import tasks
-from exohand.control import project_planar_ik
-from exohand.experiments import (
+from exohand.control.controllers import project_planar_ik
+from exohand.control.nominal import nominal_models
+from exohand.testbed.experiments import (
     RESULT_METRICS,
     VARIANTS,
     Job,
@@ -16,7 +17,6 @@ from exohand.experiments import (
     reproduce,
     run_job,
 )
-from exohand.models import nominal_models
 
 
 def test_pct_rmse_definition():
@@ -126,7 +126,7 @@ def test_testbed_task_errors(tmp_path):
 
 
 def test_model_based_target_in_sensor_or_true_finger_angles():
-    from exohand.control import ModelBased
+    from exohand.control.controllers import ModelBased
 
     m = nominal_models()._replace(exo_offset=(0.01, -0.02), finger_offset=(0.03, 0.04))
     q = np.radians([30.0, 45.0])

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import exohand as eh
-from exohand.anthropometry import finger_geometry
+from exohand.hand.anthropometry import finger_geometry
 
 from . import mdh
 

@@ -102,7 +102,7 @@ def test_bad_chains_are_refused(allegro):
 
 def test_hand_ik_puts_the_allegro_tips_on_reachable_targets(allegro, rng):
     """HandIK on a hand it did not write: positions, and positions with distal directions."""
-    from exohand.hand_ik import HandIK
+    from exohand.hand.hand_ik import HandIK
 
     model, hand = allegro
     ik = HandIK(hand, point="tip")

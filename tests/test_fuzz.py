@@ -18,8 +18,10 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import exohand as eh
-from exohand import control, experiments, linkage, loops, statics, tasks
-from exohand.testbed import IdealPlant as Testbed
+from exohand import control, tasks
+from exohand.exo import linkage, loops, statics
+from exohand.testbed import experiments
+from exohand.testbed.ideal import IdealPlant as Testbed
 
 CALLS = {"n": 0}
 
@@ -176,7 +178,7 @@ def test_transmission(k, r, x, y, cr, cl, series):
 
 @fuzz(40)
 @given(p=vector(3, st.floats(-0.3, 0.3)), flexion=scalar(st.floats(-1.0, 3.0)),
-       weights=st.one_of(st.just(eh.ik.DEFAULT_WEIGHTS), vector(4, st.floats(0.0, 1e6))))
+       weights=st.one_of(st.just(eh.hand.ik.DEFAULT_WEIGHTS), vector(4, st.floats(0.0, 1e6))))
 def test_ik(p, flexion, weights):
     check(INDEX.ik, p, distal_flexion=flexion, weights=weights)
 
@@ -211,7 +213,7 @@ def test_statics(qe, tau, p, flexion, force):
 
 def _holding_map():
     """A holding map fitted to a synthetic grid (the fuzz needs one, not the plant's)."""
-    from exohand.holding import fit_holding
+    from exohand.control.holding import fit_holding
 
     a, b = np.meshgrid(np.linspace(0.0, 0.6, 4), np.linspace(0.1, 0.7, 4))
     exo = np.column_stack([a.ravel(), b.ravel()])
@@ -258,9 +260,9 @@ def _state(obj, depth=0) -> dict:
     exohand.control included; models and tables (which a step never changes) left out."""
     out = {}
     for key, value in vars(obj).items():
-        if isinstance(value, (control.ExoMaps, control._Table)):
+        if isinstance(value, (control.ExoMaps, control.controllers._Table)):
             continue  # shared lookup tables (and ExoMaps' one-entry memo of a pure function)
-        if type(value).__module__ == "exohand.control" and depth < 3:
+        if type(value).__module__ == "exohand.control.controllers" and depth < 3:
             out[key] = _state(value, depth + 1)
         elif isinstance(value, (float, int, tuple, list, np.ndarray)) or value is None:
             out[key] = copy.deepcopy(value)
@@ -280,7 +282,7 @@ def _same(a, b) -> bool:
 @fuzz(80)
 @given(exo=vector(2), motor=vector(2), n=st.integers(0, 20))
 def test_holding_fit(exo, motor, n):
-    from exohand.holding import fit_holding
+    from exohand.control.holding import fit_holding
 
     if (isinstance(exo, np.ndarray) and exo.shape == (2,) and exo.dtype == np.float64
             and isinstance(motor, np.ndarray) and motor.dtype == np.float64):

@@ -312,7 +312,7 @@ def test_primitives_nearest_points_and_normals(rng):
 def test_touch_slides_every_pad_onto_the_sphere_facing_it(hand):
     """HandIK.touch from seeded starts: pads on the surface (1e-10 m), facing its normal."""
     from exohand.grasp import Sphere
-    from exohand.hand_ik import HandIK
+    from exohand.hand.hand_ik import HandIK
 
     T = np.eye(4)
     T[:3, 3] = [0.1143, 0.0328, 0.0249]  # a sphere the tripod's pads can all face

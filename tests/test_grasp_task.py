@@ -116,7 +116,7 @@ def tripod_result():
     """The shipped tripod task, shortened: the nominal pose, 4 warm starts, 1 plan evaluated."""
     import dataclasses
 
-    from exohand.grasp.task import run_grasp_task
+    from exohand.tasks.grasp import run_grasp_task
 
     task = dataclasses.replace(tasks.load("grasp_tripod"), search_poses=1, keep=1)
     return run_grasp_task(task, samples=4)
@@ -188,7 +188,7 @@ def test_grasp_task_saves_json_csv_and_figures(tripod_result, tmp_path):
 
 def test_grasp_scene_closes_every_exo_loop(tripod_result):
     from exohand import viz
-    from exohand.loops import ClosedLoopModel
+    from exohand.exo.loops import ClosedLoopModel
 
     with viz.Viewer("hand_exo") as viewer:
         scene = viz.GraspScene(viewer, tripod_result)

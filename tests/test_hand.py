@@ -103,7 +103,7 @@ def test_hand_frame_torques_and_forces_round_trip(hand, rng):
 
 
 def test_pad_lies_on_the_palmar_skin_of_the_distal_phalanx(hand):
-    from exohand.anthropometry import hand_geometry
+    from exohand.hand.anthropometry import hand_geometry
 
     for name, g in hand_geometry().items():
         finger = hand.finger(name)

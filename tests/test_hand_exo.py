@@ -8,7 +8,7 @@ import pytest
 
 import exohand as eh
 from exohand import assets
-from exohand.loops import ClosedLoopModel, PlacoClosure
+from exohand.exo.loops import ClosedLoopModel, PlacoClosure
 
 
 @pytest.fixture(scope="module")
@@ -211,10 +211,10 @@ def test_saturation_is_reported_or_raised_never_clipped(hx, rng):
 
 
 def test_motor_command_through_the_backlash_operator_gives_the_torque(hx):
-    """The branch offsets agree with Eq. 8's play operator (exohand.transmission.Backlash):
+    """The branch offsets agree with Eq. 8's play operator (exohand.exo.transmission.Backlash):
     approaching a command from below (up) or above (down), the cable output the spring sees
     is the one that makes the springs carry the requested torque."""
-    from exohand.transmission import Backlash
+    from exohand.exo.transmission import Backlash
 
     qf = {"index": np.radians([5.0, 40.0, 45.0, 25.0])}
     for branch, start in (("up", -0.3), ("down", 0.3)):

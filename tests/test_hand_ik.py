@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.hand_ik import HandIK
+from exohand.hand.hand_ik import HandIK
 
 
 @pytest.fixture(scope="module")

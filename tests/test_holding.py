@@ -1,4 +1,4 @@
-"""The free-space holding map (exohand.holding): its fit, the motors' zeros it finds on the
+"""The free-space holding map (exohand.control.holding): its fit, the motors' zeros it finds on the
 MuJoCo plant, and the passive-torque compensation it gives the impedance loop."""
 
 from __future__ import annotations
@@ -8,10 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from exohand import control, experiments
+from exohand import control
+from exohand.control.holding import N_TERMS, _features, fit_holding, holding_deflections
 from exohand.errors import InvalidInputError
-from exohand.holding import N_TERMS, _features, fit_holding, holding_deflections
-from exohand.plant import Plant
+from exohand.testbed import experiments
+from exohand.testbed.plant import Plant
 
 NOMINAL = experiments._nominal()
 ALPHA = np.array([s.alpha for s in NOMINAL.sea])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand import ik
+from exohand.hand import ik
 
 
 @pytest.fixture(scope="module", params=["index", "middle"])

@@ -13,7 +13,7 @@ import pytest
 from scipy.optimize import minimize
 
 import exohand as eh
-from exohand.ik import DEFAULT_WEIGHTS
+from exohand.hand.ik import DEFAULT_WEIGHTS
 
 W = np.array(DEFAULT_WEIGHTS)
 

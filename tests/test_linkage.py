@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.linkage import FourBar, SliderCrank
+from exohand.exo.linkage import FourBar, SliderCrank
 
 
 def _random_fourbars(rng, n):

@@ -6,7 +6,7 @@ import pytest
 
 import exohand as eh
 from exohand import assets
-from exohand.loops import ClosedLoopModel, PlacoClosure
+from exohand.exo.loops import ClosedLoopModel, PlacoClosure
 
 FINGERS = ("index", "middle", "thumb")
 

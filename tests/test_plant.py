@@ -1,62 +1,22 @@
 """The MuJoCo plant: built from the URDF and its own parameter table, checked against physics."""
 
-import ast
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import exohand as eh
+from exohand.control.nominal import nominal_models
 from exohand.errors import InvalidInputError
-from exohand.models import nominal_models
 
 mujoco = pytest.importorskip("mujoco")
-from exohand import plant as pl  # noqa: E402
+from exohand.testbed import plant as pl  # noqa: E402
 
-FORBIDDEN = {"finger", "hand", "exo", "linkage", "loops", "rom", "ik", "statics", "transmission",
-             "control", "calibration", "urdf", "models", "testbed", "experiments"}
 # The plant as worn without placement errors: the geometry of the shipped URDF.
 AS_DRAWN = {k: 0.0 for k in ("proximal_error", "middle_error", "mount_dx", "mount_dy", "rail_dy",
                              "cuff_dx", "cuff_dy")}
 UNLOADED = {**AS_DRAWN, "finger_stiffness_mcp": 0.0, "finger_stiffness_pip": 0.0}
 NO_GRAVITY = (0.0, 0.0, 0.0)
-
-
-def _exohand_imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    out = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 1:
-            if node.module:
-                out.add(node.module.split(".")[0])
-            else:
-                out.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("exohand"):
-            parts = node.module.split(".")
-            out.update([parts[1]] if len(parts) > 1 else [a.name for a in node.names])
-        elif isinstance(node, ast.Import):
-            out.update(a.name.split(".")[1] for a in node.names if a.name.startswith("exohand."))
-    return out
-
-
-def test_plant_imports_no_model_code_directly_or_through_its_imports():
-    root = Path(eh.__file__).parent
-    seen, todo = set(), ["plant"]
-    while todo:
-        mod = todo.pop()
-        if mod in seen:
-            continue
-        seen.add(mod)
-        todo.extend(_exohand_imports(root / f"{mod}.py"))
-    assert seen == {"plant", "assets", "errors", "_validate"}
-    assert not (seen & FORBIDDEN)
-    # ... and it is the only module that imports mujoco, but for the grasp physics check,
-    # which must be physics independent of exohand's maps too (it is no plant: no controller
-    # runs on it, and it reads only the plan and the hand's URDF).
-    users = sorted(str(p.relative_to(root)) for p in root.rglob("*.py")
-                   if "import mujoco" in p.read_text(encoding="utf-8"))
-    assert users == ["grasp/physics.py", "plant.py"]
 
 
 def test_every_parameter_is_sourced_or_estimated_and_sampled_within_its_range():

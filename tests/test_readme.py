@@ -21,7 +21,7 @@ def test_ci_runs_the_readme_commands():
 
 
 def test_readme_has_the_generated_results_block_with_every_metric():
-    from exohand.experiments import COMPARISONS, RESULT_METRICS
+    from exohand.testbed.experiments import COMPARISONS, RESULT_METRICS
 
     text = (ROOT / "README.md").read_text()
     block = text.split("<!-- reproduce:begin -->\n", 1)[1].split("<!-- reproduce:end -->", 1)[0]

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand import drives, exo, rom
+from exohand.exo import drives, rom
+from exohand.exo import modules as exo
 
 SHIPPED = {"index": exo.INDEX_GEOMETRY, "middle": exo.MIDDLE_GEOMETRY,
            "thumb": exo.THUMB_GEOMETRY}

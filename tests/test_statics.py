@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.statics import exo_to_fingertip, fingertip_to_exo
+from exohand.exo.statics import exo_to_fingertip, fingertip_to_exo
 
 
 @pytest.fixture(scope="module")

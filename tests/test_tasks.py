@@ -115,7 +115,7 @@ def test_bad_toml_and_unknown_task(tmp_path):
 
 
 def test_readme_table_lists_every_task():
-    from exohand.experiments import TestbedTask
+    from exohand.testbed.task import TestbedTask
 
     text = (ROOT / "tasks" / "README.md").read_text()
     for name in tasks.names():
@@ -133,9 +133,9 @@ def test_testbed_paths_lie_inside_every_sampled_plants_workspace_with_3_sigma_ma
     by every sampled plant finger and by the nominal finger with its phalanges 3σ longer or
     shorter (σ the plant's phalanx-length variation), and its exo angles (nominal model)
     inside what the motors reach for every sampled plant's worst backlash and motor zero."""
-    from exohand import plant as pl
-    from exohand.experiments import path_reference
-    from exohand.models import nominal_models
+    from exohand.control.nominal import nominal_models
+    from exohand.testbed import plant as pl
+    from exohand.testbed.experiments import path_reference
 
     model = nominal_models()
     L1, L2 = model.finger.segment_lengths[:2]
@@ -173,6 +173,6 @@ def test_testbed_paths_lie_inside_every_sampled_plants_workspace_with_3_sigma_ma
 
 
 def project_ik(model, p):
-    from exohand.control import project_planar_ik
+    from exohand.control.controllers import project_planar_ik
 
     return project_planar_ik(model.finger, p, q0=np.radians([30.0, 60.0]))

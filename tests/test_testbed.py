@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.control import ExoFeedback
-from exohand.models import nominal_models
-from exohand.testbed import IdealPlant, PlantParameters
+from exohand.control.controllers import ExoFeedback
+from exohand.control.nominal import nominal_models
+from exohand.testbed.ideal import IdealPlant, PlantParameters
 
 
 def _run(seed, steps=300):

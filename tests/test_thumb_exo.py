@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand import rom
-from exohand.exo import THUMB_START_GEOMETRY, ThumbExo
+from exohand.exo import rom
+from exohand.exo.modules import THUMB_START_GEOMETRY, ThumbExo
 
 
 @pytest.fixture(scope="module")

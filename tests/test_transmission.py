@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.transmission import SEA, Backlash, SmoothBacklashInverse, identify_backlash
+from exohand.exo.transmission import SEA, Backlash, SmoothBacklashInverse, identify_backlash
 
 
 def test_backlash_dead_band_and_branches():

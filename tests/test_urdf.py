@@ -10,13 +10,13 @@ import pytest
 
 import exohand as eh
 from exohand import assets
-from exohand.anthropometry import hand_geometry
+from exohand.hand.anthropometry import hand_geometry
 
 MODELS = ("index", "middle", "thumb", "hand", "index_exo", "middle_exo", "thumb_exo", "hand_exo")
 
 
 def test_regenerating_reproduces_committed_files(tmp_path):
-    written = eh.urdf.write_urdfs(tmp_path)
+    written = eh.models.write_urdfs(tmp_path)
     committed = assets.urdf_dir()
     assert sorted(p.name for p in written) == sorted(
         p.name for p in committed.iterdir() if p.suffix in (".urdf", ".md"))
@@ -126,7 +126,7 @@ def test_every_drawn_link_also_collides(model):
 @pytest.mark.parametrize("model", [m for m in MODELS if m.endswith("_exo")])
 def test_exo_zero_configuration_is_assembled(model):
     """At q = 0 every joint is inside its limits and every loop is closed (< 1e-9 m)."""
-    from exohand.loops import ClosedLoopModel
+    from exohand.exo.loops import ClosedLoopModel
 
     clm = ClosedLoopModel.from_urdf(assets.urdf_path(model))
     m = clm.model

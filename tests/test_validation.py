@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand import experiments, linkage, tasks
-from exohand.control import (
+from exohand import tasks
+from exohand.control.controllers import (
     ExoFeedback,
     ExoFeedbackBacklash,
     FingertipForce,
@@ -15,9 +15,11 @@ from exohand.control import (
     LinearFingerFeedback,
     ModelBased,
 )
-from exohand.loops import PlacoClosure
-from exohand.testbed import IdealPlant as Testbed
-from exohand.testbed import PlantParameters
+from exohand.exo import linkage
+from exohand.exo.loops import PlacoClosure
+from exohand.testbed import experiments
+from exohand.testbed.ideal import IdealPlant as Testbed
+from exohand.testbed.ideal import PlantParameters
 
 Q = np.radians([5.0, 30.0, 40.0, 20.0])
 
@@ -251,7 +253,7 @@ def test_task_huge_integer(tmp_path):
 def test_negative_seeds():
     assert _message(lambda: Testbed(seed=-1)) == "seed must be an integer >= 0, got -1"
     finger = eh.Hand.default().finger("index")
-    assert _message(lambda: eh.rom.fit_geometry(finger, seed=-1)) == (
+    assert _message(lambda: eh.exo.rom.fit_geometry(finger, seed=-1)) == (
         "seed must be an integer >= 0, got -1")
     assert _message(lambda: Testbed(seed=1.5)) == (
         "seed must be an integer, got 1.5 (type float)")
@@ -340,15 +342,15 @@ def test_third_party_errors_are_wrapped(tmp_path):
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda h, i: eh.rom.finger_grid(i, (1, "a", 2, 2)),
+    (lambda h, i: eh.exo.rom.finger_grid(i, (1, "a", 2, 2)),
      "shape must be 4 positive counts, got (1, 'a', 2, 2)"),
-    (lambda h, i: eh.rom.rom_coverage(eh.FingerExo.maestro(i), "abc"),
+    (lambda h, i: eh.exo.rom.rom_coverage(eh.FingerExo.maestro(i), "abc"),
      "grid must be an array of numbers, got 'abc'"),
     (lambda h, i: experiments.run_protocol(tasks.load("motor_tracking"), duration=-1.0),
      "duration must be a finite number > 0 [s], got -1.0"),
     (lambda h, i: experiments.run_protocol("motor_tracking"),
      "task must be a TestbedTask (exohand.tasks.load of a testbed task), got 'motor_tracking'"),
-    (lambda h, i: eh.urdf.write_urdfs(5), "out_dir must be a folder path, got 5"),
+    (lambda h, i: eh.models.write_urdfs(5), "out_dir must be a folder path, got 5"),
     (lambda h, i: h.fingertips_in_hand([1, 2]),
      "q must be a dict of finger name to joint angles, got [1, 2]"),
     (lambda h, i: eh.Hand({"index": 5}), "fingers['index'] must be a Finger, got 5"),

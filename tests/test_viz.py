@@ -34,7 +34,7 @@ def test_flexion_sweep_stays_in_limits_and_keeps_abad_zero():
 
 def test_exo_sweep_closes_every_loop_in_every_frame():
     from exohand import assets
-    from exohand.loops import ClosedLoopModel
+    from exohand.exo.loops import ClosedLoopModel
 
     for name in ("index_exo", "middle_exo", "thumb_exo", "hand_exo"):
         clm = ClosedLoopModel.from_urdf(assets.urdf_path(name))
@@ -56,7 +56,7 @@ def test_view_hand_exo_model(capsys):
 
 def test_task_scene_draws_and_animates_a_task():
     from exohand import tasks
-    from exohand.loops import ClosedLoopModel
+    from exohand.exo.loops import ClosedLoopModel
 
     result = tasks.run(tasks.load("touchscreen_circle").with_samples(8))
     with viz.Viewer("index_exo") as viewer:

@@ -10,13 +10,7 @@ object wrench (force, torque about the object frame's origin).
 """
 
 from .contacts import Contact, friction_cone_edges, friction_margin, grasp_matrix, in_cone
-from .forces import (
-    ForceDistribution,
-    ForceQP,
-    distribute_forces,
-    gravity_wrench,
-    heaviest_object,
-)
+from .forces import ForceDistribution, ForceQP, distribute_forces, gravity_wrench, heaviest_object
 from .objects import Box, Cylinder, Sphere
 from .physics import GraspCheck, check_grasp
 from .planner import GraspPlan, GraspPlans, plan_grasps

@@ -32,9 +32,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validate import as_vector, check_name, rigid_transform
-from ..drives import MotorCommand
 from ..errors import InvalidInputError
-from ..exo import ThumbExo
+from ..exo.drives import MotorCommand
+from ..exo.modules import ThumbExo
 from .contacts import _contacts, cone_inequalities, grasp_matrix
 
 __all__ = ["OBJECTIVES", "PASSIVE_STIFFNESS", "REST_POSTURE", "ForceDistribution", "ForceQP",
@@ -84,7 +84,7 @@ class ForceDistribution(NamedTuple):
     torque_margins : dict of str to float
         Per exo joint, the distance of its torque from the nearer end of its SEA range [N·m].
     commands : dict of str to FingerCommand-like tuples
-        Per finger, the :class:`~exohand.drives.MotorCommand` of each exo joint.
+        Per finger, the :class:`~exohand.exo.drives.MotorCommand` of each exo joint.
     status : str
         The QP solver's status.
     """

@@ -2,7 +2,7 @@
 
 For each sample the planner starts the fingers of the grasp from a seeded random posture about
 a precision-grasp preshape (:data:`PRESHAPE`: the thumb opposed) and slides every pad onto the
-object (:meth:`exohand.hand_ik.HandIK.touch`: each solver step aims each pad at the surface
+object (:meth:`exohand.hand.hand_ik.HandIK.touch`: each solver step aims each pad at the surface
 point nearest it, and pulls its palmar side to within :data:`FACING` of that point's inward
 normal), so the contact set is sampled through the posture. The IK keeps the links of
 different fingers, and the object and every link but the distal phalanges, 1 mm apart as
@@ -175,7 +175,7 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
     GraspPlans
         Ranked best first (maybe empty: ``.why`` says what rejected the samples).
     """
-    from ..hand_ik import HandIK
+    from ..hand.hand_ik import HandIK
 
     for f in fingers:
         check_name(f, hand.finger_names, "finger")

@@ -1,0 +1,551 @@
+"""Multi-fingertip IK with placo: every finger of a grasp in one problem.
+
+Targets: each finger's pad (or tip) on a point in the hand frame, and optionally the pad's
+palmar side (the distal phalanx's +y) facing a direction — a contact's inward normal n — within
+a cone. One ``placo.KinematicsSolver`` on the whole hand (``hand.urdf``, with one extra frame
+per finger, ``<finger>_pad_in``: ℓ = 10 mm into the finger's palmar side from the pad), joint
+limits on, soft position tasks only:
+
+* the pad on its target p;
+* ``<finger>_pad_in`` on p + ℓ n — the pad facing n, as a point instead of an orientation: the
+  same units as the position, and none of the degeneracies of axis-alignment tasks
+  (REFERENCE §2); 1 mm there is 5.7° of pad direction.
+
+Two phases, so that the direction never costs position where both cannot hold: both tasks
+first, then the pad tasks alone until they converge (the spare DOF stay where phase one put
+them). :meth:`HandIK.touch` instead lets every pad slide over a surface: each solver step
+re-aims the pad at the surface point nearest it and ``pad_in`` at that point's normal line.
+Deterministic: the same warm start gives the same answer. With ``avoid_collisions`` (or an
+``obstacle``, the grasped object) a hard placo self-collision constraint on the URDF's
+``<collision>`` shapes keeps links of different fingers, and the obstacle and every link but
+the distal phalanges, :data:`COLLISION_MARGIN` apart. The exo modules' ROM and their
+collisions are not constraints here: :func:`exohand.grasp.plan_grasps` checks them on the
+answer.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import NamedTuple
+
+import numpy as np
+
+from .._validate import as_float, as_vector, check_name
+from ..errors import InvalidInputError, ModelError
+
+__all__ = ["COLLISION_MARGIN", "INWARD", "OBSTACLE", "HandIK", "HandIKResult"]
+
+POSITION_TOL = 1e-10  # [m]
+OBSTACLE = "obstacle"  # the URDF link of HandIK's obstacle
+INWARD = 0.01  # [m] ℓ: the pad_in point's depth behind the pad, along the palmar normal
+_DIRECTION_WEIGHT = 0.3  # the pad_in tasks against the pad tasks (phase one)
+COLLISION_MARGIN = 1e-3  # [m] distance the avoided pairs keep (HandIK(avoid_collisions=True))
+_COLLISION_TRIGGER = 0.01  # [m] pairs farther apart than margin + this are left out of a step
+
+
+class HandIKResult(NamedTuple):
+    """Result of :meth:`HandIK.solve` or :meth:`HandIK.touch`.
+
+    Attributes
+    ----------
+    q : dict of str to ndarray
+        Joint angles of each finger [rad], inside the limits.
+    position_errors : dict of str to float
+        Distance of each finger's point from its target [m].
+    normal_angles : dict of str to float
+        Angle between each pad's palmar direction and its target direction [rad] (0 when no
+        direction was asked for).
+    converged : bool
+        Every position error below 1e-10 m and every angle within the cone.
+    iterations : int
+        placo solver steps.
+    direction_angles : dict of str to float
+        Angle between each distal phalanx's direction and its target direction [rad] (0
+        when none was asked for).
+    """
+
+    q: dict
+    position_errors: dict
+    normal_angles: dict
+    converged: bool
+    iterations: int
+    direction_angles: dict | None = None
+
+
+class HandIK:
+    """The hand's multi-fingertip IK solver (built once, reused: warm starts).
+
+    Parameters
+    ----------
+    hand : Hand
+        The hand (its ``hand.urdf`` text is loaded into placo).
+    point : str
+        ``"pad"`` or ``"tip"``: which point of each finger goes on its target.
+    obstacle : Sphere, Cylinder or Box, optional
+        An object (pose in the hand frame) the fingers' links must not enter; the distal
+        phalanges may touch it.
+    avoid_collisions : bool
+        Keep links of different fingers apart (implied by ``obstacle``).
+    margin : float
+        Distance the avoided pairs keep [m], 0 to 0.01.
+    """
+
+    def __init__(self, hand, *, point: str = "pad", obstacle=None,
+                 avoid_collisions: bool = False, margin: float = COLLISION_MARGIN):
+        import placo  # lazy: only the IK needs it
+
+        check_name(point, ("pad", "tip"), "point")
+        # exohand's own hands know their palmar side (+y of the distal link): pads can face
+        # a normal. Any other hand (Hand.from_model) gets a URDF written from its chains, and
+        # takes positions and distal directions, which assume no axes of its own.
+        self._palmar = hand.urdf_text is not None
+        if obstacle is not None and not hasattr(obstacle, "urdf_geometry"):
+            raise InvalidInputError(f"obstacle must be a grasp object primitive (Sphere, "
+                                    f"Cylinder, Box), got {obstacle!r}")
+        margin = as_float(margin, "margin", "m", lo=0.0, hi=0.01)
+        self._hand, self._point = hand, point
+        text = _with_inward_frames(hand, point) if self._palmar else _chains_urdf(hand)
+        self._avoid = bool(avoid_collisions) or obstacle is not None
+        if obstacle is not None:
+            text = text.replace("</robot>", _obstacle_link(obstacle) + "</robot>")
+        if self._avoid:
+            self._robot = _robot_with_pairs(text, _collision_pairs(hand, text, point))
+        else:
+            self._robot = placo.RobotWrapper("", placo.Flags.ignore_collisions, text)
+        s = self._solver = placo.KinematicsSolver(self._robot)
+        s.mask_fbase(True)  # placo always adds a floating base (REFERENCE §2)
+        s.enable_joint_limits(True)
+        if self._avoid:
+            # A hard inequality on the distance of every listed pair (placo linearises it
+            # about each step's posture): links of different fingers, and the obstacle with
+            # every link but the distal phalanges, keep ``margin`` apart.
+            avoid = s.add_avoid_self_collisions_constraint()
+            avoid.configure("avoid_collisions", "hard", 1.0)
+            avoid.self_collisions_margin = margin
+            avoid.self_collisions_trigger = margin + _COLLISION_TRIGGER
+        self._position, self._inward, self._distal = {}, {}, {}
+        for name in hand.finger_names:
+            frame = getattr(hand.finger(name), f"{point}_frame")
+            task = s.add_position_task(frame, np.zeros(3))
+            task.configure(f"{name}_position", "soft", 0.0)
+            self._position[name] = task
+            if self._palmar:
+                inward = s.add_position_task(f"{name}_pad_in", np.zeros(3))
+                inward.configure(f"{name}_direction", "soft", 0.0)
+                self._inward[name] = inward
+            # The distal joint's point: with the tip on its target, putting it at
+            # target − L d points the distal phalanx along d (L the joint-to-tip distance).
+            distal = s.add_position_task(f"{name}_distal", np.zeros(3))
+            distal.configure(f"{name}_distal", "soft", 0.0)
+            self._distal[name] = distal
+        self._joints = [j for f in hand.finger_names for j in hand.finger(f).joint_names]
+
+    def __repr__(self) -> str:
+        return (f"HandIK(fingers={list(self._hand.finger_names)}, point={self._point!r}, "
+                f"avoid_collisions={self._avoid})")
+
+    # ------------------------------------------------------------------ public
+    def solve(self, targets: dict[str, np.ndarray], *, normals: dict | None = None,
+              directions: dict | None = None,
+              cone: float = math.radians(30.0), q0: dict | None = None,
+              held: dict[str, float] | None = None,
+              max_iterations: int = 400) -> HandIKResult:
+        """Put each finger of ``targets`` on its target point (hand frame).
+
+        Parameters
+        ----------
+        targets : dict of str to array_like, shape (3,)
+            Target of each finger's point in the hand frame [m].
+        normals : dict of str to array_like, shape (3,), optional
+            Direction each pad's palmar side should face (a contact's inward normal); only
+            for exohand's hands, whose palmar side is known.
+        directions : dict of str to array_like, shape (3,), optional
+            Direction the distal phalanx should point (hand frame; from its last joint towards
+            its tip), for any hand: with ``point="tip"`` the tip position and this direction
+            fix the distal phalanx's axis.
+        cone : float
+            Largest accepted angle between the pad's palmar direction and its normal [rad].
+        q0 : dict of str to array_like, optional
+            Warm start per finger [rad] (default: mid-range).
+        held : dict of str to float, optional
+            Joints held at a value [rad] (e.g. the thumb's brace when it wears the exo).
+        max_iterations : int
+            Cap on solver steps per phase.
+        """
+        if not isinstance(targets, dict) or not targets:
+            raise InvalidInputError("targets must be a dict naming at least one finger")
+        if normals is not None and not isinstance(normals, dict):
+            raise InvalidInputError(f"normals must be a dict of finger name to direction, got "
+                                    f"{normals!r}")
+        p = {n: as_vector(v, 3, f"targets[{n!r}]", "m") for n, v in targets.items()}
+        for n in p:
+            check_name(n, self._hand.finger_names, "finger")
+        if directions is not None and not isinstance(directions, dict):
+            raise InvalidInputError(f"directions must be a dict of finger name to direction, "
+                                    f"got {directions!r}")
+        if normals and not self._palmar:
+            raise ModelError("normals need exohand's palmar axis; this hand has none of its "
+                             "own: give directions (the distal phalanx's) instead")
+        d, e = {}, {}
+        for label, given, out in (("normals", normals, d), ("directions", directions, e)):
+            for n, v in (given or {}).items():
+                if n not in p:
+                    raise InvalidInputError(f"{label} names '{n}', which has no target")
+                out[n] = _unit(v, f"{label}[{n!r}]")
+        held = self._start(q0, held)
+        for n, target in p.items():
+            self._position[n].target_world = target
+        iterations = 0
+        try:
+            if d or e:  # phase 1: pads and their directions together
+                self._weights(p, d, e)
+                for n in d:
+                    self._inward[n].target_world = p[n] + INWARD * d[n]
+                for n in e:
+                    self._distal[n].target_world = p[n] - self._reach(n) * e[n]
+                iterations += self._iterate(p, max_iterations, tol=0.0)
+            self._weights(p, {})  # phase 2: pads alone
+            iterations += self._iterate(p, max_iterations, tol=POSITION_TOL)
+        except RuntimeError:  # placo's QP failed: report the posture reached, not converged
+            pass
+        return self._result(p, d, cone, iterations, held, e)
+
+    def touch(self, surface, fingers: tuple[str, ...], *, cone: float = math.radians(30.0),
+              facing: float = 0.0, q0: dict | None = None, held: dict[str, float] | None = None,
+              max_iterations: int = 400) -> tuple[HandIKResult, dict, dict]:
+        """Bring each finger's pad onto a surface, its palmar side facing the surface.
+
+        Every solver step re-aims each pad at the surface point nearest it and its
+        ``pad_in`` point at that point's inward normal line, so the pads slide over the
+        surface until they face it or a joint limit stops them (phase 1); then the pads alone
+        converge onto the surface (phase 2), the contacts where they land.
+
+        Parameters
+        ----------
+        surface : callable
+            ``surface(p)`` → (nearest surface point, inward unit normal), hand frame, for a
+            point ``p`` in the hand frame [m].
+        fingers : tuple of str
+            The fingers that touch.
+        facing : float
+            How close to the normal each pad is pulled [rad]: a pad already within this
+            angle of its normal keeps its direction, one outside is pulled onto that cone's
+            boundary (0: onto the normal). Less than ``cone``; above 0 the posture's spare
+            freedom stays with the warm start instead of contorting the finger to face the
+            normal exactly.
+        cone, q0, held, max_iterations
+            As for :meth:`solve`.
+
+        Returns
+        -------
+        tuple
+            The IK result, and the contact points and inward normals by finger (hand frame).
+        """
+        if not callable(surface):
+            raise InvalidInputError(f"surface must be a callable p -> (point, normal), got "
+                                    f"{surface!r}")
+        if not self._palmar:
+            raise ModelError("touch needs exohand's palmar axis (pads facing the surface); "
+                             "this hand has none of its own")
+        if not isinstance(fingers, (tuple, list)) or not fingers:
+            raise InvalidInputError(f"fingers must name at least one finger, got {fingers!r}")
+        for n in fingers:
+            check_name(n, self._hand.finger_names, "finger")
+        facing = as_float(facing, "facing", "rad", lo=0.0, hi=float(cone))
+        held = self._start(q0, held)
+        frames = {f: getattr(self._hand.finger(f), f"{self._point}_frame") for f in fingers}
+        cos_f, sin_f = math.cos(facing), math.sin(facing)
+
+        def aim():
+            out = {}
+            for f in fingers:
+                here = self._robot.get_T_world_frame(frames[f])[:3, 3]
+                point, normal = surface(here)
+                n = _unit(normal, "surface normal")
+                d = n
+                if facing > 0.0:  # the palmar direction now, pulled only onto the cone
+                    u = (self._robot.get_T_world_frame(f"{f}_pad_in")[:3, 3] - here) / INWARD
+                    w = u - n * float(u @ n)
+                    if float(u @ n) < cos_f and np.linalg.norm(w) > 1e-12:
+                        d = cos_f * n + sin_f * w / np.linalg.norm(w)
+                    elif float(u @ n) >= cos_f:
+                        d = u
+                self._position[f].target_world = point
+                self._inward[f].target_world = point + INWARD * d
+                out[f] = (point, n)
+            return out
+
+        contacts = aim()
+        self._weights(contacts, contacts)
+        iterations = 0
+        try:
+            iterations += self._iterate(contacts, max_iterations, tol=0.0, before=aim)
+            # Phase 2: the pads alone, still re-aimed at the nearest surface point each step,
+            # so that a pad a joint limit holds off its phase-1 target lands on the surface.
+            self._weights(contacts, {})
+            iterations += self._iterate(contacts, max_iterations, tol=POSITION_TOL, before=aim)
+        except RuntimeError:  # placo's QP failed: report where the pads got, not converged
+            pass
+        contacts = aim()
+        p = {f: c[0] for f, c in contacts.items()}
+        d = {f: c[1] for f, c in contacts.items()}
+        return self._result(p, d, cone, iterations, held), p, d
+
+    # ------------------------------------------------------------------ internals
+    def _start(self, q0, held) -> dict:
+        hand = self._hand
+        if held is not None and not isinstance(held, dict):
+            raise InvalidInputError(f"held must be a dict of joint name to angle, got {held!r}")
+        if q0 is not None and not isinstance(q0, dict):
+            raise InvalidInputError(f"q0 must be a dict of finger name to angles, got {q0!r}")
+        held = dict(held or {})
+        limits = {j: (f, k) for f in hand.finger_names
+                  for k, j in enumerate(hand.finger(f).joint_names)}
+        for joint, value in list(held.items()):
+            check_name(joint, self._joints, "joint")
+            f, k = limits[joint]
+            lo, hi = float(hand.finger(f).lower[k]), float(hand.finger(f).upper[k])
+            held[joint] = as_float(value, f"held[{joint!r}]", "rad", lo=lo, hi=hi)
+        for name in q0 or {}:
+            check_name(name, hand.finger_names, "finger")
+        for joint in self._joints:
+            if joint in held:
+                self._solver.mask_dof(joint)
+            else:
+                self._solver.unmask_dof(joint)
+        for name in hand.finger_names:
+            finger = hand.finger(name)
+            start = (0.5 * (finger.lower + finger.upper) if q0 is None or name not in q0
+                     else np.clip(as_vector(q0[name], finger.nq, f"q0[{name!r}]", "rad"),
+                                  finger.lower, finger.upper))
+            for joint, value in zip(finger.joint_names, start, strict=True):
+                self._robot.set_joint(joint, float(held.get(joint, value)))
+        self._robot.update_kinematics()
+        return held
+
+    def _weights(self, pads: dict, directions: dict, distal: dict | None = None) -> None:
+        for name, task in self._position.items():
+            task.configure(f"{name}_position", "soft", 1.0 if name in pads else 0.0)
+        for name, task in self._inward.items():
+            task.configure(f"{name}_direction", "soft",
+                           _DIRECTION_WEIGHT if name in directions else 0.0)
+        for name, task in self._distal.items():
+            task.configure(f"{name}_distal", "soft",
+                           _DIRECTION_WEIGHT if distal and name in distal else 0.0)
+
+    def _reach(self, name: str) -> float:
+        """Distance from the distal frame (the last joint) to the finger's point [m]."""
+        finger = self._hand.finger(name)
+        model = finger.model
+        point = model.frames[model.getFrameId(getattr(finger, f"{self._point}_frame"))]
+        distal = model.frames[model.getFrameId(f"{name}_distal")]
+        return float(np.linalg.norm(point.placement.translation
+                                    - distal.placement.translation))
+
+    def _iterate(self, p: dict, max_iterations: int, *, tol: float, before=None) -> int:
+        """Solve until every pad is within ``tol`` of its target or the joints stop moving."""
+        last = np.array(self._robot.state.q, dtype=float)
+        frames = {n: getattr(self._hand.finger(n), f"{self._point}_frame") for n in p}
+        for it in range(1, max_iterations + 1):
+            if before is not None:
+                before()
+            self._solver.solve(True)
+            self._robot.update_kinematics()
+            q = np.array(self._robot.state.q, dtype=float)
+            err = max(float(np.linalg.norm(self._robot.get_T_world_frame(frames[n])[:3, 3]
+                                           - np.asarray(self._position[n].target_world)))
+                      for n in p)
+            if err <= tol or float(np.max(np.abs(q - last))) < 1e-12:
+                return it
+            last = q
+        return max_iterations
+
+    def _result(self, p: dict, d: dict, cone: float, iterations: int, held: dict,
+                e: dict | None = None):
+        hand = self._hand
+        q, errors, angles, distal = {}, {}, {}, {}
+        for name in p:
+            finger = hand.finger(name)
+            q[name] = np.clip(np.array([self._robot.get_joint(j) for j in finger.joint_names]),
+                              finger.lower, finger.upper)
+            here = hand.fingertip_in_hand(name, q[name], point=self._point)
+            errors[name] = float(np.linalg.norm(here - p[name]))
+            if name in d:
+                R = finger.T_hand_base[:3, :3] @ finger.pose(q[name], f"{name}_distal")[:3, :3]
+                palmar = R[:, 1]
+                angles[name] = math.atan2(float(np.linalg.norm(np.cross(palmar, d[name]))),
+                                          float(palmar @ d[name]))
+            else:
+                angles[name] = 0.0
+            distal[name] = 0.0
+            if e and name in e:
+                u = finger.T_hand_base[:3, :3] @ finger.distal_direction(q[name])
+                distal[name] = math.atan2(float(np.linalg.norm(np.cross(u, e[name]))),
+                                          float(u @ e[name]))
+        converged = (max(errors.values()) <= POSITION_TOL
+                     and max(angles.values()) <= cone and max(distal.values()) <= cone)
+        return HandIKResult(q, errors, angles, bool(converged), iterations, distal)
+
+
+def _with_inward_frames(hand, point: str) -> str:
+    """``hand.urdf`` with a ``<finger>_pad_in`` frame ℓ behind each pad, on its distal link."""
+    text = hand.urdf_text
+    extra = []
+    for name in hand.finger_names:
+        finger = hand.finger(name)
+        model = finger.model
+        frame = model.frames[model.getFrameId(getattr(finger, f"{point}_frame"))]
+        link = _pad_link(hand, name, text, point)
+        # The pad point in the distal link (= joint) frame, then ℓ along the palmar +y.
+        xyz = [float(v) for v in frame.placement.translation + np.array([0.0, INWARD, 0.0])]
+        extra.append(
+            f'  <joint name="{name}_pad_in_joint" type="fixed">\n'
+            f'    <parent link="{link}"/>\n    <child link="{name}_pad_in"/>\n'
+            f'    <origin xyz="{xyz[0]!r} {xyz[1]!r} {xyz[2]!r}" rpy="0 0 0"/>\n  </joint>\n'
+            f'  <link name="{name}_pad_in"/>\n')
+    return text.replace("</robot>", "".join(extra) + "</robot>")
+
+
+def _chains_urdf(hand) -> str:
+    """A URDF of a hand's finger chains (any Pinocchio hand), for placo.
+
+    Each finger's chain in its own Pinocchio model (``Finger.from_model``) becomes a link per
+    joint with its placement and axis, hung at ``T_hand_base`` from a ``hand`` root, and a
+    fixed link per exohand frame (``<finger>_distal``, ``_tip``, ``_pad``).
+    """
+    body = "".join(_chain_lines(hand.finger(name), name, hand.finger(name).T_hand_base)
+                   for name in hand.finger_names)
+    return f'<?xml version="1.0"?>\n<robot name="hand_from_model">\n  <link name="hand"/>\n' \
+           f"{body}</robot>\n"
+
+
+def chain_urdf(finger) -> str:
+    """A URDF of one ``Finger.from_model`` chain rooted at its base frame (for its placo IK)."""
+    body = _chain_lines(finger, finger.name, np.eye(4))
+    return f'<?xml version="1.0"?>\n<robot name="{finger.name}_from_model">\n' \
+           f'  <link name="hand"/>\n{body}</robot>\n'
+
+
+def _chain_lines(finger, name: str, T_root_base: np.ndarray) -> str:
+    import pinocchio as pin
+
+    def origin(M) -> str:
+        xyz = " ".join(repr(float(v)) for v in M.translation)
+        rpy = " ".join(repr(float(v)) for v in pin.rpy.matrixToRpy(M.rotation))
+        return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
+
+    model = finger.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    parent = f"{name}_base"
+    out = [f'  <joint name="{name}_base_joint" type="fixed">\n'
+           f'    <parent link="hand"/>\n    <child link="{parent}"/>\n'
+           f'    {origin(pin.SE3(T_root_base))}\n  </joint>\n'
+           f'  <link name="{parent}"/>\n']
+    for j in range(1, model.njoints):
+        axis = np.asarray(data.joints[j].S).reshape(6)[3:]
+        child = f"{name}_link_{j}"
+        lo, hi = model.lowerPositionLimit[j - 1], model.upperPositionLimit[j - 1]
+        out.append(f'  <joint name="{model.names[j]}" type="revolute">\n'
+                   f'    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
+                   f'    {origin(model.jointPlacements[j])}\n'
+                   f'    <axis xyz="{" ".join(repr(float(v)) for v in axis)}"/>\n'
+                   f'    <limit lower="{float(lo)!r}" upper="{float(hi)!r}" effort="10" '
+                   f'velocity="10"/>\n  </joint>\n  <link name="{child}"/>\n')
+        parent = child
+    for label in ("distal", "tip", "pad"):
+        frame = model.frames[model.getFrameId(f"{name}_{label}")]
+        out.append(f'  <joint name="{name}_{label}_joint" type="fixed">\n'
+                   f'    <parent link="{parent}"/>\n    <child link="{name}_{label}"/>\n'
+                   f'    {origin(frame.placement)}\n  </joint>\n'
+                   f'  <link name="{name}_{label}"/>\n')
+    return "".join(out)
+
+
+def _pad_link(hand, name: str, text: str, point: str) -> str:
+    """The URDF link that carries finger ``name``'s pad (or tip) frame."""
+    finger = hand.finger(name)
+    model = finger.model
+    frame = model.frames[model.getFrameId(getattr(finger, f"{point}_frame"))]
+    parent = model.names[frame.parentJoint]
+    link = re.search(rf'<joint name="{re.escape(parent)}" type="revolute">.*?'
+                     r'<child link="([^"]+)"/>', text, re.S)
+    if link is None:
+        raise ModelError(f"hand URDF: no revolute joint '{parent}' for the pad of '{name}'")
+    return link.group(1)
+
+
+def _collision_pairs(hand, text: str, point: str) -> list[list[str]]:
+    """Link pairs the IK keeps apart.
+
+    Links of different fingers (the palm aside), and the obstacle with every finger link
+    except the distal phalanges, which touch it.
+    """
+    colliding = re.findall(r'<link name="([^"]+)">(?:(?!</link>).)*?<collision>', text, re.S)
+
+    def owner(link: str) -> str | None:
+        return next((f for f in hand.finger_names if link.startswith(f"{f}_")), None)
+
+    pads = {_pad_link(hand, f, text, point) for f in hand.finger_names}
+    pairs = []
+    for i, a in enumerate(colliding):
+        for b in colliding[i + 1:]:
+            if OBSTACLE in (a, b):
+                other = b if a == OBSTACLE else a
+                if owner(other) is not None and other not in pads:
+                    pairs.append([a, b])
+            elif owner(a) is not None and owner(b) is not None and owner(a) != owner(b):
+                pairs.append([a, b])
+    return pairs
+
+
+def _robot_with_pairs(text: str, pairs: list[list[str]]):
+    """A placo robot with collisions, checking only ``pairs``.
+
+    placo first checks every pair at the neutral posture and warns on stderr about links
+    that overlap at their shared joints by construction; the pair list then replaces them.
+    That warning is silenced (file descriptor 2, as it comes from C++).
+    """
+    import json
+    import os
+    import tempfile
+
+    import placo
+
+    fd = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            robot = placo.RobotWrapper("", 0, text)
+    finally:
+        os.dup2(fd, 2)
+        os.close(fd)
+    with tempfile.TemporaryDirectory() as folder:  # placo reads the pairs from a file
+        path = os.path.join(folder, "pairs.json")
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(pairs, f)
+        robot.load_collision_pairs(path)
+    return robot
+
+
+def _obstacle_link(obj) -> str:
+    """A fixed URDF link ``obstacle`` with the object's collision shape at its pose."""
+    import pinocchio as pin
+
+    T = np.asarray(obj.pose, dtype=float)
+    xyz = " ".join(repr(float(v)) for v in T[:3, 3])
+    rpy = " ".join(repr(float(v)) for v in pin.rpy.matrixToRpy(T[:3, :3]))
+    return (f'  <joint name="{OBSTACLE}_joint" type="fixed">\n    <parent link="hand"/>\n'
+            f'    <child link="{OBSTACLE}"/>\n    <origin xyz="{xyz}" rpy="{rpy}"/>\n'
+            f'  </joint>\n  <link name="{OBSTACLE}">\n    <collision>\n'
+            f'      <origin xyz="0 0 0" rpy="0 0 0"/>\n      {obj.urdf_geometry()}\n'
+            f'    </collision>\n  </link>\n')
+
+
+def _unit(v, name: str) -> np.ndarray:
+    u = as_vector(v, 3, name)
+    n = float(np.linalg.norm(u))
+    if n < 1e-12:
+        raise InvalidInputError(f"{name} must be a non-zero direction")
+    return u / n

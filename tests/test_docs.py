@@ -1,0 +1,44 @@
+"""Every fenced ``python`` block of README.md and docs/ runs as written; where a block is followed
+by an ``output`` block, what it prints is exactly that (so every number shown there is checked).
+"""
+
+import contextlib
+import io
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+# A python block, optionally followed (after blank lines) by the text it prints.
+BLOCK = re.compile(r"^```python\n(?P<code>.*?)^```\n(?:\s*^```output\n(?P<out>.*?)^```\n)?",
+                   re.S | re.M)
+
+
+def _blocks():
+    for page in PAGES:
+        text = page.read_text(encoding="utf-8")
+        for m in BLOCK.finditer(text):
+            line = text[: m.start()].count("\n") + 1
+            yield pytest.param(m["code"], m["out"],
+                               id=f"{page.relative_to(ROOT)}:{line}")
+
+
+@pytest.mark.parametrize(("code", "expected"), list(_blocks()))
+def test_python_block_runs(code, expected, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # whatever a block writes lands here
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "<block>", "exec"), {"__name__": "__main__"})
+    if expected is not None:
+        assert out.getvalue() == expected
+
+
+def test_every_page_has_its_blocks_found():
+    # A block the pattern misses would go untested: count the fences independently.
+    for page in PAGES:
+        text = page.read_text(encoding="utf-8")
+        assert text.count("```python\n") == len(BLOCK.findall(text)), page
+    assert os.path.exists(ROOT / "README.md")
