@@ -15,6 +15,8 @@ COVERAGE = {"index": 0.986, "middle": 0.963, "thumb": 1.0}
 REACH = {"index": 0.995, "middle": 0.958, "thumb": 1.0}
 
 
+# The exact fit reruns take a minute: .ci/run runs them once, apart (pytest -m regeneration).
+@pytest.mark.regeneration
 @pytest.mark.parametrize("name", list(SHIPPED))
 def test_shipped_geometry_regenerates_from_its_documented_start(name):
     """`exohand exo fit --finger NAME` reruns this: the same seed, start and settings."""
