@@ -24,7 +24,7 @@ def test_ci_runs_the_readme_commands_the_contract_and_the_docs():
 def test_readme_is_short_and_starts_with_what_the_library_is_for():
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 200
-    first_screen = "\n".join(text.splitlines()[:12])
+    first_screen = " ".join(text.splitlines()[:12])
     assert "fingertip forces" in first_screen and "researchers" in first_screen
     picture = re.search(r"!\[[^\]]*\]\((?P<path>[^)]+\.png)\)", text, re.S)
     assert picture and (ROOT / picture["path"]).is_file()

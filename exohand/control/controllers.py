@@ -670,9 +670,8 @@ class FingertipImpedance:
         Feed-forward force f_ff [N] (e.g. the normal force to hold on a surface).
     holding : HoldingMap, optional
         The free-space holding map (:mod:`exohand.control.holding`): the torque chain compensates
-        the
-        motors' zeros and the finger's passive torque at every posture instead of taking its
-        zero at the first step.
+        the motors' zeros and the finger's passive torque at every posture instead of taking
+        its zero at the first step.
     force_feedback : float
         [1/s] > 0: the torque chain's integral loop on the force sensor (``meas.force``), which
         makes the force on the environment follow F (see :class:`FingertipForce`).

@@ -31,7 +31,11 @@ def write_urdfs(
     hand_breadth: float = DEFAULT_HAND_BREADTH,
     side: str = "right",
 ) -> list[Path]:
-    """Write ``index.urdf``, ``middle.urdf``, ``thumb.urdf`` and ``hand.urdf`` into ``out_dir``.
+    """Write every shipped model into ``out_dir``: fingers, hand, exo modules, ``README.md``.
+
+    ``index.urdf``, ``middle.urdf``, ``thumb.urdf``, ``hand.urdf``, the modules on each finger
+    (``<finger>_exo.urdf``), the hand wearing all three (``hand_exo.urdf``) and the
+    ``README.md`` that lists their joints and closing frames.
 
     Parameters
     ----------

@@ -1,11 +1,9 @@
-"""Manipulation tasks as data (``tasks/*.toml``): load, run, measure, save.
+"""Run a testbed task (``kind = "testbed"``): its protocol on the plant, metrics, traces, figures.
 
-A task file names a finger, a fingertip path (a circle or a line on a plane), the distal
-orientation held along it and the force the fingertip exerts, plus timing; the format is
-documented in ``tasks/README.md``. :func:`load` checks every key and value and names the file,
-the key and the expected form on any error. :func:`run` carries each sample down the
-quasi-static chain (:mod:`exohand.exo.statics`) and back up through the forward models, as the
-seed does in §III, and returns the traces and their metrics.
+:func:`run_testbed_task` runs the task's protocol with every controller variant on one plant
+seed (:func:`exohand.testbed.experiments.run_protocol`) and returns a :class:`TestbedResult`,
+whose :meth:`~TestbedResult.save` writes ``metrics.json``, ``traces.npz`` and the protocol's
+figure. The task file format is documented in ``tasks/README.md``.
 """
 
 from __future__ import annotations
@@ -31,7 +29,7 @@ class TestbedResult:
 
     Attributes
     ----------
-    task : exohand.testbed.experiments.TestbedTask
+    task : exohand.testbed.task.TestbedTask
         What was run.
     metrics : dict of str to float
         The protocol's metrics (see :func:`exohand.testbed.experiments.run_protocol`).
