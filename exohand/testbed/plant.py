@@ -68,6 +68,22 @@ _PMC = "PMC7775510 Table 2 (healthy index MCP passive stiffness)"
 _SCHIEBL = ("Schiebl et al. 2025, Sensors 25(15):4605: human-exoskeleton interface, "
             "median translational stiffness 2.1-4.5 N/mm")
 _MAESTRO = "REFERENCE §3 (Maestro group's code)"
+_EXOSEA = ("cMaestroHand include/maestro3/exosea.cpp, ExoSEA::TorqueControl: the desired motor "
+           "angle, feed-forward r_j(θ_j − θ_j,start)/r_m included, is clamped to "
+           "[lower_motor_angle_limit, upper_motor_angle_limit] before SetMotorSetValueRad; "
+           "finger.cpp sets them to −π/6, π/5 ('Full ROM Limits')")
+_SEED_FINGER = ("seed §IV.A.2: 'a mechanical instrumented testbed finger … rigidly attached to "
+                "the exoskeleton'")
+_LEE_JUNG = ("Lee & Jung 2014, Int J Occup Saf Ergon 20(1):91-101, 'Flexion and extension "
+             "angles of resting fingers and wrist' (PIP the most flexed joint at rest); the "
+             "range is our reading [E]")
+
+SUBJECTS = ("testbed", "human")
+MOTOR_LIMIT_READINGS = ("position", "deflection")
+# The force task's set-up (seed §IV.A.3, the sensor's attachment springs in two directions):
+# the exo holds the posture this long in free space, so that the springs carry the finger's
+# load, and only then is the socket closed round the pen tip and the sensor tared.
+LOADED_HOLD = 1.5  # [s]
 
 
 class Parameter(NamedTuple):
@@ -79,6 +95,13 @@ class Parameter(NamedTuple):
     source: str
 
 
+# Issue 18 (the testbed): this table was committed before any run on seeds 1-10. What changed
+# against the issue-10 table and why is in docs/guides/testbed.md ("What changed in the
+# testbed"): the seed's finger is a rigid mechanical one (the default subject), the human finger
+# a second subject; rest angles and pulleys carry a spread and the plant carries what the
+# controllers' planar model leaves out (the flexion plane's tilt to motion capture, a pen offset
+# out of that plane, the joint sensors' nonlinearity); the motors' limits are read as the
+# lab's code applies them.
 # fmt: off
 PARAMETERS: dict[str, Parameter] = {
     # Simulation
@@ -93,22 +116,29 @@ PARAMETERS: dict[str, Parameter] = {
                                       "[E] the drive's integral rate as a share of its "
                                       "bandwidth (a PID position loop: no static error)"),
     "motor_torque_limit": Parameter(0.5, 0.5, "N m", "[E] gearbox output, continuous"),
-    "motor_lower": Parameter(-math.pi / 6, -math.pi / 6, "rad", f"[R] {_MAESTRO}"),
-    "motor_upper": Parameter(math.pi / 5, math.pi / 5, "rad", f"[R] {_MAESTRO}"),
+    # Software limits of the lab's code: exact numbers, so no spread (the controllers know them).
+    "motor_lower": Parameter(-math.pi / 6, -math.pi / 6, "rad",
+                             f"[R] absolute motor angle from start-up, {_EXOSEA}"),
+    "motor_upper": Parameter(math.pi / 5, math.pi / 5, "rad", f"[R] as motor_lower, {_EXOSEA}"),
     "motor_offset_mcp": Parameter(-0.06, 0.06, "rad",
                                   "[E] motor zero without homing (seed §VI), ±3.5°"),
     "motor_offset_pip": Parameter(-0.06, 0.06, "rad", "[E] as motor_offset_mcp"),
     # SEA and Bowden cable
-    "pulley_motor": Parameter(13.83e-3, 13.83e-3, "m", f"[R] r_m, {_MAESTRO}"),
-    "pulley_mcp": Parameter(12.5e-3, 12.5e-3, "m", f"[R] r_j MCP, {_MAESTRO}"),
-    "pulley_pip": Parameter(11.7e-3, 11.7e-3, "m", f"[R] r_j PIP, {_MAESTRO}"),
+    "pulley_motor": Parameter(13.73e-3, 13.93e-3, "m",
+                              f"[R] r_m 13.83 mm (pulley D2/2 + cable/2), {_MAESTRO}; "
+                              "±0.1 mm where the cable seats [E]"),
+    "pulley_mcp": Parameter(12.4e-3, 12.6e-3, "m", f"[R] r_j MCP 12.5 mm, {_MAESTRO}; ±0.1 mm [E]"),
+    "pulley_pip": Parameter(11.6e-3, 11.8e-3, "m", f"[R] r_j PIP 11.7 mm, {_MAESTRO}; ±0.1 mm [E]"),
     "spring_mcp": Parameter(0.9 * 1689.0, 1.1 * 1689.0, "N/m",
                             f"[R] 1689 N/m per spring, {_MAESTRO}; ±10 % rate tolerance [E]"),
     "spring_pip": Parameter(0.9 * 1407.5, 1.1 * 1407.5, "N/m",
                             f"[R] 1407.5 N/m per spring, {_MAESTRO}; ±10 % [E]"),
-    "sea_rest_mcp": Parameter(math.radians(15.0), math.radians(15.0), "rad",
-                              "[E] exo angle at which the springs relax, motors at zero"),
-    "sea_rest_pip": Parameter(math.radians(25.0), math.radians(25.0), "rad", "[E] as MCP"),
+    "sea_rest_mcp": Parameter(math.radians(12.0), math.radians(18.0), "rad",
+                              "[E] exo angle at which the springs relax, motors at zero: 15° "
+                              "(the controllers' mounting choice) ± 3° as the cable clamps are "
+                              "set at assembly"),
+    "sea_rest_pip": Parameter(math.radians(22.0), math.radians(28.0), "rad",
+                              "[E] 25° ± 3°, as sea_rest_mcp"),
     "backlash_mcp": Parameter(0.0025, 0.0075, "rad",
                               f"[R] half dead band at the motor, lab-measured 0.005, {_MAESTRO}; "
                               "±50 % [E]"),
@@ -121,32 +151,28 @@ PARAMETERS: dict[str, Parameter] = {
     "sheath_wrap": Parameter(math.pi / 2, math.pi, "rad",
                              "[E] total bend of the sheath from forearm to hand dorsum"),
     "cable_pretension": Parameter(1.0, 3.0, "N", "[E] cable tension at rest"),
-    # Finger (the pen finger's joints)
-    "finger_stiffness_mcp": Parameter(0.03, 0.05, "N m/rad", f"[R] {_PMC}"),
-    "finger_stiffness_pip": Parameter(0.03, 0.05, "N m/rad", "[E] taken as the MCP's"),
-    "finger_damping": Parameter(1e-3, 5e-3, "N m s/rad", "[E] passive joint damping"),
-    "finger_armature": Parameter(1e-6, 1e-6, "kg m^2",
-                                 "[E] small reflected inertia: keeps the stiff chain stable"),
-    "exo_armature": Parameter(1e-6, 1e-6, "kg m^2", "[E] as finger_armature, exo joints"),
-    "length_sigma": Parameter(0.5e-3, 0.5e-3, "m",
-                              "[E] sigma of a phalanx length (joint centres located to 0.5 mm)"),
-    "proximal_error": Parameter(-math.sqrt(3) * 0.5e-3, math.sqrt(3) * 0.5e-3, "m",
-                                "[E] uniform with sigma length_sigma"),
-    "middle_error": Parameter(-math.sqrt(3) * 0.5e-3, math.sqrt(3) * 0.5e-3, "m",
-                              "[E] uniform with sigma length_sigma (pen position)"),
-    # Wearing the exo: where it sits on the hand and finger
-    "mount_dx": Parameter(-1.5e-3, 1.5e-3, "m", "[E] exo base placement on the hand, distal"),
-    "mount_dy": Parameter(-1.5e-3, 1.5e-3, "m", "[E] exo base placement, palmar"),
-    "rail_dy": Parameter(-0.75e-3, 0.75e-3, "m", "[E] rail seating on the proximal strap"),
-    "cuff_dx": Parameter(-1.0e-3, 1.0e-3, "m", "[E] middle-phalanx cuff placement, distal"),
-    "cuff_dy": Parameter(-0.75e-3, 0.75e-3, "m", "[E] cuff placement, palmar"),
-    "strap_stiffness": Parameter(2.1e3, 4.5e3, "N/m", f"[R] {_SCHIEBL} (upper arm: the nearest "
-                                 "published measurement)"),
-    "strap_damping_ratio": Parameter(0.5, 1.0, "1", "[E]"),
+    "exo_armature": Parameter(1e-6, 1e-6, "kg m^2",
+                              "[E] small reflected inertia: keeps the stiff chain stable"),
+    "finger_armature": Parameter(1e-6, 1e-6, "kg m^2", "[E] as exo_armature, finger joints"),
+    # What the controllers' planar two-link model does not contain
+    "mocap_tilt_x": Parameter(-math.radians(2.0), math.radians(2.0), "rad",
+                              "[E] the finger's flexion plane turned about x against the "
+                              "motion-capture plane (marker rigid bodies placed by hand)"),
+    "mocap_tilt_y": Parameter(-math.radians(2.0), math.radians(2.0), "rad",
+                              "[E] as mocap_tilt_x, about y"),
+    "pen_offset_z": Parameter(-1.5e-3, 1.5e-3, "m",
+                              "[E] the pen tip out of the flexion plane (pen mounting)"),
     # Sensors
     "joint_sensor_step": Parameter(2 * math.pi / 4096, 2 * math.pi / 4096, "rad",
                                    "[E] 12-bit magneto-resistive joint sensors"),
     "joint_sensor_noise": Parameter(math.radians(0.05), math.radians(0.05), "rad", "[E] sigma"),
+    "joint_sensor_nonlinearity": Parameter(math.radians(0.1), math.radians(0.3), "rad",
+                                           "[E] amplitude of the sensors' error periodic in "
+                                           "2θ (an AMR angle sensor's harmonic error)"),
+    "exo_sensor_phase_mcp": Parameter(0.0, 2 * math.pi, "rad", "[E] its phase, per sensor"),
+    "exo_sensor_phase_pip": Parameter(0.0, 2 * math.pi, "rad", "[E] as above"),
+    "finger_sensor_phase_mcp": Parameter(0.0, 2 * math.pi, "rad", "[E] as above"),
+    "finger_sensor_phase_pip": Parameter(0.0, 2 * math.pi, "rad", "[E] as above"),
     "exo_sensor_offset_mcp": Parameter(-0.0076, 0.0076, "rad", "[E] zero offset, ±0.43°"),
     "exo_sensor_offset_pip": Parameter(-0.0076, 0.0076, "rad", "[E] zero offset, ±0.43°"),
     "finger_sensor_offset_mcp": Parameter(-0.0076, 0.0076, "rad", "[E] zero offset, ±0.43°"),
@@ -157,17 +183,80 @@ PARAMETERS: dict[str, Parameter] = {
     "force_noise": Parameter(0.01, 0.01, "N", "[E] sigma, an RFT40-class F/T sensor"),
     "force_springs": Parameter(400.0, 400.0, "N/m",
                                "[E] springs of the sensor attachment (seed §IV.A.3)"),
-    "contact_timeconst": Parameter(2e-3, 2e-3, "s", "[E] pen tip on the socket (MuJoCo solref)"),
     "stop_timeconst": Parameter(4e-3, 4e-3, "s",
                                 "[E] joint-range stops (MuJoCo limit solref): firm, not rigid"),
+}
+
+# The finger the exo drives, by subject: the seed's instrumented testbed finger (the default
+# of every seed experiment), or a human finger on straps (a second, harder case).
+SUBJECT_PARAMETERS: dict[str, dict[str, Parameter]] = {
+    "testbed": {
+        "finger_stiffness_mcp": Parameter(0.0, 0.0, "N m/rad", f"[R] no tissue: {_SEED_FINGER}"),
+        "finger_stiffness_pip": Parameter(0.0, 0.0, "N m/rad", "[R] as finger_stiffness_mcp"),
+        "finger_rest_mcp": Parameter(0.0, 0.0, "rad", "[R] no passive spring, so no rest"),
+        "finger_rest_pip": Parameter(0.0, 0.0, "rad", "[R] as finger_rest_mcp"),
+        "finger_friction": Parameter(2e-4, 1e-3, "N m",
+                                     "[E] ball bearings and the sensor magnet's shaft"),
+        "finger_damping": Parameter(1e-4, 5e-4, "N m s/rad", "[E] bearing damping"),
+        # Rigid attachment: the exo-finger connections are the mechanism's own pin joints.
+        "attachment_timeconst": Parameter(5e-4, 5e-4, "s",
+                                          f"[E] {_SEED_FINGER}: rigid within MuJoCo's "
+                                          "constraint softness (2 physics steps)"),
+        "length_sigma": Parameter(0.2e-3, 0.2e-3, "m", "[E] sigma of a machined link length"),
+        "proximal_error": Parameter(-math.sqrt(3) * 0.2e-3, math.sqrt(3) * 0.2e-3, "m",
+                                    "[E] uniform with sigma length_sigma"),
+        "middle_error": Parameter(-math.sqrt(3) * 0.2e-3, math.sqrt(3) * 0.2e-3, "m",
+                                  "[E] uniform with sigma length_sigma (pen position)"),
+        "mount_dx": Parameter(-0.5e-3, 0.5e-3, "m", "[E] exo base bolted to the testbed, distal"),
+        "mount_dy": Parameter(-0.5e-3, 0.5e-3, "m", "[E] as mount_dx, palmar"),
+        "rail_dy": Parameter(-0.25e-3, 0.25e-3, "m", "[E] rail pin seat on the proximal link"),
+        "cuff_dx": Parameter(-0.5e-3, 0.5e-3, "m", "[E] cuff pin seat on the middle link, distal"),
+        "cuff_dy": Parameter(-0.25e-3, 0.25e-3, "m", "[E] as cuff_dx, palmar"),
+        "contact_timeconst": Parameter(2e-3, 2e-3, "s", "[E] rigid pen tip on the socket"),
+    },
+    "human": {
+        "finger_stiffness_mcp": Parameter(0.03, 0.05, "N m/rad", f"[R] {_PMC}"),
+        "finger_stiffness_pip": Parameter(0.03, 0.05, "N m/rad", "[E] taken as the MCP's"),
+        "finger_rest_mcp": Parameter(math.radians(20.0), math.radians(35.0), "rad",
+                                     f"[R] resting posture, {_LEE_JUNG}"),
+        "finger_rest_pip": Parameter(math.radians(30.0), math.radians(50.0), "rad",
+                                     f"[R] as finger_rest_mcp, {_LEE_JUNG}"),
+        "finger_friction": Parameter(0.0, 0.0, "N m", "[E] synovial joints: no dry friction"),
+        "finger_damping": Parameter(1e-3, 5e-3, "N m s/rad", "[E] passive joint damping"),
+        "strap_stiffness": Parameter(2.1e3, 4.5e3, "N/m", f"[R] {_SCHIEBL} (upper arm: the "
+                                     "nearest published measurement)"),
+        "strap_damping_ratio": Parameter(0.5, 1.0, "1", "[E]"),
+        "length_sigma": Parameter(0.5e-3, 0.5e-3, "m",
+                                  "[E] sigma of a phalanx length (joint centres located to "
+                                  "0.5 mm)"),
+        "proximal_error": Parameter(-math.sqrt(3) * 0.5e-3, math.sqrt(3) * 0.5e-3, "m",
+                                    "[E] uniform with sigma length_sigma"),
+        "middle_error": Parameter(-math.sqrt(3) * 0.5e-3, math.sqrt(3) * 0.5e-3, "m",
+                                  "[E] uniform with sigma length_sigma (pen position)"),
+        "mount_dx": Parameter(-1.5e-3, 1.5e-3, "m", "[E] exo base placement on the hand, distal"),
+        "mount_dy": Parameter(-1.5e-3, 1.5e-3, "m", "[E] exo base placement, palmar"),
+        "rail_dy": Parameter(-0.75e-3, 0.75e-3, "m", "[E] rail seating on the proximal strap"),
+        "cuff_dx": Parameter(-1.0e-3, 1.0e-3, "m", "[E] middle-phalanx cuff placement, distal"),
+        "cuff_dy": Parameter(-0.75e-3, 0.75e-3, "m", "[E] cuff placement, palmar"),
+        "contact_timeconst": Parameter(4e-3, 8e-3, "s",
+                                       "[E] soft: the pen held on the finger by its tape"),
+    },
 }
 # fmt: on
 
 
-def sample_parameters(seed: int, parameters: dict[str, Parameter] | None = None
-                      ) -> dict[str, float]:
+def parameter_table(subject: str = "testbed") -> dict[str, Parameter]:
+    """Every plant number for one subject: :data:`PARAMETERS` and the subject's own."""
+    if subject not in SUBJECT_PARAMETERS:
+        raise InvalidInputError(f"subject must be one of: {', '.join(SUBJECTS)}, got "
+                                f"{subject!r}")
+    return {**PARAMETERS, **SUBJECT_PARAMETERS[subject]}
+
+
+def sample_parameters(seed: int, parameters: dict[str, Parameter] | None = None, *,
+                      subject: str = "testbed") -> dict[str, float]:
     """The plant's numbers for one seed: each drawn uniformly within its range [SI]."""
-    table = PARAMETERS if parameters is None else parameters
+    table = parameter_table(subject) if parameters is None else parameters
     rng = np.random.default_rng([int(seed), 10])
     draws = rng.uniform(size=len(table))
     return {name: float(p.low + u * (p.high - p.low))
@@ -188,13 +277,25 @@ class Plant:
     ----------
     seed : int
         Selects the plant's numbers (:func:`sample_parameters`) and seeds its sensor noise.
+    subject : str
+        The finger the exo drives: ``"testbed"`` (default), the seed's mechanical
+        instrumented finger (§IV.A.2: no tissue stiffness, bearing friction and damping, rigidly
+        attached: the exo-finger connections are the mechanism's own pin joints), or
+        ``"human"``: a finger with passive joint stiffness relaxed at its resting posture, on
+        compliant straps, with a soft pen contact.
+    motor_limits : str
+        How the motor limits act: ``"position"`` (default, as the lab's code applies them: the
+        commanded absolute motor angle is clamped, see :data:`PARAMETERS`) or
+        ``"deflection"`` (the other reading: the commanded spring deflection, a torque limit).
     finger : array_like, shape (2,), optional
         Start posture: finger (MCP, PIP) angles [rad]; the loops are closed around it.
     exo : array_like, shape (2,), optional
         Start posture given as exo (MCP, PIP) angles [rad] instead (default: the SEA rest
         angles).
     force_sensor : bool
-        Mount the force sensor so that the pen tip sits in its socket at the start posture.
+        Mount the force sensor round the pen tip as the seed's set-up was loaded: the exo holds
+        the start posture for :data:`LOADED_HOLD` in free space (the springs take the finger's
+        load), then the socket closes round the pen tip where it is and the sensor is tared.
     surface : tuple, optional
         ``(point, normal)``: a rigid flat plate (a touchscreen on a table) whose face passes
         through ``point`` (x, y) [m] with unit ``normal`` (x, y) pointing out of it, both in the
@@ -209,16 +310,21 @@ class Plant:
         Override sampled values by name (tests; the seed's draw for the rest).
     """
 
-    def __init__(self, *, seed: int = 0, finger: np.ndarray | None = None,
-                 exo: np.ndarray | None = None, force_sensor: bool = False,
-                 gravity: tuple[float, float, float] = PALM_DOWN, settle: float = 0.3,
-                 values: dict[str, float] | None = None,
-                 surface: tuple[tuple[float, float], tuple[float, float]] | None = None):
+    def __init__(self, *, seed: int = 0, subject: str = "testbed",
+                 finger: np.ndarray | None = None, exo: np.ndarray | None = None,
+                 force_sensor: bool = False, gravity: tuple[float, float, float] = PALM_DOWN,
+                 settle: float = 0.3, values: dict[str, float] | None = None,
+                 surface: tuple[tuple[float, float], tuple[float, float]] | None = None,
+                 motor_limits: str = "position"):
         if surface is not None and force_sensor:
             raise InvalidInputError("a plant has the force sensor's socket or a touch surface, "
                                     "not both")
+        if motor_limits not in MOTOR_LIMIT_READINGS:
+            raise InvalidInputError(f"motor_limits must be one of: "
+                                    f"{', '.join(MOTOR_LIMIT_READINGS)}, got {motor_limits!r}")
         plate = None if surface is None else _plate(surface)
-        v = sample_parameters(seed)
+        v = sample_parameters(seed, subject=subject)
+        self.subject, self.motor_limits = subject, motor_limits
         for name, value in (values or {}).items():
             if name not in v:
                 raise InvalidInputError(f"unknown plant parameter {name!r}")
@@ -236,10 +342,24 @@ class Plant:
         self._exo_offset = np.array([v["exo_sensor_offset_mcp"], v["exo_sensor_offset_pip"]])
         self._finger_offset = np.array([v["finger_sensor_offset_mcp"],
                                         v["finger_sensor_offset_pip"]])
+        self._exo_phase = np.array([v["exo_sensor_phase_mcp"], v["exo_sensor_phase_pip"]])
+        self._finger_phase = np.array([v["finger_sensor_phase_mcp"],
+                                       v["finger_sensor_phase_pip"]])
+        cx, sx = math.cos(v["mocap_tilt_x"]), math.sin(v["mocap_tilt_x"])
+        cy, sy = math.cos(v["mocap_tilt_y"]), math.sin(v["mocap_tilt_y"])
+        self._mocap_rotation = (np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+                                @ np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]]))
         self._force_tare = np.zeros(3)
         self._lower = np.array([v["motor_lower"]] * 2)
         self._upper = np.array([v["motor_upper"]] * 2)
         self._ki = v["motor_drive_integral"] * 2.0 * math.pi * v["motor_bandwidth_hz"]  # [1/s]
+        # The drive's integral may push its set-point past the command (that is how it holds a
+        # clipped command under load), but no further than its torque limit can use.
+        w = 2.0 * math.pi * v["motor_bandwidth_hz"]
+        self._windup = v["motor_torque_limit"] / (v["motor_inertia"] * w * w)  # [rad]
+        self._rest = np.array([v["sea_rest_mcp"], v["sea_rest_pip"]])
+        self._alpha = np.array([v["pulley_mcp"], v["pulley_pip"]]) / v["pulley_motor"]
+        self._motor_zero = np.array([v["motor_offset_mcp"], v["motor_offset_pip"]])
         self._integral = np.zeros(2)
         self._command = np.zeros(2)
         if finger is not None:
@@ -251,6 +371,7 @@ class Plant:
         self._assemble(hold)
         self._center_cables()
         if force_sensor:
+            self.settle(LOADED_HOLD)  # the springs take the finger's load, then the socket
             self._mount_force_sensor()
         if plate is not None:
             self._check_off_plate(plate)
@@ -265,9 +386,11 @@ class Plant:
 
     def __repr__(self) -> str:
         v = self.values
-        return (f"Plant(seed={self.seed}, nv={self.model.nv}, "
-                f"backlash=({v['backlash_mcp']:.4f}, {v['backlash_pip']:.4f}) rad, "
-                f"strap={v['strap_stiffness']:.0f} N/m, timestep={v['timestep']:g} s)")
+        attach = (f"strap={v['strap_stiffness']:.0f} N/m" if "strap_stiffness" in v
+                  else "rigidly attached")
+        return (f"Plant(seed={self.seed}, subject={self.subject!r}, nv={self.model.nv}, "
+                f"backlash=({v['backlash_mcp']:.4f}, {v['backlash_pip']:.4f}) rad, {attach}, "
+                f"timestep={v['timestep']:g} s)")
 
     # ------------------------------------------------------------------ public
     def step(self, motor_command: np.ndarray) -> Measurement:
@@ -276,7 +399,12 @@ class Plant:
         if cmd.shape != (2,) or not np.all(np.isfinite(cmd)):
             raise InvalidInputError(
                 f"motor_command must be 2 finite numbers, got {motor_command!r}")
-        self._command = np.clip(cmd, self._lower, self._upper)
+        if self.motor_limits == "position":
+            self._command = np.clip(cmd, self._lower, self._upper)
+        else:  # the spring deflection the command asks for, clamped: a torque limit
+            center = self._alpha * (self.joint_positions(EXO_JOINTS) - self._rest) \
+                + self._motor_zero
+            self._command = center + np.clip(cmd - center, self._lower, self._upper)
         self._drive()
         self._advance()
         self._reading = self._read()
@@ -339,20 +467,23 @@ class Plant:
     def _drive(self) -> None:
         """The motor drives' outer loop: set-point = command + integral of the encoder error.
 
-        Anti-windup: the set-point stays within the motor limits.
+        The command is already within the motor limits (:meth:`step`); the integral pushes the
+        servo's set-point past it as far as a spring load needs (so that a clipped command is
+        held, not sagged below), bounded by what the torque limit can use (anti-windup).
         """
         motor = self.joint_positions(MOTOR_JOINTS)
-        self._integral += self._ki * (self._command - motor) * self.dt
-        setpoint = np.clip(self._command + self._integral, self._lower, self._upper)
-        self._integral = setpoint - self._command
-        self.data.ctrl[:] = setpoint
+        self._integral = np.clip(self._integral + self._ki * (self._command - motor) * self.dt,
+                                 -self._windup, self._windup)
+        self.data.ctrl[:] = self._command + self._integral
 
     def _advance(self) -> None:
-        for _ in range(self.substeps):
-            if self._tip_force is not None:
+        if self._tip_force is None:
+            mujoco.mj_step(self.model, self.data, nstep=self.substeps)  # one call: no Python
+        else:  # the push's moment follows the tip: refreshed every physics step
+            for _ in range(self.substeps):
                 self._push()
-            mujoco.mj_step(self.model, self.data)
-        if not np.all(np.isfinite(self.data.qpos)):
+                mujoco.mj_step(self.model, self.data)
+        if not np.isfinite(self.data.qpos).all():
             raise AssemblyError(f"plant (seed {self.seed}): the simulation diverged")
 
     def _closing_gap(self, loop: str) -> np.ndarray:
@@ -454,20 +585,25 @@ class Plant:
         exo = np.array([sense("exo_mcp"), sense("exo_pip")])
         finger = np.array([sense("finger_mcp"), sense("finger_pip")])
         a = s["pen_tip"]
-        tip = d.sensordata[a:a + 2].copy()
+        # Motion capture sees the pen tip in its own plane, tilted against the flexion plane.
+        tip = (self._mocap_rotation @ d.sensordata[a:a + 3])[:2]
         force = (self._raw_force() - self._force_tare)[:2] if "force" in s else np.zeros(2)
         q, sigma = v["joint_sensor_step"], v["joint_sensor_noise"]
+        amp = v["joint_sensor_nonlinearity"]
 
-        def joint_sensor(value, offset):
-            return np.round((value + offset + sigma * rng.normal(size=2)) / q) * q
+        noise = rng.normal(size=8)  # one draw a step: exo, finger, force, tip
+
+        def joint_sensor(value, offset, phase, k):
+            error = amp * np.sin(2.0 * value + phase)  # the sensor's harmonic error
+            return np.round((value + offset + error + sigma * noise[k:k + 2]) / q) * q
 
         enc = v["motor_encoder_step"]
         return Measurement(
             motor=np.round(motor / enc) * enc,
-            exo=joint_sensor(exo, self._exo_offset),
-            finger=joint_sensor(finger, self._finger_offset),
-            force=(force + v["force_noise"] * rng.normal(size=2)) if "force" in s else force,
-            tip=tip + v["mocap_noise"] * rng.normal(size=2),
+            exo=joint_sensor(exo, self._exo_offset, self._exo_phase, 0),
+            finger=joint_sensor(finger, self._finger_offset, self._finger_phase, 2),
+            force=(force + v["force_noise"] * noise[4:6]) if "force" in s else force,
+            tip=tip + v["mocap_noise"] * noise[6:8],
             true_motor=motor, true_exo=exo, true_finger=finger, true_tip=tip,
             true_force=force)
 
@@ -535,8 +671,9 @@ def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool,
         j = spec.joint(name)
         key = name.removeprefix("index_")
         j.stiffness = [v[f"finger_stiffness_{key}"], 0.0, 0.0]
-        j.springref = 0.0
+        j.springref = v[f"finger_rest_{key}"]  # the passive spring relaxes at the rest posture
         j.damping = [v["finger_damping"], 0.0, 0.0]
+        j.frictionloss = v["finger_friction"]
         j.armature = v["finger_armature"]
     for name in (*EXO_JOINTS, *PASSIVE_JOINTS):
         spec.joint(name).armature = v["exo_armature"]
@@ -544,8 +681,10 @@ def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool,
         spec.joint(name).solref_limit = [v["stop_timeconst"], 1.0]
 
     # Pen tip (end of the middle phalanx): a site for motion capture, a sphere for contact.
-    distal.add_site(name="pen_tip", pos=[0.0, 0.0, 0.0], size=[1e-3, 0, 0])
+    pen = [0.0, 0.0, v["pen_offset_z"]]  # out of the flexion plane by the pen's mounting
+    distal.add_site(name="pen_tip", pos=pen, size=[1e-3, 0, 0])
     distal.add_geom(name="pen", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[PEN_RADIUS, 0, 0],
+                    pos=pen,
                     contype=1, conaffinity=2, condim=3, friction=[0.3, 0.005, 0.0001],
                     mass=0.0, solref=[v["contact_timeconst"], 1.0])
 
@@ -560,8 +699,9 @@ def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool,
                        armature=inertia)
         act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=inertia * w * w, kv=2.0 * inertia * w)
-        act.ctrllimited = True
-        act.ctrlrange = [v["motor_lower"], v["motor_upper"]]
+        # The limits act on the command (Plant.step); the drive's set-point may pass them by
+        # its integral (Plant._drive), as a position loop holding a load does.
+        act.ctrllimited = False
         act.forcelimited = True
         act.forcerange = [-v["motor_torque_limit"], v["motor_torque_limit"]]
 
@@ -636,16 +776,21 @@ def _build(v: dict[str, float], *, gravity: np.ndarray, force_sensor: bool,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname="pen_tip",
                     reftype=mujoco.mjtObj.mjOBJ_BODY, refname="index_base")
 
-    # Loops: connect equalities at the closing frames, softened to the strap stiffness.
+    # Loops: connect equalities at the closing frames: rigid pin joints on the testbed finger,
+    # softened to the strap stiffness on a human finger.
     for loop in LOOPS:
         eq = spec.add_equality(name=f"loop_{loop}", type=mujoco.mjtEq.mjEQ_CONNECT,
                                objtype=mujoco.mjtObj.mjOBJ_BODY,
                                name1=f"closing_index_{loop}_1", name2=f"closing_index_{loop}_2")
         eq.solimp = [0.9, 0.9, 0.001, 0.5, 2.0]
+        if "attachment_timeconst" in v:
+            eq.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
+            eq.solref = [v["attachment_timeconst"], 1.0]
     model = spec.compile()
     # Both anchors at the closing bodies' origins (not what qpos0 happens to give).
     model.eq_data[:, :6] = 0.0
-    _soften_loops(model, v)
+    if "strap_stiffness" in v:
+        _soften_loops(model, v)
     return model
 
 
