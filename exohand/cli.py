@@ -248,7 +248,7 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--seeds", type=int, default=10,
                      help="plant seeds 1..N (default: %(default)s)")
     rep.add_argument("--quick", action="store_true",
-                     help="3 seeds, runs capped at 5 s (a smoke run; not the README's numbers)")
+                     help="2 seeds, runs capped at 2 s (a smoke run; not the reported numbers)")
     rep.add_argument("--workers", type=int, default=None,
                      help="processes in the pool (default: every core)")
     rep.add_argument("--markdown", action="store_true",
@@ -257,6 +257,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="with --markdown: the README's short table instead")
     rep.add_argument("--results", type=Path, default=None,
                      help="with --markdown: format this results.json instead of rerunning")
+    rep.add_argument("--block", choices=("all", "testbed", "human"), default="all",
+                     help="which finger: the seed's testbed finger, a human finger, or both "
+                          "(default: %(default)s)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=_reproduce)
 
@@ -453,7 +456,7 @@ def _run_testbed(task, args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     import concurrent.futures
 
-    from .testbed.experiments import RESULT_METRICS, markdown, reproduce, write_figures
+    from .testbed.experiments import RESULT_METRICS, markdown, reproduce_blocks, write_figures
 
     if args.results is None:
         _out_dir(args.out)  # checked before any work
@@ -471,24 +474,33 @@ def _reproduce(args: argparse.Namespace) -> int:
     seeds = range(1, args.seeds + 1)
     workers = args.workers or os.cpu_count() or 1
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers)
-    n = 3 if args.quick else args.seeds
-    print(f"rerunning the seed's experiments on the MuJoCo testbed: every variant, {n} plant "
-          f"seeds, {workers} processes", file=log)
+    n = 2 if args.quick else args.seeds
+    blocks = ("testbed", "human") if args.block == "all" else (args.block,)
+    print(f"rerunning the seed's experiments on the MuJoCo testbed ({' and '.join(blocks)} "
+          f"finger): every variant, {n} plant seeds, {workers} processes", file=log)
+    bars = {}
+
+    def progress(block: str, done: int, total: int) -> None:
+        bars.setdefault(block, _progress_bar(f"{block} jobs"))(done, total)
+
     with pool:
-        results, runs = reproduce(seeds=seeds, quick=args.quick, executor=pool,
-                                  progress=_progress_bar("jobs"))
+        results, runs = reproduce_blocks(seeds=seeds, quick=args.quick, executor=pool,
+                                         progress=progress, blocks=blocks)
     args.out.mkdir(parents=True, exist_ok=True)
     _write_text(args.out / "results.json", json.dumps(results, indent=2) + "\n")
     if args.markdown:
         print(markdown(results, headline=args.headline), end="")
         return 0
     rows = []
-    for name in sorted(results, key=lambda n: (n not in RESULT_METRICS, n)):
+    timing = results.pop("timing_s")
+    for name in sorted(results, key=lambda n: (n.startswith("human_"), n not in RESULT_METRICS,
+                                               n)):
         r = results[name]
         paper = "—" if r["paper"] is None else f"{r['paper']:g}"
         rows.append([name, f"{r['exohand']:.3g}", f"{r['sd']:.2g}",
                      f"{min(r['seeds']):.3g}–{max(r['seeds']):.3g}", paper, r["unit"]])
     print(_table(["metric", "mean", "sd", "min–max", "paper", "unit"], rows))
+    print("wall time: " + ", ".join(f"{b} block {s:.0f} s" for b, s in timing.items()))
     if not args.no_figures:
         write_figures(runs, args.out)
     print(f"\nwrote results.json{'' if args.no_figures else ' and figures'} in "

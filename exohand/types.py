@@ -26,11 +26,12 @@ class Measurement(NamedTuple):
     force : ndarray, shape (2,)
         Force sensor, x and y [N] (zero without contact).
     tip : ndarray, shape (2,)
-        Motion capture of the pen tip, x and y in the finger base frame [m].
+        Motion capture of the pen tip, x and y [m]: in the finger base frame as far as the
+        motion-capture plane lines up with the flexion plane (the plants' may not).
     true_motor, true_exo, true_finger : ndarray, shape (2,)
         The plant's angles [rad].
     true_tip : ndarray, shape (2,)
-        The plant's pen tip [m].
+        The plant's pen tip, x and y in the finger base frame [m].
     true_force : ndarray, shape (2,)
         The force the pen tip exerts on the sensor [N].
     """

@@ -20,13 +20,15 @@ NO_GRAVITY = (0.0, 0.0, 0.0)
 
 
 def test_every_parameter_is_sourced_or_estimated_and_sampled_within_its_range():
-    for name, p in pl.PARAMETERS.items():
-        assert p.source.startswith(("[R]", "[E]")), name
-        assert p.low <= p.high, name
-    for seed in range(5):
-        v = pl.sample_parameters(seed)
-        for name, p in pl.PARAMETERS.items():
-            assert p.low <= v[name] <= p.high, name
+    for subject in pl.SUBJECTS:
+        table = pl.parameter_table(subject)
+        for name, p in table.items():
+            assert p.source.startswith(("[R]", "[E]")), name
+            assert p.low <= p.high, name
+        for seed in range(5):
+            v = pl.sample_parameters(seed, subject=subject)
+            for name, p in table.items():
+                assert p.low <= v[name] <= p.high, name
 
 
 def test_deterministic_per_seed_and_different_seeds_differ():
@@ -59,7 +61,7 @@ def _strap_rows(plant):
 
 def test_strap_deflection_is_the_cited_strap_stiffness():
     """Under load (gravity, finger stiffness) each loop gaps by |strap force| / K_strap."""
-    plant = pl.Plant(seed=2, finger=np.radians([30.0, 50.0]), settle=1.0)
+    plant = pl.Plant(seed=2, subject="human", finger=np.radians([30.0, 50.0]), settle=1.0)
     mujoco.mj_forward(plant.model, plant.data)
     force, _ = _strap_rows(plant)
     K = plant.values["strap_stiffness"]
@@ -74,20 +76,23 @@ def test_closed_form_model_agrees_with_the_plant_up_to_strap_compliance():
     loaded by gravity and the finger's passive stiffness, they differ by an amount that scales
     with the strap compliance (10x stiffer straps: 10x smaller, within 15 %)."""
     model = nominal_models()
-    qf0 = np.radians([30.0, 50.0])
-    plant = pl.Plant(seed=1, values=UNLOADED, gravity=NO_GRAVITY, finger=qf0, settle=0.5)
+    # Near the straight finger, away from its resting posture: the passive springs load the
+    # straps (at the resting posture they carry only the links' weight).
+    qf0 = np.radians([5.0, 10.0])
+    plant = pl.Plant(seed=1, subject="human", values=UNLOADED, gravity=NO_GRAVITY, finger=qf0,
+                     settle=0.5)
     r = plant.measure()
     np.testing.assert_allclose(model.exo.finger_angles(r.true_exo), r.true_finger, atol=1e-6)
     errors = []
     for scale in (1.0, 10.0):
-        K = scale * pl.PARAMETERS["strap_stiffness"].low
-        plant = pl.Plant(seed=1, values={**AS_DRAWN, "strap_stiffness": K}, finger=qf0,
-                         settle=1.0)
+        K = scale * pl.SUBJECT_PARAMETERS["human"]["strap_stiffness"].low
+        plant = pl.Plant(seed=1, subject="human", values={**AS_DRAWN, "strap_stiffness": K},
+                         finger=qf0, settle=1.0)
         r = plant.measure()
         errors.append(model.exo.finger_angles(r.true_exo) - r.true_finger)
     assert np.max(np.abs(errors[0])) > np.radians(0.5)  # the compliance matters at the cited K
-    # The error's size (dominated by the PIP, 4° here) scales as 1/K; a component 100× smaller
-    # (the MCP's, 0.05°) carries second-order terms at the soft end, so compare the norms.
+    # The error's size (dominated by the PIP, 3.7° here) scales as 1/K; a component 100× smaller
+    # (the MCP's, 0.4°) carries second-order terms at the soft end, so compare the norms.
     ratio = np.linalg.norm(errors[0]) / np.linalg.norm(errors[1])
     assert ratio == pytest.approx(10.0, rel=0.15)
 
@@ -102,8 +107,8 @@ def test_tip_force_gives_jt_f_on_the_finger_and_eq6_on_the_exo():
     f = np.array([0.3, -0.4, 0.0])
     errors = []
     for K in (3e3, 3e4):
-        plant = pl.Plant(seed=3, values={**AS_DRAWN, "cable_pretension": 0.0,
-                                         "strap_stiffness": K},
+        plant = pl.Plant(seed=3, subject="human", values={**AS_DRAWN, "cable_pretension": 0.0,
+                                                          "strap_stiffness": K},
                          gravity=NO_GRAVITY, finger=np.radians([30.0, 50.0]), settle=0.2)
         plant.apply_tip_force(f)
         r = plant.settle(1.5)
@@ -126,7 +131,8 @@ def test_backlash_dead_band_is_visible_in_motor_vs_joint_logs():
     """Slow motor triangle on one joint, (almost) no load: the joint stands still while the
     motor crosses the dead band, so the motor-vs-joint loop is as wide as the plant's dead band
     (the springs deflect only by the small damping load of the motion: < 5 %)."""
-    values = {**UNLOADED, "cable_pretension": 0.0, "finger_damping": 2e-4}
+    values = {**UNLOADED, "cable_pretension": 0.0, "finger_damping": 2e-4,
+              "finger_friction": 0.0}
     for i, loop in enumerate(pl.LOOPS):
         plant = pl.Plant(seed=5, values=values, gravity=NO_GRAVITY, settle=0.2)
         v = plant.values
@@ -203,10 +209,10 @@ def test_import_exohand_does_not_load_mujoco():
 
 
 def _plate_plant(seed=4, **kw):
-    probe = pl.Plant(seed=seed, finger=np.radians([35.0, 45.0]), settle=0.0)
+    probe = pl.Plant(seed=seed, finger=np.radians([35.0, 45.0]), **kw)
     tip = probe.measure().true_tip
-    # The plate's face 1 mm below the assembled pen (palmar side), facing the finger; settling
-    # lifts the pen further off it.
+    # The plate's face 1 mm below the settled pen (palmar side), facing the finger: the same
+    # seed settles the same way, so the plant's pen settles 1 mm above it.
     face = (float(tip[0]), float(tip[1]) + pl.PEN_RADIUS + 1e-3)
     return pl.Plant(seed=seed, finger=np.radians([35.0, 45.0]), surface=(face, (0.0, -1.0)),
                     **kw), face

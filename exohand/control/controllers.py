@@ -46,20 +46,18 @@ __all__ = ["MOTOR_LIMITS", "ExoFeedback", "ExoFeedbackBacklash", "ExoMaps", "Fin
            "FingertipImpedance", "FingertipPosition", "LinearFingerFeedback", "ModelBased",
            "MotorLimits", "planar_projection", "project_planar_ik"]
 
-# PI gains on joint angle [rad motor / rad joint, 1/s], chosen once for every plant seed on the
-# MuJoCo plant, on eight seeds never reported (101–108), by one criterion: the lowest
-# exo-joint-tracking %RMSE (FB-BL, the exo_joint_tracking task) among the pairs tried whose
-# gains × 1.5 still track on all eight (a 3.5 dB margin). Tried: KP ∈ {0.6, 0.8, 1, 1.2} ×
-# KI ∈ {10, 15, 20, 30}. KI ≥ 20 diverges on seed 105 at KP 1.2; KP 0.8, KI 15 fails the
-# margin there; KP 0.8, KI 10 passes ((1.2, 15) tracks on all eight) with 2.17–2.50 %
-# against the quasi-static-era KP 0.6, KI 6's 3.56–3.79 % (seeds 101–102).
-KP, KI = 0.8, 10.0
-TORQUE_KP = (0.15, 0.05)
+# PI gains on joint angle [rad motor / rad joint, 1/s] and the backlash inverse's smoothness ρ
+# [s/rad], chosen on the testbed finger on held-out plant seeds 101-104, never reported, each by
+# one stated criterion: `python -m exohand.testbed.tuning pi_gains` (then `rho`); the tables are
+# docs/tuning/pi_gains.json and rho.json (tests/test_tuning.py checks these against them). On the
+# rigid testbed finger the exo loops lose stability from KP ≈ 0.45 on some seeds, so the choice
+# with a 1.5× gain margin is lower than the human-finger era's 0.8, 10.
+KP, KI = 0.3, 5.0
 _F64 = np.dtype(np.float64)
 # Input magnitudes a step accepts: targets and readings [rad, m, N] within ±MAX_INPUT, velocities
 # [rad/s] within ±MAX_RATE — orders of magnitude past any finger, so that no command overflows.
 MAX_INPUT, MAX_RATE = 1e3, 1e6
-RHO = 50.0  # [s/rad] smoothness of the backlash inverse (see exohand.testbed.experiments.tune_rho)
+RHO = 10.0  # [s/rad] smoothness of the backlash inverse (see KP, KI above)
 # Lag of the motors' position loop the velocity feed-forward leads by [s]: 1/(2π · 15 Hz), the
 # middle of the drives' 10–20 Hz bandwidth [E] (a first-order servo lags a ramp by 1/ω).
 MOTOR_LAG = 1.0 / (2.0 * math.pi * 15.0)

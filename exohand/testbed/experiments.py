@@ -27,6 +27,7 @@ import concurrent.futures
 import functools
 import math
 import os
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +44,7 @@ from ..control.controllers import (
     FingertipPosition,
     LinearFingerFeedback,
     ModelBased,
+    MotorLimits,
 )
 from ..control.holding import HoldingMap, fit_holding
 from ..control.nominal import ModelSet, nominal_models
@@ -111,7 +113,20 @@ def pct_rmse(measured: np.ndarray, desired: np.ndarray) -> float:
 
 # ---------------------------------------------------------------------- plants
 DT = 1e-3  # [s] the seed's 1 kHz control loop
-PLANTS = ("mujoco", "ideal")
+# "mujoco": the testbed on the seed's instrumented finger (every seed experiment's default);
+# "mujoco_human": the same on a human finger (the second results block); "ideal": wiring tests.
+PLANTS = ("mujoco", "mujoco_human", "ideal")
+_SUBJECT = {"mujoco": "testbed", "mujoco_human": "human"}
+
+
+def _mujoco(kind: str, seed: int, **options):
+    """The MuJoCo plant of a plant kind ("mujoco" or "mujoco_human")."""
+    from .plant import Plant
+
+    if kind not in _SUBJECT:
+        raise InvalidInputError(f"this run needs the MuJoCo plant (plant='mujoco' or "
+                                f"'mujoco_human'), got {kind!r}")
+    return Plant(seed=seed, subject=_SUBJECT[kind], **options)
 MOCAP_ANGLE_NOISE = math.radians(0.5)  # [E] σ of a joint angle from rigid-body markers [rad]
 
 
@@ -121,13 +136,11 @@ def _nominal() -> ModelSet:
 
 
 def _plant(kind: str, seed: int, *, finger=None, exo=None, force_sensor: bool = False,
-           gravity=(0.0, 1.0, 0.0)):
+           gravity=(0.0, 1.0, 0.0), **options):
     """A plant at a start posture: the MuJoCo testbed, or the ideal one for wiring tests."""
-    if kind == "mujoco":
-        from .plant import Plant
-
-        return Plant(seed=seed, finger=finger, exo=exo, force_sensor=force_sensor,
-                     gravity=tuple(gravity))
+    if kind in _SUBJECT:
+        return _mujoco(kind, seed, finger=finger, exo=exo, force_sensor=force_sensor,
+                       gravity=tuple(gravity), **options)
     if kind == "ideal":
         from .ideal import IdealPlant
 
@@ -217,11 +230,7 @@ def calibration_run(seed: int, *, plant: str = "mujoco", duration: float = 8.0,
     ref = _sines({"offset": np.radians([15.0, 27.0]), "amplitude": np.radians([10.0, 12.0]),
                   **_SWEEPS[sweep]})
     if values is not None:
-        if plant != "mujoco":
-            raise InvalidInputError("values= sets MuJoCo plant parameters (plant='mujoco')")
-        from .plant import Plant
-
-        tb = Plant(seed=seed, exo=ref(0.0), values=values)
+        tb = _mujoco(plant, seed, exo=ref(0.0), values=values)
     else:
         tb = _plant(plant, seed, exo=ref(0.0))
     rec = _simulate(tb, ExoFeedbackBacklash(models, DT), ref, duration)
@@ -248,9 +257,7 @@ def fingertip_calibration_run(seed: int, *, plant: str = "mujoco", duration: flo
     """
     ref = _sines(_TIP_SWEEP)
     if values is not None:
-        from .plant import Plant
-
-        tb = Plant(seed=seed, exo=ref(0.0), values=values)
+        tb = _mujoco(plant, seed, exo=ref(0.0), values=values)
     else:
         tb = _plant(plant, seed, exo=ref(0.0))
     rec = _simulate(tb, ExoFeedbackBacklash(_nominal(), DT), ref, duration)
@@ -284,9 +291,7 @@ def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
     rows = rows + rows[::-1]
     targets = models.exo.exo_angles(np.radians(rows)) + np.asarray(models.exo_offset)
     if values is not None:
-        from .plant import Plant
-
-        tb = Plant(seed=seed, exo=targets[0], gravity=tuple(gravity), values=values)
+        tb = _mujoco(plant, seed, exo=targets[0], gravity=tuple(gravity), values=values)
     else:
         tb = _plant(plant, seed, exo=targets[0], gravity=gravity)
     ctrl = ExoFeedbackBacklash(models, DT)
@@ -340,7 +345,8 @@ def holding_map_of(seed: int, plant: str, gravity: tuple[float, float, float]) -
     return holding_map(seed, plant=plant, gravity=gravity)
 
 
-def calibration_vector(seed: int, plant: str = "mujoco") -> tuple[float, ...]:
+def calibration_vector(seed: int, plant: str = "mujoco", duration: float = 8.0
+                       ) -> tuple[float, ...]:
     """Calibrate on logged sweeps of this plant: every fitted parameter, as one tuple.
 
     Layout: the exo calibration on the nominal finger (:data:`N_EXO`, the finger tracking's
@@ -349,9 +355,9 @@ def calibration_vector(seed: int, plant: str = "mujoco") -> tuple[float, ...]:
     """
     from ..control.calibration import calibrate, calibrate_fingertip
 
-    nominal, qe_log, qf_log = calibration_run(seed, plant=plant)
+    nominal, qe_log, qf_log = calibration_run(seed, plant=plant, duration=duration)
     exo = calibrate(nominal, qe_log, qf_log)
-    _, qf_tip, tips = fingertip_calibration_run(seed, plant=plant)
+    _, qf_tip, tips = fingertip_calibration_run(seed, plant=plant, duration=duration)
     tip = calibrate_fingertip(nominal, qf_tip, tips)
     both = calibrate(nominal, qe_log, qf_log, lengths=tuple(tip.lengths))
     return (*exo.parameters.values(), *tip.parameters.values(), *both.parameters.values())
@@ -378,11 +384,8 @@ def calibrated_models(seed: int, plant: str = "mujoco",
     return models._replace(mocap_frame=(float(tip[2]), float(tip[3]), float(tip[4])))
 
 
-# The outer force loop's integral gain [1/s] (the ``feedback`` variants), fixed once for every
-# seed: the lower of the two gains tried that both track, for margin against the plant's
-# spread. First applied on seeds 1–2 (reported seeds); applied again on held-out seeds 101–102
-# (10 and 20 1/s: RMSE 0.041 / 0.050 and 0.033 / 0.032 N, correlation ≥ 0.96 on both axes)
-# the rule gives the same 10 1/s.
+# The outer force loop's integral gain [1/s] (the ``feedback`` variants): chosen on held-out
+# seeds 101-104 by `python -m exohand.testbed.tuning force_feedback` (docs/tuning/).
 FORCE_FEEDBACK = 10.0
 
 # ---------------------------------------------------------------------- jobs
@@ -391,7 +394,11 @@ SURFACE_VARIANTS = ("impedance", "impedance_holding", "impedance_feedback",
 VARIANTS: dict[str, tuple[str, ...]] = {
     "exo_joint_tracking": ("fb", "fb_bl"),
     "finger_angle_tracking": ("linear", "mbc", "mbc_calibrated"),
-    "fingertip_path": ("mbc_nominal", "mbc_calibrated", "mbc_calibrated_ff", "linear"),
+    # *_deflection_limits: the motor limits read as a clamp on the commanded spring deflection
+    # (a torque limit) instead of on the absolute motor angle, as the lab's code applies them:
+    # reported beside it, so that the reading rests on the source, not on the scores.
+    "fingertip_path": ("mbc_nominal", "mbc_calibrated", "mbc_calibrated_ff", "linear",
+                       "mbc_calibrated_deflection_limits"),
     "fingertip_force": ("model", "no_model", "feedback", "feedback_no_model", "holding",
                         "feedback_holding"),
     "fingertip_impedance": ("impedance",),
@@ -484,7 +491,13 @@ def _fingertip_path(task, variant, seed, plant, T, vector=None):
     models = _models_for(variant, seed, plant, vector, fingertip=True)
     ctrl = FingertipPosition(models, DT, linear=variant == "linear",
                              feedforward=variant.endswith("_ff"))
-    tb = _plant(plant, seed, finger=ctrl.finger_target(ref(0.0)), gravity=task.gravity)
+    options = {}
+    if variant.endswith("_deflection_limits"):
+        # The plant clamps the spring deflection; the controller's absolute clamp steps aside.
+        options["motor_limits"] = "deflection"
+        ctrl.limiter = MotorLimits((-math.pi, math.pi))
+    tb = _plant(plant, seed, finger=ctrl.finger_target(ref(0.0)), gravity=task.gravity,
+                **options)
     rec = _simulate(tb, ctrl, ref, T)
     s = _scored(len(rec["t"]))
     err = np.linalg.norm(rec["tip"][s] - rec["desired"][s], axis=1)  # motion capture
@@ -529,9 +542,12 @@ def _fingertip_force(task, variant, seed, plant, T, vector=None):
     tb = _plant(plant, seed, finger=contact, force_sensor=True, gravity=task.gravity)
     holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
                if variant.endswith("holding") else None)
+    # The set-up is loaded (Plant(force_sensor=True)): the springs already carry the finger's
+    # load at the tare, so the first-step zero sits on the loaded side of the dead band and no
+    # mid-band shift is added (as FingertipImpedance does).
     ctrl = FingertipForce(_nominal(), DT, interaction_model=not variant.endswith("no_model"),
                           force_feedback=FORCE_FEEDBACK if variant.startswith("feedback")
-                          else 0.0, holding=holding)
+                          else 0.0, holding=holding, dead_band=False)
     rec = _simulate(tb, ctrl, ref, T)
     s = _scored(len(rec["t"]))
     rmse = np.sqrt(np.mean((rec["force"][s] - rec["desired"][s]) ** 2, axis=0))
@@ -557,21 +573,21 @@ def _fingertip_impedance(task, variant, seed, plant, T, vector=None):
     the pen tip with ±F along the tangent (``Plant.apply_tip_force``) for 0.2 T each, twice;
     stiffness = 2F / (travel between the mean +F and −F positions, last 30 % of each push).
     """
-    if plant != "mujoco":
+    if plant not in _SUBJECT:
         raise InvalidInputError("fingertip_impedance pushes the pen tip: it needs the MuJoCo "
-                                "plant (plant='mujoco')")
+                                "plant (plant='mujoco' or 'mujoco_human')")
     ref = task.reference
     K, F, D = ref["stiffness"], ref["force"], ref["damping"]
-    own, _ = _stiffness_probe(seed, ref, 0.0, D, F, T, task.gravity)
-    k, traces = _stiffness_probe(seed, ref, K, D, F, T, task.gravity)
+    own, _ = _stiffness_probe(seed, plant, ref, 0.0, D, F, T, task.gravity)
+    k, traces = _stiffness_probe(seed, plant, ref, K, D, F, T, task.gravity)
     return ({"fingertip_stiffness_pct_impedance": 100.0 * k / K,
              "fingertip_own_stiffness_pct_impedance": 100.0 * own / K}, traces)
 
 
-def _stiffness_probe(seed, ref, K, D, F, T, gravity):
+def _stiffness_probe(seed, plant, ref, K, D, F, T, gravity):
     from ..control.controllers import FingertipImpedance
 
-    tb = _plant("mujoco", seed, finger=np.asarray(ref["contact"]), gravity=gravity)
+    tb = _mujoco(plant, seed, finger=np.asarray(ref["contact"]), gravity=tuple(gravity))
     ctrl = FingertipImpedance(_nominal(), DT, stiffness=(K, K), damping=(D, D))
     meas = tb.measure()
     p_d = np.array(ctrl.tip_estimate(tuple(meas.exo.tolist())))
@@ -657,11 +673,11 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
     slide coordinate, and the share of steps in contact (true normal force > 10 % of the
     task's).
     """
-    if plant != "mujoco":
+    if plant not in _SUBJECT:
         raise InvalidInputError("fingertip_surface needs the plate: the MuJoCo plant "
-                                "(plant='mujoco')")
+                                "(plant='mujoco' or 'mujoco_human')")
     from ..control.controllers import FingertipImpedance
-    from .plant import PEN_RADIUS, Plant
+    from .plant import PEN_RADIUS
 
     ref = task.reference
     models = _models_for(variant, seed, plant, vector, fingertip=True)
@@ -671,8 +687,8 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
     ctrl_probe = FingertipPosition(models, DT)
     holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
                if "holding" in variant else None)
-    tb = Plant(seed=seed, finger=ctrl_probe.finger_target(start), gravity=tuple(task.gravity),
-               surface=(tuple(point), tuple(n)))
+    tb = _mujoco(plant, seed, finger=ctrl_probe.finger_target(start),
+                 gravity=tuple(task.gravity), surface=(tuple(point), tuple(n)))
     ctrl = FingertipImpedance(models, DT, stiffness=tuple(ref["stiffness"]),
                               damping=tuple(ref["damping"]), holding=holding,
                               force_feedback=FORCE_FEEDBACK if "feedback" in variant else 0.0)
@@ -809,8 +825,8 @@ RESULT_METRICS = (
       for v in SURFACE_VARIANTS),
     "finger_model_rmse_pct", "exo_model_rmse_pct", "motor_rmse_pct")
 DEFAULT_SEEDS = tuple(range(1, 11))
-QUICK_SEEDS = (1, 2, 3)
-QUICK_DURATION = 5.0  # [s] cap on each run with --quick
+QUICK_SEEDS = (1, 2)
+QUICK_DURATION = 2.0  # [s] cap on each run with --quick (calibration sweeps: twice this)
 
 
 
@@ -836,7 +852,7 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
     seeds : iterable of int
         Plant seeds (default 1–10).
     quick : bool
-        Seeds 1–3 and runs capped at :data:`QUICK_DURATION` (a smoke run).
+        Seeds 1–2 and runs capped at :data:`QUICK_DURATION` (a smoke run).
     executor : concurrent.futures.Executor, optional
         Where the jobs run (default: a process pool on every core). Any executor works, e.g.
         ``dask.distributed.Client(...).get_executor()`` for a cluster.
@@ -863,7 +879,8 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
         executor = concurrent.futures.ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
     # Calibrated variants wait for their seed's calibration, holding variants for its holding
     # map (one preparation job per seed each, shared by every variant that needs it).
-    prep_calls = {"calibration": lambda seed, gravity: (calibration_vector, seed, plant),
+    sweep = 8.0 if cap is None else min(8.0, 2.0 * cap)  # [s] the calibration sweeps
+    prep_calls = {"calibration": lambda seed, gravity: (calibration_vector, seed, plant, sweep),
                   "holding": lambda seed, gravity: (holding_map_of, seed, plant, gravity)}
     needs: list[tuple[Job, set[tuple]]] = []  # (a Job holds dicts: not hashable)
     first = []
@@ -931,6 +948,49 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
     return results, done
 
 
+# (name, plant kind, key prefix) of each results block
+BLOCKS = (("testbed", "mujoco", ""), ("human", "mujoco_human", "human_"))
+
+
+def reproduce_blocks(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
+                     executor: concurrent.futures.Executor | None = None,
+                     progress: Callable[[str, int, int], None] | None = None,
+                     blocks: Iterable[str] = ("testbed", "human"),
+                     ) -> tuple[dict[str, Any], list[JobResult]]:
+    """:func:`reproduce` on the testbed finger (the seed's experiments) and on a human finger.
+
+    Returns one flat ``results`` dict: the testbed block's metrics under their names, the
+    human block's as ``human_<name>``, and ``timing_s`` = {block: wall seconds}.
+    """
+    wanted = tuple(blocks)
+    for name in wanted:
+        if name not in {b[0] for b in BLOCKS}:
+            raise InvalidInputError(f"block must be one of: testbed, human, got {name!r}")
+    results: dict[str, Any] = {}
+    runs: list[JobResult] = []
+    timing = {}
+    own = executor is None
+    if own:
+        executor = concurrent.futures.ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+    try:
+        for name, plant, prefix in BLOCKS:
+            if name not in wanted:
+                continue
+            start = time.perf_counter()
+            report = None if progress is None else functools.partial(progress, name)
+            block, done = reproduce(seeds=seeds, quick=quick, executor=executor, plant=plant,
+                                    progress=report)
+            timing[name] = time.perf_counter() - start
+            results.update({prefix + k: v for k, v in block.items()})
+            if not prefix:
+                runs = done
+    finally:
+        if own:
+            executor.shutdown(cancel_futures=True)
+    results["timing_s"] = timing
+    return results, runs
+
+
 # ---------------------------------------------------------------------- the README block
 _DESCRIPTIONS = {
     "exo_rmse_pct_fb": "exo joints, PI + lossless feed-forward (Eq. 11)",
@@ -966,7 +1026,9 @@ for _shape in ("line", "circle"):
     for _v, _d in (("mbc_nominal", "model-based, nominal model"),
                    ("mbc_calibrated", "model-based, calibrated finger and exo"),
                    ("mbc_calibrated_ff", "calibrated, + target-velocity feed-forward"),
-                   ("linear", "linear map + finger-sensor PI")):
+                   ("linear", "linear map + finger-sensor PI"),
+                   ("mbc_calibrated_deflection_limits",
+                    "calibrated, motor limits read as a spring-deflection (torque) clamp")):
         _DESCRIPTIONS[f"fingertip_{_shape}_rmse_mm_{_v}"] = f"{_shape}, {_d}"
 
 COMPARISONS = (
@@ -1069,6 +1131,19 @@ def markdown(results: dict[str, dict[str, Any]], *, headline: bool = False) -> s
             r = results[name]
             lines.append(f"| `{name}` | {_g(r['exohand'])} ± {_g(r['sd'])} | "
                          f"{_g(min(r['seeds']))}–{_g(max(r['seeds']))} | {r['unit']} | {what} |")
+    if any(f"human_{name}" in results for name in RESULT_METRICS):
+        lines += ["", "On a human finger (beyond the seed): the same experiments with the exo on "
+                  "a finger with passive joint stiffness, on compliant straps "
+                  "(`Plant(subject=\"human\")`), beside the testbed finger's:", "",
+                  "| metric | human finger | min–max | testbed finger | unit |",
+                  "| --- | --- | --- | --- | --- |"]
+        for name in RESULT_METRICS:
+            h = results.get(f"human_{name}")
+            if h is None:
+                continue
+            lines.append(f"| `{name}` | {_g(h['exohand'])} ± {_g(h['sd'])} | "
+                         f"{_g(min(h['seeds']))}–{_g(max(h['seeds']))} | "
+                         f"{_g(results[name]['exohand'])} | {h['unit']} |")
     lines += ["", "What holds and what does not, seed by seed (paired: the same plant for both "
               "variants):", ""]
     for better, worse in COMPARISONS:

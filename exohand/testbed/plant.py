@@ -585,8 +585,9 @@ class Plant:
         exo = np.array([sense("exo_mcp"), sense("exo_pip")])
         finger = np.array([sense("finger_mcp"), sense("finger_pip")])
         a = s["pen_tip"]
+        tip = d.sensordata[a:a + 2].copy()  # in the finger base frame
         # Motion capture sees the pen tip in its own plane, tilted against the flexion plane.
-        tip = (self._mocap_rotation @ d.sensordata[a:a + 3])[:2]
+        seen = (self._mocap_rotation @ d.sensordata[a:a + 3])[:2]
         force = (self._raw_force() - self._force_tare)[:2] if "force" in s else np.zeros(2)
         q, sigma = v["joint_sensor_step"], v["joint_sensor_noise"]
         amp = v["joint_sensor_nonlinearity"]
@@ -603,7 +604,7 @@ class Plant:
             exo=joint_sensor(exo, self._exo_offset, self._exo_phase, 0),
             finger=joint_sensor(finger, self._finger_offset, self._finger_phase, 2),
             force=(force + v["force_noise"] * noise[4:6]) if "force" in s else force,
-            tip=tip + v["mocap_noise"] * noise[6:8],
+            tip=seen + v["mocap_noise"] * noise[6:8],
             true_motor=motor, true_exo=exo, true_finger=finger, true_tip=tip,
             true_force=force)
 

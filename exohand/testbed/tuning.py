@@ -1,0 +1,262 @@
+"""Every tuned number of the controllers and tasks, chosen again by a script on held-out seeds.
+
+Run ``python -m exohand.testbed.tuning NAME [--quick]`` (``NAME`` one of :data:`TUNINGS`, or
+``all``): it tries each candidate on plant seeds ≥ 101 — never the reported seeds 1–10 — picks
+one by the single criterion stated in its docstring, prints the table and writes it to
+``docs/tuning/NAME.json``. The shipped constants are the committed files' choices
+(``tests/test_tuning.py`` checks both). ``--quick`` runs the same code on one seed, two
+candidates and short runs (a test runs it): its choice means nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import dataclasses
+import functools
+import json
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control.controllers import ExoFeedbackBacklash, FingertipForce
+from ..control.nominal import nominal_models
+from ..errors import InvalidInputError
+from . import experiments as ex
+from .plant import PEN_RADIUS
+from .task import TestbedTask, testbed_tasks
+
+__all__ = ["HELD_OUT", "TUNINGS", "choose", "main"]
+
+HELD_OUT = (101, 102, 103, 104)  # plant seeds for every choice: never reported
+OUT = Path(__file__).resolve().parents[2] / "docs" / "tuning"
+
+
+_POOL: concurrent.futures.Executor | None = None  # set by main() for the full runs
+
+
+def _map(fn: Callable, args: list[tuple], **kw) -> list[float]:
+    """``[fn(*a, **kw) for a in args]``, on the process pool when there is one (seed order)."""
+    if _POOL is None:
+        return [fn(*a, **kw) for a in args]
+    return list(_POOL.map(functools.partial(_star, fn, kw), args))
+
+
+def _star(fn: Callable, kw: dict, a: tuple) -> float:
+    return fn(*a, **kw)
+
+
+def _task(name: str) -> TestbedTask:
+    return next(t for t in testbed_tasks() if t.name == name)
+
+
+def _exo_rmse(seed: int, T: float, *, kp: float, ki: float, rho: float) -> float:
+    """FB-BL exo-joint tracking %RMSE (the exo_joint_tracking task) with the given gains."""
+    task = _task("exo_joint_tracking")
+    ref = ex._sines(task.reference)
+    plant = ex._plant("mujoco", seed, exo=ref(0.0), gravity=task.gravity)
+    ctrl = ExoFeedbackBacklash(nominal_models(), ex.DT, kp=kp, ki=ki, rho=rho)
+    try:
+        rec = ex._simulate(plant, ctrl, ref, T)
+    except InvalidInputError:  # the loop blew up: the command overflowed
+        return math.inf
+    s = ex._scored(len(rec["t"]))
+    value = ex.pct_rmse(rec["exo"][s], rec["desired"][s])
+    return value if math.isfinite(value) else math.inf
+
+
+def pi_gains(seeds, T, quick):
+    """PI gains (KP, KI) of the exo-joint loops.
+
+    Criterion: the lowest mean FB-BL exo %RMSE among the pairs whose gains × 1.5 still track
+    (%RMSE < 10) on every seed — a 3.5 dB gain margin.
+    """
+    grid = ([(0.3, 3.0), (0.45, 5.0)] if quick else
+            [(kp, ki) for kp in (0.3, 0.45, 0.6, 0.8, 1.0) for ki in (3.0, 5.0, 7.5, 10.0, 15.0)])
+    rows = []
+    for kp, ki in grid:
+        values = _map(_exo_rmse, [(s, T) for s in seeds], kp=kp, ki=ki, rho=50.0)
+        margin = _map(_exo_rmse, [(s, T) for s in seeds], kp=1.5 * kp, ki=1.5 * ki, rho=50.0)
+        rows.append({"kp": kp, "ki": ki, "exo_rmse_pct": values, "margin_rmse_pct": margin,
+                     "eligible": all(m < 10.0 for m in margin),
+                     "score": float(np.mean(values))})
+    return rows, ("kp", "ki")
+
+
+def rho(seeds, T, quick):
+    """Smoothness ρ [s/rad] of the backlash inverse.
+
+    Criterion: the lowest mean FB-BL exo %RMSE (with the shipped KP, KI).
+    """
+    from ..control.controllers import KI, KP
+
+    rows = []
+    for r in ((20.0, 50.0) if quick else (10.0, 20.0, 50.0, 100.0, 200.0)):
+        values = _map(_exo_rmse, [(s, T) for s in seeds], kp=KP, ki=KI, rho=r)
+        rows.append({"rho": r, "exo_rmse_pct": values, "eligible": True,
+                     "score": float(np.mean(values))})
+    return rows, ("rho",)
+
+
+def _force_rmse(seed: int, T: float, gain: float) -> float:
+    task = _task("fingertip_force")
+    ref = ex._sines(task.reference)
+    plant = ex._plant("mujoco", seed, finger=np.asarray(task.reference["contact"]),
+                      force_sensor=True, gravity=task.gravity)
+    ctrl = FingertipForce(nominal_models(), ex.DT, force_feedback=gain, dead_band=False)
+    rec = ex._simulate(plant, ctrl, ref, T)
+    s = ex._scored(len(rec["t"]))
+    return float(np.mean(np.sqrt(np.mean((rec["force"][s] - rec["desired"][s]) ** 2, axis=0))))
+
+
+def force_feedback(seeds, T, quick):
+    """The force-sensor loop's integral gain [1/s] (the force task's ``feedback`` variants).
+
+    Criterion: the smallest gain whose mean force RMSE is within 10 % of the best gain's
+    (margin against the plant's spread).
+    """
+    rows = []
+    for g in ((5.0, 10.0) if quick else (5.0, 10.0, 20.0, 40.0)):
+        values = _map(_force_rmse, [(s, T, g) for s in seeds])
+        rows.append({"gain": g, "force_rmse_n": values, "score": float(np.mean(values))})
+    best = min(r["score"] for r in rows)
+    for r in rows:  # eligible: within 10 % of the best; the smallest such gain wins
+        r["eligible"] = r["score"] <= 1.1 * best
+        r["score"] = r["gain"] if r["eligible"] else math.inf
+    return rows, ("gain",)
+
+
+def _slide_rmse(task: TestbedTask, variant: str, seed: int, T: float) -> float:
+    return ex._fingertip_surface(task, variant, seed, "mujoco", T)[0][
+        f"surface_slide_rmse_mm_{variant}"]
+
+
+def surface_stiffness(seeds, T, quick):
+    """Tangential stiffness K_t [N/m] of the surface task.
+
+    Criterion: the lowest mean slide RMSE of the recommended variant (calibrated models +
+    holding map + force-sensor loop).
+    """
+    base = _task("fingertip_surface")
+    # --quick skips the variant's calibration and holding runs (its choice means nothing).
+    variant = "impedance_feedback" if quick else "impedance_calibrated_holding_feedback"
+    rows = []
+    for k_t in ((100.0, 200.0) if quick else (50.0, 100.0, 200.0, 400.0)):
+        ref = dict(base.reference, stiffness=[k_t, base.reference["stiffness"][1]])
+        task = dataclasses.replace(base, reference=ref)
+        values = _map(_slide_rmse, [(task, variant, s, T) for s in seeds])
+        rows.append({"k_t": k_t, "slide_rmse_mm": values, "eligible": True,
+                     "score": float(np.mean(values))})
+    return rows, ("k_t",)
+
+
+def surface_plate(seeds, T, quick):
+    """Height of the surface task's plate face [m] (y in the finger base frame).
+
+    Criterion: the face whose slide (pen on the face, x 45 → 30 mm) keeps the nominal IK's MCP
+    and PIP farthest from their joint limits — the nominal model's geometry only, no plant run
+    (so no seed either).
+    """
+    from ..control.controllers import FingertipPosition
+
+    models = nominal_models()
+    ctrl = FingertipPosition(models, ex.DT)
+    lo, hi = models.finger.lower, models.finger.upper
+    base = _task("fingertip_surface").reference
+    x = np.linspace(base["surface_point"][0], base["surface_point"][0]
+                    - base["slide_length"], 16)
+    rows = []
+    heights = (0.0545, 0.0565) if quick else tuple(np.round(np.arange(0.050, 0.0631, 0.0025),
+                                                            4))
+    for h in heights:
+        y = h - PEN_RADIUS  # the pen centre when it touches the face
+        q = np.array([ctrl.finger_target(np.array([xi, y])) for xi in x])
+        margin = float(np.min(np.minimum(q - lo, hi - q)))
+        reach = all(np.allclose(ex._model_tips(models, models.exo.exo_angles(q) +
+                                                np.asarray(models.exo_offset))[i],
+                                [x[i], y], atol=1e-6) for i in range(len(x)))
+        rows.append({"face_y_m": float(h), "min_joint_margin_rad": margin, "reachable": reach,
+                     "eligible": reach, "score": -margin})
+    return rows, ("face_y_m",)
+
+
+TUNINGS: dict[str, tuple[Callable, float, float]] = {
+    # name: (function, run length [s], --quick run length [s])
+    "pi_gains": (pi_gains, 12.0, 3.0),
+    "rho": (rho, 12.0, 3.0),
+    "force_feedback": (force_feedback, 12.0, 3.0),
+    "surface_stiffness": (surface_stiffness, 8.0, 2.0),
+    "surface_plate": (surface_plate, 0.0, 0.0),
+}
+
+
+def choose(name: str, *, quick: bool = False) -> dict[str, Any]:
+    """Run one tuning; return its table and choice (the eligible row of the lowest score)."""
+    if name not in TUNINGS:
+        raise InvalidInputError(f"tuning must be one of: {', '.join(TUNINGS)}, got {name!r}")
+    fn, T, T_quick = TUNINGS[name]
+    seeds = HELD_OUT[:1] if quick else HELD_OUT
+    rows, keys = fn(seeds, T_quick if quick else T, quick)
+    eligible = [r for r in rows if r["eligible"]]
+    if not eligible:
+        raise InvalidInputError(f"{name}: no candidate meets the criterion")
+    best = min(eligible, key=lambda r: r["score"])
+    criterion = " ".join(fn.__doc__.split("Criterion:", 1)[1].split())
+    return {"name": name, "criterion": criterion, "seeds": list(seeds),
+            "run_s": T_quick if quick else T, "quick": quick, "rows": rows,
+            "choice": {k: best[k] for k in keys}}
+
+
+def _json(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, dict):
+        return {k: _json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json(v) for v in value]
+    if isinstance(value, (np.floating, np.bool_)):
+        return value.item()
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line: tune one constant (or all) and write its table."""
+    parser = argparse.ArgumentParser(prog="python -m exohand.testbed.tuning",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("name", choices=(*TUNINGS, "all"))
+    parser.add_argument("--quick", action="store_true", help="one seed, two candidates")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default: 2)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"folder for NAME.json (default: {OUT}; --quick: none)")
+    args = parser.parse_args(argv)
+    global _POOL
+    if not args.quick and args.workers > 1:
+        _POOL = concurrent.futures.ProcessPoolExecutor(max_workers=args.workers)
+    try:
+        return _run(args)
+    finally:
+        if _POOL is not None:
+            _POOL.shutdown()
+            _POOL = None
+
+
+def _run(args: argparse.Namespace) -> int:
+    for name in (TUNINGS if args.name == "all" else (args.name,)):
+        result = _json(choose(name, quick=args.quick))
+        print(json.dumps({"name": name, "choice": result["choice"]}))
+        for row in result["rows"]:
+            print("  ", json.dumps(row))
+        out = args.out or (None if args.quick else OUT)
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / f"{name}.json").write_text(json.dumps(result, indent=2) + "\n",
+                                              encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,46 @@
+"""Issue 18: every tuned number is the choice of a committed script on held-out seeds."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from exohand.control import controllers
+from exohand.testbed import experiments, tuning
+from exohand.testbed import task as testbed_task
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _committed(name):
+    return json.loads((ROOT / "docs" / "tuning" / f"{name}.json").read_text(encoding="utf-8"))
+
+
+@pytest.mark.parametrize("name", list(tuning.TUNINGS))
+def test_committed_choice_was_made_on_held_out_seeds_by_the_full_run(name):
+    result = _committed(name)
+    assert result["name"] == name and not result["quick"]
+    assert all(seed >= 101 for seed in result["seeds"])
+    eligible = [r for r in result["rows"] if r["eligible"]]
+    best = min(eligible, key=lambda r: float(r["score"]))
+    assert result["choice"] == {k: best[k] for k in result["choice"]}
+
+
+def test_shipped_constants_are_the_committed_choices():
+    assert (controllers.KP, controllers.KI) == tuple(_committed("pi_gains")["choice"].values())
+    assert controllers.RHO == _committed("rho")["choice"]["rho"]
+    assert experiments.FORCE_FEEDBACK == _committed("force_feedback")["choice"]["gain"]
+    surface = next(t for t in testbed_task.testbed_tasks() if t.name == "fingertip_surface").reference
+    assert surface["stiffness"][0] == _committed("surface_stiffness")["choice"]["k_t"]
+    assert surface["surface_point"][1] == _committed("surface_plate")["choice"]["face_y_m"]
+
+
+def test_every_tuning_runs_in_its_quick_form(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "exohand.testbed.tuning", "all", "--quick",
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    for name in tuning.TUNINGS:
+        result = json.loads((tmp_path / f"{name}.json").read_text(encoding="utf-8"))
+        assert result["quick"] and result["choice"]
