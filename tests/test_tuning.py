@@ -32,7 +32,8 @@ def test_shipped_constants_are_the_committed_choices():
     assert (controllers.KP, controllers.KI) == tuple(_committed("pi_gains")["choice"].values())
     assert controllers.RHO == _committed("rho")["choice"]["rho"]
     assert experiments.FORCE_FEEDBACK == _committed("force_feedback")["choice"]["gain"]
-    surface = next(t for t in testbed_task.testbed_tasks() if t.name == "fingertip_surface").reference
+    tasks = {t.name: t for t in testbed_task.testbed_tasks()}
+    surface = tasks["fingertip_surface"].reference
     assert surface["stiffness"][0] == _committed("surface_stiffness")["choice"]["k_t"]
     assert surface["surface_point"][1] == _committed("surface_plate")["choice"]["face_y_m"]
 
