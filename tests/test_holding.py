@@ -55,9 +55,14 @@ def test_holding_map_finds_the_unhomed_motor_zeros_on_the_plant():
     fit's prediction there, from its own residual and design: it can fail, and it shrinks
     with more holds.
     """
-    values = {"finger_stiffness_mcp": 0.0, "finger_stiffness_pip": 0.0,
+    # The plant's rest angles and pulleys set to the nominal ones: the map then sees the motor
+    # zeros alone (with the seed's draw it sees their sum with the rest-angle mismatch).
+    values = {"finger_stiffness_mcp": 0.0, "finger_stiffness_pip": 0.0, "finger_friction": 0.0,
+              "sea_rest_mcp": math.radians(15.0), "sea_rest_pip": math.radians(25.0),
+              "pulley_motor": 13.83e-3, "pulley_mcp": 12.5e-3, "pulley_pip": 11.7e-3,
               "backlash_asymmetry": 0.0, "motor_offset_mcp": 0.04, "motor_offset_pip": -0.03,
-              "exo_sensor_offset_mcp": 0.0, "exo_sensor_offset_pip": 0.0}
+              "exo_sensor_offset_mcp": 0.0, "exo_sensor_offset_pip": 0.0,
+              "joint_sensor_nonlinearity": 0.0}
     exo, motor = experiments.holding_run(3, gravity=(0.0, 0.0, 0.0), values=values)
     h = fit_holding(NOMINAL, exo, motor)
     mid = [(a + b) / 2 for a, b in zip(h.lo, h.hi, strict=True)]
@@ -73,7 +78,8 @@ def test_holding_map_finds_the_unhomed_motor_zeros_on_the_plant():
 
 
 def _settle_error(holding, offset, seed=1):
-    plant = Plant(seed=seed, finger=np.radians([35.0, 45.0]))
+    # Away from the finger's resting posture, where its passive torque is large.
+    plant = Plant(seed=seed, subject="human", finger=np.radians([60.0, 75.0]))
     ctrl = control.FingertipImpedance(NOMINAL, 1e-3, stiffness=(50.0, 50.0),
                                       damping=(0.5, 0.5), holding=holding)
     meas = plant.measure()
@@ -89,8 +95,9 @@ def test_holding_map_compensates_the_passive_torque_in_free_space():
     """Impedance K = 50 N/m in free space, targets 10 mm away in ±x, ±y: with the holding map
     the pen (motion capture) settles nearer every target than with the first-step zero, whose
     error is the finger's passive torque and weight change over K. Not to zero: the sheath's
-    Coulomb friction over K leaves a dead zone (it is not compensable by a map)."""
-    holding = experiments._nominal_holding_map(1, "mujoco", (0.0, 1.0, 0.0))
+    Coulomb friction over K leaves a dead zone (it is not compensable by a map). On the human
+    finger: the testbed finger has no passive torque for a map to compensate."""
+    holding = experiments._nominal_holding_map(1, "mujoco_human", (0.0, 1.0, 0.0))
     with_map, without = [], []
     for d in ((0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01)):
         with_map.append(_settle_error(holding, d))

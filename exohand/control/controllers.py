@@ -403,11 +403,16 @@ class ExoMaps:
     """
 
     STEP = math.radians(0.5)  # [rad] grid spacing
+    # The table reaches this far past the finger's joint limits, where the loops still
+    # assemble (10° does not, at the PIP): readings a little outside the limits (sensor
+    # offsets, the force task pressing the PIP to 0°) stay on the table, not the slow closed form.
+    MARGIN = math.radians(5.0)  # [rad]
     _cache: dict[int, ExoMaps] = {}
 
     def __init__(self, models: ModelSet):
         self.models = models
-        lo, hi = models.finger.lower, models.finger.upper
+        lo = np.asarray(models.finger.lower) - self.MARGIN
+        hi = np.asarray(models.finger.upper) + self.MARGIN
         self._inv = _Table(lambda q: _inverse_batch(models, q), lo, hi, self.STEP)
         self.middle = (0.5 * float(lo[0] + hi[0]), 0.5 * float(lo[1] + hi[1]))
         self._last_forward = ((), ())  # (inputs, answer) of the last forward call

@@ -513,7 +513,16 @@ def _fingertip_path(task, variant, seed, plant, T, vector=None):
         rms = lambda a, b: 1e3 * float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))))  # noqa: E731
         metrics[f"fingertip_{shape}_loop_rmse_mm_{variant}"] = rms(tip_model, rec["desired"][s])
         metrics[f"fingertip_{shape}_model_rmse_mm_{variant}"] = rms(tip_model, rec["tip"][s])
-    metrics[f"fingertip_{shape}_saturated_pct_{variant}"] = _saturated_pct(rec["command"][s])
+    command = rec["command"][s]
+    if options.get("motor_limits") == "deflection":
+        # At a limit here means the plant's deflection clamp acted (scoring reads the plant's
+        # own numbers, like the true_* readings).
+        v = tb.values
+        alpha = np.array([v["pulley_mcp"], v["pulley_pip"]]) / v["pulley_motor"]
+        center = (alpha * (rec["true_exo"][s] - [v["sea_rest_mcp"], v["sea_rest_pip"]])
+                  + [v["motor_offset_mcp"], v["motor_offset_pip"]])
+        command = command - center
+    metrics[f"fingertip_{shape}_saturated_pct_{variant}"] = _saturated_pct(command)
     if variant == RECOMMENDED_PATH_VARIANT:
         metrics[metric] = value
     return metrics, {"t_s": rec["t"], "desired_m": rec["desired"], "tip_m": rec["tip"]}
@@ -818,6 +827,8 @@ RESULT_METRICS = (
     "fingertip_circle_rmse_mm_mbc_nominal", "fingertip_circle_rmse_mm_mbc_calibrated",
     "fingertip_circle_rmse_mm_linear",
     "fingertip_line_rmse_mm_mbc_calibrated_ff", "fingertip_circle_rmse_mm_mbc_calibrated_ff",
+    "fingertip_line_rmse_mm_mbc_calibrated_deflection_limits",
+    "fingertip_circle_rmse_mm_mbc_calibrated_deflection_limits",
     "force_rmse_n", "force_rmse_n_no_model", "force_rmse_n_feedback",
     "force_rmse_n_feedback_no_model", "force_rmse_n_holding", "force_rmse_n_feedback_holding",
     "fingertip_stiffness_pct_impedance", "fingertip_own_stiffness_pct_impedance",
@@ -1060,11 +1071,20 @@ COMPARISONS = (
      "surface_force_rmse_n_impedance_holding_feedback"),
     ("surface_slide_rmse_mm_impedance_calibrated_holding_feedback",
      "surface_slide_rmse_mm_impedance_holding_feedback"),
+    # The two readings of the motor limits (the lab's code says which one is the hardware's).
+    ("fingertip_line_rmse_mm_mbc_calibrated_deflection_limits",
+     "fingertip_line_rmse_mm_mbc_calibrated"),
+    ("fingertip_circle_rmse_mm_mbc_calibrated_deflection_limits",
+     "fingertip_circle_rmse_mm_mbc_calibrated"),
 )
 
 
 # Measured causes, printed under the table: where the fingertip and force errors come from.
 DIAGNOSTICS = (
+    ("fingertip_line_saturated_pct_mbc_calibrated_deflection_limits",
+     "line, motor limits read as a deflection clamp: control steps at a limit"),
+    ("fingertip_circle_saturated_pct_mbc_calibrated_deflection_limits",
+     "circle, the same"),
     ("fingertip_line_loop_rmse_mm_mbc_calibrated",
      "line: the models' pen tip (from the exo readings) vs the target — the loop's own error"),
     ("fingertip_line_model_rmse_mm_mbc_calibrated",

@@ -337,6 +337,7 @@ class Plant:
                             plate=plate)
         self.data = mujoco.MjData(self.model)
         self._ids = _ids(self.model)
+        self._adr = self._ids.sensor
         self._distal = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "index_distal")
         self._tip_force: np.ndarray | None = None
         self._exo_offset = np.array([v["exo_sensor_offset_mcp"], v["exo_sensor_offset_pip"]])
@@ -349,6 +350,10 @@ class Plant:
         cy, sy = math.cos(v["mocap_tilt_y"]), math.sin(v["mocap_tilt_y"])
         self._mocap_rotation = (np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
                                 @ np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]]))
+        self._rotation_rows = self._mocap_rotation.tolist()
+        self._sensor_error = tuple(zip((*self._exo_offset.tolist(), *self._finger_offset.tolist()),
+                                       (*self._exo_phase.tolist(), *self._finger_phase.tolist()),
+                                       strict=True))
         self._force_tare = np.zeros(3)
         self._lower = np.array([v["motor_lower"]] * 2)
         self._upper = np.array([v["motor_upper"]] * 2)
@@ -576,37 +581,35 @@ class Plant:
         return -self.data.sensordata[a:a + 3].copy()
 
     def _read(self) -> Measurement:
-        v, d, s, rng = self.values, self.data, self._ids.sensor, self._noise
-
-        def sense(name):
-            return d.sensordata[s[name]]
-
-        motor = np.array([sense("motor_mcp"), sense("motor_pip")])
-        exo = np.array([sense("exo_mcp"), sense("exo_pip")])
-        finger = np.array([sense("finger_mcp"), sense("finger_pip")])
-        a = s["pen_tip"]
-        tip = d.sensordata[a:a + 2].copy()  # in the finger base frame
-        # Motion capture sees the pen tip in its own plane, tilted against the flexion plane.
-        seen = (self._mocap_rotation @ d.sensordata[a:a + 3])[:2]
-        force = (self._raw_force() - self._force_tare)[:2] if "force" in s else np.zeros(2)
-        q, sigma = v["joint_sensor_step"], v["joint_sensor_noise"]
-        amp = v["joint_sensor_nonlinearity"]
-
-        noise = rng.normal(size=8)  # one draw a step: exo, finger, force, tip
-
-        def joint_sensor(value, offset, phase, k):
-            error = amp * np.sin(2.0 * value + phase)  # the sensor's harmonic error
-            return np.round((value + offset + error + sigma * noise[k:k + 2]) / q) * q
-
+        # Plain floats, arrays built once at the end: this runs every 1 ms control step.
+        v, sd, a, rng = self.values, self.data.sensordata, self._adr, self._noise
+        q, sigma, amp = v["joint_sensor_step"], v["joint_sensor_noise"], v[
+            "joint_sensor_nonlinearity"]
         enc = v["motor_encoder_step"]
+        n = rng.normal(size=8).tolist()  # one draw a step: exo, finger, force, tip
+        m1, m2 = float(sd[a["motor_mcp"]]), float(sd[a["motor_pip"]])
+        e1, e2 = float(sd[a["exo_mcp"]]), float(sd[a["exo_pip"]])
+        f1, f2 = float(sd[a["finger_mcp"]]), float(sd[a["finger_pip"]])
+        x, y, z = sd[a["pen_tip"]:a["pen_tip"] + 3].tolist()
+        (r11, r12, r13), (r21, r22, r23), _ = self._rotation_rows
+        sense = self._sensor_error  # (offset, phase) per joint sensor: exo, finger
+        vals = (e1, e2, f1, f2)
+        reads = [round((val + off + amp * math.sin(2.0 * val + ph) + sigma * n[k]) / q) * q
+                 for k, (val, (off, ph)) in enumerate(zip(vals, sense, strict=True))]
+        if "force" in a:
+            raw = self._raw_force() - self._force_tare
+            force = raw[:2]
+            measured = force + v["force_noise"] * np.array(n[4:6])
+        else:
+            force = measured = np.zeros(2)
+        mocap = v["mocap_noise"]
         return Measurement(
-            motor=np.round(motor / enc) * enc,
-            exo=joint_sensor(exo, self._exo_offset, self._exo_phase, 0),
-            finger=joint_sensor(finger, self._finger_offset, self._finger_phase, 2),
-            force=(force + v["force_noise"] * noise[4:6]) if "force" in s else force,
-            tip=seen + v["mocap_noise"] * noise[6:8],
-            true_motor=motor, true_exo=exo, true_finger=finger, true_tip=tip,
-            true_force=force)
+            motor=np.array([round(m1 / enc) * enc, round(m2 / enc) * enc]),
+            exo=np.array(reads[:2]), finger=np.array(reads[2:]), force=measured,
+            tip=np.array([r11 * x + r12 * y + r13 * z + mocap * n[6],
+                          r21 * x + r22 * y + r23 * z + mocap * n[7]]),
+            true_motor=np.array([m1, m2]), true_exo=np.array([e1, e2]),
+            true_finger=np.array([f1, f2]), true_tip=np.array([x, y]), true_force=force)
 
 
 # ---------------------------------------------------------------------- model building
