@@ -355,8 +355,6 @@ class Plant:
                                        (*self._exo_phase.tolist(), *self._finger_phase.tolist()),
                                        strict=True))
         self._force_tare = np.zeros(3)
-        self._lower = np.array([v["motor_lower"]] * 2)
-        self._upper = np.array([v["motor_upper"]] * 2)
         self._ki = v["motor_drive_integral"] * 2.0 * math.pi * v["motor_bandwidth_hz"]  # [1/s]
         # The drive's integral may push its set-point past the command (that is how it holds a
         # clipped command under load), but no further than its torque limit can use.
@@ -365,8 +363,10 @@ class Plant:
         self._rest = np.array([v["sea_rest_mcp"], v["sea_rest_pip"]])
         self._alpha = np.array([v["pulley_mcp"], v["pulley_pip"]]) / v["pulley_motor"]
         self._motor_zero = np.array([v["motor_offset_mcp"], v["motor_offset_pip"]])
-        self._integral = np.zeros(2)
-        self._command = np.zeros(2)
+        self._limits = (v["motor_lower"], v["motor_upper"])
+        self._motor_adr = tuple(self._ids.qpos[n] for n in MOTOR_JOINTS)
+        self._integral = (0.0, 0.0)  # the drives' integral terms [rad]
+        self._command = (0.0, 0.0)  # the commands within the limits [rad]
         if finger is not None:
             hold = dict(zip(FINGER_JOINTS, np.asarray(finger, dtype=float), strict=True))
         else:
@@ -401,15 +401,19 @@ class Plant:
     def step(self, motor_command: np.ndarray) -> Measurement:
         """Advance one control period (1 ms) with motor position commands [rad]."""
         cmd = np.asarray(motor_command, dtype=float)
-        if cmd.shape != (2,) or not np.all(np.isfinite(cmd)):
+        if cmd.shape != (2,):
             raise InvalidInputError(
                 f"motor_command must be 2 finite numbers, got {motor_command!r}")
-        if self.motor_limits == "position":
-            self._command = np.clip(cmd, self._lower, self._upper)
-        else:  # the spring deflection the command asks for, clamped: a torque limit
-            center = self._alpha * (self.joint_positions(EXO_JOINTS) - self._rest) \
-                + self._motor_zero
-            self._command = center + np.clip(cmd - center, self._lower, self._upper)
+        c1, c2 = cmd.tolist()
+        if not (math.isfinite(c1) and math.isfinite(c2)):
+            raise InvalidInputError(
+                f"motor_command must be 2 finite numbers, got {motor_command!r}")
+        lo, hi = self._limits
+        if self.motor_limits == "deflection":  # the spring deflection is clamped: a torque limit
+            z1, z2 = self._center()
+            self._command = (z1 + min(max(c1 - z1, lo), hi), z2 + min(max(c2 - z2, lo), hi))
+        else:  # the absolute motor angle is clamped, as the lab's code does
+            self._command = (min(max(c1, lo), hi), min(max(c2, lo), hi))
         self._drive()
         self._advance()
         self._reading = self._read()
@@ -476,10 +480,18 @@ class Plant:
         servo's set-point past it as far as a spring load needs (so that a clipped command is
         held, not sagged below), bounded by what the torque limit can use (anti-windup).
         """
-        motor = self.joint_positions(MOTOR_JOINTS)
-        self._integral = np.clip(self._integral + self._ki * (self._command - motor) * self.dt,
-                                 -self._windup, self._windup)
-        self.data.ctrl[:] = self._command + self._integral
+        q, (a1, a2), w = self.data.qpos, self._motor_adr, self._windup
+        (c1, c2), (i1, i2), k = self._command, self._integral, self._ki * self.dt
+        i1 = min(max(i1 + k * (c1 - float(q[a1])), -w), w)
+        i2 = min(max(i2 + k * (c2 - float(q[a2])), -w), w)
+        self._integral = (i1, i2)
+        self.data.ctrl[0], self.data.ctrl[1] = c1 + i1, c2 + i2
+
+    def _center(self) -> tuple[float, float]:
+        """Motor angles at which the springs carry no torque at the present exo angles [rad]."""
+        e = self.joint_positions(EXO_JOINTS)
+        z = self._alpha * (e - self._rest) + self._motor_zero
+        return float(z[0]), float(z[1])
 
     def _advance(self) -> None:
         if self._tip_force is None:
@@ -544,6 +556,7 @@ class Plant:
     def _center_cables(self) -> None:
         """Motors where the SEA tendons sit mid dead band; servos commanded to hold there."""
         v = self.values
+        command = []
         for i, (motor, joint, rj) in enumerate(zip(MOTOR_JOINTS, EXO_JOINTS,
                                                    (v["pulley_mcp"], v["pulley_pip"]),
                                                    strict=True)):
@@ -553,7 +566,8 @@ class Plant:
                 "pulley_motor"]
             self.data.qpos[self._ids.qpos[motor]] = theta_m
             self.data.ctrl[i] = theta_m
-            self._command[i] = theta_m
+            command.append(float(theta_m))
+        self._command = tuple(command)
         mujoco.mj_forward(self.model, self.data)
 
     def _mount_force_sensor(self) -> None:
