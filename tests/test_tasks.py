@@ -140,11 +140,12 @@ def test_testbed_paths_lie_inside_every_sampled_plants_workspace_with_3_sigma_ma
     model = nominal_models()
     L1, L2 = model.finger.segment_lengths[:2]
     lo, hi = model.finger.lower, model.finger.upper
-    sigma = pl.PARAMETERS["length_sigma"].high
+    sigma = max(pl.SUBJECT_PARAMETERS[s]["length_sigma"].high for s in pl.SUBJECTS)
     fingers = [(L1 + a * 3 * sigma, L2 + b * 3 * sigma) for a in (-1, 1) for b in (-1, 1)]
-    for seed in range(50):
-        v = pl.sample_parameters(seed)
-        fingers.append((L1 + v["proximal_error"], L2 + v["middle_error"]))
+    for subject in pl.SUBJECTS:
+        for seed in range(50):
+            v = pl.sample_parameters(seed, subject=subject)
+            fingers.append((L1 + v["proximal_error"], L2 + v["middle_error"]))
     margin = math.radians(2.0)  # [rad] a joint must stay this far from its limit
     for name in ("fingertip_line", "fingertip_circle"):
         task = tasks.load(name)
@@ -164,9 +165,9 @@ def test_testbed_paths_lie_inside_every_sampled_plants_workspace_with_3_sigma_ma
             alpha = P["pulley_motor"].high / P[f"pulley_{joint}"].high
             slack = P[f"backlash_{joint}"].high * (1 + P["backlash_asymmetry"].high)
             off = P[f"motor_offset_{joint}"].high
-            rest = P[f"sea_rest_{joint}"].high
-            reach = (rest + alpha * (P["motor_lower"].high + off + slack),
-                     rest + alpha * (P["motor_upper"].high - off - slack))
+            rest = P[f"sea_rest_{joint}"]  # the worst end of its spread for each side
+            reach = (rest.high + alpha * (P["motor_lower"].high + off + slack),
+                     rest.low + alpha * (P["motor_upper"].high - off - slack))
             load_margin = math.radians(5.0)  # spring deflection that holds the finger [E]
             assert qe[:, i].min() > reach[0] + load_margin, (name, joint)
             assert qe[:, i].max() < reach[1] - load_margin, (name, joint)
