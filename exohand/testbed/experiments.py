@@ -364,6 +364,11 @@ def calibration_vector(seed: int, plant: str = "mujoco", duration: float = 8.0
 
 
 @functools.lru_cache(maxsize=8)
+def _calibration_of(seed: int, plant: str, sweep: float) -> tuple[float, ...]:
+    return calibration_vector(seed, plant, sweep)
+
+
+@functools.lru_cache(maxsize=8)
 def calibrated_models(seed: int, plant: str = "mujoco",
                       vector: tuple[float, ...] | None = None, *,
                       fingertip: bool = False) -> ModelSet:
@@ -446,12 +451,15 @@ def run_job(job: Job) -> JobResult:
               "fingertip_impedance": _fingertip_impedance,
               "fingertip_surface": _fingertip_surface,
               "model_evaluation": _model_evaluation, "motor_tracking": _motor_tracking}
+    vector = job.calibration
+    if "calibrated" in job.variant and vector is None and job.duration is not None:
+        # A shortened run calibrates on sweeps shortened alike (as reproduce --quick does).
+        vector = _calibration_of(job.seed, job.plant, min(8.0, 2.0 * job.duration))
     if "calibrated" in job.variant:
-        calibrated_models(job.seed, job.plant, job.calibration)  # warm the cache
+        calibrated_models(job.seed, job.plant, vector)  # warm the cache
     if job.holding is not None:
         _HOLDING_MAPS[(job.seed, job.plant, tuple(float(g) for g in task.gravity))] = job.holding
-    metrics, traces = runner[task.protocol](task, job.variant, job.seed, job.plant, T,
-                                            job.calibration)
+    metrics, traces = runner[task.protocol](task, job.variant, job.seed, job.plant, T, vector)
     return JobResult(task.name, task.protocol, job.variant, job.seed, metrics,
                      _decimate(traces))
 
