@@ -7,8 +7,15 @@ What a check guarantees, so the models never see anything else:
 * arrays have the expected shape;
 * a quantity that physics needs positive is positive, an ordered range is ordered, an integer
   (a seed, a count) is an integer in its range, a name is one of the allowed names;
-* every failure is an :class:`~exohand.errors.InvalidInputError` (an ``ExohandError`` and a
-  ``ValueError``) whose message names the argument, the value given and what is allowed.
+* an object argument (a hand, a model, a contact, a plan) is of the expected type, and ``None``
+  only where it is optional;
+* a size or a duration that sets the cost of a call lies under an upper bound, checked before
+  any work starts (the message gives the bound and the time it takes);
+* a direction is normalised without overflow (``unit_vector``: a norm past the float range is
+  rescaled first, not divided into zero);
+* every failure is an :class:`~exohand.errors.InvalidInputError` (an ``ExohandError``, a
+  ``ValueError`` and a ``TypeError``) whose message names the argument, the value given and
+  what is allowed.
 
 Third-party errors (placo, Pinocchio, numpy) are translated where they are called, with
 :func:`wrap_external`, so none reaches a caller raw.
@@ -206,12 +213,72 @@ def ordered_pair(x: object, name: str, unit: str = "", *,
     return lo, hi
 
 
+def instance(x: object, types: type | tuple[type, ...], name: str, expected: str) -> Any:
+    """Return ``x`` if it is an instance of ``types``; otherwise raise naming ``expected``.
+
+    ``expected`` reads as the type wanted (e.g. ``"an exohand.Hand"``); the message adds the
+    type that was given, so ``None`` and a wrong object are told apart from a bad value.
+    """
+    if not isinstance(x, types):
+        raise InvalidInputError(
+            f"{name} must be {expected}, got {_show(x)} (type {type(x).__name__})")
+    return x
+
+
+def as_bool(x: object, name: str) -> bool:
+    """``True`` or ``False`` (numpy booleans too); anything else is an error, not truthiness."""
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    raise InvalidInputError(f"{name} must be True or False, got {_show(x)}{_type_note(x)}")
+
+
+def bounded_int(x: object, name: str, *, lo: int, hi: int, cost: str = "") -> int:
+    """An integer in ``[lo, hi]`` where ``hi`` bounds the work a call does.
+
+    ``cost`` says what the bound costs (e.g. ``"≈ 2 s at the bound"``) and goes into the
+    message, so that a caller asking for more knows why it is refused and what it would take.
+    """
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
+        raise InvalidInputError(f"{name} must be an integer, got {_show(x)}{_type_note(x)}")
+    v = int(x)
+    if v < lo or v > hi:
+        note = f" ({cost})" if cost else ""
+        raise InvalidInputError(f"{name} must be an integer in [{lo}, {hi}]{note}, got "
+                                f"{_show(v)}")
+    return v
+
+
+def unit_vector(x: object, n: int, name: str, *, tiny: float = 1e-12) -> np.ndarray:
+    """``x`` (shape ``(n,)``, finite) as a unit vector; a norm below ``tiny`` is an error.
+
+    Overflow-safe: a vector whose norm overflows (components near 1e300) is divided by its
+    largest component first, so it normalises instead of dividing into zero. A vector with a
+    finite norm is divided by it directly (the plain formula, bit for bit).
+    """
+    v = as_vector(x, n, name)
+    with np.errstate(over="ignore", under="ignore"):
+        norm = float(np.linalg.norm(v))
+    if 0.0 < norm < math.inf and norm >= tiny:
+        return v / norm
+    # |v|² overflowed (components near 1e300) or underflowed: divide by the largest first.
+    scale = float(np.max(np.abs(v))) if v.size else 0.0
+    w = v / scale if scale > 0.0 else v
+    norm_w = float(np.linalg.norm(w))
+    with np.errstate(over="ignore"):
+        true_norm = scale * norm_w
+    if not (scale > 0.0 and true_norm >= tiny):
+        raise InvalidInputError(
+            f"{name} must be a non-zero direction (norm >= {tiny:g}), got {v.tolist()}")
+    return w / norm_w
+
+
 def check_name(name: object, allowed: Iterable[str], what: str) -> str:
     """Return ``name`` if it is one of ``allowed``; otherwise raise ``InvalidInputError``."""
     allowed = tuple(allowed)
     if not isinstance(name, str) or name not in allowed:
+        shown = repr(name) if isinstance(name, str) else _show(name)
         raise InvalidInputError(
-            f"unknown {what} {name!r}; expected one of: {', '.join(allowed)}"
+            f"unknown {what} {shown}; expected one of: {', '.join(map(str, allowed))}"
         )
     return name
 

@@ -2,7 +2,10 @@
 
 Every error derives from :class:`ExohandError`. Errors caused by the caller's input also derive
 from :class:`ValueError`, so ``except ValueError`` keeps working for code that does not know
-exohand. Messages name the argument, the value and what was allowed.
+exohand; :class:`InvalidInputError` is a :class:`TypeError` too (it also reports ``None`` or an
+object of the wrong type where a hand, a model or a contact is expected), so ``except
+TypeError`` catches those as Python's own checks would. Messages name the argument, the value
+and what was allowed.
 """
 
 from __future__ import annotations
@@ -23,8 +26,12 @@ class ExohandError(Exception):
     """Base class of every error exohand raises."""
 
 
-class InvalidInputError(ExohandError, ValueError):
-    """NaN/inf, a wrong shape or an unknown name (finger, joint, frame, model)."""
+class InvalidInputError(ExohandError, ValueError, TypeError):
+    """NaN/inf, a wrong shape, a wrong type or an unknown name (finger, joint, frame, model).
+
+    Also a :class:`TypeError`: ``None`` or a wrong object where a hand, a model, a contact or a
+    plan is expected is reported with the type that was expected.
+    """
 
 
 class JointLimitError(ExohandError, ValueError):
