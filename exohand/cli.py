@@ -414,7 +414,8 @@ def _grasp_task(task, args: argparse.Namespace) -> int:
         for name, e in evaluation.items():
             rows.append([str(rank + 1), f"{plan.quality['epsilon_l1']:.3f}", name,
                          "yes" if e["forces"].feasible else "no",
-                         f"{1e3 * e['heaviest_mass']:.0f}", (e["limit"] or ("—",))[0]])
+                         "—" if e["heaviest_mass"] is None else f"{1e3 * e['heaviest_mass']:.0f}",
+                         (e["limit"] or ("—",))[0]])
     if rows:
         print(_table(["rank", "ε_L1", "orientation", f"holds {1e3 * task.mass:g} g",
                       "heaviest [g]", "limited by"], rows))

@@ -12,18 +12,39 @@ cone (the QP's answers are never outside the true friction limits).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import as_array, as_vector, check_name
+from .._validate import (
+    MAX_EFFORT,
+    as_array,
+    as_vector,
+    bounded_int,
+    check_name,
+    instance,
+    nonnegative,
+    unit_vector,
+)
 from ..errors import InvalidInputError
 
-__all__ = ["MODELS", "Contact", "cone_inequalities", "friction_cone_edges", "friction_margin",
-           "grasp_matrix", "in_cone"]
+__all__ = ["MAX_CONTACTS", "MAX_FACETS", "MAX_MU", "MODELS", "Contact", "cone_inequalities",
+           "friction_cone_edges", "friction_margin", "grasp_matrix", "in_cone"]
 
 MODELS = ("point", "soft")
+# Bounds on what a caller may ask for (checked before any work; issue 19). μ: skin on any
+# surface is below 2; 10 leaves room for adhesive pads, and keeps the cones' rows (μ-scaled)
+# well conditioned for the LPs. Contact points within ±100 m of the object frame and a torsion
+# length up to 1 m: past them G and the torques lose every digit to the forces' scale.
+MAX_MU = 10.0
+MAX_POINT = 100.0  # [m]
+MAX_TORSION = 1.0  # [m]
+# Edges of a linearised cone: 256 is a 0.008 % inscribed-cone error; the cost of the hulls and
+# the QP grows with it (see exohand.grasp.quality and exohand.grasp.forces for their own bounds).
+MAX_FACETS = 256
+MAX_CONTACTS = 32  # contacts in one grasp (a hand has five fingers; 32 leaves room for patches)
 
 
 @dataclass(frozen=True, init=False)
@@ -61,16 +82,21 @@ class Contact:
     def __init__(self, point, normal, *, mu: float, model: str = "point", torsion: float = 0.0,
                  finger: str | None = None, tangent=None):
         p = as_vector(point, 3, "point", "m")
-        n = as_vector(normal, 3, "normal")
-        norm = float(np.linalg.norm(n))
-        if norm < 1e-12:
-            raise InvalidInputError(f"normal must be a non-zero vector, got {n.tolist()}")
-        n = n / norm
-        for label, v in (("mu", mu), ("torsion", torsion)):
-            if (isinstance(v, (bool, np.bool_))
-                    or not isinstance(v, (int, float, np.integer, np.floating))
-                    or not math.isfinite(v) or v < 0.0):
-                raise InvalidInputError(f"{label} must be a finite number >= 0, got {v!r}")
+        if float(np.max(np.abs(p))) > MAX_POINT:
+            raise InvalidInputError(f"point must lie within ±{MAX_POINT:g} m of the object "
+                                    f"frame, got {p.tolist()}")
+        raw = as_vector(normal, 3, "normal")
+        try:  # overflow-safe: (1e300, 1e300, 1e300) → (1, 1, 1)/√3, not (0, 0, 0)
+            n = unit_vector(raw, 3, "normal")
+        except InvalidInputError:
+            raise InvalidInputError(
+                f"normal must be a non-zero vector, got {raw.tolist()}") from None
+        mu = nonnegative(mu, "mu")
+        if mu > MAX_MU:
+            raise InvalidInputError(f"mu must be in [0, {MAX_MU:g}], got {mu!r}")
+        torsion = nonnegative(torsion, "torsion", "m")
+        if torsion > MAX_TORSION:
+            raise InvalidInputError(f"torsion must be in [0, {MAX_TORSION:g}] [m], got {torsion!r}")
         check_name(model, MODELS, "contact model")
         if finger is not None and not isinstance(finger, str):
             raise InvalidInputError(f"finger must be a finger name or None, got {finger!r}")
@@ -79,6 +105,9 @@ class Contact:
             t1 = helper - n * float(helper @ n)
         else:
             t = as_vector(tangent, 3, "tangent")
+            big = float(np.max(np.abs(t)))
+            if big > 1e150:  # only its direction matters: rescaled, its norm cannot overflow
+                t = t / big
             t1 = t - n * float(t @ n)
             if np.linalg.norm(t1) < 1e-9:
                 raise InvalidInputError("tangent must not be parallel to the normal")
@@ -99,12 +128,10 @@ class Contact:
 
     def moved(self, R: np.ndarray, t: np.ndarray | None = None) -> Contact:
         """The contact rotated by R (and translated by t): point, normal and tangent together."""
-        T = np.eye(4)
-        T[:3, :3] = as_array(R, "R", ndim=2) if np.shape(R) == (3, 3) else np.full((3, 3), np.nan)
-        if not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9) or np.linalg.det(
-                T[:3, :3]) < 0:
-            raise InvalidInputError(f"R must be a 3x3 rotation matrix, got {R!r}")
-        R = T[:3, :3]
+        R = as_array(R, "R", ndim=2)
+        if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(
+                R) < 0:
+            raise InvalidInputError(f"R must be a 3x3 rotation matrix, got {R.tolist()}")
         t = np.zeros(3) if t is None else as_vector(t, 3, "t", "m")
         return Contact(R @ self.point + t, R @ self.normal, mu=self.mu, model=self.model,
                        torsion=self.torsion, finger=self.finger, tangent=R @ self.tangents[0])
@@ -119,13 +146,34 @@ class Contact:
 
 
 def _contacts(contacts) -> list[Contact]:
-    try:
-        cs = list(contacts)
-    except TypeError:
+    """A non-empty list of at most :data:`MAX_CONTACTS` Contacts.
+
+    Read lazily: a huge iterable is refused after MAX_CONTACTS + 1 items, never listed whole.
+    """
+    if isinstance(contacts, (Contact, str, bytes, dict)) or contacts is None:
         cs = []
+    else:
+        try:
+            cs = list(itertools.islice(contacts, MAX_CONTACTS + 1))
+        except TypeError:
+            cs = []
+    if len(cs) > MAX_CONTACTS:
+        raise InvalidInputError(f"contacts must hold at most {MAX_CONTACTS} Contacts (the QP "
+                                "and the hulls grow with their number), got more")
     if not cs or not all(isinstance(c, Contact) for c in cs):
-        raise InvalidInputError("contacts must be a non-empty sequence of Contact")
+        raise InvalidInputError(
+            f"contacts must be a non-empty sequence of Contact, got {_short(contacts)}")
     return cs
+
+
+def _contact(contact) -> Contact:
+    return instance(contact, Contact, "contact", "an exohand.grasp.Contact")
+
+
+def _short(x) -> str:
+    from .._validate import _show
+
+    return f"{_show(x)} (type {type(x).__name__})"
 
 
 def grasp_matrix(contacts) -> np.ndarray:
@@ -148,6 +196,7 @@ def grasp_matrix(contacts) -> np.ndarray:
 
 def friction_cone_edges(contact: Contact, facets: int = 8) -> np.ndarray:
     """Edges of the inscribed pyramid, unit normal component each, (facets, 3) [N per N]."""
+    contact = _contact(contact)
     m = _facets(facets)
     theta = 2.0 * np.pi * np.arange(m) / m
     t1, t2 = contact.tangents
@@ -162,6 +211,7 @@ def cone_inequalities(contact: Contact, facets: int = 8) -> np.ndarray:
     u = cos(θ_j + π/m) t₁ + sin(θ_j + π/m) t₂: f_t·u ≤ μ cos(π/m) f_n. A soft finger adds
     ±τ_n ≤ torsion · f_n.
     """
+    contact = _contact(contact)
     m = _facets(facets)
     phi = 2.0 * np.pi * (np.arange(m) + 0.5) / m
     t1, t2 = contact.tangents
@@ -178,6 +228,7 @@ def cone_inequalities(contact: Contact, facets: int = 8) -> np.ndarray:
 
 def in_cone(contact: Contact, f: np.ndarray, *, tol: float = 1e-12) -> bool:
     """Whether a contact force (and soft moment) lies inside the **exact** friction cone."""
+    tol = nonnegative(tol, "tol", "N")
     return friction_margin(contact, f) >= -tol
 
 
@@ -186,7 +237,10 @@ def friction_margin(contact: Contact, f: np.ndarray) -> float:
 
     μ f_n − ‖f_t‖, and for a soft finger the smaller of that and f_n − |τ_n| / torsion.
     """
+    contact = _contact(contact)
     v = as_vector(f, contact.size, "f", "N")
+    if float(np.max(np.abs(v))) > MAX_EFFORT:  # past it the products overflow
+        raise InvalidInputError(f"f must lie within ±{MAX_EFFORT:g} [N, N·m], got {v.tolist()}")
     fn = float(v[:3] @ contact.normal)
     ft = v[:3] - fn * contact.normal
     margin = contact.mu * fn - float(np.linalg.norm(ft))
@@ -201,9 +255,11 @@ def friction_margin(contact: Contact, f: np.ndarray) -> float:
 
 
 def _facets(facets) -> int:
-    if isinstance(facets, bool) or not isinstance(facets, int) or facets < 3:
+    if isinstance(facets, (bool, np.bool_)) or not isinstance(facets, (int, np.integer)) or (
+            facets < 3):
         raise InvalidInputError(f"facets must be an integer >= 3, got {facets!r}")
-    return facets
+    return bounded_int(facets, "facets", lo=3, hi=MAX_FACETS,
+                       cost=f"{MAX_FACETS} edges approximate the cone to 0.008 %")
 
 
 def _skew(v: np.ndarray) -> np.ndarray:

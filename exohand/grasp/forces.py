@@ -31,14 +31,25 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import as_vector, check_name, rigid_transform
+from .._validate import (
+    MAX_EFFORT,
+    as_float,
+    as_vector,
+    check_name,
+    instance,
+    nonnegative,
+    rigid_transform,
+    unit_vector,
+)
 from ..errors import InvalidInputError
 from ..exo.drives import MotorCommand
+from ..exo.hand_exo import HandExo
 from ..exo.modules import ThumbExo
-from .contacts import _contacts, cone_inequalities, grasp_matrix
+from .contacts import MAX_POINT, _contacts, _facets, cone_inequalities, grasp_matrix
 
-__all__ = ["OBJECTIVES", "PASSIVE_STIFFNESS", "REST_POSTURE", "ForceDistribution", "ForceQP",
-           "distribute_forces", "gravity_wrench", "heaviest_object", "passive_torques"]
+__all__ = ["MAX_MASS", "MAX_QP_ROWS", "OBJECTIVES", "PASSIVE_STIFFNESS", "REST_POSTURE",
+           "ForceDistribution", "ForceQP", "distribute_forces", "gravity_wrench",
+           "heaviest_object", "passive_torques"]
 
 OBJECTIVES = ("force", "effort")
 # Passive joint stiffness of a healthy finger [N·m/rad]: MCP 0.03-0.05 (PMC7775510, Table 2;
@@ -57,6 +68,12 @@ CONE_MARGIN = 1e-6
 # iterations, 1.3 s each) never converged, and the slack LP then judges them in ~3 ms.
 _MAX_ITER = 200
 _STANDARD_GRAVITY = 9.81  # [m/s²]
+# Bounds checked before any work (issue 19). The QP's inequality rows (cones, minimum normal
+# forces, torque limits): a solve at the bound takes ≈ 0.05 s, and an infeasible problem's
+# slack LP (dense, rows × rows) ≈ 2 s; 8000 rows took 0.5 GB and was killed.
+MAX_QP_ROWS = 1024
+MAX_MASS = 1e4  # [kg] an object's mass (heaviest_object's max_mass too)
+_MAX_GRAVITY = 1e3  # [m/s²] gravity_hand: 100 g
 
 
 class ForceDistribution(NamedTuple):
@@ -113,15 +130,18 @@ def gravity_wrench(mass: float, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0)) -> 
     com : array_like, shape (3,)
         Centre of mass in the object frame [m].
     """
-    if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not math.isfinite(
-            mass) or mass < 0.0:
-        raise InvalidInputError(f"mass must be a finite number >= 0 [kg], got {mass!r}")
+    mass = nonnegative(mass, "mass", "kg")
+    if mass > MAX_MASS:
+        raise InvalidInputError(f"mass must be in [0, {MAX_MASS:g}] [kg], got {mass!r}")
     g = as_vector(gravity, 3, "gravity")
     norm = float(np.linalg.norm(g))
-    if norm < 1e-12:
-        raise InvalidInputError("gravity must be a non-zero direction")
+    if not 1e-12 <= norm < math.inf:  # zero, or |g|² past the float range: the direction
+        g, norm = unit_vector(g, 3, "gravity"), 1.0
     force = mass * _STANDARD_GRAVITY * g / norm
     c = as_vector(com, 3, "com", "m")
+    if float(np.max(np.abs(c))) > MAX_POINT:
+        raise InvalidInputError(f"com must lie within ±{MAX_POINT:g} m of the object frame, got "
+                                f"{c.tolist()}")
     return np.concatenate([force, np.cross(c, force)])
 
 
@@ -203,8 +223,21 @@ class ForceQP:
         check_name(branch, ("up", "down"), "backlash branch")
         _check_nonnegative(min_normal, "min_normal", "N")
         _check_nonnegative(human_budget, "human_budget", "N·m")
+        if hand_exo is not None:
+            instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
         if objective == "effort" and hand_exo is None:
             raise InvalidInputError("objective='effort' needs hand_exo (the actuators' limits)")
+        facets = _facets(facets)
+        # Every row counted before any is built: the solver's and the slack LP's cost.
+        modules = {} if hand_exo is None else hand_exo.modules
+        rows = sum(facets + (3 if c.model == "soft" else 1) for c in cs) + sum(
+            len(m.joint_names) + (0 if isinstance(m, ThumbExo) else len(m.held))
+            for m in (modules.get(c.finger) for c in cs) if m is not None)
+        if rows > MAX_QP_ROWS:
+            raise InvalidInputError(
+                f"the force QP would have {rows} inequality rows ({len(cs)} contacts × "
+                f"{facets} facets + the limits); at most {MAX_QP_ROWS} (≈ 0.05 s a solve, ≈ 2 s "
+                "for the slack LP that judges an infeasible one): use fewer facets or contacts")
         self._cs, self._objective, self._point, self._branch = cs, objective, point, branch
         self._hand_exo = hand_exo
         G = self._G = grasp_matrix(cs)
@@ -316,7 +349,11 @@ class ForceQP:
         ForceDistribution
         """
         w = as_vector(wrench, 6, "wrench", "N, N·m")
+        if float(np.max(np.abs(w))) > MAX_EFFORT:
+            raise InvalidInputError(f"wrench must lie within ±{MAX_EFFORT:g} [N, N·m], got "
+                                    f"{w.tolist()}")
         G, n, C, lo, hi = self._G, self._n, self._C, self._lo, self._hi
+        # Every input is checked (and every map computed) before the kept rows change.
         maps = self._maps(q, T_hand_object, gravity_hand) if self._fingers else []
         for f, m in zip(self._fingers, maps, strict=True):
             col, rows = f["col"], f["rows"]
@@ -384,18 +421,26 @@ class ForceQP:
         """Per finger: the affine maps f_i ↦ τ_f = M_f f_i + c_f, τ_exo = M f_i + c, ranges."""
         if q is None or T_hand_object is None:
             raise InvalidInputError("with hand_exo, give q (finger angles) and T_hand_object")
+        if not isinstance(q, dict):
+            raise InvalidInputError(
+                f"q must be a dict of finger name to joint angles, got {type(q).__name__}")
         key = (T_hand_object.tobytes() if isinstance(T_hand_object, np.ndarray)
-               and T_hand_object.dtype == np.float64 else None)
+               and T_hand_object.dtype == np.float64 and T_hand_object.shape == (4, 4)
+               else None)
         if key is None or key != self._pose_key:  # a pose seen last time is valid already
             try:
                 T = rigid_transform(T_hand_object, "T_hand_object")
             except InvalidInputError as exc:
                 raise InvalidInputError(
                     f"T_hand_object must be a finite 4x4 rigid transform: {exc}") from exc
-            self._pose_key, self._R_ho = key, T[:3, :3].copy()
+            R_ho = T[:3, :3].copy()
+        else:
+            R_ho = self._R_ho
         g_hand = None if gravity_hand is None else as_vector(gravity_hand, 3, "gravity_hand",
                                                              "m/s²")
-        R_ho = self._R_ho
+        if g_hand is not None and float(np.max(np.abs(g_hand))) > _MAX_GRAVITY:
+            raise InvalidInputError(f"gravity_hand must lie within ±{_MAX_GRAVITY:g} [m/s²], got "
+                                    f"{g_hand.tolist()}")
         out = []
         for f in self._fingers:
             name, finger = f["name"], f["finger"]
@@ -420,6 +465,7 @@ class ForceQP:
                 Mh, ch = Mh - A @ M, ch - A @ cvec
             out.append({"M": M, "c": cvec, "Mf": Mf, "cf": bias, "qe": qe, "lo": t_lo,
                         "hi": t_hi, "Mh": Mh, "ch": ch})
+        self._pose_key, self._R_ho = key, R_ho  # remembered once every finger's map is made
         return out
 
     def _solve_qp(self, H, g, b):
@@ -491,11 +537,21 @@ def heaviest_object(contacts, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0),
         The infeasible problem just above that mass: its ``binding`` names what limits it.
     """
     extra = np.zeros(6) if disturbance is None else as_vector(disturbance, 6, "disturbance")
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 < tol < 1.0:
+    if float(np.max(np.abs(extra))) > MAX_EFFORT:
+        raise InvalidInputError(f"disturbance must lie within ±{MAX_EFFORT:g} [N, N·m], got "
+                                f"{extra.tolist()}")
+    tol = as_float(tol, "tol", expect="a number in (0, 1)")
+    if not 0.0 < tol < 1.0:  # any: the bisection stops after 200 halvings
         raise InvalidInputError(f"tol must be a number in (0, 1), got {tol!r}")
-    if isinstance(max_mass, bool) or not isinstance(max_mass, (int, float)) or not (
-            math.isfinite(max_mass) and max_mass > 0.0):
-        raise InvalidInputError(f"max_mass must be a finite number > 0 [kg], got {max_mass!r}")
+    max_mass = as_float(max_mass, "max_mass", "kg", expect="a finite number > 0")
+    if not 0.0 < max_mass <= MAX_MASS:
+        raise InvalidInputError(f"max_mass must be in (0, {MAX_MASS:g}] [kg], got {max_mass!r}")
+    unit_vector(gravity, 3, "gravity")
+    as_vector(com, 3, "com", "m")
+    unknown = sorted(set(options) - _OPTIONS)
+    if unknown:
+        raise InvalidInputError(f"unknown options {unknown}; heaviest_object takes the options "
+                                f"of distribute_forces: {', '.join(sorted(_OPTIONS))}")
 
     solve_options = {k: options.pop(k) for k in ("q", "T_hand_object", "gravity_hand")
                      if k in options}
@@ -522,14 +578,21 @@ def heaviest_object(contacts, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0),
     return lo, attempt(hi)
 
 
+_OPTIONS = {"hand_exo", "q", "T_hand_object", "min_normal", "facets", "objective",
+            "human_budget", "gravity_hand", "point", "branch"}
+
+
 # ---------------------------------------------------------------------- internals
 def _on(c) -> str:
     return f" ({c.finger})" if c.finger else ""
 
 
 def _check_nonnegative(v, name: str, unit: str) -> None:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+    if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating))
+            or not math.isfinite(v) or v < 0):
         raise InvalidInputError(f"{name} must be a finite number >= 0 [{unit}], got {v!r}")
+    if v > MAX_EFFORT:
+        raise InvalidInputError(f"{name} must be <= {MAX_EFFORT:g} [{unit}], got {v!r}")
 
 
 def passive_torques(finger, q: np.ndarray) -> np.ndarray:
@@ -588,6 +651,7 @@ def _solve_qp(H, g, A, b, C, lo, hi, x0=None):
     if status != "PROXQP_SOLVED" or not np.isfinite(x).all():
         return None, status
     return x, "solved"
+
 
 
 def _satisfied(G, w, C, lo, hi, x) -> bool:

@@ -36,9 +36,13 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import assets
+from .._validate import as_bool, as_float, instance
 from ..errors import InvalidInputError
+from ..hand.hand import Hand
 from .contacts import grasp_matrix
 from .forces import PASSIVE_STIFFNESS, REST_POSTURE
+from .objects import Box, Cylinder, Sphere
+from .planner import GraspPlan
 
 __all__ = ["GraspCheck", "check_grasp"]
 
@@ -103,6 +107,16 @@ def check_grasp(plan, obj, *, hand, feedforward: bool = True, duration: float = 
     """
     import mujoco  # lazy: the physics check is the only grasp code that needs it
 
+    instance(plan, GraspPlan, "plan", "a GraspPlan (exohand.grasp.plan_grasps)")
+    instance(obj, (Sphere, Cylinder, Box), "obj", "an exohand.grasp Sphere, Cylinder or Box")
+    instance(hand, Hand, "hand", "an exohand.Hand")
+    feedforward = as_bool(feedforward, "feedforward")
+    duration = as_float(duration, "duration", "s")
+    tolerance = as_float(tolerance, "tolerance", "m")
+    if set(plan.q) - set(hand.finger_names) or any(c.finger not in hand.finger_names
+                                                   for c in plan.contacts):
+        raise InvalidInputError(f"hand has no finger of the plan's ({', '.join(plan.q)}): "
+                                "give the hand the plan is for")
     if not plan.forces.feasible:
         raise InvalidInputError("check_grasp needs a plan whose forces are feasible; this "
                                 f"one is limited by {', '.join(plan.forces.binding)}")

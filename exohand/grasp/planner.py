@@ -33,13 +33,32 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import check_name
+from .._validate import (
+    MAX_EFFORT,
+    as_float,
+    as_seed,
+    as_vector,
+    bounded_int,
+    check_name,
+    instance,
+    unit_vector,
+)
 from ..errors import AssemblyError, InvalidInputError
-from .contacts import Contact
-from .forces import ForceDistribution, distribute_forces, gravity_wrench, heaviest_object
+from ..exo.hand_exo import HandExo
+from ..hand.hand import Hand
+from .contacts import MAX_MU, MAX_TORSION, MODELS, Contact
+from .forces import (
+    MAX_MASS,
+    ForceDistribution,
+    distribute_forces,
+    gravity_wrench,
+    heaviest_object,
+)
+from .objects import Box, Cylinder, Sphere
 from .quality import ferrari_canny, force_closure, grasp_isotropy, hand_manipulability
 
-__all__ = ["FACING", "PRESHAPE", "SOFT_TISSUE", "GraspPlan", "GraspPlans", "plan_grasps"]
+__all__ = ["FACING", "MAX_SAMPLES", "PRESHAPE", "SAMPLE_SECONDS", "SOFT_TISSUE", "GraspPlan",
+           "GraspPlans", "plan_grasps"]
 
 SOFT_TISSUE = 1e-3  # [m] how far a contacting distal phalanx may press into the object [E]
 # Where the warm starts are drawn around, per finger of exohand's hand [rad] (others: mid-range):
@@ -52,6 +71,11 @@ FACING = math.radians(10.0)
 PRESHAPE = {"index": (0.0, 0.7, 0.8, 0.5), "middle": (0.0, 0.7, 0.8, 0.5),
             "thumb": (0.5, 0.25, 0.0, 0.4, 0.35)}
 _REACH_TOL = 1e-6  # [m]
+# Warm starts per call, checked before any work (issue 19): a sample (the multi-pad IK with
+# collision avoidance, the collision and ROM checks, the force QP) takes up to
+# SAMPLE_SECONDS here (2 cores; most take a third of it), so the bound is about 15 minutes.
+MAX_SAMPLES = 2000
+SAMPLE_SECONDS = 0.5
 _STANDARD_GRAVITY = 9.81  # [m/s²]
 
 
@@ -72,7 +96,8 @@ class GraspPlan(NamedTuple):
         Contact forces, finger and exo torques, motor commands and margins at the task's mass
         and hand orientation.
     heaviest_mass : float or None
-        The heaviest object this grasp holds [kg] (the best ``keep`` plans only).
+        The heaviest object this grasp holds [kg] (the best ``keep`` plans with an
+        exoskeleton only: without one no actuator limit binds, so there is none).
     limit : tuple of str
         What limits that mass (the binding constraints just above it).
     ik_errors : dict of str to float
@@ -149,9 +174,10 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
         Gravity's direction in the hand frame: the hand orientation (default (0, −1, 0):
         palm up, the object resting on the fingers' palmar side).
     samples : int
-        Warm starts tried.
+        Warm starts tried, 1 to :data:`MAX_SAMPLES` (each takes up to
+        :data:`SAMPLE_SECONDS`).
     seed : int
-        Seeds the warm starts.
+        Seeds the warm starts (``None`` is refused: a run must be repeatable).
     spread : float
         Spread of the warm starts about the preshape, as a fraction of each joint's half
         range.
@@ -164,7 +190,7 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
         Warm-start centre per finger [rad] (default :data:`PRESHAPE`; fingers it does not
         name start about mid-range).
     keep : int
-        How many of the best plans get the heaviest-object search.
+        How many of the best plans get the heaviest-object search (>= 1; with ``hand_exo``).
     model, torsion : str, float
         Contact model (``"point"`` or ``"soft"``) and soft-finger torsion [m].
     human_budget : float
@@ -175,19 +201,61 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
     GraspPlans
         Ranked best first (maybe empty: ``.why`` says what rejected the samples).
     """
-    from ..hand.hand_ik import HandIK
-
+    hand = instance(hand, Hand, "hand", "an exohand.Hand")
+    obj = instance(obj, (Sphere, Cylinder, Box), "obj", "an exohand.grasp Sphere, Cylinder or Box")
+    if not isinstance(fingers, (tuple, list)) or not all(isinstance(f, str) for f in fingers):
+        raise InvalidInputError(f"fingers must be a tuple of finger names, got {fingers!r}")
     for f in fingers:
         check_name(f, hand.finger_names, "finger")
     if len(set(fingers)) != len(fingers) or len(fingers) < 2:
         raise InvalidInputError(f"fingers must be two or more distinct fingers, got {fingers}")
-    for name, value in (("samples", samples), ("keep", keep)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise InvalidInputError(f"{name} must be an integer >= 0, got {value!r}")
-    g = np.asarray(gravity_hand, dtype=float)
-    if g.shape != (3,) or not np.isfinite(g).all() or np.linalg.norm(g) < 1e-12:
-        raise InvalidInputError(f"gravity_hand must be a non-zero direction (3,), got "
-                                f"{gravity_hand!r}")
+    if hand_exo is not None:
+        instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
+    mu = as_float(mu, "mu", lo=0.0, hi=MAX_MU)
+    if mass is not None:
+        mass = as_float(mass, "mass", "kg", lo=0.0, hi=MAX_MASS)
+    cost = (f"≈ {SAMPLE_SECONDS:g} s each: {MAX_SAMPLES} take ≈ "
+            f"{MAX_SAMPLES * SAMPLE_SECONDS / 60:.0f} min")
+    samples = bounded_int(samples, "samples", lo=1, hi=MAX_SAMPLES, cost=cost)
+    keep = bounded_int(keep, "keep", lo=1, hi=MAX_SAMPLES,
+                       cost="each kept plan gets a heaviest-object search, ≈ 30 QP solves")
+    if seed is None:
+        raise InvalidInputError("seed must be an integer >= 0, got None: plans are seeded so "
+                                "that a run can be repeated (the default is 0)")
+    seed = as_seed(seed)
+    spread = as_float(spread, "spread", lo=0.0, hi=1.0)
+    cone = as_float(cone, "cone", "rad", expect="an angle in (0, π/2]")
+    if not 0.0 < cone <= 0.5 * math.pi:
+        raise InvalidInputError(f"cone must be an angle in (0, π/2] [rad], got {cone!r}")
+    if facing is not None:
+        facing = as_float(facing, "facing", "rad", lo=0.0, hi=cone)
+    if preshape is not None:
+        if not isinstance(preshape, dict):
+            raise InvalidInputError(f"preshape must be a dict of finger name to joint angles "
+                                    f"[rad], got {preshape!r}")
+        preshape = {check_name(f, hand.finger_names, "finger"):
+                    as_vector(v, hand.finger(f).nq, f"preshape[{f!r}]", "rad")
+                    for f, v in preshape.items()}
+    check_name(model, MODELS, "contact model")
+    torsion = as_float(torsion, "torsion", "m", lo=0.0, hi=MAX_TORSION)
+    human_budget = as_float(human_budget, "human_budget", "N·m", lo=0.0, hi=MAX_EFFORT)
+    unit_vector(gravity_hand, 3, "gravity_hand")  # non-zero (the plan uses it as given)
+    g = as_vector(gravity_hand, 3, "gravity_hand")
+    if float(np.max(np.abs(g))) > 1e150:  # only its direction matters: keep |g|² finite
+        g = g / float(np.max(np.abs(g)))
+    return _plan_grasps(hand, obj, tuple(fingers), hand_exo, mu, mass, g, samples, seed, spread,
+                        cone, facing, preshape, keep, model, torsion, human_budget)
+
+
+def _plan_grasps(hand, obj, fingers, hand_exo, mu, mass, g, samples, seed, spread, cone,
+                 facing, preshape, keep, model, torsion, human_budget) -> GraspPlans:
+    """:func:`plan_grasps` on checked inputs.
+
+    ``keep`` 0: no heaviest-object search (the grasp task runner does its own in every
+    orientation).
+    """
+    from ..hand.hand_ik import HandIK
+
     g_links = _STANDARD_GRAVITY * g / np.linalg.norm(g)  # the finger links' weight too
     mass = obj.mass() if mass is None else float(mass)
     T = obj.pose
@@ -260,13 +328,15 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
                                eps + (1.0 if forces.feasible else 0.0)))
     plans.sort(key=lambda p: -p.score)
     best = []
-    for plan in plans[:keep]:
+    # Without an exo no actuator limit binds: the forces scale with the weight, so there is no
+    # heaviest object (heaviest_mass stays None).
+    for plan in plans[:keep] if hand_exo is not None else ():
         options = ({"hand_exo": hand_exo, "q": plan.q, "T_hand_object": T,
                     "human_budget": human_budget, "gravity_hand": g_links}
                    if hand_exo is not None else {})
         heaviest, limit = heaviest_object(plan.contacts, g_object, **options)
         best.append(plan._replace(heaviest_mass=heaviest, limit=limit.binding))
-    return GraspPlans(best + plans[keep:], rejected)
+    return GraspPlans(best + plans[len(best):], rejected)
 
 
 # ---------------------------------------------------------------------- internals

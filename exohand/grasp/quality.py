@@ -19,17 +19,24 @@ rank 6 and W α = 0 for some α ≥ 1.
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
-from .._validate import check_name
+from .._validate import as_float, check_name, instance
 from ..errors import InvalidInputError
-from .contacts import _contacts, friction_cone_edges, grasp_matrix
+from ..hand.hand import Hand
+from .contacts import _contacts, _facets, friction_cone_edges, grasp_matrix
 
-__all__ = ["characteristic_length", "ferrari_canny", "force_closure", "grasp_isotropy",
-           "hand_manipulability", "min_singular_value", "primitive_wrenches"]
+__all__ = ["MAX_HULL_POINTS", "characteristic_length", "ferrari_canny", "force_closure",
+           "grasp_isotropy", "hand_manipulability", "min_singular_value", "primitive_wrenches"]
 
 NORMS = ("L1", "Linf")
+# Points of the 6-D hull ε is read from, checked before qhull starts (issue 19): its cost grows
+# steeply with them. Measured here (2 cores): L1 192 points 2 s, 384 points 26 s; L∞ (the
+# Minkowski sum, mostly interior points) 2197–2401 points 2–3.5 s, and 33³ points never ended.
+MAX_HULL_POINTS = {"L1": 200, "Linf": 2500}
+_LENGTH_RANGE = (1e-6, 1e3)  # [m] a characteristic length the caller gives
 
 
 def characteristic_length(contacts) -> float:
@@ -94,7 +101,16 @@ def ferrari_canny(contacts, *, norm: str = "L1", facets: int = 8,
     from scipy.spatial import ConvexHull, QhullError
 
     check_name(norm, NORMS, "norm")
-    per_contact = primitive_wrenches(contacts, facets=facets, length=length)
+    cs = _contacts(contacts)
+    m = _facets(facets)
+    sizes = [2 * m if c.model == "soft" else m for c in cs]  # primitive wrenches per contact
+    points = sum(sizes) if norm == "L1" else math.prod(k + 1 for k in sizes)
+    if points > MAX_HULL_POINTS[norm]:
+        raise InvalidInputError(
+            f"ferrari_canny(norm={norm!r}) would hull {points} points in 6-D ({len(cs)} "
+            f"contacts, {m} facets); at most {MAX_HULL_POINTS[norm]} (≈ 3 s at the bound, "
+            "qhull's time grows steeply past it): use fewer facets or contacts")
+    per_contact = primitive_wrenches(cs, facets=m, length=length)
     if not force_closure(contacts, facets=facets):
         return 0.0
     if norm == "L1":
@@ -129,6 +145,7 @@ def hand_manipulability(hand, q: dict[str, np.ndarray], *, point: str = "pad") -
     J_h stacks the contact-point (finger pad) Jacobians of the fingers in ``q`` in the hand
     frame (:meth:`exohand.Hand.stacked_jacobian`); 0 at a singular posture.
     """
+    instance(hand, Hand, "hand", "an exohand.Hand")
     J = hand.stacked_jacobian(q, point=point)
     return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
 
@@ -142,7 +159,8 @@ def _scaled_g_svd(contacts, length) -> np.ndarray:
 
 
 def _positive_length(length) -> float:
-    if isinstance(length, bool) or not isinstance(length, (int, float)) or not np.isfinite(
-            length) or length <= 0.0:
-        raise InvalidInputError(f"length must be a finite number > 0 [m], got {length!r}")
-    return float(length)
+    lo, hi = _LENGTH_RANGE
+    v = as_float(length, "length", "m", expect="a finite number > 0")
+    if not lo <= v <= hi:  # past them the torques over L overflow or vanish in the hulls
+        raise InvalidInputError(f"length must be in [{lo:g}, {hi:g}] [m], got {v!r}")
+    return v

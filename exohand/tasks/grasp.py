@@ -44,7 +44,8 @@ class GraspTaskResult:
     evaluations : list of dict
         For each of the best ``task.keep`` plans, per orientation name: ``forces``
         (:class:`~exohand.grasp.ForceDistribution` at ``task.mass``), ``heaviest_mass`` [kg]
-        and ``limit`` (what binds just above it).
+        (None with ``exo = "none"``: no actuator limit binds) and ``limit`` (what binds just
+        above it).
     hand, hand_exo :
         The hand and its exoskeleton (None with ``exo = "none"``).
     """
@@ -80,7 +81,8 @@ class GraspTaskResult:
                 slug = o.name.replace(" ", "_")
                 e = None if evaluation is None else evaluation[o.name]
                 row[f"{slug}_feasible"] = None if e is None else e["forces"].feasible
-                row[f"{slug}_heaviest_g"] = None if e is None else 1e3 * e["heaviest_mass"]
+                row[f"{slug}_heaviest_g"] = (None if e is None or e["heaviest_mass"] is None
+                                             else 1e3 * e["heaviest_mass"])
                 row[f"{slug}_limit"] = None if e is None else "; ".join(e["limit"][:1])
             rows.append(row)
         return rows
@@ -168,23 +170,28 @@ def run_grasp_task(task: GraspTask, *, hand=None, samples: int | None = None,
     -------
     GraspTaskResult
     """
+    from .._validate import bounded_int, instance
     from ..exo.hand_exo import HandExo
     from ..grasp.forces import distribute_forces, gravity_wrench, heaviest_object
-    from ..grasp.planner import GraspPlans, plan_grasps
+    from ..grasp.planner import MAX_SAMPLES, SAMPLE_SECONDS, GraspPlans, _plan_grasps
     from ..hand.hand import Hand
 
-    hand = Hand.default() if hand is None else hand
+    instance(task, GraspTask, "task", "a GraspTask (exohand.tasks.load of a grasp task)")
+    hand = Hand.default() if hand is None else instance(hand, Hand, "hand", "an exohand.Hand")
+    if samples is not None:
+        samples = bounded_int(samples, "samples", lo=1, hi=MAX_SAMPLES,
+                              cost=f"≈ {SAMPLE_SECONDS:g} s each, per object pose")
+    for f in task.fingers:
+        hand.finger(f)  # a hand without the task's fingers fails here, not mid-run
     hand_exo = None if task.exo == "none" else HandExo.maestro(hand, mode=task.exo)
     first = np.asarray(task.orientations[0].gravity)
     poses = task.object_poses()
     kept, rejected = [], {}
     for k, T in enumerate(poses):
-        plans = plan_grasps(hand, task.obj.placed(T), fingers=task.fingers, hand_exo=hand_exo,
-                            mu=task.mu, mass=task.mass, gravity_hand=first,
-                            samples=task.samples if samples is None else samples,
-                            seed=task.seed + k, cone=task.cone, keep=0,
-                            model=task.contact_model, torsion=task.torsion,
-                            human_budget=task.human_budget)
+        plans = _plan_grasps(hand, task.obj.placed(T), task.fingers, hand_exo, task.mu,
+                             task.mass, first, task.samples if samples is None else samples,
+                             task.seed + k, 0.3, task.cone, None, None, 0,
+                             task.contact_model, task.torsion, task.human_budget)
         kept += plans
         for why, n in plans.rejected.items():
             rejected[why] = rejected.get(why, 0) + n
@@ -203,8 +210,12 @@ def run_grasp_task(task: GraspTask, *, hand=None, samples: int | None = None,
                 "gravity_hand": G * g_hand, "human_budget": task.human_budget}
             forces = distribute_forces(plan.contacts, gravity_wrench(task.mass, R.T @ g_hand),
                                        **options)
-            mass, limit = heaviest_object(plan.contacts, R.T @ g_hand, **options)
-            per[o.name] = {"forces": forces, "heaviest_mass": mass, "limit": limit.binding}
+            if hand_exo is None:  # no actuator limits: no heaviest object (any mass is held)
+                mass, binding = None, ()
+            else:
+                mass, limit = heaviest_object(plan.contacts, R.T @ g_hand, **options)
+                binding = limit.binding
+            per[o.name] = {"forces": forces, "heaviest_mass": mass, "limit": binding}
         evaluations.append(per)
     best = kept[: task.keep]
     if best:  # the first orientation's heaviest mass on the plan itself, as plan_grasps does
