@@ -504,7 +504,7 @@ class ForceQP:
         x = np.array(qp.results.x)
         if status != "PROXQP_SOLVED" or not np.isfinite(x).all():
             return None, status
-        return x, "solved"
+        return _refine(H, g, self._G, b, self._C, self._lo, self._hi, x), "solved"
 
 
 def heaviest_object(contacts, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0),
@@ -650,8 +650,50 @@ def _solve_qp(H, g, A, b, C, lo, hi, x0=None):
     x = np.array(qp.results.x)
     if status != "PROXQP_SOLVED" or not np.isfinite(x).all():
         return None, status
-    return x, "solved"
+    return _refine(H, g, A, b, C, lo, hi, x), "solved"
 
+
+# [N, N·m] a row this close to its bound at proxsuite's answer counts as active: tried in turn
+# (proxsuite's 1e-10 is absolute on the scaled problem, so a row's slack lands anywhere below
+# about 1e-8 at an active bound; measured on the tripod plans).
+_ACTIVE = (1e-9, 1e-8, 1e-7, 1e-6)
+
+
+def _refine(H, g, A, b, C, lo, hi, x) -> np.ndarray:
+    """The QP's answer made reproducible: the exact optimum on proxsuite's active set.
+
+    proxsuite's last bits depend on where its buffers land in memory (measured: the same QP
+    gives answers 1–2 ULP apart in two processes, with the environment or ``PYTHONHASHSEED``
+    the only difference). The rows active at its answer and the equalities fix the optimum
+    through the KKT system ``[[H, Aₐᵀ], [Aₐ, 0]] (x, λ) = (−g, bₐ)``, solved here by an SVD
+    least squares (numpy: deterministic, and exact for dependent active rows) — a function of
+    the problem's bits and the discrete active set only. Active means within each tolerance of
+    :data:`_ACTIVE` in turn; the first refined point that satisfies every constraint within
+    1e-9 and lies within 1e-6 of proxsuite's answer (the same optimum) is returned, else
+    proxsuite's answer (a degenerate face; not met in the tests).
+    """
+    r = C @ x
+    n = H.shape[0]
+    tried = None
+    for tol in _ACTIVE:
+        at_hi = hi - r <= tol
+        at_lo = (r - lo <= tol) & ~at_hi  # an equality row (lo = hi) once
+        rows = np.flatnonzero(at_hi | at_lo)
+        if tried is not None and np.array_equal(rows, tried):
+            continue
+        tried = rows
+        Aa = np.vstack([A, C[rows]])
+        ba = np.concatenate([b, np.where(at_hi[rows], hi[rows], lo[rows])])
+        m = Aa.shape[0]
+        K = np.zeros((n + m, n + m))
+        K[:n, :n], K[:n, n:], K[n:, :n] = H, Aa.T, Aa
+        x_star = np.linalg.lstsq(K, np.concatenate([-g, ba]), rcond=None)[0][:n]
+        r_star = C @ x_star
+        if (np.all(np.isfinite(x_star)) and float(np.max(np.abs(x_star - x))) <= 1e-6
+                and float(np.max(np.abs(A @ x_star - b))) <= 1e-9
+                and np.all(r_star <= hi + 1e-9) and np.all(r_star >= lo - 1e-9)):
+            return x_star
+    return x
 
 
 def _satisfied(G, w, C, lo, hi, x) -> bool:
