@@ -30,10 +30,17 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._validate import MAX_EFFORT, as_float, as_vector, check_name, instance, ordered_pair
 from ..errors import InvalidInputError
-from .drive_specs import MOTOR_LIMITS, R_M, SPECS, reach
+from .drive_specs import MOTOR_LIMITS, R_M, SPECS
+from .drive_specs import reach as _reach
+from .modules import BuiltFingerExo, ExoModule, ReducedFingerExo
 from .rom import exo_range, rom_coverage
 from .transmission import SEA
+
+_MODULES = (ExoModule, BuiltFingerExo, ReducedFingerExo)
+_MODULE_TYPES = "an exo module (ExoModule, BuiltFingerExo or ReducedFingerExo)"
+_MAX_ANGLE = 1e3  # [rad] a joint or motor angle: far past any turn, below any overflow
 
 __all__ = ["BRANCHES", "MOTOR_LIMITS", "JointDrive", "MotorCommand", "maestro_drives", "reach",
            "reach_coverage"]
@@ -92,8 +99,13 @@ class JointDrive:
     source: str = ""
 
     def __post_init__(self):
-        c_r, c_l = self.backlash
-        lo, hi = self.motor_limits
+        if not isinstance(self.joint, str) or not self.joint:
+            raise InvalidInputError(f"JointDrive.joint must be an exo joint name, got "
+                                    f"{self.joint!r}")
+        instance(self.sea, SEA, "JointDrive.sea", "an exohand.SEA")
+        c_r, c_l = (float(v) for v in as_vector(self.backlash, 2, f"{self.joint}: backlash",
+                                                 "rad"))
+        lo, hi = ordered_pair(self.motor_limits, f"{self.joint}: motor_limits", "rad")
         if not (math.isfinite(c_r) and math.isfinite(c_l) and c_l <= 0.0 <= c_r):
             raise InvalidInputError(
                 f"{self.joint}: backlash needs c_l <= 0 <= c_r [rad], got {self.backlash!r}")
@@ -103,7 +115,7 @@ class JointDrive:
                 f"{self.motor_limits!r}")
 
     def _offset(self, branch: str) -> float:
-        if branch not in BRANCHES:
+        if not isinstance(branch, str) or branch not in BRANCHES:
             raise InvalidInputError(
                 f"unknown backlash branch {branch!r}; expected one of: up, down")
         return self.backlash[0] if branch == "up" else self.backlash[1]
@@ -111,11 +123,15 @@ class JointDrive:
     def torque_range(self, theta_j, *, branch: str = "up") -> tuple:
         """Torques [N·m] the drive delivers at joint angle ``theta_j``, motor at its limits."""
         c = self._offset(branch)
+        if not isinstance(theta_j, np.ndarray):  # arrays: the SEA's own checks
+            theta_j = as_float(theta_j, "theta_j", "rad", lo=-_MAX_ANGLE, hi=_MAX_ANGLE)
         lo, hi = self.motor_limits
         return self.sea.torque(lo - c, theta_j), self.sea.torque(hi - c, theta_j)
 
     def command(self, tau: float, theta_j: float, *, branch: str = "up") -> MotorCommand:
         """Motor angle that makes the springs carry ``tau`` at ``theta_j`` (never clipped)."""
+        tau = as_float(tau, "tau", "N·m", lo=-MAX_EFFORT, hi=MAX_EFFORT)
+        theta_j = as_float(theta_j, "theta_j", "rad", lo=-_MAX_ANGLE, hi=_MAX_ANGLE)
         motor = float(self.sea.motor_angle(tau, theta_j)) + self._offset(branch)
         t_lo, t_hi = self.torque_range(theta_j, branch=branch)
         margin = float(min(tau - t_lo, t_hi - tau))
@@ -125,11 +141,14 @@ class JointDrive:
 
     def torque(self, motor: float, theta_j: float, *, branch: str = "up") -> float:
         """Spring torque [N·m] from a motor and a joint reading on a known backlash branch."""
+        motor = as_float(motor, "motor", "rad", lo=-_MAX_ANGLE, hi=_MAX_ANGLE)
+        theta_j = as_float(theta_j, "theta_j", "rad", lo=-_MAX_ANGLE, hi=_MAX_ANGLE)
         return float(self.sea.torque(motor - self._offset(branch), theta_j))
 
     def deflection(self, tau: float) -> float:
         """Compression of each spring [m] that carries joint torque ``tau``: τ / (2 k r_j)."""
-        return float(tau) / (2.0 * self.sea.k * self.sea.r_j)
+        tau = as_float(tau, "tau", "N·m", lo=-MAX_EFFORT, hi=MAX_EFFORT)
+        return tau / (2.0 * self.sea.k * self.sea.r_j)
 
 
 
@@ -140,9 +159,16 @@ def reach_coverage(module, drives: tuple[JointDrive, ...] | None = None) -> floa
     At each covered posture of :func:`exohand.exo.rom.default_grid`, the zero-torque motor angle
     (θ_exo − θ_j0)/α of every drive must lie inside its limits.
     """
+    instance(module, _MODULES, "module", _MODULE_TYPES)
     full = getattr(module, "reduced", None)
     full = module if full is None else full.full
-    drives = drives or maestro_drives(module)
+    if drives is None:
+        drives = maestro_drives(module)
+    elif not isinstance(drives, (tuple, list)) or not all(isinstance(d, JointDrive)
+                                                           for d in drives):
+        raise InvalidInputError(f"drives must be a tuple of JointDrive, got {drives!r}")
+    for d in drives:
+        check_name(d.joint, full.joint_names, "exo joint")
     report = rom_coverage(full)
     qe = full.exo_angles(report.grid[report.covered])
     ok = np.ones(qe.shape[0], dtype=bool)
@@ -166,8 +192,13 @@ def maestro_drives(module, *, rest: dict[str, float] | None = None) -> tuple[Joi
     -------
     tuple of JointDrive
     """
+    instance(module, _MODULES, "module", _MODULE_TYPES)
     finger = module.finger.name
-    rest = dict(rest or {})
+    if rest is not None and not isinstance(rest, dict):
+        raise InvalidInputError(f"rest must be a dict of exo joint name to angle, got {rest!r}")
+    rest = {check_name(j, module.joint_names, "exo joint"):
+            as_float(v, f"rest[{j!r}]", "rad", lo=-_MAX_ANGLE, hi=_MAX_ANGLE)
+            for j, v in (rest or {}).items()}
     ranges = exo_range(module)
     lo_m, hi_m = MOTOR_LIMITS
     drives = []
@@ -186,3 +217,11 @@ def maestro_drives(module, *, rest: dict[str, float] | None = None) -> tuple[Joi
         drives.append(JointDrive(joint, SEA(k=k, r_j=r_j, r_m=R_M, theta_j0=theta0),
                                  (c, -c), MOTOR_LIMITS, source))
     return tuple(drives)
+
+
+def reach(module) -> dict[str, float]:
+    """Joint travel [rad] each exo joint's motor covers at zero torque: α·(motor range).
+
+    See :func:`exohand.exo.drive_specs.reach`; the module is checked first.
+    """
+    return _reach(instance(module, _MODULES, "module", _MODULE_TYPES))

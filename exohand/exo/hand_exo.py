@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import as_vector, check_name
+from .._validate import as_bool, as_float, as_vector, check_name, instance
 from ..errors import ActuatorLimitError, InvalidInputError
 from ..hand.finger import DEFAULT_MAX_CONDITION
 from ..hand.hand import Hand
@@ -114,6 +114,15 @@ class HandExo:
                 raise InvalidInputError(
                     f"modules[{name!r}] must be a {' or '.join(k.__name__ for k in kinds)} in "
                     f"mode {mode!r}, got {m!r}")
+            if m.finger.name != name:  # a module fitted to another finger drives nothing here
+                raise InvalidInputError(
+                    f"modules[{name!r}] is the module of finger '{m.finger.name}', not "
+                    f"'{name}'")
+            if m.finger.nq != hand.finger(name).nq or m.finger.joint_names != tuple(
+                    j for j in hand.finger(name).joint_names if j not in m.finger.held):
+                raise InvalidInputError(
+                    f"modules[{name!r}] is built on a finger with joints "
+                    f"{m.finger.joint_names}, not the hand's {hand.finger(name).joint_names}")
         self._modules = dict(modules)
         if drives is not None and not isinstance(drives, dict):
             raise InvalidInputError(
@@ -150,7 +159,11 @@ class HandExo:
         abad, dip_coupling : float
             As-built mode: held finger ab/ad [rad] and DIP coupling [-].
         """
+        instance(hand, Hand, "hand", "an exohand.Hand")
         check_name(mode, MODES, "mode")
+        brace = as_float(brace, "brace", "rad")
+        abad = as_float(abad, "abad", "rad")
+        dip_coupling = as_float(dip_coupling, "dip_coupling")
         modules = {}
         for name in hand.finger_names:
             finger = hand.finger(name)
@@ -271,6 +284,8 @@ class HandExo:
         """
         _same_keys(qf, forces, "forces")
         check_name(branch, BRANCHES, "backlash branch")
+        check_name(point, ("tip", "pad"), "point")
+        strict = as_bool(strict, "strict")
         out = {}
         for name, q in qf.items():
             module, finger = self._module(name), self._hand.finger(name)
@@ -372,11 +387,21 @@ def _held_torques(module, tau_f: np.ndarray, qe: np.ndarray,
 def _check_dict(d, what: str) -> None:
     if not isinstance(d, dict):
         raise InvalidInputError(f"{what} must be a dict of finger name to angles, got {d!r}")
+    _names(d, what)
+
+
+def _names(d: dict, what: str) -> None:
+    bad = [k for k in d if not isinstance(k, str)]
+    if bad:
+        raise InvalidInputError(f"{what} must be keyed by finger name (a string), got the key "
+                                f"{bad[0]!r}")
 
 
 def _same_keys(a: dict, b: dict, what: str) -> None:
     if not isinstance(a, dict) or not isinstance(b, dict):
         raise InvalidInputError(f"finger values and {what} must be dicts keyed by finger name")
+    _names(a, "the finger values")
+    _names(b, what)
     if set(a) != set(b):
         raise InvalidInputError(
             f"{what} must have the fingers of the angles ({', '.join(a)}), got {', '.join(b)}")

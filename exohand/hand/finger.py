@@ -157,13 +157,20 @@ class Finger:
         """
         if not isinstance(model, pin.Model):
             raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        if isinstance(joints, (str, bytes)) or not isinstance(joints, Sequence):
+            raise InvalidInputError(f"joints must be a sequence of joint names, got {joints!r}")
         joints = [check_name(j, [model.names[i] for i in range(1, model.njoints)], "joint")
                   for j in joints]
         if not joints:
             raise InvalidInputError("joints must name at least one joint")
+        if len(set(joints)) != len(joints):
+            raise InvalidInputError(f"joints must be distinct, got {joints}")
         for f in (base_frame, tip_frame, *(() if pad_frame is None else (pad_frame,))):
             if not isinstance(f, str) or not model.existFrame(f):
                 raise InvalidInputError(f"unknown frame {f!r} of the model")
+        if name is not None and (not isinstance(name, str) or not name):
+            # (Pinocchio's own check is a Boost.Python ArgumentError, no exohand error)
+            raise InvalidInputError(f"name must be a non-empty string, got {name!r}")
         name = name or base_frame
         q = pin.neutral(model) if q_ref is None else as_vector(q_ref, model.nq, "q_ref", "rad")
         lock = [i for i in range(1, model.njoints) if model.names[i] not in joints]
@@ -200,7 +207,12 @@ class Finger:
 
         tip = placement(tip_frame)
         pad = placement(pad_frame) if pad_frame is not None else tip
-        x = tip.translation / np.linalg.norm(tip.translation)
+        reach = float(np.linalg.norm(tip.translation))
+        if not reach > 1e-9:  # the distal direction is the last joint → tip line
+            raise ModelError(f"the tip frame '{tip_frame}' lies at the last joint "
+                             f"'{joints[-1]}' ({reach:.3g} m from it): the distal phalanx has "
+                             "no direction; give a frame at the fingertip")
+        x = tip.translation / reach
         axis = _joint_axis(reduced, ids[-1])
         z = axis - x * float(axis @ x)
         if np.linalg.norm(z) < 1e-9:

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import as_float, as_vector, check_name
+from .._validate import _show, as_float, as_vector, bounded_int, check_name, unit_vector
 from ..errors import InvalidInputError, ModelError
 
 __all__ = ["COLLISION_MARGIN", "INWARD", "OBSTACLE", "HandIK", "HandIKResult"]
@@ -42,6 +42,8 @@ INWARD = 0.01  # [m] ℓ: the pad_in point's depth behind the pad, along the pal
 _DIRECTION_WEIGHT = 0.3  # the pad_in tasks against the pad tasks (phase one)
 COLLISION_MARGIN = 1e-3  # [m] distance the avoided pairs keep (HandIK(avoid_collisions=True))
 _COLLISION_TRIGGER = 0.01  # [m] pairs farther apart than margin + this are left out of a step
+# Solver steps per phase: ≈ 1 ms each without collision avoidance, ≈ 5 ms with it (2 cores).
+MAX_ITERATIONS = 5000
 
 
 class HandIKResult(NamedTuple):
@@ -95,6 +97,7 @@ class HandIK:
                  avoid_collisions: bool = False, margin: float = COLLISION_MARGIN):
         import placo  # lazy: only the IK needs it
 
+        _check_hand(hand)
         check_name(point, ("pad", "tip"), "point")
         # exohand's own hands know their palmar side (+y of the distal link): pads can face
         # a normal. Any other hand (Hand.from_model) gets a URDF written from its chains, and
@@ -175,6 +178,7 @@ class HandIK:
         """
         if not isinstance(targets, dict) or not targets:
             raise InvalidInputError("targets must be a dict naming at least one finger")
+        cone, max_iterations = _cone(cone), _iterations(max_iterations)
         if normals is not None and not isinstance(normals, dict):
             raise InvalidInputError(f"normals must be a dict of finger name to direction, got "
                                     f"{normals!r}")
@@ -245,6 +249,7 @@ class HandIK:
         if not callable(surface):
             raise InvalidInputError(f"surface must be a callable p -> (point, normal), got "
                                     f"{surface!r}")
+        cone, max_iterations = _cone(cone), _iterations(max_iterations)
         if not self._palmar:
             raise ModelError("touch needs exohand's palmar axis (pads facing the surface); "
                              "this hand has none of its own")
@@ -261,8 +266,12 @@ class HandIK:
             out = {}
             for f in fingers:
                 here = self._robot.get_T_world_frame(frames[f])[:3, 3]
-                point, normal = surface(here)
-                n = _unit(normal, "surface normal")
+                answer = surface(here)
+                if not isinstance(answer, tuple) or len(answer) != 2:
+                    raise InvalidInputError(f"surface(p) must return (point, normal), got "
+                                            f"{answer!r}")
+                point = as_vector(answer[0], 3, "surface point", "m")
+                n = _unit(answer[1], "surface normal")
                 d = n
                 if facing > 0.0:  # the palmar direction now, pulled only onto the cone
                     u = (self._robot.get_T_world_frame(f"{f}_pad_in")[:3, 3] - here) / INWARD
@@ -544,8 +553,28 @@ def _obstacle_link(obj) -> str:
 
 
 def _unit(v, name: str) -> np.ndarray:
-    u = as_vector(v, 3, name)
-    n = float(np.linalg.norm(u))
-    if n < 1e-12:
-        raise InvalidInputError(f"{name} must be a non-zero direction")
-    return u / n
+    return unit_vector(v, 3, name)  # overflow-safe; the plain u / |u| for ordinary vectors
+
+
+def _check_hand(hand) -> None:
+    """Raise unless ``hand`` is an exohand.Hand.
+
+    Checked by what a HandIK reads of it: hand.py imports this module's chain writer through
+    the finger's IK, so the class cannot be imported here.
+    """
+    if not all(hasattr(hand, a) for a in ("finger_names", "finger", "urdf_text",
+                                            "fingertip_in_hand")):
+        raise InvalidInputError(
+            f"hand must be an exohand.Hand, got {_show(hand)} (type {type(hand).__name__})")
+
+
+def _cone(cone) -> float:
+    v = as_float(cone, "cone", "rad", expect="an angle in (0, π]")
+    if not 0.0 < v <= math.pi:
+        raise InvalidInputError(f"cone must be an angle in (0, π] [rad], got {v!r}")
+    return v
+
+
+def _iterations(n) -> int:
+    return bounded_int(n, "max_iterations", lo=1, hi=MAX_ITERATIONS,
+                       cost="≈ 5 ms a step with collision avoidance: 25 s at the bound")
