@@ -19,13 +19,14 @@ def test_identifiability_finds_the_undetermined_combinations(logs):
     nominal, (qe, qf), _ = logs
     ident = identifiability(nominal, qe, qf)
     s = ident.singular_values
-    assert ident.condition > 1e8  # some combinations are not determined at all ...
+    # some combinations are not determined at all (condition None: s_min numerically 0) ...
+    assert ident.condition is None or ident.condition > 1e8
     assert s[-1] < 1e-8 * s[0] and s[-2] < 1e-8 * s[0]  # two exactly (structural)
     assert ident.noise == pytest.approx(calibrate(nominal, qe, qf).rms_before)
     ident = calibrate(nominal, qe, qf).identifiability  # σ_r: the fit's residual
     assert 3 <= ident.rank <= 9  # ... and only a few are fixed to 10 % of their prior
     np.testing.assert_array_less(ident.standard_errors[:ident.rank], 0.1)
-    assert np.all(ident.standard_errors[ident.rank:] >= 0.1)
+    assert all(se is None or se >= 0.1 for se in ident.standard_errors[ident.rank:])
     np.testing.assert_allclose(ident.directions @ ident.directions.T, np.eye(12), atol=1e-9)
 
 
@@ -74,7 +75,7 @@ def test_calibration_recovers_identifiable_combinations_of_a_known_model():
     z = cal.identifiability.directions @ ((x - _nominal_vector(nominal, 0.19)) / SCALES)
     kk = cal.identifiability.rank
     assert 3 <= kk <= k
-    se = cal.identifiability.standard_errors[:kk]
+    se = np.array(cal.identifiability.standard_errors[:kk])
     np.testing.assert_array_less(np.abs(z[:kk] - true_z[:kk]), 3.0 * se)
 
 

@@ -76,12 +76,14 @@ def test_fingertip_calibration_recovers_the_plants_phalanges():
 
 
 def test_fingertip_identifiability_names_the_exact_trade_off():
-    """A frame rotation and the MCP sensor zero move the tip identically: se = inf, unfitted."""
+    """A frame rotation and the MCP sensor zero move the tip identically: unidentifiable (no
+    standard error), unfitted."""
     _, qf, tips = experiments.fingertip_calibration_run(2)
     fit = calibrate_fingertip(NOMINAL, qf, tips)
     ident = fit.identifiability
     assert ident.names == FINGERTIP_PARAMETERS
-    assert math.isinf(ident.standard_errors[-1]) and ident.rank < len(FINGERTIP_PARAMETERS)
+    assert ident.standard_errors[-1] is None and ident.rank < len(FINGERTIP_PARAMETERS)
+    assert ident.identifiable[-1] is False and "unidentifiable" in ident.describe(-1)
     v = ident.directions[-1]
     i, j = FINGERTIP_PARAMETERS.index("mocap_rotation"), FINGERTIP_PARAMETERS.index(
         "finger_offset_mcp")

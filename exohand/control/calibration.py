@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import as_batch
+from .._validate import as_batch, as_float, bounded_int, instance, nonnegative, positive
 from ..errors import AssemblyError, InvalidInputError
 from ..hand.hand import Hand
 from .nominal import ModelSet, pen_finger_and_exo
@@ -48,12 +48,15 @@ class Identifiability(NamedTuple):
         Of J·diag(SCALES) [rad per prior unit], descending.
     directions : ndarray, shape (12, 12)
         Rows: the parameter combinations (right singular vectors, in prior units).
-    standard_errors : ndarray, shape (12,)
-        σ_r / s_i: how well the data fix each combination, in prior units (inf if s_i = 0).
+    standard_errors : tuple of float or None, length 12
+        σ_r / s_i: how well the data fix each combination, in prior units; ``None`` for a
+        combination the data do not determine at all (s_i numerically zero: unidentifiable,
+        not an infinite number).
     rank : int
         Combinations with standard error below the threshold: the ones fitted.
-    condition : float
-        s_max / s_min of the full Jacobian (huge: some combinations are not determined).
+    condition : float or None
+        s_max / s_min of the full Jacobian (huge: some combinations are barely determined;
+        ``None``: some are not determined at all, s_min numerically zero).
     noise : float
         σ_r used [rad] (fingertip calibration: [m]).
     names : tuple of str
@@ -68,12 +71,22 @@ class Identifiability(NamedTuple):
     noise: float
     names: tuple[str, ...] = PARAMETERS
 
+    @property
+    def identifiable(self) -> tuple[bool, ...]:
+        """Per combination, whether the data determine it at all (its standard error is set)."""
+        return tuple(se is not None for se in self.standard_errors)
+
     def describe(self, i: int, top: int = 4) -> str:
         """Combination ``i`` as its largest parameter weights."""
+        from .._validate import as_int
+
+        i = as_int(i, "i", lo=-len(self.names), hi=len(self.names) - 1)
+        top = as_int(top, "top", lo=1)
         v = self.directions[i]
         names = (f"{v[k]:+.2f} {self.names[k]}" for k in np.argsort(-np.abs(v))[:top])
-        return f"s={self.singular_values[i]:.3g} (se {self.standard_errors[i]:.2g}): " + ", ".join(
-            names)
+        se = self.standard_errors[i]
+        shown = "unidentifiable" if se is None else f"se {se:.2g}"
+        return f"s={self.singular_values[i]:.3g} ({shown}): " + ", ".join(names)
 
 
 class Calibration(NamedTuple):
@@ -112,15 +125,40 @@ def _nominal_vector(models: ModelSet, hand_length: float) -> np.ndarray:
                      *models.exo_offset, *models.finger_offset], dtype=float)
 
 
+# Logged samples a fit takes (checked before any work): each residual is vectorised over them,
+# ≈ 1 µs a sample, and the fits evaluate a few hundred residuals.
+MAX_SAMPLES = 100_000
+MAX_NOISE = 1.0  # [rad or m] a residual RMS past a radian (or a metre) is no model at all
+
+
 def _check(exo_angles, finger_angles) -> tuple[np.ndarray, np.ndarray]:
     return _paired(exo_angles, "exo_angles", "rad", finger_angles, "finger_angles", "rad")
+
+
+def _models_arg(models) -> ModelSet:
+    return instance(models, ModelSet, "models", "a ModelSet (exohand.control.nominal_models)")
+
+
+def _max_se(value) -> float:
+    v = positive(value, "max_standard_error")
+    if v > 1e6:
+        raise InvalidInputError(f"max_standard_error must be in (0, 1e6] (prior units), got {v!r}")
+    return v
+
+
+def _hand_length(value) -> float:
+    return as_float(value, "hand_length", "m", lo=0.12, hi=0.26)  # Hand.from_dimensions' range
 
 
 def _paired(a, a_name: str, a_unit: str, b, b_name: str,
             b_unit: str) -> tuple[np.ndarray, np.ndarray]:
     """Two logged series of (N, 2) samples, N >= 20, checked together."""
-    qa, _ = as_batch(a, 2, a_name, a_unit)
-    qb, _ = as_batch(b, 2, b_name, b_unit)
+    qa, _ = as_batch(a, 2, a_name, a_unit, bound=1e3)
+    qb, _ = as_batch(b, 2, b_name, b_unit, bound=1e3)
+    if qa.shape[0] > MAX_SAMPLES:
+        raise InvalidInputError(
+            f"{a_name} holds {qa.shape[0]} samples; at most {MAX_SAMPLES} (≈ 30 s of fitting at "
+            "the bound): decimate the log")
     if qa.shape != qb.shape or qa.shape[0] < 20:
         raise InvalidInputError(
             f"{a_name} and {b_name} must both be (N, 2) with N >= 20, got {qa.shape} and "
@@ -174,7 +212,14 @@ def identifiability(models: ModelSet, exo_angles: np.ndarray, finger_angles: np.
     max_standard_error : float
         A combination counts as identifiable when σ_r / s_i is below this (prior units).
     """
+    models = _models_arg(models)
     qe, qf = _check(exo_angles, finger_angles)
+    hand_length = _hand_length(hand_length)
+    if noise is not None:
+        noise = nonnegative(noise, "noise", "rad")
+        if noise > MAX_NOISE:
+            raise InvalidInputError(f"noise must be in [0, {MAX_NOISE:g}] [rad], got {noise!r}")
+    max_standard_error = _max_se(max_standard_error)
     x0 = _nominal_vector(models, hand_length)
     r0 = _residual(models, x0, qe, qf)
     if r0 is None:
@@ -187,13 +232,15 @@ def identifiability(models: ModelSet, exo_angles: np.ndarray, finger_angles: np.
 def _analyse(J: np.ndarray, noise: float, max_se: float,
              names: tuple[str, ...] = PARAMETERS) -> Identifiability:
     _, s, Vt = np.linalg.svd(J, full_matrices=False)
-    # Numerically zero singular values (an exact trade-off) get an infinite standard error.
+    # Numerically zero singular values (an exact trade-off): no standard error at all.
     tiny = s[0] * 1e-10 if s.size and s[0] > 0.0 else 0.0
     with np.errstate(divide="ignore"):
         se = np.where(s > tiny, noise / np.where(s > tiny, s, 1.0), np.inf)
     rank = int(np.sum(se < max_se))
-    condition = float(s[0] / s[-1]) if s[-1] > tiny else math.inf
-    return Identifiability(s, Vt, se, rank, condition, noise, names)
+    condition = float(s[0] / s[-1]) if s[-1] > tiny else None
+    known = (s > tiny) & np.isfinite(se)  # (σ_r / s can overflow for s near the smallest float)
+    errors = tuple(float(v) if good else None for v, good in zip(se, known, strict=True))
+    return Identifiability(s, Vt, errors, rank, condition, noise, names)
 
 
 def calibrate(models: ModelSet, exo_angles: np.ndarray, finger_angles: np.ndarray, *,
@@ -225,7 +272,19 @@ def calibrate(models: ModelSet, exo_angles: np.ndarray, finger_angles: np.ndarra
     -------
     Calibration
     """
+    models = _models_arg(models)
     qe, qf = _check(exo_angles, finger_angles)
+    hand_length = _hand_length(hand_length)
+    max_iterations = bounded_int(max_iterations, "max_iterations", lo=1, hi=1000,
+                                 cost="each one ≈ 13 residuals of the whole log")
+    max_standard_error = _max_se(max_standard_error)
+    if lengths is not None:
+        from .._validate import as_vector
+
+        lv = as_vector(lengths, 2, "lengths", "m")
+        if not np.all((lv > 0.005) & (lv < 0.2)):
+            raise InvalidInputError(f"lengths must be two phalanx lengths in (0.005, 0.2) [m], "
+                                    f"got {lv.tolist()}")
     x0 = _nominal_vector(models, hand_length)
     scales = SCALES.copy()
     if lengths is not None:
@@ -405,7 +464,9 @@ def calibrate_fingertip(models: ModelSet, finger_angles: np.ndarray, tips: np.nd
     -------
     FingertipCalibration
     """
+    models = _models_arg(models)
     qf, p = _paired(finger_angles, "finger_angles", "rad", tips, "tips", "m")
+    max_standard_error = _max_se(max_standard_error)
     lengths = models.finger.segment_lengths
     x0 = np.array([lengths[0], lengths[1], *models.mocap_frame, *models.finger_offset],
                   dtype=float)
@@ -452,6 +513,8 @@ def fingertip_models(models: ModelSet, fit: FingertipCalibration) -> ModelSet:
 
     The exo model is rebuilt on the calibrated finger (its PIP four-bar grounds at the PIP).
     """
+    models = _models_arg(models)
+    instance(fit, FingertipCalibration, "fit", "a FingertipCalibration (calibrate_fingertip)")
     finger, exo = pen_finger_and_exo(Hand.default(), models.exo.full.geometry,
                                      lengths=(float(fit.lengths[0]), float(fit.lengths[1])))
     return models._replace(

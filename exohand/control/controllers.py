@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from .._validate import as_vector, nonnegative, positive
+from .._validate import as_bool, as_vector, instance, nonnegative, ordered_pair, positive
 from ..errors import InvalidInputError
 from ..exo.transmission import SmoothBacklashInverse
 from ..types import Measurement
@@ -75,7 +75,11 @@ class MotorLimits:
     """
 
     def __init__(self, limits: tuple[float, float] = MOTOR_LIMITS):
-        self.lower, self.upper = float(limits[0]), float(limits[1])
+        lo, hi = ordered_pair(limits, "limits", "rad")  # (0.6, −0.5) would clip everything
+        if max(abs(lo), abs(hi)) > MAX_INPUT:
+            raise InvalidInputError(f"limits must lie within ±{MAX_INPUT:g} [rad], got "
+                                    f"({lo!r}, {hi!r})")
+        self.lower, self.upper = lo, hi
         self.saturated, self.count = False, 0
 
     def __repr__(self) -> str:
@@ -83,8 +87,13 @@ class MotorLimits:
 
     def apply(self, cmd, pi: _JointPI | None = None) -> np.ndarray:
         """The command clipped to the limits [rad] (raises if it is not finite)."""
-        a, b = cmd  # unpacked directly: a generator over ``cmd`` costs ≈ 1 µs at 1 kHz
-        a, b = float(a), float(b)
+        try:
+            a, b = cmd  # unpacked directly: a generator over ``cmd`` costs ≈ 1 µs at 1 kHz
+            a, b = float(a), float(b)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"cmd must be two motor angles [rad], got {cmd!r}") from None
+        if pi is not None and not isinstance(pi, _JointPI):
+            raise InvalidInputError(f"pi must be a controller's PI or None, got {pi!r}")
         if not (a - a == 0.0 and b - b == 0.0):
             raise InvalidInputError(
                 f"the motor command overflowed to {[a, b]} rad: the target or a reading is far "
@@ -145,7 +154,7 @@ class ExoFeedback:
     """Eq. 11: lossless feed-forward (r_j/r_m)(θ_j,d − θ_j0) + PI on the exo joint sensors."""
 
     def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI):
-        self.models, self.pi = models, _JointPI(dt, kp, ki)
+        self.models, self.pi = _models(models), _JointPI(dt, kp, ki)
         self.limiter = MotorLimits()
 
     def feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -201,7 +210,7 @@ class LinearFingerFeedback:
     """Eq. 13: δθ_exo ≈ δθ_f as feed-forward, PI on the finger angle sensors."""
 
     def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI):
-        self.exo = ExoFeedback(models, dt)
+        self.exo = ExoFeedback(_models(models), dt)
         self.pi = _JointPI(dt, kp, ki)
         self.limiter = MotorLimits()
 
@@ -230,9 +239,9 @@ class ModelBased:
 
     def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI,
                  rho: float = RHO, sensor_target: bool = True):
-        self.models, self.dt = models, _dt(dt)
+        self.models, self.dt = _models(models), _dt(dt)
         self.exo = ExoFeedbackBacklash(models, dt, kp=kp, ki=ki, rho=rho)
-        self.sensor_target = sensor_target
+        self.sensor_target = as_bool(sensor_target, "sensor_target")
         self.limiter = MotorLimits()
         self._last = None
 
@@ -285,9 +294,9 @@ class FingertipPosition:
 
     def __init__(self, models: ModelSet, dt: float, *, linear: bool = False,
                  feedforward: bool = False, kp: float = KP, ki: float = KI, rho: float = RHO):
-        self.models, self.dt = models, _dt(dt)
-        self.linear = bool(linear)
-        self.feedforward = bool(feedforward)
+        self.models, self.dt = _models(models), _dt(dt)
+        self.linear = as_bool(linear, "linear")
+        self.feedforward = as_bool(feedforward, "feedforward")
         self.inner = (LinearFingerFeedback(models, dt, kp=kp, ki=ki) if linear
                       else ModelBased(models, dt, kp=kp, ki=ki, rho=rho, sensor_target=False))
         self.limiter = MotorLimits()
@@ -354,8 +363,8 @@ class FingertipPosition:
         tx, ty = tip_d.tolist()
         dx, dy = tx - x0, ty - y0
         q1, q2 = self._ik(c * dx + s_ * dy, -s_ * dx + c * dy)
+        qe1, qe2, j11, j12, j21, j22 = self.maps.inverse(q1, q2)  # may raise: state untouched
         self._q = (q1, q2)
-        qe1, qe2, j11, j12, j21, j22 = self.maps.inverse(q1, q2)
         off = self.models.exo_offset
         qe_d = (qe1 + off[0], qe2 + off[1])
         last = self._last_qe
@@ -555,15 +564,15 @@ class FingertipForce:
     def __init__(self, models: ModelSet, dt: float, *, interaction_model: bool = True,
                  force_feedback: float = 0.0, branch_width: float = 2e-3,
                  dead_band: bool = True, holding: HoldingMap | None = None):
-        self.models, self.dt = models, _dt(dt)
-        self.use_model = bool(interaction_model)
+        self.models, self.dt = _models(models), _dt(dt)
+        self.use_model = as_bool(interaction_model, "interaction_model")
         self.ki = _gain(force_feedback, "force_feedback")
         self.width = positive(branch_width, "branch_width", "N·m")
         if holding is not None and not isinstance(holding, HoldingMap):
             raise InvalidInputError("holding must be a HoldingMap (exohand.control.holding."
                                     f"fit_holding) or None, got {type(holding).__name__}")
         self.holding = holding
-        self.dead_band = bool(dead_band) and holding is None
+        self.dead_band = as_bool(dead_band, "dead_band") and holding is None
         self.maps = ExoMaps.of(models)
         L = models.finger.segment_lengths
         self._l1, self._l2 = float(L[0]), float(L[1])
@@ -586,15 +595,25 @@ class FingertipForce:
 
     def _chain(self, exo: tuple[float, float]) -> tuple[float, ...]:
         """Jᵀ's entries and J_fexo at the posture the exo readings give (once per step)."""
+        chain, self._guess = self._chain_at(exo)
+        return chain
+
+    def _chain_at(self, exo: tuple[float, float]) -> tuple[tuple[float, ...], tuple[float, float]]:
+        """:meth:`_chain` and the finger angles found, without changing any state.
+
+        Raises
+        ------
+        AssemblyError
+            Exo readings the exo model cannot assemble at (the forward map's closed form).
+        """
         off = self.models.exo_offset
         q1, q2, j11, j12, j21, j22 = self.maps.forward(exo[0] - off[0], exo[1] - off[1],
                                                        self._guess)
-        self._guess = (q1, q2)
         l1, l2 = self._l1, self._l2
         s1, c1 = math.sin(q1), math.cos(q1)
         s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-        return (-l1 * s1 - l2 * s12, l1 * c1 + l2 * c12, -l2 * s12, l2 * c12,
-                j11, j12, j21, j22)
+        return ((-l1 * s1 - l2 * s12, l1 * c1 + l2 * c12, -l2 * s12, l2 * c12,
+                 j11, j12, j21, j22), (q1, q2))
 
     def _apply(self, chain: tuple[float, ...], f: tuple[float, float]) -> tuple[float, float]:
         a, b, c, d, j11, j12, j21, j22 = chain
@@ -621,25 +640,28 @@ class FingertipForce:
                           None if force is None else tuple(force.tolist()))
 
     def _step(self, f_d, exo, motor, force):
+        # Everything that can fail (the forward map at these readings, an overflowed command)
+        # runs before any state changes: a rejected step leaves the controller as it was.
+        chain, guess = self._chain_at(exo)
         if self.holding is not None:
-            self._zero = self.holding._deflection(exo[0], exo[1])
+            zero = self.holding._deflection(exo[0], exo[1])
         elif self._zero is None:
-            self._zero = tuple(a * m - (e - t0) for (a, _, t0, _, _), m, e
-                               in zip(self._sea, motor, exo, strict=True))
-        chain = self._chain(exo)
+            zero = tuple(a * m - (e - t0) for (a, _, t0, _, _), m, e
+                         in zip(self._sea, motor, exo, strict=True))
+        else:
+            zero = self._zero
         tau = self._apply(chain, f_d)
-        self.tau_d = tau
+        integral = self._integral
         if force is not None:
             # Integral of the force error, mapped to exo torques like the force itself; it
             # integrates the springs' deflection, so it also walks through the dead band.
             e_tau = self._apply(chain, (f_d[0] - force[0], f_d[1] - force[1]))
-            self._last_integral = tuple(self._integral)
-            self._integral = [i + self.ki * e * self.dt
-                              for i, e in zip(self._integral, e_tau, strict=True)]
+            integral = [i + self.ki * e * self.dt
+                        for i, e in zip(self._integral, e_tau, strict=True)]
         out = []
         w = self.width
-        for (a, K, t0, c_r, c_l), e, y0, t, i in zip(self._sea, exo, self._zero, tau,
-                                                    self._integral, strict=True):
+        for (a, K, t0, c_r, c_l), e, y0, t, i in zip(self._sea, exo, zero, tau,
+                                                    integral, strict=True):
             shift = 0.0
             if self.dead_band:
                 x = max(-50.0, min(50.0, 4.0 * t / w))
@@ -647,9 +669,10 @@ class FingertipForce:
                 # Dead band measured from its centre (the zero): c_r or c_l past it, by sign.
                 shift = c_r * g + c_l * (1.0 - g) - 0.5 * (c_r + c_l)
             out.append(((e - t0) + y0 + (t + i) / K) / a + shift)
-        cmd = self.limiter.apply(out)
-        if self.limiter.saturated and self._last_integral is not None:
-            self._integral = list(self._last_integral)  # no wind-up against the limits
+        cmd = self.limiter.apply(out)  # raises on a non-finite command, before the commit
+        self._zero, self._guess, self.tau_d = zero, guess, tau
+        if force is not None and not self.limiter.saturated:  # no wind-up against the limits
+            self._integral = integral
         self._last_integral = None
         return cmd
 
@@ -684,7 +707,7 @@ class FingertipImpedance:
                  damping=(2.0, 2.0), force=(0.0, 0.0), velocity_cutoff: float = 20.0,
                  interaction_model: bool = True, holding: HoldingMap | None = None,
                  force_feedback: float = 0.0):
-        self.models, self.dt = models, _dt(dt)
+        self.models, self.dt = _models(models), _dt(dt)
         self.K = tuple(float(v) for v in as_vector(stiffness, 2, "stiffness", "N/m"))
         self.D = tuple(float(v) for v in as_vector(damping, 2, "damping", "N·s/m"))
         for name, v in (("stiffness", self.K), ("damping", self.D)):
@@ -753,18 +776,19 @@ class FingertipImpedance:
         # Every reading checked before any state changes (the force too, when it is used).
         force = (self._to_model(tuple(_vec2(_field(meas, "force"), "meas.force", "N").tolist()))
                  if self.force.ki > 0.0 else None)
-        p0, p1 = p = self.tip_estimate(exo)
-        last = self._p
+        p0, p1 = p = self.tip_estimate(exo)  # may raise (AssemblyError): nothing changed yet
+        last, v = self._p, self._v
         if last is not None:  # the low-passed difference, per axis, on plain floats
             a, dt = self._a, self.dt
-            w0, w1 = self._v
-            self._v = (w0 + a * ((p0 - last[0]) / dt - w0), w1 + a * ((p1 - last[1]) / dt - w1))
-        self._p = p
-        (px, py), (vx, vy), (w0, w1) = tip_d.tolist(), v_d, self._v
+            w0, w1 = v
+            v = (w0 + a * ((p0 - last[0]) / dt - w0), w1 + a * ((p1 - last[1]) / dt - w1))
+        (px, py), (vx, vy), (w0, w1) = tip_d.tolist(), v_d, v
         (k0, k1), (d0, d1), (f0, f1) = self.K, self.D, self.f_ff
         F = (k0 * (px - p0) + d0 * (vx - w0) + f0, k1 * (py - p1) + d1 * (vy - w1) + f1)
+        cmd = self.force._step(self._to_model(F), exo, motor, force)
+        self._p, self._v = p, v  # committed once the torque chain has answered
         self.F = F  # the virtual force this step, motion-capture frame [N] (logs)
-        return self.force._step(self._to_model(F), exo, motor, force)
+        return cmd
 
 
 def _field(meas, name):
@@ -879,6 +903,11 @@ def _reading(meas: Measurement, field: str) -> np.ndarray:
             f"meas must be a sensor Measurement with a '{field}' reading, got "
             f"{type(meas).__name__}")
     return _vec2(value, f"meas.{field}", "rad")
+
+
+def _models(models) -> ModelSet:
+    """The controller's models: a ModelSet, nothing else (its fields are read at once)."""
+    return instance(models, ModelSet, "models", "a ModelSet (exohand.control.nominal_models)")
 
 
 def _dt(dt: float) -> float:
