@@ -40,7 +40,9 @@ EXPECTED = {
     "unit": "a list of 3 numbers, not all zero", "weights": "a list of 4 numbers >= 0",
     "protocol": "a protocol name", "seed": "an integer >= 0", "pair": "a list of 2 numbers",
     "positive_list": "a non-empty list of numbers > 0",
+    "unit2": "a list of 2 numbers, not both zero",
 }
+MAX_LIST = 64  # entries of a list value (frequencies): each one is a run of its own
 
 
 def finite_number(v: Any) -> bool:
@@ -77,14 +79,19 @@ def check(value: Any, kind: str, key: str, source: str) -> Any:
         if not isinstance(value, int) or isinstance(value, bool) or value < low:
             raise bad()
         return value
-    if kind == "pair":
+    if kind in ("pair", "unit2"):
         if not isinstance(value, list) or len(value) != 2 or not all(map(finite_number, value)):
+            raise bad()
+        if kind == "unit2" and math.hypot(*value) < 1e-12:
             raise bad()
         return [float(v) for v in value]
     if kind == "positive_list":
         if (not isinstance(value, list) or not value or not all(map(finite_number, value))
                 or min(value) <= 0):
             raise bad()
+        if len(value) > MAX_LIST:
+            raise InvalidInputError(f"{source}: key '{key}' holds {len(value)} values; at most "
+                                    f"{MAX_LIST}")
         return [float(v) for v in value]
     if kind in ("vector", "unit", "weights"):
         n = 4 if kind == "weights" else 3
@@ -96,6 +103,56 @@ def check(value: Any, kind: str, key: str, source: str) -> Any:
             raise bad()
         return [float(v) for v in value]
     raise AssertionError(kind)  # pragma: no cover - the schema only names the kinds above
+
+
+def within(value: Any, lo: float | None, hi: float | None, key: str, source: str,
+           unit: str = "") -> Any:
+    """A checked number, or list of numbers, every one of them in ``[lo, hi]``.
+
+    The task files' ranges: a value past them would reach the models or the plant far outside
+    anything they describe (an overflow, a controller that refuses its target mid-run), so it
+    is refused when the file is loaded, before any work.
+    """
+    if lo is None:  # not a number (a name)
+        return value
+    values = value if isinstance(value, list) else [value]
+    for v in values:
+        if not lo <= v <= hi:
+            u = f" {unit}" if unit else ""
+            raise InvalidInputError(f"{source}: key '{key}' must lie in [{lo:g}, {hi:g}]{u}, "
+                                    f"got {value!r}")
+    return value
+
+
+def json_text(data: Any, what: str) -> str:
+    """``data`` as indented JSON text; a NaN or inf anywhere is an error naming where.
+
+    Results files never hold NaN (``json.dumps`` would write the non-standard ``NaN``): a
+    value that is not finite means a run that could not be scored.
+    """
+    import json
+
+    bad = _non_finite(data, "")
+    if bad is not None:
+        raise InvalidInputError(f"{what}: the value at '{bad}' is not finite (NaN or inf): "
+                                "nothing written (a run too short to score?)")
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"
+
+
+def _non_finite(data: Any, where: str) -> str | None:
+    if isinstance(data, float):
+        return None if math.isfinite(data) else (where or "(top)")
+    if isinstance(data, dict):
+        for k, v in data.items():
+            found = _non_finite(v, f"{where}.{k}" if where else str(k))
+            if found is not None:
+                return found
+    elif isinstance(data, (list, tuple)):
+        for i, v in enumerate(data):
+            found = _non_finite(v, f"{where}[{i}]")
+            if found is not None:
+                return found
+    return None
 
 
 def dotted(section: str, key: str) -> str:

@@ -241,10 +241,11 @@ def bounded_int(x: object, name: str, *, lo: int, hi: int, cost: str = "") -> in
     if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
         raise InvalidInputError(f"{name} must be an integer, got {_show(x)}{_type_note(x)}")
     v = int(x)
-    if v < lo or v > hi:
+    if v < lo:
+        raise InvalidInputError(f"{name} must be an integer >= {lo}, got {v}")
+    if v > hi:
         note = f" ({cost})" if cost else ""
-        raise InvalidInputError(f"{name} must be an integer in [{lo}, {hi}]{note}, got "
-                                f"{_show(v)}")
+        raise InvalidInputError(f"{name} must be an integer <= {hi}{note}, got {_show(v)}")
     return v
 
 

@@ -23,12 +23,19 @@ import numpy as np
 
 from ..errors import InvalidInputError
 
-__all__ = ["CONTACT_MODELS", "EXO_MODES", "SHAPES", "GraspTask", "Orientation", "parse_grasp_task"]
+__all__ = ["CONTACT_MODELS", "EXO_MODES", "MAX_ORIENTATIONS", "MAX_POSES", "SHAPES", "GraspTask",
+           "Orientation", "parse_grasp_task"]
 
 EXO_MODES = ("full", "built", "none")
 SHAPES = ("sphere", "cylinder", "box")
 CONTACT_MODELS = ("point", "soft")
 G = 9.81  # [m/s²]
+# Sizes that set a run's cost, checked when the file is loaded (issue 19): poses × samples
+# warm starts (the planner's MAX_SAMPLES in all), the best ``keep`` plans each evaluated in
+# every orientation (a force QP and a heaviest-object search, ≈ 30 solves).
+MAX_POSES = 100
+MAX_KEEP = 100
+MAX_ORIENTATIONS = 16
 
 
 @dataclass(frozen=True)
@@ -118,6 +125,14 @@ _OBJECT = {"shape": "shape", "radius_m": "positive", "length_m": "positive",
 _SHAPE_KEYS = {"sphere": ("radius_m",), "cylinder": ("radius_m", "length_m"),
                "box": ("size_m",)}
 _SEARCH = {"half_extent_m": "lengths0", "poses": "count1"}
+# Ranges (the file's units) checked after the kinds: the grasp code's own bounds.
+_RANGES = {"object.radius_m": (0.0, 10.0), "object.length_m": (0.0, 10.0),
+           "object.size_m": (0.0, 10.0), "object.position_m": (-1.0, 1.0),
+           "object.rotation_deg": (-360.0, 360.0), "object.mass_kg": (0.0, 1e4),
+           "object.friction_coefficient": (0.0, 10.0), "object.torsion_m": (0.0, 1.0),
+           "search.half_extent_m": (0.0, 1.0), "search.poses": (1, MAX_POSES),
+           "planner.samples": (1, 2000), "planner.keep": (1, MAX_KEEP),
+           "planner.human_budget_Nm": (0.0, 1e6)}
 _PLANNER = {"samples": "count1", "seed": "seed", "keep": "count1", "cone_deg": "angle",
             "human_budget_Nm": "nonnegative"}
 _ORIENTATION = {"name": "str", "gravity": "unit"}
@@ -167,16 +182,26 @@ def parse_grasp_task(data: dict, source: str, finger_names: tuple[str, ...]) -> 
                  "box": lambda: Box(size=tuple(obj["size_m"]), pose=T)}[shape]()
     search = _table(data.get("search", {}), _SEARCH, "search", source)
     planner = _table(data.get("planner", {}), _PLANNER, "planner", source)
+    poses, samples = search.get("poses", 1), planner.get("samples", 24)
+    if poses * samples > 2000:
+        raise InvalidInputError(
+            f"{source}: search.poses × planner.samples = {poses * samples} warm starts; at "
+            "most 2000 (≈ 0.5 s each: ≈ 17 min at the bound)")
     entries = data["orientation"]
     if not isinstance(entries, list) or not entries:
         raise InvalidInputError(f"{source}: [[orientation]] must be one or more tables with "
                                 "'name' and 'gravity' (a direction in the hand frame)")
+    if len(entries) > MAX_ORIENTATIONS:
+        raise InvalidInputError(f"{source}: at most {MAX_ORIENTATIONS} [[orientation]] tables "
+                                f"(each one evaluates every kept plan), got {len(entries)}")
+    from .._validate import unit_vector
+
     orientations = []
     for k, entry in enumerate(entries):
         o = _table(entry, _ORIENTATION, f"orientation[{k}]", source,
                    required=("name", "gravity"))
-        g = np.asarray(o["gravity"])
-        orientations.append(Orientation(o["name"], tuple(float(x) for x in g / np.linalg.norm(g))))
+        g = unit_vector(o["gravity"], 3, f"orientation[{k}].gravity")  # g / |g|, overflow-safe
+        orientations.append(Orientation(o["name"], tuple(float(x) for x in g)))
     if len({o.name for o in orientations}) != len(orientations):
         raise InvalidInputError(f"{source}: orientation names must be distinct")
     return GraspTask(
@@ -207,9 +232,16 @@ def _table(table: Any, schema: dict, section: str, source: str, *,
             kind = schema[key]
             form = f" ({_EXPECTED[kind]})" if kind else ""
             raise InvalidInputError(f"{source}: missing key '{_dotted(section, key)}'{form}")
-    return {key: value if schema[key] is None else _check(value, schema[key],
-                                                          _dotted(section, key), source)
-            for key, value in table.items()}
+    out = {key: value if schema[key] is None else _check(value, schema[key],
+                                                         _dotted(section, key), source)
+           for key, value in table.items()}
+    from .._io import within
+
+    for key, value in out.items():
+        dotted = _dotted(section, key)
+        if dotted in _RANGES:
+            within(value, *_RANGES[dotted], dotted, source)
+    return out
 
 
 def _check(value: Any, kind: str, key: str, source: str) -> Any:

@@ -11,7 +11,6 @@ seed does in §III, and returns the traces and their metrics.
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 from collections.abc import Callable
@@ -21,15 +20,22 @@ from typing import Any
 
 import numpy as np
 
-from .._io import EXPECTED, atomic_text, check, dotted
-from .._validate import as_int
+from .._io import EXPECTED, atomic_text, check, dotted, json_text, within
+from .._validate import bounded_int, instance, positive, unit_vector
 from ..errors import InvalidInputError
 from ..exo.modules import FingerExo
 from ..exo.statics import exo_to_fingertip, fingertip_to_exo
 from ..hand.hand import Hand
 from ..hand.ik import DEFAULT_WEIGHTS
 
-__all__ = ["FingertipPathTask", "TaskResult", "parse_fingertip_path", "run_fingertip_path"]
+__all__ = ["MAX_SAMPLES", "FingertipPathTask", "TaskResult", "parse_fingertip_path",
+           "run_fingertip_path"]
+
+# Samples of a path, checked before any work (issue 19): ≈ 1 ms each here (the finger IK, the
+# chain down and back), so the bound is about two minutes. (The duration only stamps them.)
+MAX_SAMPLES = 100_000
+SAMPLE_MS = 1.0
+_MAX_DURATION = 1e6  # [s]
 
 
 
@@ -95,7 +101,9 @@ class FingertipPathTask:
         """The same task with another sample count (e.g. a short test run)."""
         from dataclasses import replace
 
-        samples = as_int(samples, "samples", lo=2)
+        samples = bounded_int(samples, "samples", lo=2, hi=MAX_SAMPLES,
+                              cost=f"≈ {SAMPLE_MS:g} ms each: ≈ "
+                                   f"{MAX_SAMPLES * SAMPLE_MS / 60e3:.0f} min at the bound")
         return replace(self, samples=int(samples))
 
     def times(self) -> np.ndarray:
@@ -166,7 +174,7 @@ class TaskResult:
             writer.writerow(columns)
             writer.writerows([[repr(float(v)) for v in row] for row in rows])
         os.replace(tmp, out / "traces.csv")  # atomic: never a truncated traces.csv
-        atomic_text(out / "metrics.json", json.dumps(self.metrics, indent=2) + "\n")
+        atomic_text(out / "metrics.json", json_text(self.metrics, "metrics.json"))
         if figures:
             from ..viz.plots import task_figures
 
@@ -203,6 +211,17 @@ _SCHEMA: dict[str, list[tuple[str, str, bool, Any]]] = {
 }
 
 
+# Ranges per key (the file's units): far past any finger, short of overflows and of the IK's
+# own bounds (the distal flexion within ±2π).
+_RANGES = {"duration_s": (0.0, _MAX_DURATION, "s"), "samples": (2, MAX_SAMPLES, ""),
+           "path.center_m": (-1.0, 1.0, "m"), "path.size_m": (0.0, 1.0, "m"),
+           "path.plane_normal": (-1e6, 1e6, ""), "path.direction": (-1e6, 1e6, ""),
+           "path.revolutions": (0.0, 1e3, ""),
+           "orientation.distal_flexion_deg": (-360.0, 360.0, "deg"),
+           "force.normal_N": (0.0, 100.0, "N"), "force.friction_coefficient": (0.0, 10.0, ""),
+           "ik.weights": (0.0, 1e12, "")}
+
+
 def parse_fingertip_path(data: dict, source: str) -> FingertipPathTask:
     """A fingertip-path task from its TOML table (``source`` names the file in errors)."""
     values: dict[str, Any] = {}
@@ -230,6 +249,9 @@ def parse_fingertip_path(data: dict, source: str) -> FingertipPathTask:
                 values[key_path] = default
                 continue
             values[key_path] = check(table[key], kind, key_path, source)
+            if key_path in _RANGES:
+                lo, hi, unit = _RANGES[key_path]
+                within(values[key_path], lo, hi, key_path, source, unit)
     normal = _unit(values["path.plane_normal"])
     direction = np.asarray(values["path.direction"], dtype=float)
     direction = direction - normal * float(direction @ normal)  # project into the plane
@@ -255,8 +277,7 @@ def parse_fingertip_path(data: dict, source: str) -> FingertipPathTask:
 
 
 def _unit(v) -> np.ndarray:
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
+    return unit_vector(v, 3, "direction")  # the plain v / |v|, overflow-safe
 
 
 # ---------------------------------------------------------------------- running
@@ -286,9 +307,15 @@ def run_fingertip_path(task: FingertipPathTask, *, hand: Hand | None = None,
     duration : float, optional
         Shortens the task [s].
     """
+    instance(task, FingertipPathTask, "task",
+             "a FingertipPathTask (exohand.tasks.load of a fingertip-path task)")
     if duration is not None:
         from dataclasses import replace
 
+        duration = positive(duration, "duration", "s")
+        if duration > _MAX_DURATION:
+            raise InvalidInputError(f"duration must be at most {_MAX_DURATION:g} s, got "
+                                    f"{duration!r}")
         task = replace(task, duration=duration)
     if hand is not None and not isinstance(hand, Hand):
         raise InvalidInputError(f"hand must be an exohand.Hand, got {hand!r}")

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_text
+from .._io import atomic_text, json_text
 from ..grasp.task import G, GraspTask
 
 __all__ = ["GraspTaskResult", "run_grasp_task"]
@@ -121,11 +121,9 @@ class GraspTaskResult:
 
         Each file goes to a temporary name and is renamed into place (atomic).
         """
-        import json
-
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        files = [atomic_text(out / "grasps.json", json.dumps(self.to_json(), indent=2) + "\n")]
+        files = [atomic_text(out / "grasps.json", json_text(self.to_json(), "grasps.json"))]
         rows = self.summary()
         buffer = io.StringIO()
         columns = list(rows[0]) if rows else ["rank"]

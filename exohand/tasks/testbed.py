@@ -8,7 +8,7 @@ figure. The task file format is documented in ``tasks/README.md``.
 
 from __future__ import annotations
 
-import json
+import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,8 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_text
-from ..testbed.task import TestbedTask
+from .._io import atomic_text, json_text
+from .._validate import instance, positive
+from ..errors import InvalidInputError
+from ..testbed.task import MAX_DURATION, TestbedTask, min_duration
 
 __all__ = ["TestbedResult", "run_testbed_task"]
 
@@ -55,9 +57,9 @@ class TestbedResult:
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        atomic_text(out / "metrics.json", json.dumps(
+        atomic_text(out / "metrics.json", json_text(
             {"task": self.task.name, "protocol": self.task.protocol, "seed": self.task.seed,
-             "metrics": self.metrics, "paper": self.task.paper}, indent=2) + "\n")
+             "metrics": self.metrics, "paper": self.task.paper}, "metrics.json"))
         if self.traces:
             tmp = out / ".traces.npz.tmp"
             with open(tmp, "wb") as fh:
@@ -72,12 +74,40 @@ class TestbedResult:
 
 def run_testbed_task(task: TestbedTask, duration: float | None = None,
                      progress: Callable[[int, int], None] | None = None) -> TestbedResult:
-    """Run a testbed task's protocol (:func:`exohand.testbed.experiments.run_protocol`)."""
+    """Run a testbed task's protocol (:func:`exohand.testbed.experiments.run_protocol`).
+
+    Raises
+    ------
+    InvalidInputError
+        A ``duration`` outside [:func:`~exohand.testbed.task.min_duration`,
+        :data:`~exohand.testbed.task.MAX_DURATION`] (checked before the run), or a metric
+        the run could not score (NaN: nothing is returned that would be written as NaN).
+    """
     from ..testbed.experiments import run_protocol
 
+    instance(task, TestbedTask, "task", "a TestbedTask (exohand.tasks.load of a testbed task)")
+    if duration is not None:
+        duration = check_duration(task, duration)
     if progress is not None:
         progress(0, 1)
     result = run_protocol(task, duration=duration)
     if progress is not None:
         progress(1, 1)
+    bad = [k for k, v in result.metrics.items() if not math.isfinite(v)]
+    if bad:
+        raise InvalidInputError(
+            f"{task.name}: the run could not score {', '.join(bad)} (NaN or inf); a longer "
+            "duration may")
     return TestbedResult(task, dict(result.metrics), dict(result.traces), result)
+
+
+def check_duration(task: TestbedTask, duration: float) -> float:
+    """A run duration for ``task`` [s]: long enough to score, at most MAX_DURATION."""
+    duration = positive(duration, "duration", "s")
+    shortest = min_duration(task)
+    if not shortest <= duration <= MAX_DURATION:
+        raise InvalidInputError(
+            f"duration must be in [{shortest:.3g}, {MAX_DURATION:g}] s for '{task.name}' "
+            f"(shorter runs cannot be scored; a simulated second costs 0.5–11 s here), got "
+            f"{duration!r}")
+    return duration

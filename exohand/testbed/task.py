@@ -13,10 +13,19 @@ from typing import Any
 
 import numpy as np
 
-from .._io import EXPECTED, check, read_task_file, task_names
+from .._io import EXPECTED, check, read_task_file, task_names, within
 from ..errors import InvalidInputError
 
-__all__ = ["PROTOCOLS", "TestbedTask", "parse_testbed_task", "testbed_tasks"]
+__all__ = ["MAX_DURATION", "MIN_DURATION", "PROTOCOLS", "TestbedTask", "min_duration",
+           "parse_testbed_task", "testbed_tasks"]
+
+# [s] A run's simulated time, checked before any work (issue 19): the plant steps at 1 kHz and
+# a protocol costs 0.5–11 s of computing per simulated second here (2 cores; the surface
+# task's five variants the most), so 120 s is at most ≈ 20 min. Below MIN_DURATION (100
+# control steps) nothing can be scored.
+MAX_DURATION = 120.0
+MIN_DURATION = 0.1
+_SCORE_DELAY = 0.3  # [s] the surface task scores from this long after its approach
 
 PROTOCOLS = ("exo_joint_tracking", "finger_angle_tracking", "fingertip_path", "fingertip_force",
              "fingertip_impedance", "fingertip_surface", "model_evaluation", "motor_tracking")
@@ -75,7 +84,7 @@ def parse_testbed_task(data: dict, source: str) -> TestbedTask:
     if protocol not in PROTOCOLS:
         raise InvalidInputError(f"{source}: key 'protocol' must be one of: "
                                 f"{', '.join(PROTOCOLS)}, got {protocol!r}")
-    schema = _TESTBED_SCHEMA["fingertip_path" if protocol == "fingertip_path" else protocol]
+    schema = _TESTBED_SCHEMA[protocol]
     ref = data["reference"]
     if not isinstance(ref, dict):
         raise InvalidInputError(f"{source}: [reference] must be a table")
@@ -85,10 +94,11 @@ def parse_testbed_task(data: dict, source: str) -> TestbedTask:
                 f"{source}: unknown key 'reference.{key}' in [reference]; expected one of: "
                 f"{', '.join(sorted(schema))}")
     reference = {}
-    for key, kind in schema.items():
+    for key, (kind, lo, hi) in schema.items():
         if key not in ref:
             raise InvalidInputError(f"{source}: missing key 'reference.{key}' ({EXPECTED[kind]})")
-        value = check(ref[key], kind, f"reference.{key}", source)
+        value = within(check(ref[key], kind, f"reference.{key}", source), lo, hi,
+                       f"reference.{key}", source)
         name, scale = _si(key)
         reference[name] = (np.asarray(value) * scale).tolist() if isinstance(value, list) else (
             value * scale if isinstance(value, float) else value)
@@ -97,14 +107,58 @@ def parse_testbed_task(data: dict, source: str) -> TestbedTask:
         raise InvalidInputError(f"{source}: [paper] must be a table of metric = number")
     for key, value in paper.items():
         check(value, "number", f"paper.{key}", source)
-    return TestbedTask(
+    duration = within(check(data["duration_s"], "positive", "duration_s", source),
+                      0.0, MAX_DURATION, "duration_s", source, "s")
+    gravity = within(check(data.get("gravity_direction", [0.0, 1.0, 0.0]), "unit",
+                           "gravity_direction", source), -1e3, 1e3, "gravity_direction", source)
+    if protocol == "fingertip_surface":
+        _check_surface(reference, duration, source)
+    task = TestbedTask(
         name=check(data["name"], "str", "name", source),
         description=check(data.get("description", ""), "str", "description", source),
-        protocol=protocol, duration=check(data["duration_s"], "positive", "duration_s", source),
+        protocol=protocol, duration=duration,
         seed=check(data.get("seed", 0), "seed", "seed", source), reference=reference,
         paper={k: float(v) for k, v in paper.items()}, source=source,
-        gravity=tuple(float(x) for x in check(data.get("gravity_direction", [0.0, 1.0, 0.0]),
-                                               "unit", "gravity_direction", source)))
+        gravity=tuple(float(x) for x in gravity))
+    shortest = min_duration(task)
+    if duration < shortest:
+        raise InvalidInputError(f"{source}: key 'duration_s' must be at least {shortest:.3g} s "
+                                f"(shorter runs cannot be scored), got {duration!r}")
+    return task
+
+
+def min_duration(task: TestbedTask) -> float:
+    """The shortest run of ``task`` that can be scored [s].
+
+    :data:`MIN_DURATION` (100 control steps; the scores skip the first quarter); the surface
+    task scores from :data:`_SCORE_DELAY` after its approach, which a shortened run scales
+    with the rest: T − (T / duration) · approach_s must exceed that delay by MIN_DURATION.
+    """
+    if task.protocol != "fingertip_surface":
+        return MIN_DURATION
+    share = task.reference["approach_s"] / task.duration  # < 1, checked at load
+    return (_SCORE_DELAY + MIN_DURATION) / (1.0 - share)
+
+
+def _check_surface(ref: dict, duration: float, source: str) -> None:
+    """The surface task's cross-checks: what experiments would find only mid-run."""
+    n = np.asarray(ref["surface_normal"], dtype=float)
+    n = n / np.linalg.norm(n)
+    u = np.asarray(ref["slide_direction"], dtype=float)
+    u = u - (u @ n) * n
+    if not np.linalg.norm(u) > 1e-9:
+        raise InvalidInputError(f"{source}: key 'reference.slide_direction' must not be along "
+                                f"'reference.surface_normal', got {ref['slide_direction']}")
+    k_n = float(n @ (np.asarray(ref["stiffness"]) * n))
+    if not k_n > 0.0:
+        raise InvalidInputError(f"{source}: key 'reference.stiffness' must be > 0 along the "
+                                f"surface normal (it sets the target's depth F_n / K_n), got "
+                                f"{k_n:g} N/m")
+    if not ref["approach_s"] + _SCORE_DELAY + MIN_DURATION <= duration:
+        raise InvalidInputError(
+            f"{source}: key 'duration_s' must be at least approach_s + {_SCORE_DELAY:g} s + "
+            f"{MIN_DURATION:g} s = {ref['approach_s'] + _SCORE_DELAY + MIN_DURATION:g} s (the "
+            f"scores start {_SCORE_DELAY:g} s after the approach), got {duration!r}")
 
 
 def _si(key: str) -> tuple[str, float]:
@@ -116,27 +170,46 @@ def _si(key: str) -> tuple[str, float]:
     return key, 1.0
 
 
-_SINES = {"offset_deg": "pair", "amplitude_deg": "pair", "frequency_hz": "pair",
-          "phase_deg": "pair"}
+# (kind, lower, upper) per reference key, in the file's units (degrees, Hz, m, N, s): far past
+# any finger, below anything that would overflow or make a controller refuse its target.
+_ANGLE = 360.0  # [deg]
+_FREQ = 50.0  # [Hz] a tenth of the 1 kHz control rate
+_SINES = {"offset_deg": ("pair", -_ANGLE, _ANGLE), "amplitude_deg": ("pair", -_ANGLE, _ANGLE),
+          "frequency_hz": ("pair", 0.0, _FREQ), "phase_deg": ("pair", -_ANGLE, _ANGLE)}
+_FORCE = 100.0  # [N]
+_GAIN = 1e5  # [N/m, N·s/m] FingertipImpedance's own bound
+_TIME = 3600.0  # [s] a phase of a protocol (the run itself is bounded by MAX_DURATION)
 
 
 _TESTBED_SCHEMA = {
     "exo_joint_tracking": _SINES,
     "finger_angle_tracking": _SINES,
     "model_evaluation": _SINES,
-    "fingertip_path": {"shape": "shape", "center_m": "pair", "size_m": "positive",
-                       "direction": "pair", "frequency_hz": "positive"},
-    "fingertip_force": {"contact_deg": "pair", "offset_N": "pair", "amplitude_N": "pair",
-                        "frequency_hz": "pair", "phase_deg": "pair"},
-    "motor_tracking": {"offset_deg": "number", "amplitude_deg": "positive",
-                       "frequencies_hz": "positive_list"},
-    "fingertip_impedance": {"contact_deg": "pair", "stiffness": "positive",
-                            "damping": "positive", "force_N": "positive"},
-    "fingertip_surface": {"surface_point_m": "pair", "surface_normal": "pair",
-                          "slide_direction": "pair", "slide_length_m": "positive",
-                          "gap_m": "positive", "normal_force_N": "positive",
-                          "stiffness": "pair", "damping": "pair", "approach_s": "positive",
-                          "hold_s": "positive", "slide_s": "positive"},
+    "fingertip_path": {"shape": ("shape", None, None), "center_m": ("pair", -1.0, 1.0),
+                       "size_m": ("positive", 0.0, 1.0), "direction": ("unit2", -1e6, 1e6),
+                       "frequency_hz": ("positive", 0.0, _FREQ)},
+    "fingertip_force": {"contact_deg": ("pair", -_ANGLE, _ANGLE),
+                        "offset_N": ("pair", -_FORCE, _FORCE),
+                        "amplitude_N": ("pair", -_FORCE, _FORCE),
+                        "frequency_hz": ("pair", 0.0, _FREQ),
+                        "phase_deg": ("pair", -_ANGLE, _ANGLE)},
+    "motor_tracking": {"offset_deg": ("number", -_ANGLE, _ANGLE),
+                       "amplitude_deg": ("positive", 0.0, _ANGLE),
+                       "frequencies_hz": ("positive_list", 0.0, _FREQ)},
+    "fingertip_impedance": {"contact_deg": ("pair", -_ANGLE, _ANGLE),
+                            "stiffness": ("positive", 0.0, _GAIN),
+                            "damping": ("positive", 0.0, _GAIN),
+                            "force_N": ("positive", 0.0, _FORCE)},
+    "fingertip_surface": {"surface_point_m": ("pair", -1.0, 1.0),
+                          "surface_normal": ("unit2", -1e6, 1e6),
+                          "slide_direction": ("unit2", -1e6, 1e6),
+                          "slide_length_m": ("positive", 0.0, 1.0),
+                          "gap_m": ("positive", 0.0, 1.0),
+                          "normal_force_N": ("positive", 0.0, _FORCE),
+                          "stiffness": ("pair", 0.0, _GAIN), "damping": ("pair", 0.0, _GAIN),
+                          "approach_s": ("positive", 0.0, _TIME),
+                          "hold_s": ("positive", 0.0, _TIME),
+                          "slide_s": ("positive", 0.0, _TIME)},
 }
 
 
