@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .._validate import as_array, as_int, as_seed, nonnegative
+from .._validate import as_array, as_int, as_seed, instance, nonnegative
 from ..errors import AssemblyError, InvalidInputError
 from ..hand.finger import Finger
 from .drive_specs import reach
@@ -74,17 +74,30 @@ class ROMReport(NamedTuple):
     condition: np.ndarray
 
 
+# Configurations of one grid, checked before any array is made (issue 19): rom_coverage takes
+# ≈ 7 µs and ≈ 0.8 kB a configuration here, so the bound is ≈ 1.5 s and ≈ 160 MB (the default
+# grid has 10 920). A fit evaluates candidates × rounds coarse grids: ≈ 2 ms each.
+MAX_GRID = 200_000
+MAX_FIT_CANDIDATES = 100_000
+
+
 def finger_grid(finger: Finger, shape: tuple[int, ...] = (7, 13, 12, 10), *,
                 held: dict[int, float] | None = None) -> np.ndarray:
     """A regular grid over the finger's joint limits, (prod(shape), n) [rad].
 
     ``held`` joints (index → value) take that value only (their count in ``shape`` must be 1).
     """
+    instance(finger, Finger, "finger", "an exohand.Finger")
     held = held or {}
     if (not isinstance(shape, (tuple, list)) or len(shape) != finger.nq
             or not all(isinstance(n, int) and not isinstance(n, bool) for n in shape)
             or min(shape) < 1):
         raise InvalidInputError(f"shape must be {finger.nq} positive counts, got {shape}")
+    total = math.prod(shape)
+    if total > MAX_GRID:
+        raise InvalidInputError(
+            f"shape {tuple(shape)} has {total} configurations; at most {MAX_GRID} (≈ 1.5 s and "
+            "160 MB for the coverage at the bound)")
     axes = []
     for i, (lo, hi, n) in enumerate(zip(finger.lower, finger.upper, shape, strict=True)):
         if i in held:
@@ -114,6 +127,9 @@ def rom_coverage(exo: ExoModule, grid: np.ndarray | None = None) -> ROMReport:
     Vectorised through :meth:`~exohand.exo.ExoModule.scan`: about 1 µs per configuration.
     """
     grid = default_grid(exo) if grid is None else as_array(grid, "grid", "rad", ndim=2)
+    if grid.shape[0] > MAX_GRID:
+        raise InvalidInputError(f"grid has {grid.shape[0]} configurations; at most {MAX_GRID} "
+                                "(≈ 1.5 s and 160 MB at the bound)")
     scan = exo.scan(grid)
     closed = scan.failed == ""
     reasons: dict[str, int] = {}
@@ -212,8 +228,13 @@ def fit_geometry(finger: Finger, *, start=None, candidates: int = 400, seed: int
     """
     if start is None:
         start = THUMB_START_GEOMETRY if finger.nq == 5 else START_GEOMETRY
+    instance(finger, Finger, "finger", "an exohand.Finger")
     seed, candidates = as_seed(seed), as_int(candidates, "candidates", lo=1)
     rounds = as_int(rounds, "rounds", lo=1)
+    if candidates * rounds > MAX_FIT_CANDIDATES:
+        raise InvalidInputError(
+            f"candidates × rounds = {candidates * rounds}; at most {MAX_FIT_CANDIDATES} (≈ 2 ms "
+            "each on the coarse grid: ≈ 3 min at the bound)")
     gain_weight = nonnegative(gain_weight, "gain_weight")
     rng = np.random.default_rng(seed)
     probe = module_for(finger, start, brace=brace)
