@@ -27,6 +27,11 @@ from . import __version__, assets
 from .errors import ExohandError
 
 DEFAULT_OUT = Path("exohand-results")
+# Bounds of the sizes a command line can ask for, checked when it is parsed (issue 19), with
+# what they cost here (2 cores): a plant seed is ≈ 29 jobs, ≈ 4 min of computing.
+MAX_SEEDS = 100
+SEED_MINUTES = 4
+MAX_WORKERS = 64
 
 # The demo's sample pose and torques: a relaxed pinch posture of the index finger.
 DEMO_Q_DEG = (5.0, 30.0, 40.0, 20.0)  # MCP ab/ad, MCP f/e, PIP, DIP [deg]
@@ -61,6 +66,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("exohand: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        return _report("out of memory (a smaller run, or fewer --workers)")
+    except Exception as exc:  # noqa: BLE001 - the promise: one line, never a traceback
+        return _report(f"internal error, please report it: {type(exc).__name__}: {exc}")
 
 
 def _report(message: str) -> int:
@@ -97,7 +106,30 @@ def _nonnegative(text: str) -> float:
     return v
 
 
-def _int_at_least(low: int):
+def _library(module: str, name: str):
+    """A bound the library defines, read when an option is parsed.
+
+    Not at import: ``exohand reproduce --out <file>`` must fail in well under a second,
+    imports included.
+    """
+    def get():
+        import importlib
+
+        return getattr(importlib.import_module(f"exohand.{module}"), name)
+    return get
+
+
+MAX_GRID = _library("exo.rom", "MAX_GRID")
+MAX_FIT_CANDIDATES = _library("exo.rom", "MAX_FIT_CANDIDATES")
+MAX_PATH_SAMPLES = _library("tasks.fingertip_path", "MAX_SAMPLES")
+MAX_GRASP_SAMPLES = _library("grasp.planner", "MAX_SAMPLES")
+
+
+def _int_at_least(low: int, high=None, cost: str = ""):
+    """An integer >= ``low`` (and <= ``high``, a number or a getter).
+
+    ``cost`` says what the upper bound costs and goes into the message.
+    """
     def parse(text: str) -> int:
         try:
             v = int(text)
@@ -105,9 +137,42 @@ def _int_at_least(low: int):
             raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
         if v < low:
             raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}")
+        hi = high() if callable(high) else high
+        if hi is not None and v > hi:
+            note = f" ({cost})" if cost else ""
+            raise argparse.ArgumentTypeError(f"must be an integer <= {hi}{note}, got {text!r}")
         return v
     parse.__name__ = f"integer >= {low}"
     return parse
+
+
+def _at_most(high, cost: str):
+    """A finite number > 0 and <= ``high`` (a number or a getter).
+
+    ``cost`` says what the bound costs and goes into the message.
+    """
+    def parse(text: str) -> float:
+        v = _positive(text)
+        hi = high() if callable(high) else high
+        if v > hi:
+            raise argparse.ArgumentTypeError(f"must be <= {hi:g} ({cost}), got {text!r}")
+        return v
+    parse.__name__ = "number > 0"
+    return parse
+
+
+def _file(text: str) -> Path:
+    """An input file path (not empty)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"must be a file path, got {text!r}")
+    return Path(text)
+
+
+def _folder(text: str) -> Path:
+    """An output folder path; the empty string is refused (it would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"must be a folder path, got {text!r}")
+    return Path(text)
 
 
 def _out_dir(path: Path, option: str = "--out") -> Path:
@@ -162,13 +227,13 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--tau", type=_finite, nargs=4, default=DEMO_TAU,
                       metavar=("ABAD", "MCP", "PIP", "DIP"),
                       help="joint torques [N·m] (default: %(default)s)")
-    demo.add_argument("--out", type=Path, default=DEFAULT_OUT / "demo",
+    demo.add_argument("--out", type=_folder, default=DEFAULT_OUT / "demo",
                       help="folder for demo.json (default: %(default)s)")
     demo.set_defaults(func=_demo)
 
     gen = sub.add_parser("urdf", help="regenerate the URDFs from the anthropometric geometry",
                          formatter_class=fmt)
-    gen.add_argument("--out", type=Path, required=True, help="folder to write the URDFs into")
+    gen.add_argument("--out", type=_folder, required=True, help="folder to write the URDFs into")
     gen.add_argument("--hand-length", type=_positive, default=0.19, help="hand length [m]")
     gen.add_argument("--hand-breadth", type=_positive, default=0.085, help="hand breadth [m]")
     gen.add_argument("--side", choices=("right", "left"), default="right", help="which hand")
@@ -182,10 +247,11 @@ def _parser() -> argparse.ArgumentParser:
     rom.add_argument("--finger", choices=("index", "middle", "thumb"), nargs="+",
                      default=["index", "middle", "thumb"],
                      help="modules to report (default: %(default)s)")
-    rom.add_argument("--grid", type=_int_at_least(1), nargs="+", default=None, metavar="N",
+    rom.add_argument("--grid", type=_int_at_least(1, MAX_GRID, "the grid's total is bounded too"),
+                     nargs="+", default=None, metavar="N",
                      help="grid points per finger joint (4 for a finger, 5 for the thumb with 1 "
                           "for the braced MCP ab/ad; default: 7 13 12 10 and 12 8 1 8 12)")
-    rom.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-rom",
+    rom.add_argument("--out", type=_folder, default=DEFAULT_OUT / "exo-rom",
                      help="folder for rom.json and rom_<finger>.png (default: %(default)s)")
     rom.set_defaults(func=_exo_rom)
     fit = exo_sub.add_parser("fit", help="fit a module's dimensions to a finger (ROM coverage); "
@@ -198,30 +264,36 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--start", choices=("maestro", "default"), default="maestro",
                      help="start from the Maestro-derived start (as the shipped fit did) or from "
                           "the finger's fitted default")
-    fit.add_argument("--candidates", type=_int_at_least(1), default=None,
+    fit.add_argument("--candidates", type=_int_at_least(1, MAX_FIT_CANDIDATES, "≈ 2 ms each"),
+                     default=None,
                      help="candidates per round (default: the shipped fit's, "
                           "exohand.exo.rom.FIT_SETTINGS)")
-    fit.add_argument("--rounds", type=_int_at_least(1), default=None,
+    fit.add_argument("--rounds", type=_int_at_least(1, MAX_FIT_CANDIDATES, "× the candidates"),
+                     default=None,
                      help="search rounds (default: the shipped fit's)")
     fit.add_argument("--seed", type=_int_at_least(0), default=None,
                      help="random seed >= 0 (default: the shipped fit's)")
     fit.add_argument("--gain-weight", type=_nonnegative, default=None,
                      help="trade-off against the exo-to-finger angle gain (default: the shipped "
                           "fit's, 0.1)")
-    fit.add_argument("--out", type=Path, default=DEFAULT_OUT / "exo-fit",
+    fit.add_argument("--out", type=_folder, default=DEFAULT_OUT / "exo-fit",
                      help="folder for geometry_<finger>.json (default: %(default)s)")
     fit.set_defaults(func=_exo_fit)
 
     run = sub.add_parser("run", help="run a task from tasks/ (or a .toml path) and save results",
                          formatter_class=fmt)
     run.add_argument("task", help="task name (" + ", ".join(_task_names()) + ") or a path")
-    run.add_argument("--out", type=Path, default=None,
+    run.add_argument("--out", type=_folder, default=None,
                      help="output folder (default: exohand-results/<task>)")
-    run.add_argument("--samples", type=_int_at_least(1), default=None,
+    run.add_argument("--samples", type=_int_at_least(1, MAX_PATH_SAMPLES, "≈ 1 ms a path "
+                                                     "sample, ≈ 0.5 s a grasp warm start"),
+                     default=None,
                      help="override the sample count (fingertip-path tasks, at least 2) or the "
                           "planner's warm starts per pose (grasp tasks; default: the task's)")
-    run.add_argument("--duration", type=_positive, default=None,
-                     help="override the duration [s] (default: the task's duration_s)")
+    run.add_argument("--duration", type=_at_most(1e6, "the longest path; a testbed run at most "
+                                                  "120 s"), default=None,
+                     help="override the duration [s] (default: the task's duration_s; testbed "
+                          "tasks: up to 120 s, long enough to score)")
     _output_options(run, "animate finger and exo along the path in meshcat (fingertip-path "
                          "tasks), or show the best grasp (grasp tasks)")
     run.set_defaults(func=_run)
@@ -231,9 +303,10 @@ def _parser() -> argparse.ArgumentParser:
                       "grasps.json, grasps.csv, figures", formatter_class=fmt)
     grasp.add_argument("task", help="grasp task name (" + ", ".join(_task_names("grasp"))
                                     + ") or a path")
-    grasp.add_argument("--out", type=Path, default=None,
+    grasp.add_argument("--out", type=_folder, default=None,
                        help="output folder (default: exohand-results/<task>)")
-    grasp.add_argument("--samples", type=_int_at_least(1), default=None,
+    grasp.add_argument("--samples", type=_int_at_least(1, MAX_GRASP_SAMPLES, "≈ 0.5 s each"),
+                       default=None,
                        help="override the planner's warm starts per object pose")
     _output_options(grasp, "show the best grasp in meshcat (hand, exo, object, contacts, "
                            "friction cones, forces)")
@@ -243,23 +316,25 @@ def _parser() -> argparse.ArgumentParser:
                          help="rerun the seed's experiments (§IV–V) on the MuJoCo testbed, "
                               "every variant over plant seeds",
                          formatter_class=fmt)
-    rep.add_argument("--out", type=Path, default=DEFAULT_OUT / "reproduce",
-                     help="output folder (default: %(default)s)")
-    rep.add_argument("--seeds", type=int, default=10,
-                     help="plant seeds 1..N (default: %(default)s)")
+    rep.add_argument("--out", type=_folder, default=None,
+                     help=f"output folder (default: {DEFAULT_OUT / 'reproduce'})")
+    rep.add_argument("--seeds", type=_int_at_least(1, MAX_SEEDS, f"≈ {SEED_MINUTES} min of "
+                                                   "computing a seed"), default=None,
+                     help="plant seeds 1..N (default: 10; 1 gives no spread)")
     rep.add_argument("--quick", action="store_true",
-                     help="2 seeds, runs capped at 2 s (a smoke run; not the reported numbers)")
-    rep.add_argument("--workers", type=int, default=None,
-                     help="processes in the pool (default: every core)")
+                     help="2 seeds, runs capped at 2 s (a smoke run; not the reported numbers; "
+                          "not with --seeds)")
+    rep.add_argument("--workers", type=_int_at_least(1, MAX_WORKERS, "≈ 0.3 GB each"),
+                     default=None, help="processes in the pool (default: every core)")
     rep.add_argument("--markdown", action="store_true",
                      help="print only the results page's block (docs/results.md) to stdout")
     rep.add_argument("--headline", action="store_true",
                      help="with --markdown: the README's short table instead")
-    rep.add_argument("--results", type=Path, default=None,
+    rep.add_argument("--results", type=_file, default=None,
                      help="with --markdown: format this results.json instead of rerunning")
-    rep.add_argument("--block", choices=("all", "testbed", "human"), default="all",
+    rep.add_argument("--block", choices=("all", "testbed", "human"), default=None,
                      help="which finger: the seed's testbed finger, a human finger, or both "
-                          "(default: %(default)s)")
+                          "(default: all)")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=_reproduce)
 
@@ -399,9 +474,14 @@ def _grasp_task(task, args: argparse.Namespace) -> int:
     """``exohand grasp`` (and ``exohand run`` on a grasp task): plan, evaluate, save, view."""
     from .tasks.grasp import run_grasp_task
 
-    out = _out_dir(args.out or DEFAULT_OUT / task.name)
     samples = task.samples if args.samples is None else args.samples
     poses = task.search_poses
+    if poses * samples > MAX_GRASP_SAMPLES():  # checked before any output is made
+        raise CommandLineError(
+            f"--samples {samples}: {poses} object poses × {samples} warm starts = "
+            f"{poses * samples}; at most {MAX_GRASP_SAMPLES()} (≈ 0.5 s each: ≈ 17 min at the "
+            "bound)")
+    out = _out_dir(args.out or DEFAULT_OUT / task.name)
     print(f"planning {task.name}: {'+'.join(task.fingers)} on a {type(task.obj).__name__.lower()}"
           f" ({1e3 * task.mass:g} g, μ = {task.mu:g}), exo: {task.exo}; {poses} object "
           f"pose{'s' if poses > 1 else ''} × {samples} warm starts")
@@ -440,6 +520,13 @@ def _run_testbed(task, args: argparse.Namespace) -> int:
     if args.view:
         raise CommandLineError(
             f"--view animates fingertip-path tasks; '{task.name}' is a testbed task")
+    if args.duration is not None:  # long enough to score, checked before any output
+        from .tasks.testbed import check_duration
+
+        try:
+            check_duration(task, args.duration)
+        except ExohandError as exc:
+            raise CommandLineError(f"--duration: {exc}") from None
     out = _out_dir(args.out or DEFAULT_OUT / task.name)
     duration = task.duration if args.duration is None else args.duration
     print(f"running {task.name}: testbed protocol '{task.protocol}' for {duration:g} s "
@@ -457,28 +544,49 @@ def _run_testbed(task, args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     import concurrent.futures
 
-    from .testbed.experiments import RESULT_METRICS, markdown, reproduce_blocks, write_figures
+    from ._io import json_text
+    from .testbed.experiments import (
+        QUICK_SEEDS,
+        RESULT_METRICS,
+        markdown,
+        reproduce_blocks,
+        write_figures,
+    )
 
-    if args.results is None:
-        _out_dir(args.out)  # checked before any work
+    # Every option checked against the others before any work (a silently ignored option
+    # would be a run the caller did not ask for).
+    if args.headline and not args.markdown:
+        raise CommandLineError("--headline needs --markdown")
     if args.results is not None:
         if not args.markdown:
-            raise ExohandError("--results needs --markdown")
-        print(markdown(json.loads(args.results.read_text(encoding="utf-8")),
-                       headline=args.headline), end="")
+            raise CommandLineError("--results needs --markdown")
+        given = [o for o, v in (("--out", args.out), ("--seeds", args.seeds),
+                                ("--quick", args.quick), ("--workers", args.workers),
+                                ("--block", args.block), ("--no-figures", args.no_figures))
+                 if v not in (None, False)]
+        if given:
+            raise CommandLineError(f"--results formats a results file without rerunning: "
+                                   f"{', '.join(given)} would be ignored")
+        results = _results_file(args.results, RESULT_METRICS)
+        _one_seed_markdown(len(results[RESULT_METRICS[0]]["seeds"]))
+        print(markdown(results, headline=args.headline), end="")
         return 0
-    if args.headline and not args.markdown:
-        raise ExohandError("--headline needs --markdown")
-    if args.seeds < 2:
-        raise ExohandError(f"--seeds must be at least 2 (a spread needs two), got {args.seeds}")
+    if args.quick and args.seeds is not None:
+        raise CommandLineError(f"--quick runs seeds {QUICK_SEEDS[0]}-{QUICK_SEEDS[-1]}; give "
+                               "--seeds without --quick (or --quick alone)")
+    n_seeds = 10 if args.seeds is None else args.seeds
+    if args.markdown and not args.quick:
+        _one_seed_markdown(n_seeds)
+    out = _out_dir(args.out or DEFAULT_OUT / "reproduce")  # checked before any work
     log = sys.stderr if args.markdown else sys.stdout
-    seeds = range(1, args.seeds + 1)
+    seeds = range(1, n_seeds + 1)
     workers = args.workers or os.cpu_count() or 1
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers)
-    n = 2 if args.quick else args.seeds
-    blocks = ("testbed", "human") if args.block == "all" else (args.block,)
+    n = len(QUICK_SEEDS) if args.quick else n_seeds
+    blocks = ("testbed", "human") if args.block in (None, "all") else (args.block,)
     print(f"rerunning the seed's experiments on the MuJoCo testbed ({' and '.join(blocks)} "
-          f"finger): every variant, {n} plant seeds, {workers} processes", file=log)
+          f"finger): every variant, {n} plant seed{'s' if n > 1 else ''}, {workers} processes",
+          file=log)
     bars = {}
 
     def progress(block: str, done: int, total: int) -> None:
@@ -487,8 +595,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     with pool:
         results, runs = reproduce_blocks(seeds=seeds, quick=args.quick, executor=pool,
                                          progress=progress, blocks=blocks)
-    args.out.mkdir(parents=True, exist_ok=True)
-    _write_text(args.out / "results.json", json.dumps(results, indent=2) + "\n")
+    text = json_text(results, "results.json")  # a metric the runs could not score: no file
+    out.mkdir(parents=True, exist_ok=True)
+    _write_text(out / "results.json", text)
     if args.markdown:
         print(markdown(results, headline=args.headline), end="")
         return 0
@@ -498,16 +607,76 @@ def _reproduce(args: argparse.Namespace) -> int:
                                                n)):
         r = results[name]
         paper = "—" if r["paper"] is None else f"{r['paper']:g}"
-        rows.append([name, f"{r['exohand']:.3g}", f"{r['sd']:.2g}",
+        # One seed has no spread: the sd column says so instead of a 0.
+        sd = "—" if len(r["seeds"]) < 2 else f"{r['sd']:.2g}"
+        rows.append([name, f"{r['exohand']:.3g}", sd,
                      f"{min(r['seeds']):.3g}–{max(r['seeds']):.3g}", paper, r["unit"]])
     print(_table(["metric", "mean", "sd", "min–max", "paper", "unit"], rows))
     print("wall time: " + ", ".join(f"{b} block {s:.0f} s" for b, s in timing.items()))
     if not args.no_figures:
-        write_figures(runs, args.out)
+        write_figures(runs, out)
     print(f"\nwrote results.json{'' if args.no_figures else ' and figures'} in "
-          f"{args.out.resolve()} (docs/results.md block: exohand reproduce --markdown --results "
-          f"{args.out / 'results.json'}; README block: the same with --headline)")
+          f"{out.resolve()} (docs/results.md block: exohand reproduce --markdown --results "
+          f"{out / 'results.json'}; README block: the same with --headline)")
     return 0
+
+
+def _one_seed_markdown(n_seeds: int) -> None:
+    """The results blocks read "mean ± sd over seeds": one seed has no sd to print."""
+    if n_seeds < 2:
+        raise CommandLineError(
+            "--markdown reports mean ± sd over plant seeds, and one seed has no spread: give "
+            "--seeds 2 or more (or leave out --markdown: the table then shows no sd)")
+
+
+def _results_file(path: Path, metrics: Sequence[str]) -> dict:
+    """A results.json of ``reproduce``, checked: readable, UTF-8, JSON, every metric's entry."""
+    from ._io import finite_number
+
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CommandLineError(f"--results {path}: not UTF-8 text (invalid byte at offset "
+                               f"{exc.start})") from exc
+    except OSError as exc:
+        raise CommandLineError(f"--results {path}: cannot read it ({exc.strerror or exc})") \
+            from exc
+    try:
+        results = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise CommandLineError(f"--results {path}: not valid JSON ({exc})") from exc
+    if not isinstance(results, dict):
+        raise CommandLineError(f"--results {path}: not a results file of exohand reproduce "
+                               "(a JSON object of metric to its entry)")
+    n = None
+    for name in metrics:
+        r = results.get(name)
+        ok = (isinstance(r, dict) and finite_number(r.get("exohand"))
+              and finite_number(r.get("sd")) and isinstance(r.get("seeds"), list)
+              and r["seeds"] and all(map(finite_number, r["seeds"]))
+              and (r.get("paper") is None or finite_number(r.get("paper")))
+              and isinstance(r.get("unit"), str))
+        if not ok:
+            raise CommandLineError(
+                f"--results {path}: metric '{name}' is missing or malformed (expected "
+                "exohand, sd, seeds, paper, unit, every number finite)")
+        if n is None:
+            n = len(r["seeds"])
+        elif len(r["seeds"]) != n:
+            raise CommandLineError(f"--results {path}: metric '{name}' has {len(r['seeds'])} "
+                                   f"seeds, the others {n}")
+    for name, r in results.items():  # the diagnostics markdown() prints, if present
+        if name == "timing_s":  # {block: wall seconds}, not a metric
+            if not (isinstance(r, dict) and all(map(finite_number, r.values()))):
+                raise CommandLineError(f"--results {path}: 'timing_s' is malformed")
+            continue
+        if name not in metrics and not (
+                isinstance(r, dict) and finite_number(r.get("exohand"))
+                and finite_number(r.get("sd")) and isinstance(r.get("seeds"), list)
+                and r["seeds"] and all(map(finite_number, r["seeds"]))
+                and isinstance(r.get("unit"), str)):
+            raise CommandLineError(f"--results {path}: metric '{name}' is malformed")
+    return results
 
 
 def _exo_rom(args: argparse.Namespace) -> int:
@@ -515,6 +684,12 @@ def _exo_rom(args: argparse.Namespace) -> int:
     from .exo.rom import default_grid, finger_grid, module_for, rom_coverage
     from .hand.hand import Hand
 
+    if args.grid is not None:  # the grid's size checked before any folder or array is made
+        total = math.prod(args.grid)
+        if total > MAX_GRID():
+            raise CommandLineError(
+                f"--grid {' '.join(map(str, args.grid))}: {total} configurations per finger; "
+                f"at most {MAX_GRID()} (≈ 1.5 s and 160 MB for the coverage at the bound)")
     _out_dir(args.out)
     hand = Hand.default()
     results: dict[str, dict] = {}
@@ -549,10 +724,15 @@ def _exo_fit(args: argparse.Namespace) -> int:
     from .exo.rom import FIT_SETTINGS, fit_geometry, module_for, rom_coverage, rounded
     from .hand.hand import Hand
 
+    settings = dict(FIT_SETTINGS[args.finger])
+    work = ((args.candidates or settings["candidates"]) * (args.rounds or settings["rounds"]))
+    if work > MAX_FIT_CANDIDATES():
+        raise CommandLineError(
+            f"--candidates × --rounds = {work}; at most {MAX_FIT_CANDIDATES()} (≈ 2 ms each: "
+            "≈ 3 min at the bound)")
     _out_dir(args.out)
     hand = Hand.from_dimensions(hand_length=args.hand_length, hand_breadth=args.hand_breadth)
     finger = hand.finger(args.finger)
-    settings = dict(FIT_SETTINGS[args.finger])
     if args.start == "default":
         settings["start"] = maestro_module(finger).geometry
     for key in ("candidates", "rounds", "seed", "gain_weight"):
