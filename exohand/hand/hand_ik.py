@@ -197,6 +197,9 @@ class HandIK:
                 if n not in p:
                     raise InvalidInputError(f"{label} names '{n}', which has no target")
                 out[n] = _unit(v, f"{label}[{n!r}]")
+        return self._restoring(lambda: self._solve(p, d, e, cone, q0, held, max_iterations))
+
+    def _solve(self, p, d, e, cone, q0, held, max_iterations) -> HandIKResult:
         held = self._start(q0, held)
         for n, target in p.items():
             self._position[n].target_world = target
@@ -258,6 +261,10 @@ class HandIK:
         for n in fingers:
             check_name(n, self._hand.finger_names, "finger")
         facing = as_float(facing, "facing", "rad", lo=0.0, hi=float(cone))
+        return self._restoring(lambda: self._touch(surface, fingers, cone, facing, q0, held,
+                                                   max_iterations))
+
+    def _touch(self, surface, fingers, cone, facing, q0, held, max_iterations):
         held = self._start(q0, held)
         frames = {f: getattr(self._hand.finger(f), f"{self._point}_frame") for f in fingers}
         cos_f, sin_f = math.cos(facing), math.sin(facing)
@@ -318,6 +325,12 @@ class HandIK:
             held[joint] = as_float(value, f"held[{joint!r}]", "rad", lo=lo, hi=hi)
         for name in q0 or {}:
             check_name(name, hand.finger_names, "finger")
+        starts = {}  # every start checked before the solver changes
+        for name in hand.finger_names:
+            finger = hand.finger(name)
+            starts[name] = (0.5 * (finger.lower + finger.upper) if q0 is None or name not in q0
+                            else np.clip(as_vector(q0[name], finger.nq, f"q0[{name!r}]", "rad"),
+                                         finger.lower, finger.upper))
         for joint in self._joints:
             if joint in held:
                 self._solver.mask_dof(joint)
@@ -325,13 +338,24 @@ class HandIK:
                 self._solver.unmask_dof(joint)
         for name in hand.finger_names:
             finger = hand.finger(name)
-            start = (0.5 * (finger.lower + finger.upper) if q0 is None or name not in q0
-                     else np.clip(as_vector(q0[name], finger.nq, f"q0[{name!r}]", "rad"),
-                                  finger.lower, finger.upper))
-            for joint, value in zip(finger.joint_names, start, strict=True):
+            for joint, value in zip(finger.joint_names, starts[name], strict=True):
                 self._robot.set_joint(joint, float(held.get(joint, value)))
         self._robot.update_kinematics()
         return held
+
+    def _restoring(self, run):
+        """``run()``; if it raises, the solver's posture is put back as it was.
+
+        A rejected call (a bad warm start, a surface callback that raises) leaves the warm
+        start untouched.
+        """
+        q = np.array(self._robot.state.q, dtype=float)
+        try:
+            return run()
+        except BaseException:
+            self._robot.state.q = q
+            self._robot.update_kinematics()
+            raise
 
     def _weights(self, pads: dict, directions: dict, distal: dict | None = None) -> None:
         for name, task in self._position.items():
