@@ -298,12 +298,14 @@ def rigid_transform(x: object, name: str, *, tol: float = 1e-9) -> np.ndarray:
         raise InvalidInputError(f"{name} must be a finite 4x4 pose, got shape {T.shape}")
     _check_finite(T, name)
     R = T[:3, :3]
-    err = float(np.max(np.abs(R.T @ R - np.eye(3))))
-    if err > tol or np.linalg.det(R) < 0.0 or np.any(np.abs(T[3] - (0, 0, 0, 1)) > tol):
+    with np.errstate(over="ignore", invalid="ignore"):  # entries near 1e300: err is inf
+        err = float(np.max(np.abs(R.T @ R - np.eye(3))))
+        det = float(np.linalg.det(R))
+    if not err <= tol or det < 0.0 or np.any(np.abs(T[3] - (0, 0, 0, 1)) > tol):
         raise InvalidInputError(
             f"{name} must be a rigid transform (rotation part orthonormal with det +1, last row "
             f"0 0 0 1), got rotation error |RᵀR − I| = {err:.3g}, det R = "
-            f"{np.linalg.det(R):.6g}, last row {T[3].tolist()}")
+            f"{det:.6g}, last row {T[3].tolist()}")
     return T
 
 

@@ -1,18 +1,30 @@
-"""Issue 12: fuzz the public API. Only exohand errors, and never a NaN or inf in an output.
+"""Issues 12 and 19: fuzz the public API. Only exohand errors, never a NaN or inf in an output.
 
-Seeded (``derandomize=True``), bounded (``max_examples`` per test, about 10 000 calls in all,
-≈ 6 s here). Inputs mix plausible values (finite floats near the models' range, arrays of
-the right shape, batches) with everything a caller might pass by mistake: NaN, ±inf, 1e308,
-complex numbers, numeric strings, booleans, None, object arrays, wrong shapes.
+Seeded (``derandomize=True``), bounded (``max_examples`` per test). Inputs mix plausible values
+(finite floats near the models' range, arrays of the right shape, batches) with everything a
+caller might pass by mistake: NaN, ±inf, 1e308, complex numbers, numeric strings, booleans,
+None, object arrays, wrong shapes, wrong objects, huge sizes.
+
+Issue 19 adds the newer modules (grasp, exo.hand_exo, exo.drives, hand.hand_ik,
+Finger.from_model, control, the task runners) through :mod:`tests.fuzz_targets`, shared with
+``benchmarks/fuzz_campaign.py``: after every raised error the stateful object (a controller, a
+ForceQP, a HandIK) must be as it was, and the calls that reach C++ solvers with caller-sized
+problems run in a subprocess, where an interpreter abort is a return code, not a lost worker.
 """
 
 from __future__ import annotations
 
 import copy
 import functools
+import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -22,6 +34,7 @@ from exohand import control, tasks
 from exohand.exo import linkage, loops, statics
 from exohand.testbed import experiments
 from exohand.testbed.ideal import IdealPlant as Testbed
+from tests import fuzz_targets as FT
 
 CALLS = {"n": 0}
 
@@ -336,7 +349,81 @@ def test_tasks_load_generated_files(base, key, value, garbage, tmp_path_factory)
     check(tasks.load, path)
 
 
+# ---------------------------------------------------------------------- issue 19
+# In-process targets and their examples (≈ 15 s in all here); the native ones further down.
+IN_PROCESS = {"grasp": {"Contact": 150, "Contact.moved": 80, "grasp_matrix": 80,
+                        "friction_margin": 100, "objects": 120, "gravity_wrench": 80,
+                        "quality": 80, "hand_manipulability": 80, "plan_grasps": 16},
+              "exo.hand_exo": {"HandExo": 80, "HandExo.maestro": 8, "maps": 120,
+                               "force chain": 120},
+              "exo.drives": {"JointDrive": 120, "maestro_drives/reach": 16},
+              "hand.hand_ik": {"HandIK.touch": 80, "HandIK": 20},
+              "hand.Finger.from_model": {"from_model": 100},
+              "control": {"step": 80, "constructors": 120, "MotorLimits": 100, "holding": 100,
+                          "calibration": 30},
+              "tasks": {"run": 8}}
+_CASES = [(m, n, k) for m, targets in IN_PROCESS.items() for n, k in targets.items()]
+
+
+def _check_target(module: str, name: str, seed: int) -> None:
+    call = FT.draw(module, name, seed)
+    CALLS["n"] += 1
+    category, detail = FT.run_call(call)
+    assert category in ("ok", "typed"), (module, name, seed, category, detail,
+                                         FT.describe(call))
+
+
+def _fuzz_target(module: str, name: str, examples: int):
+    @fuzz(examples)
+    @given(seed=st.integers(0, 2 ** 31 - 1))
+    def test(seed):
+        _check_target(module, name, seed)
+    return test
+
+
+@pytest.mark.parametrize("module, name, examples", _CASES,
+                         ids=[f"{m}:{n}" for m, n, _ in _CASES])
+def test_issue19_targets(module, name, examples):
+    _fuzz_target(module, name, examples)()
+
+
+NATIVE_SEEDS = {"distribute_forces": 40, "distribute_forces (exo)": 60, "ForceQP.solve": 100,
+                "force_closure": 80, "ferrari_canny": 60, "cones": 100, "heaviest_object": 30,
+                "HandIK.solve": 80, "check_grasp": 15}
+_NATIVE_RUN = """
+import json, sys, warnings
+warnings.simplefilter("error")
+warnings.filterwarnings("ignore", category=DeprecationWarning)
+from tests import fuzz_targets as FT
+for module, name, seed in json.loads(sys.argv[1]):
+    print(json.dumps([module, name, seed]), flush=True)  # what was running if it dies
+    category, detail = FT.run_call(FT.draw(module, name, seed))
+    print(json.dumps([category, detail]), flush=True)
+"""
+
+
+def test_issue19_native_calls_in_a_subprocess():
+    """proxsuite, qhull, HiGHS, placo and MuJoCo with fuzzed problem sizes, in a fresh
+    interpreter: an abort there (what facets=10**5 did) fails this test with the call that
+    was running, instead of killing the suite's worker."""
+    module = {n: m for m, targets in FT.TARGETS.items() for n in targets}
+    todo = [(module[n], n, 1000 + i) for n, k in NATIVE_SEEDS.items() for i in range(k)]
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, "-c", _NATIVE_RUN, json.dumps(todo)], cwd=root,
+                          capture_output=True, text=True, timeout=600, check=False,
+                          env=dict(os.environ, PYTHONPATH=str(root)))
+    lines = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert proc.returncode == 0, (f"the interpreter died (status {proc.returncode}) during "
+                                  f"{lines[-1] if lines else '?'}: {proc.stderr[-2000:]}")
+    results = lines[1::2]
+    assert len(results) == len(todo)
+    CALLS["n"] += len(results)
+    bad = [(call, r) for call, r in zip(todo, results, strict=True) if r[0] not in ("ok", "typed")]
+    assert not bad, bad[:5]
+
+
 def test_enough_calls_were_made():
-    # Runs last in this file (pytest keeps file order): the fuzz tests above made >= 2000 calls.
+    # Runs last in this file (pytest keeps file order): the fuzz tests above made >= 4000 calls
+    # (issue 12's ≈ 2700, issue 19's ≈ 2600).
     print(f"fuzz: {CALLS['n']} calls")
-    assert CALLS["n"] >= 2000, CALLS["n"]
+    assert CALLS["n"] >= 4000, CALLS["n"]

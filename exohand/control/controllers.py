@@ -64,6 +64,7 @@ MOTOR_LAG = 1.0 / (2.0 * math.pi * 15.0)
 # The Maestro's motor-angle limits at the gearbox output [rad] (REFERENCE §3): every command a
 # controller returns lies within them.
 MOTOR_LIMITS = (-math.pi / 6, math.pi / 5)
+_NOT_REAL = (str, bytes, complex, np.complexfloating)  # float() would take or warn on these
 
 
 class MotorLimits:
@@ -89,6 +90,8 @@ class MotorLimits:
         """The command clipped to the limits [rad] (raises if it is not finite)."""
         try:
             a, b = cmd  # unpacked directly: a generator over ``cmd`` costs ≈ 1 µs at 1 kHz
+            if isinstance(a, _NOT_REAL) or isinstance(b, _NOT_REAL):
+                raise TypeError
             a, b = float(a), float(b)
         except (TypeError, ValueError):
             raise InvalidInputError(f"cmd must be two motor angles [rad], got {cmd!r}") from None

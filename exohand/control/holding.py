@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import as_array, as_float
+from .._validate import as_array, as_float, instance
 from ..errors import InvalidInputError
 from .nominal import ModelSet
 
@@ -94,6 +94,7 @@ class HoldingMap(NamedTuple):
 
 def holding_deflections(models: ModelSet, exo: np.ndarray, motor: np.ndarray) -> np.ndarray:
     """Cable deflections y = α θ_m − (θ_e − θ_j0) per joint from readings (N, 2) [rad]."""
+    instance(models, ModelSet, "models", "a ModelSet (exohand.control.nominal_models)")
     exo, motor = as_array(exo, "exo", "rad"), as_array(motor, "motor", "rad")
     if exo.ndim != 2 or exo.shape[1] != 2 or motor.shape != exo.shape:
         raise InvalidInputError(f"exo and motor readings must both be (N, 2), got {exo.shape} "

@@ -255,8 +255,12 @@ class SliderCrank:
                     f"the rail pivot, inside the rail offset {abs(c):.6g} m: the rail cannot "
                     "reach it")
             s = self._sign * math.sqrt(r2)
+            h = math.hypot(s, c)
+            if h == 0.0:  # (an offset-free rail through the crank tip's own point)
+                raise AssemblyError(f"{self.name}: the crank tip is on the rail pivot: the rail "
+                                    "has no direction there")
             rail = _wrap(math.atan2(cy, cx) - math.atan2(-c, s))
-            mu = math.acos(max(-1.0, min(1.0, -c / math.hypot(s, c))))
+            mu = math.acos(max(-1.0, min(1.0, -c / h)))
             return rail, s, mu
         cx, cy = np.broadcast_arrays(np.asarray(cx, float), np.asarray(cy, float))
         r2 = cx * cx + cy * cy - c * c
@@ -266,8 +270,13 @@ class SliderCrank:
                 f"{self.name}: the crank tip lies inside the rail offset {abs(c):.6g} m "
                 f"(first at element {i}): the rail cannot reach it")
         s = self._sign * np.sqrt(r2)
+        h = np.hypot(s, c)
+        if np.any(h == 0.0):
+            raise AssemblyError(f"{self.name}: the crank tip is on the rail pivot (first at "
+                                f"element {int(np.flatnonzero(h == 0.0)[0])}): the rail has no "
+                                "direction there")
         rail = _wrap(np.arctan2(cy, cx) - np.arctan2(-c, s))
-        mu = np.arccos(np.clip(-c / np.hypot(s, c), -1.0, 1.0))
+        mu = np.arccos(np.clip(-c / h, -1.0, 1.0))
         return rail, s, mu
 
     def _rail_from_point_masked(self, cx, cy):
@@ -277,7 +286,9 @@ class SliderCrank:
         r2 = cx * cx + cy * cy - c * c
         s = self._sign * np.sqrt(np.where(r2 < 0.0, np.nan, r2))
         rail = _wrap(np.arctan2(cy, cx) - np.arctan2(-c, s))
-        mu = np.arccos(np.clip(-c / np.hypot(s, c), -1.0, 1.0))
+        h = np.hypot(s, c)
+        with np.errstate(divide="ignore", invalid="ignore"):  # NaN where h = 0: no rail
+            mu = np.arccos(np.clip(-c / np.where(h == 0.0, np.nan, h), -1.0, 1.0))
         return rail, s, mu
 
     def input(self, theta) -> SliderCrankPose:
@@ -306,8 +317,13 @@ class SliderCrank:
         s = (ux * bx + uy * by) + self._sign * m.sqrt(disc)
         cx, cy = s * ux - c * nx, s * uy - c * ny
         psi = m.atan2(cy - by, cx - bx) if scalar else np.arctan2(cy - by, cx - bx)
-        mu = (math.acos(max(-1.0, min(1.0, -c / math.hypot(s, c)))) if scalar
-              else np.arccos(np.clip(-c / np.hypot(s, c), -1.0, 1.0)))
+        hyp = math.hypot(s, c) if scalar else np.hypot(s, c)
+        if (hyp == 0.0) if scalar else np.any(hyp == 0.0):  # the tip on the rail pivot
+            raise AssemblyError(f"{self.name}: the crank tip is on the rail pivot at rail angle "
+                                f"{theta if scalar else th.flat[0]:.6g} rad: no transmission "
+                                "angle there")
+        mu = (math.acos(max(-1.0, min(1.0, -c / hyp))) if scalar
+              else np.arccos(np.clip(-c / hyp, -1.0, 1.0)))
         return SliderCrankPose(psi, _wrap(th), s, mu)
 
 
@@ -343,8 +359,13 @@ def _solve(a, b, c, sigma, theta2, d, gamma, name) -> FourBarPose:
 
 def _solve_arrays(a, b, c, sigma, theta2, d, gamma) -> tuple[FourBarPose, np.ndarray]:
     """The numpy path of :func:`_solve`: the pose (NaN where it cannot close) and that mask."""
-    theta2, d, gamma = np.broadcast_arrays(
-        *(np.asarray(x, dtype=float) for x in (theta2, d, gamma)))
+    try:
+        theta2, d, gamma = np.broadcast_arrays(
+            *(np.asarray(x, dtype=float) for x in (theta2, d, gamma)))
+    except ValueError:
+        raise InvalidInputError(
+            f"the input angle, d and gamma must have compatible shapes, got {np.shape(theta2)}, "
+            f"{np.shape(d)} and {np.shape(gamma)}") from None
     ex, ey = a * np.cos(theta2), a * np.sin(theta2)
     ox, oy = d * np.cos(gamma), d * np.sin(gamma)
     wx, wy = ox - ex, oy - ey

@@ -134,9 +134,11 @@ def gravity_wrench(mass: float, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0)) -> 
     if mass > MAX_MASS:
         raise InvalidInputError(f"mass must be in [0, {MAX_MASS:g}] [kg], got {mass!r}")
     g = as_vector(gravity, 3, "gravity")
+    if float(np.max(np.abs(g))) > 1e150:  # |g|² would overflow: the direction, rescaled
+        g = unit_vector(g, 3, "gravity")
     norm = float(np.linalg.norm(g))
-    if not 1e-12 <= norm < math.inf:  # zero, or |g|² past the float range: the direction
-        g, norm = unit_vector(g, 3, "gravity"), 1.0
+    if not norm >= 1e-12:
+        raise InvalidInputError("gravity must be a non-zero direction")
     force = mass * _STANDARD_GRAVITY * g / norm
     c = as_vector(com, 3, "com", "m")
     if float(np.max(np.abs(c))) > MAX_POINT:

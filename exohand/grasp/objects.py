@@ -29,7 +29,7 @@ def _pose(T) -> np.ndarray:
         T = np.asarray(T, dtype=float)
     except (TypeError, ValueError, OverflowError):
         T = np.full(1, np.nan)
-    if (T.shape != (4, 4) or not np.isfinite(T).all()
+    if (T.shape != (4, 4) or not np.isfinite(T).all() or np.max(np.abs(T)) > _MAX_OFFSET
             or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9)
             or np.linalg.det(T[:3, :3]) < 0 or not np.allclose(T[3], [0, 0, 0, 1])
             or np.max(np.abs(T[:3, 3])) > _MAX_OFFSET):

@@ -166,6 +166,9 @@ class Hand:
         Rows are (x, y, z) of each finger of ``q`` in turn, columns its joints in turn:
         shape (3k, Σ n) [m/rad].
         """
+        if isinstance(q, dict):  # one configuration per finger here (a batch has no block)
+            for name, v in q.items():
+                as_vector(v, self.finger(name).nq, f"q[{name!r}]", "rad")
         blocks = self.jacobians(q, point=point)
         rows, cols = 3 * len(blocks), sum(b.shape[1] for b in blocks.values())
         J = np.zeros((rows, cols))

@@ -1,0 +1,881 @@
+"""Fuzz targets of issue 19: the newer modules' public entry points, for the suite and the campaign.
+
+Each target draws one call from a seeded ``numpy.random.Generator`` — plausible values (the
+models' ranges, valid objects) mixed with what a caller passes by mistake (NaN, ±inf, 1e308,
+complex numbers, strings, booleans, ``None``, wrong objects, wrong shapes, huge sizes) — and
+returns a :class:`Call`. :func:`run_call` makes it and sorts the outcome:
+
+* ``ok`` — returned, every number in the output finite;
+* ``typed`` — raised an :class:`~exohand.errors.ExohandError`, and the call's stateful object
+  (a controller, a ForceQP, a HandIK) is exactly as it was before;
+* ``untyped`` — raised anything else;
+* ``nonfinite`` — returned a NaN or inf;
+* ``state`` — raised, but changed the stateful object;
+* ``hang`` — took longer than :data:`HANG_SECONDS` (measured; the campaign also kills it).
+
+Crashes (the interpreter aborting inside C++) are seen from outside: ``tests/test_fuzz.py`` runs
+the C++-heavy targets in a subprocess, ``benchmarks/fuzz_campaign.py`` every call in worker
+processes. The same seed draws the same call in any process (no hash-ordered iteration).
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+import time
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+
+import exohand as eh
+from exohand import control, grasp
+
+HANG_SECONDS = 20.0
+NAN, INF = float("nan"), float("inf")
+
+
+class Call(NamedTuple):
+    fn: Callable
+    args: tuple = ()
+    kwargs: dict = {}
+    state: Any = None  # the object whose state must survive an error
+
+
+# ---------------------------------------------------------------------- shared objects (lazy)
+@functools.cache
+def hand() -> eh.Hand:
+    return eh.Hand.default()
+
+
+@functools.cache
+def hand_exo() -> eh.HandExo:
+    return eh.HandExo.maestro(hand())
+
+
+@functools.cache
+def models() -> control.ModelSet:
+    return control.nominal_models()
+
+
+@functools.cache
+def holding_map():
+    from exohand.control.holding import fit_holding
+
+    a, b = np.meshgrid(np.linspace(0.0, 0.6, 4), np.linspace(0.1, 0.7, 4))
+    exo = np.column_stack([a.ravel(), b.ravel()])
+    return fit_holding(models(), exo, 0.5 * exo + 0.01 * exo ** 2)
+
+
+TRIPOD_Q = {"index": np.radians([0.0, 40.0, 45.0, 25.0]),
+            "middle": np.radians([0.0, 35.0, 50.0, 25.0]),
+            "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
+
+
+@functools.cache
+def tripod():
+    """A three-pad grasp of the default hand (benchmarks/bench_grasp.py's): contacts, T."""
+    pads = hand().fingertips_in_hand(TRIPOD_Q, point="pad")
+    centre = np.mean(list(pads.values()), axis=0)
+    T = np.eye(4)
+    T[:3, 3] = centre
+    contacts = [grasp.Contact(p - centre, centre - p, mu=0.8, finger=n) for n, p in pads.items()]
+    return contacts, T
+
+
+@functools.cache
+def force_qp() -> grasp.ForceQP:
+    return grasp.ForceQP(tripod()[0], hand_exo=hand_exo())
+
+
+@functools.cache
+def hand_ik():
+    from exohand.hand.hand_ik import HandIK
+
+    return HandIK(hand())
+
+
+SPHERE_T = np.eye(4)
+SPHERE_T[:3, 3] = [0.09, 0.06, 0.01]
+
+
+@functools.cache
+def plan():
+    """A feasible tripod plan with the exo (for check_grasp)."""
+    obj = grasp.Sphere(radius=0.025, pose=SPHERE_T)
+    plans = grasp.plan_grasps(hand(), obj, hand_exo=hand_exo(), mu=0.8, samples=2, keep=1)
+    return next(p for p in plans if p.forces.feasible), obj
+
+
+@functools.cache
+def finger_model():
+    import pinocchio as pin
+
+    return pin.buildModelFromUrdf(str(eh.assets.urdf_path("index")))
+
+
+@functools.cache
+def logs():
+    """(N, 2) exo and finger angles the nominal models give, a little noise."""
+    qe = np.column_stack([np.linspace(0.1, 0.5, 40), np.linspace(0.2, 0.7, 40)])
+    qf = models().exo.finger_angles(qe) + 1e-3 * np.sin(np.arange(80)).reshape(40, 2)
+    return qe, qf
+
+
+# ---------------------------------------------------------------------- values
+def _junk(rng):
+    options = [NAN, INF, -INF, 1e308, -1e308, "1.0", "abc", b"1", None, True, 1 + 2j, [],
+               [[0.1]], {"a": 1}, object(), -1, 0, 10 ** 9, np.float64(NAN)]
+    return options[int(rng.integers(len(options)))]
+
+
+def num(rng, lo: float, hi: float, good: float = 0.75):
+    """A number in [lo, hi] mostly; sometimes an int, an edge, NaN/inf or junk."""
+    r = rng.random()
+    if r < good:
+        return float(rng.uniform(lo, hi))
+    if r < good + 0.06:
+        return int(rng.integers(-3, 4))
+    if r < good + 0.14:
+        return float(rng.choice([NAN, INF, -INF, 0.0, -0.0, 1e-300, 1e300, -1e300, 1e6, -1.0]))
+    return _junk(rng)
+
+
+def vec(rng, n: int, lo: float, hi: float, good: float = 0.7):
+    """An (n,) float array in [lo, hi] mostly; else the shapes and types callers get wrong."""
+    r = rng.random()
+    x = rng.uniform(lo, hi, n)
+    if r < good:
+        return x
+    k = int(rng.integers(12))
+    if k == 0:
+        return x.tolist()
+    if k == 1:
+        return rng.uniform(lo, hi, (int(rng.integers(2, 4)), n))
+    if k == 2:
+        return rng.uniform(lo, hi, int(rng.integers(0, n + 3)))
+    if k == 3:
+        x[int(rng.integers(n))] = float(rng.choice([NAN, INF, -INF]))
+        return x
+    if k == 4:
+        return x * 1e300
+    if k == 5:
+        return x + 0j
+    if k == 6:
+        return rng.integers(-3, 4, n)
+    if k == 7:
+        return np.ones(n, dtype=bool)
+    if k == 8:
+        return np.array(["0.1"] * n)
+    if k == 9:
+        return np.array([0.1] * n, dtype=object)
+    if k == 10:
+        return np.zeros(n)
+    return _junk(rng)
+
+
+def pick(rng, *options):
+    return options[int(rng.integers(len(options)))]
+
+
+def maybe(rng, value, p: float = 0.85):
+    """``value`` mostly, else junk."""
+    return value if rng.random() < p else _junk(rng)
+
+
+def variant(rng, good: dict, bad: dict, p_good: float = 0.4) -> dict:
+    """``good`` arguments, or (mostly) with one of them swapped for a bad value of ``bad``.
+
+    One bad argument at a time reaches each check with everything else valid (a draw of
+    several independent junk values stops at the first check).
+    """
+    out = dict(good)
+    if rng.random() >= p_good:
+        key = list(bad)[int(rng.integers(len(bad)))]
+        out[key] = pick(rng, *bad[key]) if bad[key] else _junk(rng)
+    return out
+
+
+def rotation(rng) -> np.ndarray:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def pose(rng, spread: float = 0.05):
+    r = rng.random()
+    T = np.eye(4)
+    T[:3, :3] = rotation(rng)
+    T[:3, 3] = rng.uniform(-spread, spread, 3)
+    if r < 0.75:
+        return T
+    return pick(rng, None, 2.0 * np.eye(4), T[:3], T * NAN, "T", np.eye(4) * 1e300)
+
+
+def contact(rng, p: float = 0.9) -> Any:
+    if rng.random() > p:
+        return _junk(rng)
+    point = rng.normal(size=3)
+    point = 0.03 * point / np.linalg.norm(point)
+    model = "soft" if rng.random() < 0.3 else "point"
+    return grasp.Contact(point, -point + 0.3 * rng.normal(size=3), mu=float(rng.uniform(0, 1.2)),
+                         model=model, torsion=0.005 if model == "soft" else 0.0)
+
+
+def contacts(rng, k_max: int = 5) -> Any:
+    r = rng.random()
+    if r < 0.8:
+        return [contact(rng, p=1.0) for _ in range(int(rng.integers(1, k_max + 1)))]
+    return pick(rng, [], [None], "abc", contact(rng, 1.0), (contact(rng, 1.0) for _ in range(3)),
+                range(40), [contact(rng, 1.0)] * 40, None, {"a": contact(rng, 1.0)})
+
+
+def facets(rng, lo: int = 3, hi: int = 16):
+    r = rng.random()
+    if r < 0.8:
+        return int(rng.integers(lo, hi + 1))
+    return pick(rng, 2, 0, -1, 10 ** 5, 10 ** 9, 257, np.int64(8), 8.0, "8", None, True)
+
+
+def finger_dict(rng, what: str, lo: float, hi: float, names=None, sizes=None) -> Any:
+    """A dict of finger name → (n,) values, sometimes with a wrong key or a missing finger."""
+    names = names or ("index", "middle", "thumb")
+    sizes = sizes or {"index": 4, "middle": 4, "thumb": 5}
+    chosen = [n for n in names if rng.random() < 0.8] or [names[0]]
+    d = {n: vec(rng, sizes[n], lo, hi, good=0.85) for n in chosen}
+    r = rng.random()
+    if r < 0.08:
+        d[pick(rng, "ring", 3, None, ("index",))] = np.zeros(4)
+    elif r < 0.12:
+        return _junk(rng)
+    return d
+
+
+# ---------------------------------------------------------------------- grasp
+def t_contact(rng):
+    return Call(grasp.Contact, (vec(rng, 3, -0.05, 0.05), vec(rng, 3, -1, 1)),
+                {"mu": num(rng, 0, 1.5), "model": pick(rng, "point", "soft", "soft", "sticky", 3),
+                 "torsion": num(rng, 0, 0.01), "finger": pick(rng, None, "index", 3),
+                 "tangent": pick(rng, None, None, vec(rng, 3, -1, 1))})
+
+
+def t_contact_moved(rng):
+    R = pick(rng, rotation(rng), rotation(rng), 2 * np.eye(3), vec(rng, 3, -1, 1), None)
+    return Call(contact(rng, 1.0).moved, (R,), {"t": pick(rng, None, vec(rng, 3, -0.1, 0.1))})
+
+
+def t_grasp_matrix(rng):
+    return Call(grasp.grasp_matrix, (contacts(rng),))
+
+
+def t_cone(rng):
+    fn = pick(rng, grasp.friction_cone_edges, grasp.contacts.cone_inequalities)
+    return Call(fn, (contact(rng), facets(rng, 3, 300)))
+
+
+def t_margin(rng):
+    c = contact(rng)
+    size = c.size if isinstance(c, grasp.Contact) else 3
+    if rng.random() < 0.5:
+        return Call(grasp.friction_margin, (c, vec(rng, size, -2, 2)))
+    return Call(grasp.in_cone, (c, vec(rng, size, -2, 2)), {"tol": num(rng, 0, 1e-3)})
+
+
+def t_objects(rng):
+    kind = int(rng.integers(3))
+    T = pose(rng, 0.2)
+    try:
+        obj = (grasp.Sphere(num(rng, 0.005, 0.05), pose=T) if kind == 0 else
+               grasp.Cylinder(num(rng, 0.005, 0.05), num(rng, 0.01, 0.1), pose=T) if kind == 1
+               else grasp.Box(vec(rng, 3, 0.005, 0.08), pose=T))
+    except eh.ExohandError:
+        return Call(grasp.Sphere, (num(rng, -1, 1),), {"pose": pose(rng)})
+    which = int(rng.integers(4))
+    if which == 0:
+        return Call(obj.mass, (num(rng, 100, 2000),))
+    if which == 1:
+        return Call(obj.closest, (vec(rng, 3, -0.2, 0.2),))
+    if which == 2:
+        return Call(obj.surface_in_hand, (vec(rng, 3, -0.3, 0.3),))
+    return Call(obj.placed, (pose(rng),))
+
+
+def t_gravity_wrench(rng):
+    return Call(grasp.gravity_wrench, (num(rng, 0, 1), vec(rng, 3, -1, 1)),
+                {"com": vec(rng, 3, -0.05, 0.05)})
+
+
+def t_distribute(rng):
+    good = {"contacts": contacts(rng, 4) if rng.random() < 0.3 else
+            [contact(rng, 1.0) for _ in range(int(rng.integers(2, 5)))],
+            "wrench": rng.uniform(-1, 1, 6) * [1, 1, 1, 0.02, 0.02, 0.02],
+            "min_normal": float(rng.uniform(0, 0.5)), "facets": int(rng.integers(3, 24)),
+            "objective": "force", "human_budget": float(rng.uniform(0, 0.1)),
+            "point": pick(rng, "pad", "tip"), "branch": pick(rng, "up", "down")}
+    bad = {"wrench": [vec(rng, 6, -2, 2, 0.0), [1e300] * 6], "min_normal": [NAN, -1.0, 1e9],
+           "facets": [2, 10 ** 5, 10 ** 9, 300, "8", 8.0], "objective": ["effort", "x"],
+           "human_budget": [NAN, -0.1], "point": [3, "x"], "branch": ["sideways"]}
+    kw = variant(rng, good, bad)
+    return Call(grasp.distribute_forces, (kw.pop("contacts"), kw.pop("wrench")), kw)
+
+
+def _tripod_inputs(rng):
+    cs, T = tripod()
+    q = {f: (v + rng.uniform(-0.05, 0.05, v.size) if rng.random() < 0.9 else vec(rng, v.size,
+                                                                               -1, 1))
+         for f, v in TRIPOD_Q.items() if rng.random() < 0.95}
+    if "thumb" in q and isinstance(q["thumb"], np.ndarray) and q["thumb"].shape == (5,):
+        q["thumb"][2] = 0.0  # the thumb module's brace
+    T2 = T if rng.random() < 0.85 else pose(rng)
+    return cs, maybe(rng, q, 0.95), T2
+
+
+def t_distribute_exo(rng):
+    cs, q, T = _tripod_inputs(rng)
+    g = rng.normal(size=3)
+    return Call(grasp.distribute_forces,
+                (cs, grasp.gravity_wrench(float(rng.uniform(0, 0.3)), g) if rng.random() < 0.85
+                 else vec(rng, 6, -5, 5)),
+                {"hand_exo": maybe(rng, hand_exo(), 0.95), "q": q, "T_hand_object": T,
+                 "objective": pick(rng, "force", "effort"), "human_budget": num(rng, 0, 0.1),
+                 "gravity_hand": pick(rng, None, vec(rng, 3, -10, 10)),
+                 "facets": facets(rng, 3, 12)})
+
+
+def t_force_qp(rng):
+    qp = force_qp()
+    _, q, T = _tripod_inputs(rng)
+    w = (grasp.gravity_wrench(float(rng.uniform(0, 0.3)), rng.normal(size=3))
+         if rng.random() < 0.85 else vec(rng, 6, -5, 5))
+    return Call(qp.solve, (w,), {"q": q, "T_hand_object": T,
+                                 "gravity_hand": pick(rng, None, vec(rng, 3, -10, 10))},
+                state=qp)
+
+
+def t_heaviest(rng):
+    cs, T = tripod()
+    q = {f: v + rng.uniform(-0.03, 0.03, v.size) for f, v in TRIPOD_Q.items()}
+    q["thumb"][2] = 0.0  # the thumb module's brace
+    good = {"gravity": rng.normal(size=3), "com": rng.uniform(-0.005, 0.005, 3),
+            "disturbance": pick(rng, None, rng.uniform(-0.02, 0.02, 6)),
+            "tol": float(rng.uniform(1e-3, 0.1)), "max_mass": 100.0, "hand_exo": hand_exo(),
+            "q": q, "T_hand_object": T}
+    bad = {"gravity": [np.zeros(3), [NAN, 0, 1], [1e300] * 3, "g"],
+           "com": [[NAN] * 3, [1e9] * 3], "disturbance": [[NAN] * 6, [1e300] * 6, "d"],
+           "tol": [0.0, 1.0, NAN, "0.1"], "max_mass": [0.0, -1.0, 1e300, NAN, 1e-6],
+           "hand_exo": [None, "exo"], "q": [{"index": q["index"]}, None, "q"],
+           "T_hand_object": [2 * np.eye(4), None], "bogus": [1]}
+    kw = variant(rng, good, bad)
+    return Call(grasp.heaviest_object, (cs, kw.pop("gravity")), kw)
+
+
+def t_closure(rng):
+    return Call(grasp.force_closure, (contacts(rng),), {"facets": facets(rng, 3, 64)})
+
+
+def t_ferrari(rng):
+    f = facets(rng, 3, 8) if rng.random() < 0.9 else pick(rng, 16, 32, 64, 300)
+    return Call(grasp.ferrari_canny, (contacts(rng, 3),),
+                {"norm": pick(rng, "L1", "L1", "Linf", "L2"), "facets": f,
+                 "length": pick(rng, None, None, num(rng, 0.001, 0.1))})
+
+
+def t_quality(rng):
+    fn = pick(rng, grasp.min_singular_value, grasp.grasp_isotropy,
+              grasp.quality.characteristic_length, grasp.quality.primitive_wrenches)
+    cs = contacts(rng)
+    if fn is grasp.quality.characteristic_length:
+        return Call(fn, (cs,))
+    kwargs = {"length": pick(rng, None, num(rng, 0.001, 0.1))}
+    if fn is grasp.quality.primitive_wrenches:
+        kwargs["facets"] = facets(rng)
+    return Call(fn, (cs,), kwargs)
+
+
+def t_manipulability(rng):
+    q = finger_dict(rng, "q", 0.0, 0.8)
+    return Call(grasp.hand_manipulability, (maybe(rng, hand(), 0.9), q),
+                {"point": pick(rng, "pad", "tip", "x")})
+
+
+def t_plan(rng):
+    good = {"hand": hand(), "obj": grasp.Sphere(radius=0.025, pose=SPHERE_T),
+            "fingers": pick(rng, ("thumb", "index", "middle"), ("thumb", "index")),
+            "hand_exo": pick(rng, None, hand_exo(), hand_exo()),
+            "mu": float(rng.uniform(0.3, 1.0)), "mass": pick(rng, None, 0.05),
+            "gravity_hand": rng.normal(size=3), "samples": 1,
+            "seed": int(rng.integers(0, 100)), "spread": float(rng.uniform(0, 0.5)),
+            "cone": float(rng.uniform(0.3, 1.2)), "facing": pick(rng, None, 0.05),
+            "preshape": pick(rng, None, {"index": [0.0, 0.7, 0.8, 0.5]}),
+            "keep": pick(rng, 1, 2), "model": pick(rng, "point", "soft"),
+            "torsion": pick(rng, 0.0, 0.004), "human_budget": pick(rng, 0.0, 0.02)}
+    bad = {"hand": [None, "hand", hand_exo()], "obj": [None, "sphere", grasp.Sphere(0.02)],
+           "fingers": [("index",), "thumb", ("thumb", "thumb"), [3, 4], ("ring", "index")],
+           "hand_exo": ["exo", hand()], "mu": [NAN, -1.0, 1e300, "0.5"],
+           "mass": [NAN, -1.0, 1e9], "gravity_hand": [np.zeros(3), [NAN, 0, 1], [1e300] * 3],
+           "samples": [0, -1, 10 ** 6, "2", None, 1.0], "seed": [None, -1, 1.5, "0"],
+           "spread": [NAN, -0.1, 2.0], "cone": [NAN, 0.0, 4.0], "facing": [NAN, 3.0],
+           "preshape": ["x", {"index": [0.1]}, {"ring": [0.0] * 4}],
+           "keep": [0, -1, 10 ** 9], "model": ["sticky"], "torsion": [NAN, 5.0],
+           "human_budget": [NAN, -1.0]}
+    kw = variant(rng, good, bad, 0.3)
+    return Call(grasp.plan_grasps, (kw.pop("hand"), kw.pop("obj")), kw)
+
+
+def t_check_grasp(rng):
+    p, obj = plan()
+    good = {"plan": p, "obj": obj, "hand": hand(), "feedforward": pick(rng, True, False),
+            "duration": float(rng.uniform(0.01, 0.03)),
+            "tolerance": float(rng.uniform(1e-4, 1e-2))}
+    bad = {"plan": [None, "plan", p.forces], "obj": [None, grasp.Sphere(0.02), "obj"],
+           "hand": [None, hand_exo()], "feedforward": ["yes", None],
+           "duration": [20.0, NAN, 0.0, True, "1"], "tolerance": [NAN, -1.0, 0.0]}
+    kw = variant(rng, good, bad, 0.3)
+    return Call(grasp.check_grasp, (kw.pop("plan"), kw.pop("obj")), kw)
+
+
+def t_hand_exo_init(rng):
+    hx = hand_exo()
+    good = {"hand": hand(), "modules": hx.modules, "mode": "full", "drives": hx.drives}
+    bad = {"hand": [None, "hand", hx], "modules": [{"index": hx.modules["middle"]},
+                                                    {"ring": hx.modules["index"]}, {}, "m",
+                                                    {3: hx.modules["index"]}],
+           "mode": ["x", "built", 3], "drives": [{"index": "d"}, 5, {"index": ("d",)}]}
+    kw = variant(rng, good, bad, 0.3)
+    return Call(eh.HandExo, (kw.pop("hand"), kw.pop("modules")), kw)
+
+
+def t_hand_exo_maestro(rng):
+    return Call(eh.HandExo.maestro, (maybe(rng, hand(), 0.9),),
+                {"mode": pick(rng, "full", "built", "x"), "brace": num(rng, -0.05, 0.05),
+                 "abad": num(rng, -0.05, 0.05), "dip_coupling": num(rng, 0, 1)})
+
+
+def _qe_dict(rng):
+    return finger_dict(rng, "qe", -0.2, 0.6, sizes={"index": 4, "middle": 4, "thumb": 4})
+
+
+def t_hand_exo_maps(rng):
+    hx = hand_exo()
+    which = int(rng.integers(5))
+    if which == 0:
+        return Call(hx.exo_angles, (finger_dict(rng, "qf", 0.0, 0.8),))
+    if which == 1:
+        return Call(hx.finger_angles, (_qe_dict(rng),))
+    if which == 2:
+        return Call(hx.jacobian, (_qe_dict(rng),))
+    qe = _qe_dict(rng)
+    tau = ({k: vec(rng, 4, -0.2, 0.2) for k in qe} if isinstance(qe, dict) and rng.random() < 0.9
+           else _qe_dict(rng))
+    return Call(hx.finger_torques if which == 3 else hx.exo_torques, (qe, tau))
+
+
+def t_force_chain(rng):
+    hx = hand_exo()
+    which = int(rng.integers(3))
+    fingers = [f for f in TRIPOD_Q if rng.random() < 0.7] or ["index"]
+    if which == 0:
+        qf = {f: TRIPOD_Q[f] + rng.uniform(-0.05, 0.05, TRIPOD_Q[f].size) for f in fingers}
+        good = {"qf": qf, "forces": {f: rng.uniform(-2, 2, 3) for f in fingers},
+                "point": pick(rng, "tip", "pad"), "branch": pick(rng, "up", "down"),
+                "strict": pick(rng, False, True)}
+        bad = {"qf": [finger_dict(rng, "qf", -0.5, 1.5), {"ring": np.zeros(4)}, None],
+               "forces": [{3: [0.0, 0.0, 1.0]}, {"ring": [0, 0, 1]}, None,
+                          {f: vec(rng, 3, -2, 2, 0.0) for f in fingers}],
+               "point": ["x", 3], "branch": [2, "sideways"], "strict": ["yes", None]}
+        kw = variant(rng, good, bad)
+        return Call(hx.forces_to_motors, (kw.pop("qf"), kw.pop("forces")), kw)
+    qe = {f: hx.exo_angles({f: TRIPOD_Q[f]})[f] + rng.uniform(-0.02, 0.02, 4) for f in fingers}
+    good = {"qe": qe, "other": {f: rng.uniform(-0.3, 0.3, 4) for f in fingers},
+            "point": pick(rng, "tip", "pad"), "max_condition": float(rng.uniform(10, 1e7))}
+    bad = {"qe": [_qe_dict(rng), {"ring": np.zeros(4)}, None],
+           "other": [_qe_dict(rng), {f: vec(rng, 4, -0.3, 0.3, 0.0) for f in fingers}],
+           "point": ["x"], "max_condition": [NAN, -1.0, 0.0, "1e6"]}
+    if which == 1:
+        good["branch"], bad["branch"] = pick(rng, "up", "down"), [2, "x"]
+    kw = variant(rng, good, bad)
+    fn = hx.motors_to_forces if which == 1 else hx.exo_torques_to_forces
+    return Call(fn, (kw.pop("qe"), kw.pop("other")), kw)
+
+
+def t_drive(rng):
+    from exohand.exo.drives import MOTOR_LIMITS, JointDrive
+
+    d = hand_exo().drives[pick(rng, "index", "middle", "thumb")][int(rng.integers(4))]
+    which = int(rng.integers(5))
+    branch = pick(rng, "up", "down", "x", None)
+    if which == 0:
+        return Call(d.torque_range, (pick(rng, num(rng, -0.5, 1.0), vec(rng, 3, -0.5, 1.0)),),
+                    {"branch": branch})
+    if which == 1:
+        return Call(d.command, (num(rng, -0.5, 0.5), num(rng, -0.5, 1.0)), {"branch": branch})
+    if which == 2:
+        return Call(d.torque, (num(rng, -0.6, 0.7), num(rng, -0.5, 1.0)), {"branch": branch})
+    if which == 3:
+        return Call(d.deflection, (num(rng, -1, 1),))
+    return Call(JointDrive, (pick(rng, "j", 3, ""), pick(rng, d.sea, d.sea, None),
+                             pick(rng, (0.01, -0.01), (-0.01, 0.01), (NAN, 0.0), "b")),
+                {"motor_limits": pick(rng, MOTOR_LIMITS, (0.6, -0.5), (0.0, INF), None)})
+
+
+def t_drives(rng):
+    from exohand.exo import drives
+
+    module = hand_exo().modules[pick(rng, "index", "middle", "thumb")]
+    which = int(rng.integers(3))
+    if which == 0:
+        rest = pick(rng, None, {module.joint_names[0]: num(rng, -0.5, 0.5)}, {"x": 0.0},
+                    "rest")
+        return Call(drives.maestro_drives, (maybe(rng, module, 0.85),), {"rest": rest})
+    if which == 1:
+        return Call(drives.reach, (maybe(rng, module, 0.85),))
+    return Call(drives.reach_coverage, (maybe(rng, module, 0.85),),
+                {"drives": pick(rng, None, hand_exo().drives[module.finger.name], ("d",))})
+
+
+# ---------------------------------------------------------------------- hand
+def _pads(rng):
+    h = hand()
+    return {f: h.fingertip_in_hand(f, TRIPOD_Q[f], point="pad") + rng.uniform(-0.02, 0.02, 3)
+            for f in h.finger_names if rng.random() < 0.7}
+
+
+def t_hand_ik_solve(rng):
+    ik = hand_ik()
+    targets = _pads(rng) or {"index": hand().fingertip_in_hand("index", TRIPOD_Q["index"],
+                                                               point="pad")}
+    names = list(targets)
+    good = {"targets": targets, "cone": float(rng.uniform(0.2, 1.0)),
+            "max_iterations": int(rng.integers(1, 40)),
+            "q0": pick(rng, None, {n: TRIPOD_Q[n] for n in names}),
+            "held": pick(rng, None, {"thumb_mcp_abad": float(rng.uniform(-0.1, 0.1))}),
+            "normals": pick(rng, None, {n: rng.normal(size=3) for n in names[:2]}),
+            "directions": pick(rng, None, None, {names[0]: rng.normal(size=3)})}
+    bad = {"targets": [{}, {"ring": np.zeros(3)}, {names[0]: vec(rng, 3, -1, 1, 0.0)}, None],
+           "cone": [NAN, 0.0, 4.0, "1"], "max_iterations": [0, 10 ** 6, 2.5, None],
+           "q0": [{names[0]: "x"}, {"ring": np.zeros(4)}, 3, {names[0]: [NAN] * 5}],
+           "held": [{"nope": 0.0}, {"thumb_mcp_abad": NAN}, {"thumb_mcp_abad": 9.0}, "h"],
+           "normals": [{names[0]: np.zeros(3)}, {"ring": np.ones(3)}, "n",
+                       {names[0]: [1e300] * 3}],
+           "directions": [{names[0]: [NAN, 0, 1]}, 5]}
+    kw = variant(rng, good, bad)
+    return Call(ik.solve, (kw.pop("targets"),), kw, state=ik)
+
+
+def t_hand_ik_touch(rng):
+    ik = hand_ik()
+    sphere = grasp.Sphere(radius=0.025, pose=SPHERE_T)
+    good = {"surface": sphere.surface_in_hand, "fingers": pick(rng, ("thumb", "index"),
+                                                               ("index",)),
+            "cone": float(rng.uniform(0.3, 1.0)), "facing": float(rng.uniform(0.0, 0.2)),
+            "max_iterations": int(rng.integers(1, 30)),
+            "q0": pick(rng, None, {"index": TRIPOD_Q["index"]}),
+            "held": pick(rng, None, {"thumb_mcp_abad": 0.0})}
+    bad = {"surface": [lambda p: (p, np.zeros(3)), lambda p: "no", lambda p: (p, [NAN, 0, 1]),
+                       lambda p: ([NAN] * 3, [0, 0, 1]), 3],
+           "fingers": [(), "index", ("ring",), None], "cone": [NAN, -1.0],
+           "facing": [NAN, 2.0, -0.1], "max_iterations": [0, 2.0, 10 ** 7],
+           "q0": [{"index": "x"}, {"index": [1e300] * 4}], "held": [{"index_mcp": NAN}, 4]}
+    kw = variant(rng, good, bad)
+    return Call(ik.touch, (kw.pop("surface"), kw.pop("fingers")), kw, state=ik)
+
+
+def t_hand_ik_init(rng):
+    from exohand.hand.hand_ik import HandIK
+
+    return Call(HandIK, (pick(rng, hand(), hand(), None, "hand"),),
+                {"point": pick(rng, "pad", "tip", "x"),
+                 "obstacle": pick(rng, None, None, grasp.Sphere(0.02, pose=SPHERE_T), "ball"),
+                 "avoid_collisions": pick(rng, False, True), "margin": num(rng, 0, 0.02)})
+
+
+def t_from_model(rng):
+    import pinocchio as pin
+
+    model = finger_model()
+    joints = ["index_mcp_abad", "index_mcp", "index_pip", "index_dip"]
+    good = {"model": model, "joints": pick(rng, joints, joints[1:]),
+            "base_frame": "index_base", "tip_frame": pick(rng, "index_tip", "index_pad"),
+            "pad_frame": pick(rng, None, "index_pad"), "name": pick(rng, None, "f"),
+            "q_ref": pick(rng, None, rng.uniform(-0.3, 0.3, model.nq)),
+            "T_hand_base": pick(rng, None, np.eye(4))}
+    bad = {"model": [pin.Model(), None, "model"],
+           "joints": [joints[::-1], "index_mcp", [3], [], joints + joints[:1], None],
+           "base_frame": ["index_tip", "nope", 3], "tip_frame": ["index_distal", "nope", None],
+           "pad_frame": ["nope", 3], "name": [3, "", b"f"],
+           "q_ref": [vec(rng, model.nq, -0.5, 0.5, 0.0), "q"],
+           "T_hand_base": [2 * np.eye(4), "T", np.eye(4) * NAN]}
+    kw = variant(rng, good, bad)
+    return Call(eh.Finger.from_model, (kw.pop("model"),), kw)
+
+
+def _controllers():
+    hm = holding_map()
+    return [control.ExoFeedback, control.ExoFeedbackBacklash, control.LinearFingerFeedback,
+            control.ModelBased, control.FingertipPosition, control.FingertipForce,
+            control.FingertipImpedance,
+            functools.partial(control.FingertipPosition, feedforward=True),
+            functools.partial(control.FingertipPosition, linear=True),
+            functools.partial(control.FingertipForce, force_feedback=10.0),
+            functools.partial(control.FingertipForce, holding=hm),
+            functools.partial(control.FingertipImpedance, holding=hm, force_feedback=10.0)]
+
+
+def _measurement(rng):
+    from exohand.types import Measurement
+
+    def reading(lo, hi):
+        r = rng.random()
+        if r < 0.1:  # off the exo's range: the maps' closed forms cannot assemble
+            return np.array([3.0, 3.0])
+        return vec(rng, 2, lo, hi, 0.85)
+
+    good = np.array([0.3, 0.5])
+    fields = {f: good.copy() for f in Measurement._fields}
+    fields.update(exo=reading(-0.2, 0.6), motor=vec(rng, 2, -0.5, 0.6, 0.9),
+                  finger=reading(-0.1, 1.2), force=vec(rng, 2, -2, 2, 0.9))
+    if rng.random() < 0.05:
+        return pick(rng, None, "meas", (0.1, 0.2))
+    return Measurement(**fields)
+
+
+def t_controller_step(rng):
+    kinds = _controllers()
+    ctrl = kinds[int(rng.integers(len(kinds)))](models(), 1e-3)
+    from exohand.types import Measurement
+
+    good = Measurement(**{f: np.array([0.3, 0.5]) for f in Measurement._fields})
+    target = np.array([0.04, 0.05]) if isinstance(ctrl, (control.FingertipPosition,
+                                                         control.FingertipImpedance)) \
+        else np.array([0.3, 0.5])
+    ctrl.step(target, np.zeros(2), good)  # one good step first: there is state to keep
+    return Call(ctrl.step, (vec(rng, 2, -0.1, 0.8, 0.85), pick(rng, None, vec(rng, 2, -1, 1)),
+                            _measurement(rng)), state=ctrl)
+
+
+def t_controller_init(rng):
+    kinds = [control.ExoFeedback, control.ExoFeedbackBacklash, control.LinearFingerFeedback,
+             control.ModelBased, control.FingertipPosition, control.FingertipForce,
+             control.FingertipImpedance]
+    cls = kinds[int(rng.integers(len(kinds)))]
+    kwargs = {}
+    if cls in (control.ExoFeedback, control.ExoFeedbackBacklash, control.LinearFingerFeedback,
+               control.ModelBased, control.FingertipPosition):
+        kwargs = {"kp": num(rng, 0, 2), "ki": num(rng, 0, 20)}
+    if cls is control.ModelBased:
+        kwargs["sensor_target"] = pick(rng, True, False, "yes", 1)
+    if cls is control.FingertipPosition:
+        kwargs.update(linear=pick(rng, False, True, "no"), feedforward=pick(rng, False, True, 0))
+    if cls is control.FingertipForce:
+        kwargs = {"force_feedback": num(rng, 0, 20), "branch_width": num(rng, 1e-4, 1e-2),
+                  "dead_band": pick(rng, True, False, None),
+                  "holding": pick(rng, None, holding_map(), "map"),
+                  "interaction_model": pick(rng, True, False, 2)}
+    if cls is control.FingertipImpedance:
+        kwargs = {"stiffness": vec(rng, 2, 0, 500), "damping": vec(rng, 2, 0, 5),
+                  "force": vec(rng, 2, -1, 1), "velocity_cutoff": num(rng, 1, 50),
+                  "force_feedback": num(rng, 0, 20)}
+    return Call(cls, (pick(rng, models(), models(), models(), None, hand()),
+                      num(rng, 1e-4, 1e-2, 0.85)), kwargs)
+
+
+def t_motor_limits(rng):
+    if rng.random() < 0.4:
+        return Call(control.MotorLimits, (pick(rng, (-0.5, 0.6), (0.6, -0.5), (0.0, 0.0),
+                                               (NAN, 1.0), "lim", (1e9, 2e9), [-0.1, 0.1]),))
+    limits = control.MotorLimits()
+    return Call(limits.apply, (vec(rng, 2, -1, 1, 0.8),), {"pi": pick(rng, None, None, "pi")},
+                state=limits)
+
+
+def t_holding(rng):
+    from exohand.control.holding import fit_holding, holding_deflections
+
+    which = int(rng.integers(3))
+    n = int(rng.integers(0, 20))
+    good = np.column_stack([np.linspace(0, 0.6, n), np.linspace(0.1, 0.7, n) ** 2])
+    exo = good if rng.random() < 0.7 else vec(rng, 2, -1, 1)
+    motor = 0.5 * good if rng.random() < 0.8 else vec(rng, 2, -1, 1)
+    if which == 0:
+        return Call(fit_holding, (maybe(rng, models(), 0.9), exo, motor))
+    if which == 1:
+        return Call(holding_deflections, (maybe(rng, models(), 0.9), exo, motor))
+    return Call(holding_map().deflection, (num(rng, -0.5, 1.0), num(rng, -0.5, 1.0)))
+
+
+def t_calibration(rng):
+    from exohand.control import calibration as cal
+
+    qe, qf = logs()
+    which = int(rng.integers(4))
+    a = qe if rng.random() < 0.85 else vec(rng, 2, -1, 1)
+    b = qf if rng.random() < 0.85 else pick(rng, qf[:5], qf[:, :1], qf * NAN, "x")
+    m = maybe(rng, models(), 0.9)
+    if which == 0:
+        return Call(cal.identifiability, (m, a, b),
+                    {"hand_length": num(rng, 0.17, 0.21, 0.9),
+                     "noise": pick(rng, None, num(rng, 0, 0.01)),
+                     "max_standard_error": num(rng, 0.01, 1.0, 0.9)})
+    if which == 1:  # the full fit is slow: mostly what it refuses
+        return Call(cal.calibrate, (m, a, b),
+                    {"max_iterations": pick(rng, 0, -1, 10 ** 6, "3", 1),
+                     "lengths": pick(rng, None, (0.04, 0.03), (NAN, 0.03), "l")})
+    L = models().finger.segment_lengths
+    tips = cal._tip_model(np.array([L[0], L[1], 0.0, 0.0, 0.0, 0.0, 0.0]), qf)
+    if which == 2:
+        return Call(cal.calibrate_fingertip, (m, b, tips if rng.random() < 0.85 else a),
+                    {"max_standard_error": num(rng, 0.01, 0.5, 0.9)})
+    fit = cal.calibrate_fingertip(models(), qf, tips)
+    return Call(cal.fingertip_models, (m, maybe(rng, fit, 0.8)))
+
+
+# ---------------------------------------------------------------------- task runners
+def t_task_run(rng):
+    from exohand import tasks
+    from exohand.tasks.grasp import run_grasp_task
+
+    which = int(rng.integers(4))
+    if which == 0:  # a fingertip path, a few samples
+        task = tasks.load("touchscreen_circle").with_samples(int(rng.integers(2, 6)))
+        return Call(tasks.run, (task,), {"duration": pick(rng, None, num(rng, 0.5, 5)),
+                                         "hand": pick(rng, None, hand(), "hand")})
+    if which == 1:  # a testbed protocol: short runs of the cheap ones, any duration
+        name = pick(rng, "motor_tracking", "exo_joint_tracking", "fingertip_surface")
+        duration = pick(rng, 0.1, num(rng, 0.1, 0.2), 1e-9, 0.0, 1e9, 200.0, NAN, "1")
+        if name == "fingertip_surface" and isinstance(duration, float) and duration < 0.4:
+            duration = pick(rng, 1e-9, 0.3, 0.45)  # refused: too short to score
+        return Call(tasks.run, (name,), {"duration": duration})
+    if which == 2:
+        return Call(run_grasp_task, (pick(rng, tasks.load("grasp_pinch"), "grasp_pinch", None),),
+                    {"samples": pick(rng, 0, -1, 10 ** 6, "2", 2.0), "hand": pick(rng, None,
+                                                                                   "h")})
+    return Call(tasks.run, (pick(rng, 5, None, b"x", "nope", tasks.load("grasp_pinch")),),
+                {"duration": pick(rng, None, 1.0)})
+
+
+TARGETS: dict[str, dict[str, Callable]] = {
+    "grasp": {"Contact": t_contact, "Contact.moved": t_contact_moved,
+              "grasp_matrix": t_grasp_matrix, "cones": t_cone, "friction_margin": t_margin,
+              "objects": t_objects, "gravity_wrench": t_gravity_wrench,
+              "distribute_forces": t_distribute, "distribute_forces (exo)": t_distribute_exo,
+              "ForceQP.solve": t_force_qp, "heaviest_object": t_heaviest,
+              "force_closure": t_closure, "ferrari_canny": t_ferrari, "quality": t_quality,
+              "hand_manipulability": t_manipulability, "plan_grasps": t_plan,
+              "check_grasp": t_check_grasp},
+    "exo.hand_exo": {"HandExo": t_hand_exo_init, "HandExo.maestro": t_hand_exo_maestro,
+                     "maps": t_hand_exo_maps, "force chain": t_force_chain},
+    "exo.drives": {"JointDrive": t_drive, "maestro_drives/reach": t_drives},
+    "hand.hand_ik": {"HandIK.solve": t_hand_ik_solve, "HandIK.touch": t_hand_ik_touch,
+                     "HandIK": t_hand_ik_init},
+    "hand.Finger.from_model": {"from_model": t_from_model},
+    "control": {"step": t_controller_step, "constructors": t_controller_init,
+                "MotorLimits": t_motor_limits, "holding": t_holding,
+                "calibration": t_calibration},
+    "tasks": {"run": t_task_run},
+}
+
+# Calls that reach C++ solvers with caller-sized problems (proxsuite, qhull, HiGHS, placo,
+# MuJoCo): the suite runs these in a subprocess, where an abort is a return code.
+NATIVE = ("distribute_forces", "distribute_forces (exo)", "ForceQP.solve", "force_closure",
+          "ferrari_canny", "cones", "heaviest_object", "HandIK.solve", "check_grasp")
+
+
+# ---------------------------------------------------------------------- running one call
+def finite(value) -> bool:
+    """Whether every number in ``value`` (nested tuples, dicts, NamedTuples, arrays) is finite."""
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
+        return True
+    if isinstance(value, (int, float, np.number)):
+        return math.isfinite(float(value))
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind not in "fc" or bool(np.isfinite(value).all())
+    if isinstance(value, dict):
+        return all(finite(v) for v in value.values())
+    if isinstance(value, (tuple, list)):
+        return all(finite(v) for v in value)
+    metrics = getattr(value, "metrics", None)  # task results
+    if isinstance(metrics, dict):
+        return finite(metrics)
+    return True  # models, contacts and other objects
+
+
+def snapshot(obj, depth: int = 0) -> Any:
+    """The numeric state of a stateful object (controllers, ForceQP, HandIK, MotorLimits)."""
+    from exohand.hand.hand_ik import HandIK
+
+    if isinstance(obj, HandIK):
+        return {"q": np.array(obj._robot.state.q, dtype=float)}
+    if isinstance(obj, grasp.ForceQP):
+        qp = obj._qp
+        return {"C": obj._C.copy(), "lo": obj._lo.copy(), "hi": obj._hi.copy(),
+                "pose": obj._pose_key, "R": None if obj._R_ho is None else obj._R_ho.copy(),
+                "x": None if qp is None else np.array(qp.results.x)}
+    out = {}
+    for key, value in vars(obj).items():
+        if isinstance(value, (control.ExoMaps, control.controllers._Table)):
+            continue  # shared tables (and ExoMaps' one-entry memo of a pure function)
+        if type(value).__module__ == "exohand.control.controllers" and depth < 3:
+            out[key] = snapshot(value, depth + 1)
+        elif isinstance(value, (float, int, tuple, list, np.ndarray)) or value is None:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def same(a, b) -> bool:
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    if a is None or b is None or isinstance(a, bytes):
+        return a == b
+    try:
+        return np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float),
+                              equal_nan=True)
+    except (TypeError, ValueError):
+        return repr(a) == repr(b)
+
+
+def draw(module: str, name: str, seed: int) -> Call:
+    """The call target ``name`` of ``module`` draws for ``seed`` (the same in any process)."""
+    return TARGETS[module][name](np.random.default_rng([seed, _key(module, name)]))
+
+
+def _key(module: str, name: str) -> int:
+    # A stable number per target (str hashes change with PYTHONHASHSEED).
+    return int.from_bytes(f"{module}/{name}".encode(), "little") % (2 ** 63)
+
+
+def run_call(call: Call) -> tuple[str, str]:
+    """Make the call; return its category (see the module notes) and a detail for failures."""
+    before = None if call.state is None else snapshot(call.state)
+    start = time.monotonic()
+    try:
+        out = call.fn(*call.args, **call.kwargs)
+    except eh.ExohandError as exc:
+        if time.monotonic() - start > HANG_SECONDS:
+            return "hang", f"{time.monotonic() - start:.0f} s, then {exc}"
+        if before is not None and not same(before, snapshot(call.state)):
+            return "state", f"{type(exc).__name__}: {exc}"
+        return "typed", ""
+    except Exception as exc:  # noqa: BLE001 - sorting every outcome is the point
+        return "untyped", f"{type(exc).__name__}: {exc}"
+    if time.monotonic() - start > HANG_SECONDS:
+        return "hang", f"{time.monotonic() - start:.0f} s"
+    if not finite(out):
+        return "nonfinite", repr(out)[:300]
+    return "ok", ""
+
+
+def describe(call: Call) -> str:
+    name = getattr(call.fn, "__qualname__", repr(call.fn))
+    return f"{name}(*{_short(call.args)}, **{_short(call.kwargs)})"
+
+
+def _short(x) -> str:
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxstring, r.maxother, r.maxlist, r.maxdict = 40, 60, 6, 8
+    return r.repr(x)
