@@ -1,9 +1,11 @@
 """Issue 19's fuzz campaign: every target of tests/fuzz_targets.py, each call in a worker process.
 
 Run: python benchmarks/fuzz_campaign.py [--scale 1.0] [--workers 2] [--base 1000000]
-(from the checkout, with the worktree's interpreter). About 10 700 calls at --scale 1 (≈ 5 min
-on 2 cores), on seeds from --base up, disjoint from the suite's (which uses 0–2³¹ through
-hypothesis and 1000+ for its native calls, a different stream per target).
+(from the checkout, with the worktree's interpreter). About 21 000 calls at --scale 1 (≈ 2 min
+on 2 cores), on seeds from --base up, disjoint from the suite's (which draws 0–2³¹ through
+hypothesis, and 1000+ for its native calls); every target has its own stream of calls.
+The ``cli`` target runs ``exohand`` command lines in-process: ``ok`` there means exit 0, or
+exit 2 with one ``exohand: error:`` line (anything else, a traceback included, is untyped).
 
 Each call runs in one of ``--workers`` long-lived worker processes (warnings are errors there,
 as in the suite). The parent sorts every outcome:
@@ -35,22 +37,23 @@ sys.path.insert(0, str(ROOT))
 # Calls per target at --scale 1: cheap targets get many, the ones that plan, simulate or run a
 # task few (their cost per call in ms, measured here, in the comments).
 COUNTS = {
-    "grasp": {"Contact": 600, "Contact.moved": 400, "grasp_matrix": 400, "cones": 400,
-              "friction_margin": 400, "objects": 400, "gravity_wrench": 300,
-              "distribute_forces": 300,  # 10
-              "distribute_forces (exo)": 400, "ForceQP.solve": 600,
-              "heaviest_object": 200,  # 22
-              "force_closure": 400, "ferrari_canny": 300, "quality": 400,
-              "hand_manipulability": 300, "plan_grasps": 80,  # 100
-              "check_grasp": 60},  # 40
-    "exo.hand_exo": {"HandExo": 300, "HandExo.maestro": 40,  # 120
-                     "maps": 400, "force chain": 400},
-    "exo.drives": {"JointDrive": 400, "maestro_drives/reach": 100},  # 46
-    "hand.hand_ik": {"HandIK.solve": 400, "HandIK.touch": 300, "HandIK": 100},
-    "hand.Finger.from_model": {"from_model": 300},
-    "control": {"step": 400, "constructors": 400, "MotorLimits": 300, "holding": 300,
-                "calibration": 120},  # 30
-    "tasks": {"run": 60},  # 450
+    "grasp": {"Contact": 1200, "Contact.moved": 800, "grasp_matrix": 800, "cones": 800,
+              "friction_margin": 800, "objects": 800, "gravity_wrench": 600,
+              "distribute_forces": 600,  # 10
+              "distribute_forces (exo)": 800, "ForceQP.solve": 1200,
+              "heaviest_object": 400,  # 22
+              "force_closure": 800, "ferrari_canny": 600, "quality": 800,
+              "hand_manipulability": 600, "plan_grasps": 200,  # 100
+              "check_grasp": 150},  # 40
+    "exo.hand_exo": {"HandExo": 600, "HandExo.maestro": 80,  # 120
+                     "maps": 800, "force chain": 800},
+    "exo.drives": {"JointDrive": 800, "maestro_drives/reach": 200},  # 46
+    "hand.hand_ik": {"HandIK.solve": 800, "HandIK.touch": 600, "HandIK": 200},
+    "hand.Finger.from_model": {"from_model": 600},
+    "control": {"step": 800, "constructors": 800, "MotorLimits": 600, "holding": 600,
+                "calibration": 300},  # 30
+    "tasks": {"run": 150},  # 450
+    "cli": {"main": 600},  # 15
 }
 CATEGORIES = ("ok", "typed", "untyped", "nonfinite", "hang", "crash", "state")
 FAILURES = ("untyped", "nonfinite", "hang", "crash", "state")

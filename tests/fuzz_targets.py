@@ -757,6 +757,92 @@ def t_task_run(rng):
                 {"duration": pick(rng, None, 1.0)})
 
 
+# ---------------------------------------------------------------------- the command line
+@functools.cache
+def _scratch() -> str:
+    import tempfile
+
+    return tempfile.mkdtemp(prefix="exohand-fuzz-")
+
+
+def cli_main(argv: list[str]) -> int:
+    """``exohand`` on ``argv`` in-process: its exit status; a traceback or a second line of
+    error output fails the call (the CLI's promise: exit 2 and one ``exohand: error:`` line)."""
+    import contextlib
+    import io
+
+    from exohand.cli import main
+
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's own exits (usage errors, --help)
+            code = exc.code
+    lines = err.getvalue().strip().splitlines()
+    if code == 2 and (len(lines) != 1 or not lines[0].startswith("exohand: error: ")):
+        raise AssertionError(f"exit 2 without one error line: {lines[:5]}")
+    if code not in (0, 2):
+        raise AssertionError(f"exit status {code!r}: {lines[-3:]}")
+    return int(code)
+
+
+def t_cli(rng):
+    """A command line; ``reproduce`` and ``view`` always carry a bad option (they would run for
+    minutes, or serve until stopped), the others run only tiny valid work."""
+    import os
+
+    out = os.path.join(_scratch(), f"out{int(rng.integers(4))}")
+    bad_file = os.path.join(_scratch(), "bad.json")
+    with open(bad_file, "wb") as fh:
+        fh.write(pick(rng, b"{", b"\xff\xfe", b"[]", b'{"a": {}}'))
+    value = lambda *good: pick(rng, *good, "nan", "-1", "0", "1e9", "abc", "", "1e-9", "inf")  # noqa: E731
+    which = int(rng.integers(8))
+    if which == 0:
+        argv = ["demo", "--out", out, "--q-deg", *(value("5", "30", "95") for _ in range(4)),
+                "--tau", *(value("0", "0.1") for _ in range(4))]
+    elif which == 1:
+        argv = ["urdf", "--out", pick(rng, out, "", "/proc/x"), "--hand-length",
+                value("0.19", "0.2"), "--side", pick(rng, "right", "left", "up")]
+    elif which == 2:
+        argv = ["exo", "rom", "--finger", pick(rng, "index", "thumb", "ring"), "--grid",
+                *(value("2", "3", "1000") for _ in range(int(rng.integers(3, 6)))),
+                "--out", out]
+    elif which == 3:
+        argv = ["exo", "fit", "--finger", pick(rng, "index", "middle"), "--candidates",
+                value("1", "2"), "--rounds", value("1"), "--seed", value("0", "3"),
+                "--out", out]
+    elif which == 4:
+        task = pick(rng, "motor_tracking", "exo_joint_tracking", "fingertip_surface",
+                    "touchscreen_circle", "nope", bad_file, "grasp_pinch")
+        argv = ["run", task, "--out", pick(rng, out, ""), "--no-figures"]
+        if task == "touchscreen_circle":
+            argv += ["--samples", value("2", "3")]
+        elif task == "grasp_pinch":
+            argv += ["--samples", pick(rng, "0", "-1", "1000000", "abc", "501")]
+        else:
+            argv += ["--duration", value("0.1", "0.12", "0.3")]
+    elif which == 5:
+        argv = ["grasp", pick(rng, "grasp_pinch", "grasp_tripod", "motor_tracking", "x"),
+                "--samples", pick(rng, "0", "-5", "2001", "abc"), "--out", out]
+    elif which == 6:  # never a valid reproduce: at least one bad or conflicting option
+        bad = pick(rng, ["--workers", "0"], ["--workers", "-3"], ["--seeds", "0"],
+                   ["--seeds", "1000000000"], ["--quick", "--seeds", "3"], ["--headline"],
+                   ["--results", bad_file], ["--markdown", "--results", bad_file],
+                   ["--markdown", "--seeds", "1"], ["--out", ""],
+                   ["--markdown", "--results", bad_file, "--seeds", "2"])
+        argv = ["reproduce", *bad, *pick(rng, [], ["--quick"], ["--no-figures"]),
+                *pick(rng, [], ["--out", out])]
+        if "--quick" in argv and "--seeds" not in argv and bad[0] in ("--out",):
+            argv.remove("--quick")  # (--quick --out '' is still refused: the empty path)
+    else:  # never a valid view: it would serve until stopped
+        argv = ["view", pick(rng, "pinky", "", "hand"), "--seconds", pick(rng, "-1", "nan",
+                                                                           "abc")]
+    if rng.random() < 0.1:
+        argv.insert(int(rng.integers(len(argv) + 1)), pick(rng, "--bogus", "-", "--out", "--"))
+    return Call(cli_main, (argv,))
+
+
 TARGETS: dict[str, dict[str, Callable]] = {
     "grasp": {"Contact": t_contact, "Contact.moved": t_contact_moved,
               "grasp_matrix": t_grasp_matrix, "cones": t_cone, "friction_margin": t_margin,
@@ -776,6 +862,7 @@ TARGETS: dict[str, dict[str, Callable]] = {
                 "MotorLimits": t_motor_limits, "holding": t_holding,
                 "calibration": t_calibration},
     "tasks": {"run": t_task_run},
+    "cli": {"main": t_cli},
 }
 
 # Calls that reach C++ solvers with caller-sized problems (proxsuite, qhull, HiGHS, placo,

@@ -162,6 +162,11 @@ class ExoFeedback:
 
     def feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Motor angles of the lossless map for desired joint angles [rad]."""
+        return self._feedforward(_vec2(theta_d, "theta_d", "rad"),
+                                 _vec2(velocity, "velocity", "rad/s", MAX_RATE))
+
+    def _feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """:meth:`feedforward` on checked inputs (the steps' path)."""
         return np.array([s.ideal_motor_angle(t) for s, t in zip(self.models.sea, theta_d,
                                                                strict=True)])
 
@@ -181,7 +186,7 @@ class ExoFeedback:
         return self.limiter.apply(self._step(theta_d, velocity, exo), self.pi)
 
     def _step(self, theta_d: np.ndarray, velocity: np.ndarray, exo: np.ndarray) -> np.ndarray:
-        return self.feedforward(theta_d, velocity) + self.pi.correction(theta_d, exo)
+        return self._feedforward(theta_d, velocity) + self.pi.correction(theta_d, exo)
 
 
 class ExoFeedbackBacklash(ExoFeedback):
@@ -196,6 +201,10 @@ class ExoFeedbackBacklash(ExoFeedback):
 
     def feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Motor angles of the smooth backlash inverse for desired joint angles [rad]."""
+        return self._feedforward(_vec2(theta_d, "theta_d", "rad"),
+                                 _vec2(velocity, "velocity", "rad/s", MAX_RATE))
+
+    def _feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         return np.array([inv.command(float(t), float(v))
                          for inv, t, v in zip(self.inverse, theta_d, velocity, strict=True)])
 
@@ -228,7 +237,7 @@ class LinearFingerFeedback:
         qf_d = _vec2(qf_d, "qf_d", "rad")
         velocity = _vec2(velocity, "velocity", "rad/s", MAX_RATE)
         finger = _reading(meas, "finger")
-        return self.limiter.apply(self.exo.feedforward(qf_d, velocity)
+        return self.limiter.apply(self.exo._feedforward(qf_d, velocity)
                                   + self.pi.correction(qf_d, finger), self.pi)
 
 
@@ -250,7 +259,10 @@ class ModelBased:
 
     def exo_target(self, qf_d: np.ndarray) -> np.ndarray:
         """Exo sensor readings that mean the desired finger angles, by the model [rad]."""
-        qf = np.asarray(qf_d, dtype=float)
+        return self._exo_target(_vec2(qf_d, "qf_d", "rad"))
+
+    def _exo_target(self, qf: np.ndarray) -> np.ndarray:
+        """:meth:`exo_target` on a checked input (the step's path)."""
         if self.sensor_target:
             qf = qf - np.asarray(self.models.finger_offset)
         return self.models.exo.exo_angles(qf) + np.asarray(self.models.exo_offset)
@@ -271,7 +283,7 @@ class ModelBased:
                                   self.exo.pi)
 
     def _step(self, qf_d: np.ndarray, exo: np.ndarray) -> np.ndarray:
-        qe_d = self.exo_target(qf_d)
+        qe_d = self._exo_target(qf_d)
         qe_dot = np.zeros(2) if self._last is None else (qe_d - self._last) / self.dt
         self._last = qe_d
         return self.exo._step(qe_d, qe_dot, exo)
@@ -594,6 +606,7 @@ class FingertipForce:
 
     def torques(self, f: tuple[float, float], exo: tuple[float, float]) -> tuple[float, float]:
         """Exo torques [N·m] for a pen force ``f`` [N] at exo sensor readings ``exo`` [rad]."""
+        f, exo = _pair(f, "f", "N"), _pair(exo, "exo", "rad")
         return self._apply(self._chain(exo), f)
 
     def _chain(self, exo: tuple[float, float]) -> tuple[float, ...]:
@@ -745,6 +758,7 @@ class FingertipImpedance:
         (:func:`exohand.control.calibration.fingertip_models`) carry the fitted ``mocap_frame``, the
         MCP's place and the frame's turn, and targets and forces are in that frame too.
         """
+        exo = _pair(exo, "exo", "rad")  # (a tuple of two floats, as step passes, in ≈ 0.1 µs)
         off, force = self.models.exo_offset, self.force
         q1, q2, *_ = force.maps.forward(exo[0] - off[0], exo[1] - off[1], force._guess)
         l1, l2 = force._l1, force._l2
@@ -896,6 +910,15 @@ def _vec2(x: np.ndarray, name: str, unit: str, bound: float = MAX_INPUT) -> np.n
         raise InvalidInputError(
             f"{name} must lie within ±{bound:g} [{unit}], got {a.tolist()}")
     return a
+
+
+def _pair(x, name: str, unit: str, bound: float = MAX_INPUT) -> tuple[float, float]:
+    """Two finite floats within ±``bound`` as a tuple (the plain-float paths' inputs)."""
+    if type(x) is tuple and len(x) == 2:
+        a, b = x
+        if type(a) is float and type(b) is float and -bound <= a <= bound and -bound <= b <= bound:
+            return x
+    return tuple(_vec2(x, name, unit, bound).tolist())
 
 
 def _reading(meas: Measurement, field: str) -> np.ndarray:
