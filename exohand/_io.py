@@ -105,6 +105,17 @@ def check(value: Any, kind: str, key: str, source: str) -> Any:
     raise AssertionError(kind)  # pragma: no cover - the schema only names the kinds above
 
 
+def out_folder(out_dir: Any, figures: Any) -> tuple[Path, bool]:
+    """A results folder (created) and the figures flag of a ``save``, both checked."""
+    if not isinstance(out_dir, (str, os.PathLike)) or not str(out_dir).strip():
+        raise InvalidInputError(f"out_dir must be a folder path, got {out_dir!r}")
+    if not isinstance(figures, bool):
+        raise InvalidInputError(f"figures must be True or False, got {figures!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return out, figures
+
+
 def within(value: Any, lo: float | None, hi: float | None, key: str, source: str,
            unit: str = "") -> Any:
     """A checked number, or list of numbers, every one of them in ``[lo, hi]``.

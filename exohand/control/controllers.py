@@ -353,7 +353,7 @@ class FingertipPosition:
             lo, hi = self._lo, self._hi
             if lo[0] <= q1 <= hi[0] and lo[1] <= q2 <= hi[1]:
                 return q1, q2
-        return planar_projection(l1, l2, self._lo, self._hi, x, y)
+        return _planar_projection(l1, l2, self._lo, self._hi, x, y)
 
     def step(self, tip_d: np.ndarray, velocity: np.ndarray | None, meas: Measurement) -> np.ndarray:
         """Motor commands for a desired pen tip (x, y) in the motion-capture frame [m].
@@ -820,11 +820,29 @@ def _field(meas, name):
 def planar_projection(l1: float, l2: float, lo, hi, x: float, y: float) -> tuple[float, float]:
     """Eq. 10 for a planar 2-link finger, exactly: argmin |p(q) − (x, y)| over the limit box.
 
+    Link lengths ``l1``, ``l2`` [m] in (0, 1], joint limits ``lo``, ``hi`` (MCP, PIP) [rad]
+    with lo <= hi, target (``x``, ``y``) [m].
+
     The minimum lies where the target is reached, at a stationary point inside the box (the
     finger straight, q₂ = 0, or folded, q₂ = π, aiming along the target) or on the box's
     edges, where the tip moves on a circle and the nearest point is the circle's closest to the
     target, clipped to the edge. Every candidate is evaluated and the nearest returned [rad].
     """
+    from .._validate import as_float
+
+    lengths = [as_float(v, name, "m", lo=0.0, hi=1.0) for v, name in ((l1, "l1"), (l2, "l2"))]
+    if min(lengths) <= 0.0:
+        raise InvalidInputError(f"l1 and l2 must be lengths > 0 [m], got {lengths}")
+    lo2, hi2 = _vec2(lo, "lo", "rad"), _vec2(hi, "hi", "rad")
+    if np.any(lo2 > hi2):
+        raise InvalidInputError(f"lo must be <= hi [rad], got {lo2.tolist()} and {hi2.tolist()}")
+    x, y = _pair((x, y), "(x, y)", "m")
+    return _planar_projection(lengths[0], lengths[1], tuple(lo2.tolist()), tuple(hi2.tolist()),
+                              x, y)
+
+
+def _planar_projection(l1: float, l2: float, lo, hi, x: float, y: float) -> tuple[float, float]:
+    """:func:`planar_projection` on checked plain floats (the 1 kHz IK's path)."""
     def wrap(a):
         return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -866,8 +884,21 @@ def project_planar_ik(finger, target: np.ndarray, *, q0: np.ndarray | None = Non
     accuracy rests on the FK alone). ``target`` is the pen tip (x, y) in the finger base frame
     [m]; returns (MCP, PIP) [rad].
     """
+    from .._validate import as_array, bounded_int
+    from ..hand.finger import Finger
+
+    instance(finger, Finger, "finger", "an exohand.Finger (the 2-DOF pen finger)")
+    if finger.nq != 2:
+        raise InvalidInputError(f"finger must have 2 joints (the pen finger), got {finger.nq}")
+    target = as_array(target, "target", "m", ndim=1)
+    if target.size not in (2, 3) or float(np.max(np.abs(target))) > MAX_INPUT:
+        raise InvalidInputError(f"target must be a pen tip (x, y) or (x, y, z) within "
+                                f"±{MAX_INPUT:g} m, got {target.tolist()}")
+    iterations = bounded_int(iterations, "iterations", lo=1, hi=10_000,
+                             cost="each one 3 FK calls, ≈ 20 µs")
+    tol = positive(tol, "tol", "m")
     lo, hi = finger.lower, finger.upper
-    q = (0.5 * (lo + hi) if q0 is None else np.clip(np.asarray(q0, dtype=float), lo, hi))
+    q = (0.5 * (lo + hi) if q0 is None else np.clip(_vec2(q0, "q0", "rad"), lo, hi))
     p_d = np.asarray(target, dtype=float)[:2]
 
     def error(q):

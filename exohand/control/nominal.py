@@ -11,6 +11,9 @@ import math
 from dataclasses import replace
 from typing import NamedTuple
 
+import numpy as np
+
+from ..errors import InvalidInputError
 from ..exo.modules import FingerExo, ReducedFingerExo
 from ..exo.transmission import SEA
 from ..hand.finger import Finger
@@ -69,6 +72,14 @@ def pen_finger_and_exo(hand: Hand, geometry=None, *, lengths: tuple[float, float
     ``lengths`` replaces the index's proximal and middle phalanx lengths [m] (a calibrated
     finger; the distal one and everything else stay the hand's).
     """
+    from .._validate import as_vector, instance
+
+    instance(hand, Hand, "hand", "an exohand.Hand")
+    if lengths is not None:
+        lv = as_vector(lengths, 2, "lengths", "m")
+        if not np.all((lv > 0.005) & (lv < 0.2)):
+            raise InvalidInputError(f"lengths must be two phalanx lengths in (0.005, 0.2) [m], "
+                                    f"got {lv.tolist()}")
     index = hand.finger("index") if lengths is None else _index_with_lengths(hand, lengths)
     pen = index.reduced(held={"index_mcp_abad": 0.0, "index_dip": 0.0}, tip="index_distal")
     full = FingerExo.maestro(index, geometry=geometry)
@@ -99,7 +110,7 @@ def _index_with_lengths(hand: Hand, lengths: tuple[float, float]) -> Finger:
 
 def nominal_models(hand: Hand | None = None) -> ModelSet:
     """The controllers' models: default hand, fitted index module, Maestro SEAs."""
-    finger, exo = pen_finger_and_exo(hand or Hand.default())
+    finger, exo = pen_finger_and_exo(Hand.default() if hand is None else hand)
     rest = SEA_REST_ANGLE
     return ModelSet(finger, exo, (replace(SEA.maestro_mcp(), theta_j0=rest[0]),
                                   replace(SEA.maestro_pip(), theta_j0=rest[1])), BACKLASH)

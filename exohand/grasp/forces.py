@@ -33,6 +33,7 @@ import numpy as np
 
 from .._validate import (
     MAX_EFFORT,
+    as_batch,
     as_float,
     as_vector,
     check_name,
@@ -603,8 +604,13 @@ def passive_torques(finger, q: np.ndarray) -> np.ndarray:
     K (q − q_rest) with K = :data:`PASSIVE_STIFFNESS` and q_rest = :data:`REST_POSTURE` for
     every flexion joint, 0 for the ab/ad joints.
     """
+    from ..hand.finger import Finger
+
+    instance(finger, Finger, "finger", "an exohand.Finger")
+    qv, single = as_batch(q, finger.nq, "q", "rad", bound=1e6)
     rest = np.array([0.0 if n.endswith("_abad") else REST_POSTURE for n in finger.joint_names])
-    return PASSIVE_STIFFNESS * (np.asarray(q, dtype=float) - rest)
+    out = PASSIVE_STIFFNESS * (qv - rest)
+    return out[0] if single else out
 
 
 def _link_gravity_into(model, data, q, g_base) -> np.ndarray:

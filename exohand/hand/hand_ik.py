@@ -44,6 +44,7 @@ COLLISION_MARGIN = 1e-3  # [m] distance the avoided pairs keep (HandIK(avoid_col
 _COLLISION_TRIGGER = 0.01  # [m] pairs farther apart than margin + this are left out of a step
 # Solver steps per phase: ≈ 1 ms each without collision avoidance, ≈ 5 ms with it (2 cores).
 MAX_ITERATIONS = 5000
+MAX_TARGET = 1e3  # [m]
 
 
 class HandIKResult(NamedTuple):
@@ -182,7 +183,7 @@ class HandIK:
         if normals is not None and not isinstance(normals, dict):
             raise InvalidInputError(f"normals must be a dict of finger name to direction, got "
                                     f"{normals!r}")
-        p = {n: as_vector(v, 3, f"targets[{n!r}]", "m") for n, v in targets.items()}
+        p = {n: _point(v, f"targets[{n!r}]") for n, v in targets.items()}
         for n in p:
             check_name(n, self._hand.finger_names, "finger")
         if directions is not None and not isinstance(directions, dict):
@@ -277,7 +278,7 @@ class HandIK:
                 if not isinstance(answer, tuple) or len(answer) != 2:
                     raise InvalidInputError(f"surface(p) must return (point, normal), got "
                                             f"{answer!r}")
-                point = as_vector(answer[0], 3, "surface point", "m")
+                point = _point(answer[0], "surface point")
                 n = _unit(answer[1], "surface normal")
                 d = n
                 if facing > 0.0:  # the palmar direction now, pulled only onto the cone
@@ -574,6 +575,18 @@ def _obstacle_link(obj) -> str:
             f'  </joint>\n  <link name="{OBSTACLE}">\n    <collision>\n'
             f'      <origin xyz="0 0 0" rpy="0 0 0"/>\n      {obj.urdf_geometry()}\n'
             f'    </collision>\n  </link>\n')
+
+
+def _point(v, name: str) -> np.ndarray:
+    """A target point in the hand frame [m], within ±MAX_TARGET.
+
+    Farther ones mean nothing to a hand and would overflow the solver's squared errors.
+    """
+    p = as_vector(v, 3, name, "m")
+    if float(np.max(np.abs(p))) > MAX_TARGET:
+        raise InvalidInputError(f"{name} must lie within ±{MAX_TARGET:g} m of the hand frame, "
+                                f"got {p.tolist()}")
+    return p
 
 
 def _unit(v, name: str) -> np.ndarray:

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import EXPECTED, atomic_text, check, dotted, json_text, within
+from .._io import EXPECTED, atomic_text, check, dotted, json_text, out_folder, within
 from .._validate import bounded_int, instance, positive, unit_vector
 from ..errors import InvalidInputError
 from ..exo.modules import FingerExo
@@ -164,8 +164,7 @@ class TaskResult:
 
         Files are written to temporary names and renamed into place (atomic).
         """
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        out, figures = out_folder(out_dir, figures)
         columns = list(self.traces)
         rows = np.stack([self.traces[c] for c in columns], axis=1)
         tmp = out / ".traces.csv.tmp"

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_text, json_text
+from .._io import atomic_text, json_text, out_folder
 from ..grasp.task import G, GraspTask
 
 __all__ = ["GraspTaskResult", "run_grasp_task"]
@@ -121,8 +121,7 @@ class GraspTaskResult:
 
         Each file goes to a temporary name and is renamed into place (atomic).
         """
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        out, figures = out_folder(out_dir, figures)
         files = [atomic_text(out / "grasps.json", json_text(self.to_json(), "grasps.json"))]
         rows = self.summary()
         buffer = io.StringIO()

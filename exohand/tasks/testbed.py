@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_text, json_text
+from .._io import atomic_text, json_text, out_folder
 from .._validate import instance, positive
 from ..errors import InvalidInputError
 from ..testbed.task import MAX_DURATION, TestbedTask, min_duration
@@ -55,8 +55,7 @@ class TestbedResult:
         Each file is written to a temporary name and renamed into place, so an interrupted
         save never leaves a truncated file.
         """
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        out, figures = out_folder(out_dir, figures)
         atomic_text(out / "metrics.json", json_text(
             {"task": self.task.name, "protocol": self.task.protocol, "seed": self.task.seed,
              "metrics": self.metrics, "paper": self.task.paper}, "metrics.json"))
