@@ -158,7 +158,7 @@ def test_linf_epsilon_refuses_a_hull_it_cannot_finish(facets):
     (["reproduce", "--workers", "0"], "argument --workers: must be an integer >= 1, got '0'"),
     (["reproduce", "--quick", "--seeds", "1000000000"],
      "argument --seeds: must be an integer <= 100 (≈ 4 min of computing a seed)"),
-    (["reproduce", "--quick", "--seeds", "4"], "--quick runs seeds 1-3; give --seeds without"),
+    (["reproduce", "--quick", "--seeds", "4"], "--quick runs seeds 1-2; give --seeds without"),
 ])
 def test_cli_sizes_are_bounded_at_parse_time(argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -346,12 +346,12 @@ def test_grasp_empty_out_is_not_the_current_folder(capsys, tmp_path, monkeypatch
 def test_one_seed_is_allowed_and_reported_honestly(capsys, tmp_path, monkeypatch):
     from exohand.testbed import experiments
 
-    def fake(*, seeds, quick, executor, progress):  # a one-seed result, without the runs
-        assert list(seeds) == [1] and not quick
-        return ({m: {"exohand": 1.5, "sd": 0.0, "seeds": [1.5], "paper": None, "unit": "%"}
-                 for m in experiments.RESULT_METRICS}, [])
+    def fake(*, seeds, quick, executor, progress, blocks):  # one seed, without the runs
+        assert list(seeds) == [1] and not quick and blocks == ("testbed", "human")
+        return ({**{m: {"exohand": 1.5, "sd": 0.0, "seeds": [1.5], "paper": None, "unit": "%"}
+                    for m in experiments.RESULT_METRICS}, "timing_s": {"testbed": 1.0}}, [])
 
-    monkeypatch.setattr(experiments, "reproduce", fake)
+    monkeypatch.setattr(experiments, "reproduce_blocks", fake)
     assert main(["reproduce", "--seeds", "1", "--no-figures", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "1 plant seed," in out
@@ -368,11 +368,11 @@ def test_one_seed_is_allowed_and_reported_honestly(capsys, tmp_path, monkeypatch
 def test_results_json_never_holds_nan(capsys, tmp_path, monkeypatch):
     from exohand.testbed import experiments
 
-    def fake(*, seeds, quick, executor, progress):
+    def fake(*, seeds, quick, executor, progress, blocks):
         return ({m: {"exohand": float("nan"), "sd": 0.0, "seeds": [1.0, float("nan")],
                      "paper": None, "unit": "%"} for m in experiments.RESULT_METRICS}, [])
 
-    monkeypatch.setattr(experiments, "reproduce", fake)
+    monkeypatch.setattr(experiments, "reproduce_blocks", fake)
     code, err = _cli(["reproduce", "--seeds", "2", "--no-figures", "--out", str(tmp_path)],
                      capsys)
     assert code == 2 and "results.json: the value at 'exo_rmse_pct_fb.exohand' is not finite" in err
