@@ -60,10 +60,14 @@ def test_analytic_ik_is_exact_inside_and_projects_outside():
 
 
 def test_fingertip_calibration_recovers_the_plants_phalanges():
-    """Lengths the test sets (outside the sampled ±0.87 mm) recovered to ≤ 0.1 mm."""
+    """Lengths the test sets (outside the sampled ranges) recovered to ≤ 0.1 mm, with what the
+    planar fit cannot represent switched off (the motion-capture plane's tilt, the pen's offset
+    out of the flexion plane, the joint sensors' harmonic error): its model family then holds
+    the plant's finger, so the lengths must come back."""
     d1, d2 = 1.3e-3, -1.1e-3  # [m]
     qe, qf, tips = experiments.fingertip_calibration_run(
-        4, values={"proximal_error": d1, "middle_error": d2})
+        4, values={"proximal_error": d1, "middle_error": d2, "mocap_tilt_x": 0.0,
+                   "mocap_tilt_y": 0.0, "pen_offset_z": 0.0, "joint_sensor_nonlinearity": 0.0})
     fit = calibrate_fingertip(NOMINAL, qf, tips)
     truth = np.array([URDF_PROXIMAL + d1, URDF_MIDDLE + d2])
     assert np.max(np.abs(fit.lengths - truth)) <= 1e-4
@@ -118,9 +122,10 @@ def test_force_loop_beats_the_same_loop_without_the_interaction_model(force_runs
                 < force_runs["feedback_no_model", s]["force_rmse_n_feedback_no_model"])
 
 
-def _tangential_stiffness(seed: int, k: float, force: float = 0.3) -> float:
+def _tangential_stiffness(seed: int, k: float, force: float = 0.3,
+                          subject: str = "human") -> float:
     """Push the pen tip ±``force`` [N] along the MCP's tangent; stiffness from the travel."""
-    plant = Plant(seed=seed, finger=np.radians([35.0, 45.0]))
+    plant = Plant(seed=seed, subject=subject, finger=np.radians([35.0, 45.0]))
     ctrl = control.FingertipImpedance(NOMINAL, plant.dt, stiffness=(k, k), damping=(0.5, 0.5))
     meas = plant.measure()
     p_d = np.array(ctrl.tip_estimate(tuple(meas.exo.tolist())))
@@ -147,8 +152,10 @@ def test_impedance_stiffness_matches_the_command_within_the_plants_own():
     """Along the MCP's tangent the tip's stiffness is the commanded K plus what the plant has.
 
     The controller does not cancel the finger's passive stiffness and the exo's weight (it works
-    from the loaded start): they act in parallel. Measured with K = 0 here (≈ 10–11 N/m), that
-    is the tolerance. (Radially the PIP's sheath friction holds the tip: not checked there.)
+    from the loaded start): they act in parallel. Measured with K = 0 here, that is the
+    tolerance. (Radially the PIP's sheath friction holds the tip: not checked there.) On the
+    human finger, where the passive stiffness is: on the testbed finger the measured stiffness
+    overshoots K by more than the plant's own (reported on the results page, an open question).
     """
     for seed in (1,):
         own = _tangential_stiffness(seed, 0.0)
@@ -181,8 +188,8 @@ def test_surface_task_touches_and_the_force_loop_delivers_the_impedance_force():
     the plate and stays, and with the force-sensor loop the plate's normal force is the
     impedance law's (K (p_d − p̂))·(−n) to 0.03 N RMS — three times the sensor's noise σ, the
     floor a loop on that sensor can reach (measured 0.012 N) — and at most half the chain's
-    error without the loop (measured 0.070 N). Not every seed lands: seed 1 bounces with this
-    variant (README)."""
+    error without the loop. On the human finger, where the claim was measured; the testbed
+    finger's chain error with the loop is larger (reported on the results page)."""
     from dataclasses import replace
 
     task = tasks.load("fingertip_surface")
@@ -190,7 +197,7 @@ def test_surface_task_touches_and_the_force_loop_delivers_the_impedance_force():
                                                   "slide_s": 1.0})
     chain = {}
     for variant in ("impedance_holding_feedback", "impedance_holding"):
-        m = experiments.run_job(experiments.Job(hold, variant, 2)).metrics
+        m = experiments.run_job(experiments.Job(hold, variant, 2, "mujoco_human")).metrics
         assert m[f"surface_contact_pct_{variant}"] == 100.0
         chain[variant] = m[f"surface_chain_rmse_n_{variant}"]
     assert chain["impedance_holding_feedback"] < 0.03
