@@ -1,6 +1,6 @@
 """Issue 19: the same inputs give byte-identical outputs in fresh processes, whatever the hash seed.
 
-Run: python benchmarks/determinism.py [--no-reproduce] [--keep DIR]
+Run: python benchmarks/determinism.py [--no-reproduce] [--block all|testbed|human] [--keep DIR]
 (from the checkout, with the worktree's interpreter). Two fresh interpreters with different
 ``PYTHONHASHSEED`` (and environments) each
 
@@ -9,13 +9,14 @@ Run: python benchmarks/determinism.py [--no-reproduce] [--keep DIR]
 * run ``python -m exohand.cli reproduce --quick --no-figures`` (one worker each, the two side
   by side: ≈ 5 min on 2 cores) and keep its results.json;
 
-then compare the two byte for byte. Exit status 0 when everything matches.
+then compare the two byte for byte (results.json without its "timing_s", the wall times).
+Exit status 0 when everything matches.
 """
 
 from __future__ import annotations
 
 import argparse
-import filecmp
+import json
 import os
 import subprocess
 import sys
@@ -53,6 +54,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-reproduce", action="store_true",
                         help="only the grasp plans (a few seconds)")
+    parser.add_argument("--block", choices=("all", "testbed", "human"), default="all",
+                        help="reproduce's --block (default: %(default)s)")
     parser.add_argument("--keep", type=Path, default=None,
                         help="folder for the two reproduce outputs (default: a temporary one)")
     args = parser.parse_args()
@@ -70,7 +73,8 @@ def main() -> int:
     folder = args.keep or Path(tempfile.mkdtemp(prefix="exohand-determinism-"))
     start = time.monotonic()
     runs = [subprocess.Popen([sys.executable, "-m", "exohand.cli", "reproduce", "--quick",
-                              "--no-figures", "--workers", "1", "--out", str(folder / f"run{i}")],
+                              "--no-figures", "--workers", "1", "--block", args.block,
+                              "--out", str(folder / f"run{i}")],
                              cwd=ROOT, env=_env(e), stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE, text=True)
             for i, e in enumerate(ENVIRONMENTS)]
@@ -79,7 +83,11 @@ def main() -> int:
         print("reproduce --quick failed:", *(e[-500:] for e in errors), sep="\n")
         return 1
     a, b = folder / "run0" / "results.json", folder / "run1" / "results.json"
-    same = filecmp.cmp(a, b, shallow=False)
+    # Everything but the wall times (results.json's "timing_s" differ by nature).
+    texts = [json.loads(p.read_text(encoding="utf-8")) for p in (a, b)]
+    for t in texts:
+        t.pop("timing_s", None)
+    same = json.dumps(texts[0]) == json.dumps(texts[1])
     ok &= same
     print(f"reproduce --quick results.json ({a.stat().st_size} bytes, "
           f"{time.monotonic() - start:.0f} s): {'identical' if same else 'DIFFERENT'} "
