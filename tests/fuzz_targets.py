@@ -753,7 +753,9 @@ def t_task_run(rng):
         return Call(run_grasp_task, (pick(rng, tasks.load("grasp_pinch"), "grasp_pinch", None),),
                     {"samples": pick(rng, 0, -1, 10 ** 6, "2", 2.0), "hand": pick(rng, None,
                                                                                    "h")})
-    return Call(tasks.run, (pick(rng, 5, None, b"x", "nope", tasks.load("grasp_pinch")),),
+    if rng.random() < 0.3:  # a grasp task takes no duration (its full run is minutes: not here)
+        return Call(tasks.run, (tasks.load("grasp_pinch"),), {"duration": 1.0})
+    return Call(tasks.run, (pick(rng, 5, None, b"x", "nope", 2.5),),
                 {"duration": pick(rng, None, 1.0)})
 
 
