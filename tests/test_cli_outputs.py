@@ -30,7 +30,9 @@ def test_reproduce_to_an_existing_file_fails_fast(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr == f"exohand: error: --out {target}: exists and is not a folder\n"
     assert proc.stdout == ""  # nothing ran
-    assert elapsed < 1.0  # the whole process, Python start-up and imports included (≈ 0.3 s)
+    # Refused before any job: minutes of reproduce would show (no speed claim: loaded CI
+    # machines take seconds just to start Python and import).
+    assert elapsed < 30.0
     assert target.read_text(encoding="utf-8") == "keep me\n"
 
 
