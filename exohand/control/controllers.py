@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from .._validate import as_bool, as_vector, instance, nonnegative, ordered_pair, positive
-from ..errors import InvalidInputError
+from ..errors import AssemblyError, InvalidInputError
 from ..exo.transmission import SmoothBacklashInverse
 from ..types import Measurement
 from .holding import HoldingMap
@@ -435,10 +435,13 @@ class ExoMaps:
 
     def __init__(self, models: ModelSet):
         self.models = models
-        lo = np.asarray(models.finger.lower) - self.MARGIN
-        hi = np.asarray(models.finger.upper) + self.MARGIN
-        self._inv = _Table(lambda q: _inverse_batch(models, q), lo, hi, self.STEP)
-        self.middle = (0.5 * float(lo[0] + hi[0]), 0.5 * float(lo[1] + hi[1]))
+        lower, upper = np.asarray(models.finger.lower), np.asarray(models.finger.upper)
+        try:
+            self._inv = _Table(lambda q: _inverse_batch(models, q), lower - self.MARGIN,
+                               upper + self.MARGIN, self.STEP)
+        except AssemblyError:  # a calibrated linkage may not assemble that far: the limits only
+            self._inv = _Table(lambda q: _inverse_batch(models, q), lower, upper, self.STEP)
+        self.middle = (0.5 * float(lower[0] + upper[0]), 0.5 * float(lower[1] + upper[1]))
         self._last_forward = ((), ())  # (inputs, answer) of the last forward call
 
     @classmethod
