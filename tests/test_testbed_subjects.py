@@ -124,3 +124,19 @@ def test_both_fingers_run_every_seed_task(kind):
         T = 1.0 if task.protocol == "fingertip_surface" else 0.4
         r = experiments.run_job(experiments.Job(task, variant, 1, kind, T))
         assert r.metrics and all(np.isfinite(v) for v in r.metrics.values()), task.name
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    ({"seed": -1}, "seed must be"),
+    ({"settle": 1e9}, "settle must be"),
+    ({"values": {"timestep": 1e-300}}, "timestep"),
+    ({"values": {"timestep": 0.0}}, "timestep"),
+    ({"finger": [0.45, float("nan")]}, "finger must be 2 finite angles"),
+    ({"exo": [1.0, 2.0, 3.0]}, "exo must be 2 finite angles"),
+    ({"values": {"spring_mcp": float("nan")}}, "spring_mcp"),
+    ({"values": [("timestep", 1e-4)]}, "values must be a dict"),
+])
+def test_the_plant_refuses_bad_input_before_any_work(options, message):
+    """Issue 19's plant cases: typed errors, the bound in the message, nothing simulated."""
+    with pytest.raises(pl.InvalidInputError, match=message):
+        pl.Plant(**options)

@@ -46,6 +46,7 @@ import mujoco
 import numpy as np
 
 from .. import assets
+from .._validate import as_float, as_seed
 from ..errors import AssemblyError, InvalidInputError
 from ..types import Measurement
 
@@ -60,6 +61,8 @@ HELD_JOINTS = ("index_mcp_abad", "index_dip", "index_exo_mcp_abad")  # the pen f
 REMOVED_BODIES = ("index_exo_dip_link",)  # the exo DIP four-bar: the DIP is held
 
 CONTROL_DT = 1e-3  # [s] the seed's 1 kHz loop
+MIN_TIMESTEP = 1e-5  # [s] physics steps per control step at most 100 (≈ 2 ms a step)
+MAX_SETTLE = 60.0  # [s] of settling: about 10 s of computation at 1 kHz
 PEN_RADIUS = 1.5e-3  # [m] the pen tip's contact sphere
 PLATE_THICKNESS = 4e-3  # [m] the touch surface's plate
 PALM_DOWN = (0.0, 9.81, 0.0)  # [m/s²] gravity in the finger base frame (y palmar points down)
@@ -323,12 +326,19 @@ class Plant:
             raise InvalidInputError(f"motor_limits must be one of: "
                                     f"{', '.join(MOTOR_LIMIT_READINGS)}, got {motor_limits!r}")
         plate = None if surface is None else _plate(surface)
+        seed = as_seed(seed)
+        settle = as_float(settle, "settle", "s", lo=0.0, hi=MAX_SETTLE)
         v = sample_parameters(seed, subject=subject)
         self.subject, self.motor_limits = subject, motor_limits
+        if values is not None and not isinstance(values, dict):
+            raise InvalidInputError(f"values must be a dict of parameter name to number, got "
+                                    f"{type(values).__name__}")
         for name, value in (values or {}).items():
             if name not in v:
                 raise InvalidInputError(f"unknown plant parameter {name!r}")
-            v[name] = float(value)
+            v[name] = as_float(value, f"values[{name!r}]")
+        # The cost of a run grows as 1/timestep: bounded so that a 1 ms step stays a few steps.
+        as_float(v["timestep"], "values['timestep']", "s", lo=MIN_TIMESTEP, hi=CONTROL_DT)
         self.seed, self.values = int(seed), v
         self.dt = CONTROL_DT
         self.substeps = int(round(CONTROL_DT / v["timestep"]))
@@ -368,10 +378,10 @@ class Plant:
         self._integral = (0.0, 0.0)  # the drives' integral terms [rad]
         self._command = (0.0, 0.0)  # the commands within the limits [rad]
         if finger is not None:
-            hold = dict(zip(FINGER_JOINTS, np.asarray(finger, dtype=float), strict=True))
+            hold = dict(zip(FINGER_JOINTS, _posture(finger, "finger"), strict=True))
         else:
             start = (np.array([v["sea_rest_mcp"], v["sea_rest_pip"]]) if exo is None
-                     else np.asarray(exo, dtype=float))
+                     else _posture(exo, "exo"))
             hold = dict(zip(EXO_JOINTS, start, strict=True))
         self._assemble(hold)
         self._center_cables()
@@ -635,6 +645,18 @@ def _urdf_spec() -> mujoco.MjSpec:
     text = text.replace(head, head + '<mujoco><compiler fusestatic="false" '
                         'discardvisual="true" angle="radian"/></mujoco>', 1)
     return mujoco.MjSpec.from_string(text)
+
+
+def _posture(q, name: str) -> np.ndarray:
+    """A start posture: (MCP, PIP) angles [rad], finite and within ±π."""
+    try:
+        q = np.asarray(q, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} must be (MCP, PIP) angles [rad], got {q!r}") from exc
+    if q.shape != (2,) or not np.isfinite(q).all() or np.max(np.abs(q)) > math.pi:
+        raise InvalidInputError(f"{name} must be 2 finite angles within ±π [rad], got "
+                                f"{q.tolist() if q.ndim else q!r}")
+    return q
 
 
 def _plate(surface) -> tuple[np.ndarray, np.ndarray]:
