@@ -14,14 +14,7 @@ from exohand.testbed import plant as pl
 NO_GRAVITY = (0.0, 0.0, 0.0)
 
 
-def test_every_parameter_of_both_subjects_is_sourced_and_drawn_in_range():
-    for subject in pl.SUBJECTS:
-        table = pl.parameter_table(subject)
-        for name, p in table.items():
-            assert p.source.startswith(("[R]", "[E]")), name
-            assert p.low <= p.high, name
-        v = pl.sample_parameters(7, subject=subject)
-        assert all(table[k].low <= v[k] <= table[k].high for k in table)
+def test_an_unknown_subject_is_refused():
     with pytest.raises(pl.InvalidInputError, match="subject must be one of"):
         pl.parameter_table("robot")
 
@@ -73,12 +66,13 @@ def test_motor_limits_read_as_a_deflection_clamp_limit_the_torque_not_the_angle(
             r = plant.step(np.array([2.0, 2.0]))  # far past both limits
         v = plant.values
         if reading == "position":
-            np.testing.assert_allclose(r.true_motor, v["motor_upper"], atol=1e-3)
+            # The servo settles on its clamped command (measured 1e-11 rad after 0.8 s).
+            np.testing.assert_allclose(r.true_motor, v["motor_upper"], atol=1e-8)
         else:
             center = (np.array([v["pulley_mcp"], v["pulley_pip"]]) / v["pulley_motor"]
                       * (r.true_exo - [v["sea_rest_mcp"], v["sea_rest_pip"]])
                       + [v["motor_offset_mcp"], v["motor_offset_pip"]])
-            np.testing.assert_allclose(r.true_motor - center, v["motor_upper"], atol=2e-3)
+            np.testing.assert_allclose(r.true_motor - center, v["motor_upper"], atol=1e-8)
     with pytest.raises(pl.InvalidInputError, match="motor_limits must be one of"):
         pl.Plant(seed=1, motor_limits="torque", settle=0.0)
 

@@ -1,16 +1,8 @@
-"""Running a grasp task (``kind = "grasp"``): plan, evaluate, save.
+"""Running a grasp task (``kind = "grasp"``, parsed by :mod:`exohand.grasp.task`).
 
-A grasp task names the fingers of the grasp, the object (a primitive, its pose in the hand
-frame, its mass and friction), optionally a box of object positions to search, the planner's
-settings, and a set of hand orientations (gravity's direction in the hand frame). Running it
-(:func:`run_grasp_task`) plans grasps at every searched object pose
-(:func:`~exohand.grasp.plan_grasps`, ranked under the first orientation), then evaluates the
-best ``keep`` plans in **every** orientation: the contact forces that hold the object there
-(:func:`~exohand.grasp.distribute_forces`, with the finger and exo links' weight in that
-orientation) and the heaviest object the exoskeleton can hold
-(:func:`~exohand.grasp.heaviest_object`). :meth:`GraspTaskResult.save` writes ``grasps.json``
-(everything, SI), ``grasps.csv`` (one row per ranked plan) and figures. The format is in
-``tasks/README.md``.
+:func:`run_grasp_task` plans the task's grasps and evaluates the best ones in every hand
+orientation; :meth:`GraspTaskResult.save` writes ``grasps.json`` (everything, SI),
+``grasps.csv`` (one row per ranked plan) and figures. The format is in ``tasks/README.md``.
 """
 
 from __future__ import annotations
