@@ -1,52 +1,60 @@
-"""Object primitives for grasp planning: sphere, cylinder, box, each with a pose in the hand frame.
+"""Grasped objects of any shape, each in its own frame: primitives and watertight meshes.
 
-Each gives the surface point nearest a given point and the inward normal there (how the
-planner slides the finger pads onto any convex primitive), its collision geometry for
-Pinocchio's collision checks (hpp-fcl shapes), and its volume and mass at a density.
+Every object — :class:`Sphere`, :class:`Cylinder`, :class:`Box`, :class:`Ellipsoid`,
+:class:`Capsule` and :class:`Mesh` — has the same interface, in its own frame (SI):
+
+* ``mass`` [kg], ``com`` [m] and ``inertia`` [kg m², about the centre of mass], from exactly
+  one of ``mass=`` or ``density=`` (uniform density);
+* ``closest(p)`` → (the surface point nearest ``p``, the inward unit normal there) and
+  ``signed_distance(p)`` (negative inside) for a point ``p`` in the object frame;
+* ``collision_geometry()``: its one coal shape (a primitive, or the mesh as a BVH of its
+  triangles), built once and shared by everything that collides with it — the planner's
+  Pinocchio collision checks and the IK's placo obstacle (:class:`exohand.hand.hand_ik.HandIK`);
+* ``surface_mesh()`` → (vertices, faces) for drawing and for MuJoCo.
+
+An object never carries a pose in the hand: where it sits is ``T_hand_object``, given to
+:func:`~exohand.grasp.plan_grasps` and the force and capacity functions. The shipped set of
+everyday objects (dimensions and their sources in :mod:`exohand.models.objects`) is read with
+:func:`load`.
+
+Mesh distances are exact for the triangles: coal's distance query on the mesh's BVH gives the
+nearest point, and the angle-weighted pseudo-normal of its feature (face, edge or vertex;
+Bærentzen & Aanæs 2005) its side, which is exact for a watertight mesh.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass, field, replace
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from .._validate import as_float, as_vector
+from .._validate import as_float, as_vector, check_name, rigid_transform
 from ..errors import InvalidInputError
 
-__all__ = ["MAX_DENSITY", "MAX_SIZE", "Box", "Cylinder", "Sphere"]
+__all__ = ["MAX_DENSITY", "MAX_FACES", "MAX_MASS", "MAX_SIZE", "Box", "Capsule", "Cylinder",
+           "Ellipsoid", "GraspObject", "Mesh", "Sphere", "load", "names"]
 
 MAX_SIZE = 10.0  # [m] largest radius, length or edge: a grasped object, not a building
 MAX_DENSITY = 1e5  # [kg/m³] above osmium's 22 600 with room to spare
+MAX_MASS = 1e4  # [kg]
+# Triangles of a mesh: loading and building its BVH take ≈ 5 µs per triangle (200 000: ≈ 1 s);
+# a closest-point query ≈ 20 µs, growing only with the BVH's depth.
+MAX_FACES = 200_000
+_MAX_FILE_BYTES = 100 * 2 ** 20  # a mesh file: 100 MiB
 _MAX_POINT = 1e3  # [m] query points of closest(): farther ones are not near the object
-_MAX_OFFSET = 1e3  # [m] the pose's translation
-
-
-def _pose(T) -> np.ndarray:
-    T = np.eye(4) if T is None else T
-    try:
-        T = np.asarray(T, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        T = np.full(1, np.nan)
-    if (T.shape != (4, 4) or not np.isfinite(T).all() or np.max(np.abs(T)) > _MAX_OFFSET
-            or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9)
-            or np.linalg.det(T[:3, :3]) < 0 or not np.allclose(T[3], [0, 0, 0, 1])
-            or np.max(np.abs(T[:3, 3])) > _MAX_OFFSET):
-        raise InvalidInputError("pose must be a finite 4x4 rigid transform (T_hand_object), "
-                                f"its translation within ±{_MAX_OFFSET:g} m")
-    T = T.copy()
-    T.setflags(write=False)
-    return T
+_FORMATS = (".obj", ".stl", ".ply")
+_MIN_VOLUME = 1e-15  # [m³] (a 0.1 mm cube): below it a mesh "has no volume"
 
 
 def _positive(v, name: str) -> float:
-    if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating))
-            or not math.isfinite(v) or v <= 0):
-        raise InvalidInputError(f"{name} must be a finite number > 0 [m], got {v!r}")
-    if v > MAX_SIZE:
-        raise InvalidInputError(f"{name} must be at most {MAX_SIZE:g} m, got {v!r}")
-    return float(v)
+    x = as_float(v, name, "m", expect="a finite number > 0")
+    if not 0.0 < x <= MAX_SIZE:
+        raise InvalidInputError(f"{name} must be in (0, {MAX_SIZE:g}] [m], got {v!r}")
+    return x
 
 
 def _point(p) -> np.ndarray:
@@ -56,89 +64,203 @@ def _point(p) -> np.ndarray:
     return v
 
 
-@dataclass(frozen=True)
-class _Primitive:
-    pose: np.ndarray = field(default=None, kw_only=True, repr=False)
+def _mass_from(mass, density, volume: float, what: str) -> tuple[float, float]:
+    """(mass [kg], density [kg/m³]) from exactly one of them."""
+    if (mass is None) == (density is None):
+        raise InvalidInputError(f"{what}: give exactly one of mass= [kg] or density= [kg/m³], "
+                                f"got mass={mass!r}, density={density!r}")
+    if mass is not None:
+        m = as_float(mass, "mass", "kg", expect="a finite number > 0")
+        if not 0.0 < m <= MAX_MASS:
+            raise InvalidInputError(f"mass must be in (0, {MAX_MASS:g}] [kg], got {mass!r}")
+        rho = m / volume
+        if rho > MAX_DENSITY:
+            raise InvalidInputError(
+                f"{what}: mass {m!r} kg in {volume:.6g} m³ is a density of {rho:.6g} kg/m³; "
+                f"at most {MAX_DENSITY:g}")
+        return m, rho
+    rho = as_float(density, "density", "kg/m³", expect="a finite number > 0")
+    if not 0.0 < rho <= MAX_DENSITY:
+        raise InvalidInputError(f"density must be in (0, {MAX_DENSITY:g}] [kg/m³], got "
+                                f"{density!r}")
+    m = rho * volume
+    if m > MAX_MASS:
+        raise InvalidInputError(f"{what}: density {rho!r} kg/m³ over {volume:.6g} m³ is "
+                                f"{m:.6g} kg; at most {MAX_MASS:g}")
+    return m, rho
+
+
+class GraspObject:
+    """What every grasped object provides (the interface of the primitives and meshes)."""
+
+    mass: float
+    density: float
+
+    @property
+    def volume(self) -> float:
+        """[m³]."""
+        raise NotImplementedError
+
+    @property
+    def com(self) -> np.ndarray:
+        """Centre of mass in the object frame [m] (the origin for the primitives)."""
+        return np.zeros(3)
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia tensor about the centre of mass, object axes [kg m²]."""
+        raise NotImplementedError
+
+    def closest(self, p) -> tuple[np.ndarray, np.ndarray]:
+        """Surface point nearest ``p`` (object frame) [m] and the inward unit normal there."""
+        raise NotImplementedError
+
+    def signed_distance(self, p) -> float:
+        """Distance of ``p`` (object frame) from the surface [m]: negative inside."""
+        raise NotImplementedError
+
+    def collision_geometry(self):
+        """The object's coal shape (built once: the same object on every call)."""
+        return self._collision
+
+    @functools.cached_property
+    def _collision(self):
+        return self._make_collision()
+
+    def surface_mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """A triangulation of the surface: vertices (n, 3) [m] and faces (k, 3), outward."""
+        return self._surface
+
+    @functools.cached_property
+    def _surface(self):
+        v, f = self._make_surface()
+        v, f = np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)
+        v.setflags(write=False)
+        f.setflags(write=False)
+        return v, f
+
+    def urdf_geometry(self) -> str:
+        """A URDF ``<geometry>`` element: the primitive, or a small placeholder sphere.
+
+        URDF has no capsule, ellipsoid or in-memory mesh: :class:`~exohand.hand.hand_ik.HandIK`
+        replaces the placeholder by :meth:`collision_geometry` once placo has loaded it.
+        """
+        return '<geometry><sphere radius="0.001"/></geometry>'
+
+    def in_hand(self, T_hand_object):
+        """``surface(p)`` in the hand frame: a callable hand point → (point, inward normal).
+
+        What :meth:`exohand.hand.hand_ik.HandIK.touch` slides the pads over.
+        """
+        T = rigid_transform(T_hand_object, "T_hand_object")
+        R, t = T[:3, :3].copy(), T[:3, 3].copy()
+
+        def surface(p):
+            point, normal = self.closest(R.T @ (_point(p) - t))
+            return R @ point + t, R @ normal
+
+        return surface
+
+    def _mass_props(self, mass, density) -> None:
+        m, rho = _mass_from(mass, density, self.volume, type(self).__name__)
+        object.__setattr__(self, "mass", m)
+        object.__setattr__(self, "density", rho)
+
+
+def _frozen_array(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class _Primitive(GraspObject):
+    mass: float | None = field(default=None, kw_only=True)
+    density: float | None = field(default=None, kw_only=True)
 
     def __post_init__(self):
-        object.__setattr__(self, "pose", _pose(self.pose))
+        self._check()
+        self._mass_props(self.mass, self.density)
 
-    def placed(self, pose) -> _Primitive:
-        """The same object at another pose in the hand frame."""
-        return replace(self, pose=pose)
+    def _check(self) -> None:
+        raise NotImplementedError
 
-    def mass(self, density: float = 500.0) -> float:
-        """Mass at ``density`` [kg/m³] (default 500: light wood) [kg].
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and all(
+            getattr(self, f) == getattr(other, f) for f in self.__dataclass_fields__)
 
-        Raises
-        ------
-        InvalidInputError
-            A density that is not a finite number in (0, :data:`MAX_DENSITY`].
-        """
-        rho = as_float(density, "density", "kg/m³")
-        if not 0.0 < rho <= MAX_DENSITY:
-            raise InvalidInputError(
-                f"density must be in (0, {MAX_DENSITY:g}] [kg/m³], got {rho!r}")
-        return rho * self.volume
-
-    def surface_in_hand(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`closest` for a point in the hand frame, answered in the hand frame."""
-        R, t = self.pose[:3, :3], self.pose[:3, 3]
-        point, normal = self.closest(R.T @ (_point(p) - t))
-        return R @ point + t, R @ normal
+    __hash__ = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Sphere(_Primitive):
     """A sphere of ``radius`` [m], centred on its frame's origin."""
 
     radius: float = 0.03
 
-    def __post_init__(self):
-        super().__post_init__()
-        _positive(self.radius, "radius")
+    def _check(self):
+        object.__setattr__(self, "radius", _positive(self.radius, "radius"))
 
     @property
     def volume(self) -> float:
         """[m³]."""
         return 4.0 / 3.0 * math.pi * self.radius ** 3
 
-    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def inertia(self) -> np.ndarray:
+        """2/5 m r² on every axis [kg m²]."""
+        return 0.4 * self.mass * self.radius ** 2 * np.eye(3)
+
+    def closest(self, p):
         """Surface point nearest ``p`` (object frame) [m] and the inward normal there."""
         v = _point(p)
         n = float(np.linalg.norm(v))
         u = v / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
         return self.radius * u, -u
 
-    def collision_geometry(self):
-        """The hpp-fcl shape."""
-        import hppfcl
+    def signed_distance(self, p) -> float:
+        """|p| − r [m]."""
+        return float(np.linalg.norm(_point(p))) - self.radius
 
-        return hppfcl.Sphere(self.radius)
+    def _make_collision(self):
+        import coal
+
+        return coal.Sphere(self.radius)
+
+    def _make_surface(self):
+        import trimesh
+
+        m = trimesh.creation.icosphere(subdivisions=3, radius=self.radius)
+        return m.vertices, m.faces
 
     def urdf_geometry(self) -> str:
         """The URDF ``<geometry>`` element."""
         return f'<geometry><sphere radius="{self.radius!r}"/></geometry>'
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Cylinder(_Primitive):
     """A cylinder of ``radius`` and ``length`` [m] along its frame's z, centred on the origin."""
 
     radius: float = 0.02
     length: float = 0.08
 
-    def __post_init__(self):
-        super().__post_init__()
-        _positive(self.radius, "radius")
-        _positive(self.length, "length")
+    def _check(self):
+        object.__setattr__(self, "radius", _positive(self.radius, "radius"))
+        object.__setattr__(self, "length", _positive(self.length, "length"))
 
     @property
     def volume(self) -> float:
         """[m³]."""
         return math.pi * self.radius ** 2 * self.length
 
-    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia m (3r² + L²)/12 about x and y, m r²/2 about z [kg m²]."""
+        side = self.mass * (3.0 * self.radius ** 2 + self.length ** 2) / 12.0
+        return np.diag([side, side, 0.5 * self.mass * self.radius ** 2])
+
+    def closest(self, p):
         """Surface point nearest ``p`` (object frame) [m] and the inward normal there."""
         v = _point(p)
         rho, h = math.hypot(v[0], v[1]), 0.5 * self.length
@@ -149,11 +271,22 @@ class Cylinder(_Primitive):
             return side, -np.array([radial[0], radial[1], 0.0])
         return cap, np.array([0.0, 0.0, -math.copysign(1.0, v[2])])
 
-    def collision_geometry(self):
-        """The hpp-fcl shape."""
-        import hppfcl
+    def signed_distance(self, p) -> float:
+        """The exact distance to the finite cylinder [m], negative inside."""
+        v = _point(p)
+        d = np.array([math.hypot(v[0], v[1]) - self.radius, abs(v[2]) - 0.5 * self.length])
+        return float(min(max(d[0], d[1]), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
 
-        return hppfcl.Cylinder(self.radius, self.length)
+    def _make_collision(self):
+        import coal
+
+        return coal.Cylinder(self.radius, self.length)
+
+    def _make_surface(self):
+        import trimesh
+
+        m = trimesh.creation.cylinder(radius=self.radius, height=self.length, sections=48)
+        return m.vertices, m.faces
 
     def urdf_geometry(self) -> str:
         """The URDF ``<geometry>`` element (URDF cylinders run along z too)."""
@@ -161,14 +294,13 @@ class Cylinder(_Primitive):
                 '</geometry>')
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Box(_Primitive):
     """A box with edge lengths ``size`` (x, y, z) [m], centred on its frame's origin."""
 
     size: tuple[float, float, float] = (0.05, 0.05, 0.05)
 
-    def __post_init__(self):
-        super().__post_init__()
+    def _check(self):
         s = as_vector(self.size, 3, "size", "m")
         if np.any(s <= 0.0) or np.any(s > MAX_SIZE):
             raise InvalidInputError(f"size must be 3 lengths in (0, {MAX_SIZE:g}] [m], got "
@@ -180,7 +312,13 @@ class Box(_Primitive):
         """[m³]."""
         return float(np.prod(self.size))
 
-    def closest(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia m (b² + c²)/12 about x, and so on [kg m²]."""
+        a, b, c = (s ** 2 for s in self.size)
+        return self.mass / 12.0 * np.diag([b + c, a + c, a + b])
+
+    def closest(self, p):
         """Surface point nearest ``p`` (object frame) [m] and the inward normal of its face."""
         v = _point(p)
         half = 0.5 * np.asarray(self.size)
@@ -192,13 +330,486 @@ class Box(_Primitive):
         normal[axis] = -math.copysign(1.0, point[axis])
         return point, normal
 
-    def collision_geometry(self):
-        """The hpp-fcl shape."""
-        import hppfcl
+    def signed_distance(self, p) -> float:
+        """The exact distance to the box [m], negative inside."""
+        q = np.abs(_point(p)) - 0.5 * np.asarray(self.size)
+        return float(np.linalg.norm(np.maximum(q, 0.0)) + min(float(np.max(q)), 0.0))
 
-        return hppfcl.Box(*self.size)
+    def _make_collision(self):
+        import coal
+
+        return coal.Box(*self.size)
+
+    def _make_surface(self):
+        import trimesh
+
+        m = trimesh.creation.box(extents=self.size)
+        return m.vertices, m.faces
 
     def urdf_geometry(self) -> str:
         """The URDF ``<geometry>`` element."""
         x, y, z = self.size
         return f'<geometry><box size="{x!r} {y!r} {z!r}"/></geometry>'
+
+
+@dataclass(frozen=True, eq=False)
+class Ellipsoid(_Primitive):
+    """An ellipsoid of semi-axes ``radii`` (a, b, c) [m] along its frame's x, y, z."""
+
+    radii: tuple[float, float, float] = (0.02, 0.02, 0.03)
+
+    def _check(self):
+        r = as_vector(self.radii, 3, "radii", "m")
+        if np.any(r <= 0.0) or np.any(r > MAX_SIZE):
+            raise InvalidInputError(f"radii must be 3 lengths in (0, {MAX_SIZE:g}] [m], got "
+                                    f"{r.tolist()}")
+        object.__setattr__(self, "radii", tuple(float(v) for v in r))
+
+    @property
+    def volume(self) -> float:
+        """4/3 π a b c [m³]."""
+        return 4.0 / 3.0 * math.pi * float(np.prod(self.radii))
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia m (b² + c²)/5 about x, and so on [kg m²]."""
+        a, b, c = (r ** 2 for r in self.radii)
+        return self.mass / 5.0 * np.diag([b + c, a + c, a + b])
+
+    def closest(self, p):
+        """Surface point nearest ``p`` [m] and the inward normal (−∇ of Σ(x/a)², normalised)."""
+        v = _point(p)
+        x = _ellipsoid_closest(np.asarray(self.radii), v)
+        g = x / np.asarray(self.radii) ** 2
+        return x, -g / np.linalg.norm(g)
+
+    def signed_distance(self, p) -> float:
+        """The exact distance to the ellipsoid surface [m], negative inside."""
+        v = _point(p)
+        x = _ellipsoid_closest(np.asarray(self.radii), v)
+        d = float(np.linalg.norm(v - x))
+        return -d if float(np.sum((v / np.asarray(self.radii)) ** 2)) < 1.0 else d
+
+    def _make_collision(self):
+        import coal
+
+        return coal.Ellipsoid(*self.radii)
+
+    def _make_surface(self):
+        import trimesh
+
+        m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+        return m.vertices * np.asarray(self.radii), m.faces
+
+
+@dataclass(frozen=True, eq=False)
+class Capsule(_Primitive):
+    """A capsule: a cylinder of ``radius`` and ``length`` [m] along z capped by hemispheres.
+
+    ``length`` is the cylinder's (between the hemispheres' centres, as coal and MuJoCo take
+    it): the capsule is ``length + 2 radius`` long overall, centred on the origin.
+    """
+
+    radius: float = 0.01
+    length: float = 0.05
+
+    def _check(self):
+        object.__setattr__(self, "radius", _positive(self.radius, "radius"))
+        object.__setattr__(self, "length", _positive(self.length, "length"))
+
+    @property
+    def volume(self) -> float:
+        """π r² L + 4/3 π r³ [m³]."""
+        return math.pi * self.radius ** 2 * self.length + 4.0 / 3.0 * math.pi * self.radius ** 3
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """The cylinder's and the two hemispheres' (parallel axes) [kg m²]."""
+        r, L = self.radius, self.length
+        m_cyl = self.density * math.pi * r ** 2 * L
+        m_caps = self.density * 4.0 / 3.0 * math.pi * r ** 3
+        side = (m_cyl * (3.0 * r ** 2 + L ** 2) / 12.0
+                + m_caps * (0.4 * r ** 2 + L ** 2 / 4.0 + 3.0 * L * r / 8.0))
+        axial = 0.5 * m_cyl * r ** 2 + 0.4 * m_caps * r ** 2
+        return np.diag([side, side, axial])
+
+    def closest(self, p):
+        """Surface point nearest ``p`` [m] and the inward normal (towards the axis)."""
+        v = _point(p)
+        c = np.array([0.0, 0.0, min(max(v[2], -0.5 * self.length), 0.5 * self.length)])
+        d = v - c
+        n = float(np.linalg.norm(d))
+        u = d / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
+        return c + self.radius * u, -u
+
+    def signed_distance(self, p) -> float:
+        """Distance from the axis segment minus the radius [m]."""
+        v = _point(p)
+        c = np.array([0.0, 0.0, min(max(v[2], -0.5 * self.length), 0.5 * self.length)])
+        return float(np.linalg.norm(v - c)) - self.radius
+
+    def _make_collision(self):
+        import coal
+
+        return coal.Capsule(self.radius, self.length)
+
+    def _make_surface(self):
+        import trimesh
+
+        m = trimesh.creation.capsule(height=self.length, radius=self.radius, count=[32, 16])
+        return m.vertices, m.faces
+
+
+class Mesh(GraspObject):
+    """A closed triangle mesh (watertight, consistently wound, with volume) in its own frame.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (n, 3)
+        [m], object frame.
+    faces : array_like, shape (k, 3)
+        Vertex indices of each triangle; outward winding (an inside-out mesh is turned).
+    mass, density : float
+        Exactly one: the mass [kg] or the uniform density [kg/m³].
+    name : str, optional
+        What to call it (a file's stem by default).
+
+    Raises
+    ------
+    InvalidInputError
+        A mesh that is not watertight, is wound inconsistently, has no volume, or has more
+        than :data:`MAX_FACES` triangles; neither or both of mass and density.
+    """
+
+    def __init__(self, vertices, faces, *, mass: float | None = None,
+                 density: float | None = None, name: str | None = None):
+        import trimesh
+
+        v = np.asarray(vertices, dtype=float) if not isinstance(vertices, np.ndarray) else \
+            vertices.astype(float)
+        if v.ndim != 2 or v.shape[1] != 3 or not np.isfinite(v).all() or v.shape[0] < 4:
+            raise InvalidInputError(f"vertices must be a finite (n >= 4, 3) array [m], got "
+                                    f"shape {v.shape}")
+        if float(np.max(np.abs(v))) > MAX_SIZE:
+            raise InvalidInputError(f"vertices must lie within ±{MAX_SIZE:g} m of the object "
+                                    "frame")
+        try:
+            f = np.asarray(faces)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError("faces must be a (k, 3) array of vertex indices") from exc
+        if f.ndim != 2 or f.shape[1] != 3 or f.dtype.kind not in "iu":
+            raise InvalidInputError(f"faces must be a (k, 3) integer array, got shape "
+                                    f"{f.shape}, dtype {f.dtype}")
+        if f.shape[0] > MAX_FACES:
+            raise InvalidInputError(
+                f"a mesh may have at most {MAX_FACES} faces (≈ 1 s to load at the bound; "
+                f"closest-point queries slow down with them), got {f.shape[0]}: decimate it")
+        if f.size and (f.min() < 0 or f.max() >= v.shape[0]):
+            raise InvalidInputError("faces index vertices that do not exist")
+        label = name or "mesh"
+        m = trimesh.Trimesh(v, f, process=True, validate=False)
+        if not m.is_watertight:
+            open_edges = int(np.sum(np.bincount(m.edges_unique_inverse) != 2))
+            raise InvalidInputError(
+                f"{label} is not watertight: {open_edges} of its edges are not shared by "
+                "exactly two faces (a grasped object must be a closed surface: close its "
+                "holes)")
+        if not m.is_winding_consistent:
+            raise InvalidInputError(f"{label}: its faces are wound inconsistently (some "
+                                    "normals point in, some out): fix the mesh")
+        if m.volume < 0.0:  # closed but inside out: turn it
+            m.invert()
+        if not m.volume > _MIN_VOLUME:
+            raise InvalidInputError(f"{label} has no volume ({float(m.volume):.3g} m³): a "
+                                    "grasped object must enclose a solid")
+        self.name = label
+        self._mesh = m
+        self.vertices = _frozen_array(m.vertices)
+        self.faces = np.array(m.faces, dtype=np.int64)
+        self.faces.setflags(write=False)
+        self._volume = float(m.volume)
+        self._mass_props(mass, density)
+        props = m.mass_properties  # at density 1: scale by ours
+        self._com = _frozen_array(props.center_mass)
+        self._inertia = _frozen_array(np.asarray(props.inertia) * self.density)
+        self._prox = _Proximity(m, self.collision_geometry())
+
+    @classmethod
+    def from_file(cls, path, *, scale: float = 1.0, mass: float | None = None,
+                  density: float | None = None, pose=None) -> Mesh:
+        """Load an OBJ, STL or PLY file with trimesh.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+        scale : float
+            Multiplies the file's coordinates (e.g. 1e-3 for a file in mm).
+        mass, density : float
+            Exactly one.
+        pose : ndarray, shape (4, 4), optional
+            The file-to-object transform (applied after ``scale``): the object frame's
+            vertices are ``R (scale · v_file) + t``.
+        """
+        import trimesh
+
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidInputError(f"path must be a file path, got {path!r}")
+        p = Path(path)
+        if p.suffix.lower() not in _FORMATS:
+            raise InvalidInputError(f"{p}: mesh files must be one of {', '.join(_FORMATS)}, got "
+                                    f"{p.suffix!r}")
+        if not p.is_file():
+            raise InvalidInputError(f"{p}: no such file")
+        if p.stat().st_size > _MAX_FILE_BYTES:
+            raise InvalidInputError(f"{p}: {p.stat().st_size} bytes; at most "
+                                    f"{_MAX_FILE_BYTES} (about {MAX_FACES} faces)")
+        s = as_float(scale, "scale", expect="a finite number > 0")
+        if not 1e-6 <= s <= 1e3:
+            raise InvalidInputError(f"scale must be in [1e-06, 1000], got {scale!r}")
+        T = np.eye(4) if pose is None else rigid_transform(pose, "pose")
+        try:
+            loaded = trimesh.load(str(p), force="mesh", process=False)
+        except Exception as exc:  # noqa: BLE001 - any parser error is a bad file
+            raise InvalidInputError(f"{p}: not a readable mesh ({type(exc).__name__}: "
+                                    f"{exc})") from exc
+        if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+            raise InvalidInputError(f"{p}: holds no triangles")
+        v = np.asarray(loaded.vertices, dtype=float) * s @ T[:3, :3].T + T[:3, 3]
+        out = cls(v, np.asarray(loaded.faces), mass=mass, density=density, name=p.stem)
+        out.source = str(p)
+        return out
+
+    source: str | None = None
+
+    def __repr__(self) -> str:
+        return (f"Mesh(name={self.name!r}, faces={len(self.faces)}, mass={self.mass:.6g} kg, "
+                f"volume={self._volume:.6g} m³)")
+
+    @property
+    def volume(self) -> float:
+        """[m³]."""
+        return self._volume
+
+    @property
+    def com(self) -> np.ndarray:
+        """Centre of mass (of the enclosed solid, uniform density) [m]."""
+        return self._com
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """About the centre of mass, object axes [kg m²]."""
+        return self._inertia
+
+    def closest(self, p):
+        """Surface point nearest ``p`` [m] and the inward normal there.
+
+        Off the surface the normal is the distance's direction (p towards the point outside,
+        the point towards p inside: smooth over edges and corners); on it, the nearest
+        feature's pseudo-normal.
+        """
+        v = _point(p)
+        q, d, sign, pseudo = self._prox.query(v)
+        if d > 1e-9:
+            return q, -sign * (v - q) / d
+        return q, -pseudo
+
+    def signed_distance(self, p) -> float:
+        """Distance from the surface [m], negative inside (exact for a watertight mesh)."""
+        _, d, sign, _ = self._prox.query(_point(p))
+        return sign * d
+
+    def _make_collision(self):
+        import coal
+
+        bvh = coal.BVHModelOBBRSS()
+        bvh.beginModel(len(self.faces), len(self.vertices))
+        bvh.addVertices(np.array(self.vertices))
+        bvh.addTriangles(np.array(self.faces))
+        bvh.endModel()
+        return bvh
+
+    def _make_surface(self):
+        return self.vertices, self.faces
+
+
+class _Proximity:
+    """Nearest points on a closed triangle mesh (coal's BVH), and the sign from pseudo-normals.
+
+    coal's distance between the mesh's BVH (a triangle soup: no inside) and a point gives the
+    unsigned distance, the nearest point and its triangle, for points outside and inside
+    alike (≈ 20 µs); the nearest feature of that triangle (face, edge or vertex: barycentric
+    coordinates within 1e-9) names the pseudo-normal whose side gives the sign.
+    """
+
+    def __init__(self, m, bvh):
+        import coal
+
+        V, F = np.asarray(m.vertices), np.asarray(m.faces)
+        self.A = V[F[:, 0]]
+        AB, AC = V[F[:, 1]] - self.A, V[F[:, 2]] - self.A
+        self.AB, self.AC = AB, AC
+        self.d00 = np.einsum("ij,ij->i", AB, AB)
+        self.d01 = np.einsum("ij,ij->i", AB, AC)
+        self.d11 = np.einsum("ij,ij->i", AC, AC)
+        self.denom = self.d00 * self.d11 - self.d01 ** 2
+        N = np.asarray(m.face_normals)
+        self.face_normal = N
+        # Angle-weighted vertex normals and edge normals (the two faces' sum).
+        vn = np.zeros_like(V)
+        angles = np.asarray(m.face_angles)
+        np.add.at(vn, F.ravel(), (N[:, None, :] * angles[:, :, None]).reshape(-1, 3))
+        self.vertex_normal = vn / np.linalg.norm(vn, axis=1, keepdims=True)
+        edges = np.asarray(m.faces_unique_edges)  # per face: edges (0-1, 1-2, 2-0)
+        en = np.zeros((len(m.edges_unique), 3))
+        np.add.at(en, edges.ravel(), np.repeat(N, 3, axis=0))
+        self.edge_normal = en / np.linalg.norm(en, axis=1, keepdims=True)
+        self.faces, self.face_edges = F, edges
+        self._coal = coal
+        self._distance = coal.ComputeDistance(bvh, coal.Sphere(0.0))
+        self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
+        self._identity = coal.Transform3s()
+
+    def query(self, p: np.ndarray):
+        """(nearest point, distance, sign (+1 outside, −1 inside), outward pseudo-normal)."""
+        T = self._coal.Transform3s()
+        T.setTranslation(p)
+        self._result.clear()
+        d = float(self._distance(self._identity, T, self._request, self._result))
+        q = np.array(self._result.getNearestPoint1())
+        k = int(self._result.b1)
+        r = q - self.A[k]
+        d20, d21 = float(r @ self.AB[k]), float(r @ self.AC[k])
+        v = (self.d11[k] * d20 - self.d01[k] * d21) / self.denom[k]
+        w = (self.d00[k] * d21 - self.d01[k] * d20) / self.denom[k]
+        zero = [abs(1.0 - v - w) < 1e-9, abs(v) < 1e-9, abs(w) < 1e-9]  # u, v, w ≈ 0
+        if sum(zero) >= 2:  # a vertex: the one whose coordinate is 1
+            corner = 0 if not zero[0] else (1 if not zero[1] else 2)
+            pseudo = self.vertex_normal[self.faces[k, corner]]
+        elif zero[0]:  # u = 0: edge BC
+            pseudo = self.edge_normal[self.face_edges[k, 1]]
+        elif zero[1]:  # v = 0: edge CA
+            pseudo = self.edge_normal[self.face_edges[k, 2]]
+        elif zero[2]:  # w = 0: edge AB
+            pseudo = self.edge_normal[self.face_edges[k, 0]]
+        else:
+            pseudo = self.face_normal[k]
+        s = float((p - q) @ pseudo)
+        return q, d, (-1.0 if s < 0.0 else 1.0), pseudo
+
+
+def _ellipsoid_closest(e: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Nearest point of the ellipsoid Σ (x_i/e_i)² = 1 to y (Eberly's root bracketing).
+
+    By symmetry in the first octant with the axes sorted (e0 ≥ e1 ≥ e2); the root of
+    Σ (r_i z_i / (s + r_i))² = 1 in s (r_i = (e_i/e2)², z_i = y_i/e_i) is bracketed and
+    bisected to the float's last bit (at most 2100 halvings).
+    """
+    order = np.argsort(-e)
+    es, ys = e[order], np.abs(y[order])
+    x = _ellipsoid_sorted(es, ys)
+    out = np.empty(3)
+    out[order] = x
+    return np.copysign(out, np.where(y == 0.0, 1.0, y))
+
+
+def _root(r: np.ndarray, z: np.ndarray, g: float) -> float:
+    """The root s > −1 of Σ (r_i z_i / (s + r_i))² = 1 (r_last = 1), by bisection."""
+    n = r * z
+    s0 = z[-1] - 1.0
+    s1 = 0.0 if g < 0.0 else float(np.linalg.norm(n)) - 1.0
+    s = s0
+    for _ in range(2100):  # every halving gains a bit: 2100 exhaust any double's range
+        s = 0.5 * (s0 + s1)
+        if s == s0 or s == s1:
+            break
+        g = float(np.sum((n / (s + r)) ** 2)) - 1.0
+        if g > 0.0:
+            s0 = s
+        elif g < 0.0:
+            s1 = s
+        else:
+            break
+    return s
+
+
+def _ellipse_sorted(e: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The 2-D case (e0 ≥ e1, y ≥ 0)."""
+    if y[1] > 0.0:
+        if y[0] > 0.0:
+            z = y / e
+            g = float(np.sum(z ** 2)) - 1.0
+            if g == 0.0:
+                return y.copy()
+            r = np.array([(e[0] / e[1]) ** 2, 1.0])
+            s = _root(r, z, g)
+            return r * y / (s + r)
+        return np.array([0.0, e[1]])
+    numer, denom = e[0] * y[0], e[0] ** 2 - e[1] ** 2
+    if numer < denom:
+        xde = numer / denom
+        return np.array([e[0] * xde, e[1] * math.sqrt(max(1.0 - xde ** 2, 0.0))])
+    return np.array([e[0], 0.0])
+
+
+def _ellipsoid_sorted(e: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The 3-D case (e0 ≥ e1 ≥ e2, y ≥ 0)."""
+    if y[2] > 0.0:
+        if y[1] > 0.0:
+            if y[0] > 0.0:
+                z = y / e
+                g = float(np.sum(z ** 2)) - 1.0
+                if g == 0.0:
+                    return y.copy()
+                r = np.array([(e[0] / e[2]) ** 2, (e[1] / e[2]) ** 2, 1.0])
+                s = _root(r, z, g)
+                return r * y / (s + r)
+            x12 = _ellipse_sorted(e[1:], y[1:])
+            return np.array([0.0, x12[0], x12[1]])
+        if y[0] > 0.0:
+            x02 = _ellipse_sorted(e[[0, 2]], y[[0, 2]])
+            return np.array([x02[0], 0.0, x02[1]])
+        return np.array([0.0, 0.0, e[2]])
+    denom = e[:2] ** 2 - e[2] ** 2
+    numer = e[:2] * y[:2]
+    if numer[0] < denom[0] and numer[1] < denom[1]:
+        xde = numer / denom
+        discr = 1.0 - float(np.sum(xde ** 2))
+        if discr > 0.0:
+            return np.array([e[0] * xde[0], e[1] * xde[1], e[2] * math.sqrt(discr)])
+    x01 = _ellipse_sorted(e[:2], y[:2])
+    return np.array([x01[0], x01[1], 0.0])
+
+
+# ---------------------------------------------------------------------- the shipped set
+_SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "box": Box, "ellipsoid": Ellipsoid,
+           "capsule": Capsule}
+
+
+def names() -> tuple[str, ...]:
+    """Names of the shipped everyday objects (:mod:`exohand.models.objects`)."""
+    from ..models.objects import OBJECTS
+
+    return tuple(OBJECTS)
+
+
+def load(name: str, *, mass: float | None = None) -> GraspObject:
+    """One of the shipped everyday objects, by name (e.g. ``"mug"``, ``"tennis_ball"``).
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`.
+    mass : float, optional
+        Override the object's documented mass [kg].
+    """
+    from ..models.objects import OBJECTS, mesh_path
+
+    check_name(name, tuple(OBJECTS), "object")
+    spec = OBJECTS[name]
+    m = spec["mass_kg"] if mass is None else mass
+    if "mesh" in spec:
+        return Mesh.from_file(mesh_path(name), mass=m)
+    kwargs = {k.removesuffix("_m"): (tuple(v) if isinstance(v, list | tuple) else v)
+              for k, v in spec["dimensions"].items()}
+    return _SHAPES[spec["shape"]](**kwargs, mass=m)
