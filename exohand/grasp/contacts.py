@@ -31,7 +31,8 @@ from .._validate import (
 from ..errors import InvalidInputError
 
 __all__ = ["MAX_CONTACTS", "MAX_FACETS", "MAX_MU", "MODELS", "Contact", "cone_inequalities",
-           "friction_cone_edges", "friction_margin", "grasp_matrix", "in_cone"]
+           "default_tangent", "friction_cone_edges", "friction_margin", "grasp_matrix",
+           "in_cone"]
 
 MODELS = ("point", "soft")
 # Bounds on what a caller may ask for (checked before any work; issue 19). μ: skin on any
@@ -68,7 +69,8 @@ class Contact:
         The finger that makes the contact.
     tangent : array_like, shape (3,), optional
         First tangent direction t₁ of the cone's linearisation (projected perpendicular to
-        the normal); default a fixed choice from the normal. Rotating a grasp rotates it too.
+        the normal); default :func:`default_tangent` of the normal, smooth in it but at one
+        seam. :meth:`moved` carries it along.
     """
 
     point: np.ndarray
@@ -101,8 +103,7 @@ class Contact:
         if finger is not None and not isinstance(finger, str):
             raise InvalidInputError(f"finger must be a finger name or None, got {finger!r}")
         if tangent is None:
-            helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-            t1 = helper - n * float(helper @ n)
+            t1 = default_tangent(n)
         else:
             t = as_vector(tangent, 3, "tangent")
             big = float(np.max(np.abs(t)))
@@ -145,6 +146,26 @@ class Contact:
     __hash__ = None
 
 
+def default_tangent(n: np.ndarray) -> np.ndarray:
+    """A Contact's default first tangent t₁ for the unit normal n: smooth but at one seam.
+
+    t₁ is e_x carried to the tangent plane of n by the smallest rotation taking e_z to n:
+    t₁ = (1 − n_x²/(1 + n_z), −n_x n_y/(1 + n_z), −n_x), a smooth (analytic) function of n on
+    the whole sphere except its one seam, n = (0, 0, −1) (the object frame's −z), where the
+    limit depends on the side it is approached from; there t₁ = (1, 0, 0). (The old choice
+    switched its helper axis at |n_x| = 0.9: a 2e-6 rad turn of the normal turned the
+    pyramid by up to 45° and changed ε by up to 17 %.)
+    """
+    x, y, z = (float(v) for v in n)
+    if 1.0 + z < 1e-12:  # the seam
+        t1 = np.array([1.0, 0.0, 0.0])
+    else:
+        a = 1.0 / (1.0 + z)
+        t1 = np.array([1.0 - x * x * a, -x * y * a, -x])
+    t1 = t1 - n * float(t1 @ n)  # exact tangency despite rounding near the seam
+    return t1 / np.linalg.norm(t1)
+
+
 def _contacts(contacts) -> list[Contact]:
     """A non-empty list of at most :data:`MAX_CONTACTS` Contacts.
 
@@ -176,22 +197,33 @@ def _short(x) -> str:
     return f"{_show(x)} (type {type(x).__name__})"
 
 
-def grasp_matrix(contacts) -> np.ndarray:
-    """The grasp matrix G (6 × Σ size): object wrench (force [N], torque [N·m] about the origin).
+def grasp_matrix(contacts, *, com=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The grasp matrix G (6 × Σ size): object wrench (force [N], torque [N·m] about ``com``).
 
-    Columns of contact i: the identity and [p_i]× for its force, and (0, n_i) for a soft
-    finger's moment about its normal.
+    Columns of contact i: the identity and [p_i − com]× for its force, and (0, n_i) for a soft
+    finger's moment about its normal. ``com`` [m] is the torque reference (the centre of mass:
+    there the weight and inertial loads have no torque); default the object frame's origin.
     """
     cs = _contacts(contacts)
+    c0 = reference_point(com)
     G = np.zeros((6, sum(c.size for c in cs)))
     col = 0
     for c in cs:
         G[:3, col:col + 3] = np.eye(3)
-        G[3:, col:col + 3] = _skew(c.point)
+        G[3:, col:col + 3] = _skew(c.point - c0)
         if c.model == "soft":
             G[3:, col + 3] = c.normal
         col += c.size
     return G
+
+
+def reference_point(com) -> np.ndarray:
+    """``com`` checked: a point within ±:data:`MAX_POINT` of the object frame [m]."""
+    c = as_vector(com, 3, "com", "m")
+    if float(np.max(np.abs(c))) > MAX_POINT:
+        raise InvalidInputError(f"com must lie within ±{MAX_POINT:g} m of the object frame, got "
+                                f"{c.tolist()}")
+    return c
 
 
 def friction_cone_edges(contact: Contact, facets: int = 8) -> np.ndarray:

@@ -1,10 +1,13 @@
 """Grasp quality: force closure, Ferrari–Canny ε (L1, L∞), G's singular values, manipulability.
 
-Conventions. Torques are divided by a characteristic length L [m] — by default the largest
-distance from the object frame's origin (the reference point) to a contact — so wrenches are
-(f [N], τ/L [N]). A contact's *primitive wrenches* are the edges of its inscribed friction
-pyramid (``facets`` of them) with unit normal force, and for a soft finger each edge with a
-moment ±torsion about the normal. Ferrari & Canny (1992):
+Conventions. Torques are taken about ``com`` (the centre of mass; default the object frame's
+origin) and divided by a characteristic length L [m] — by default the largest distance from
+``com`` to a contact — so wrenches are (f [N], τ/L [N]) and ε does not depend on where the
+object frame is: rotating it and moving its origin, with the contacts (and ``com``) moved
+along (:meth:`~exohand.grasp.Contact.moved`, tangents carried), gives the same ε. A
+contact's *primitive wrenches* are the edges of its inscribed friction pyramid (``facets``
+of them, about the contact's tangents t₁, t₂) with unit normal force, and for a soft finger
+each edge with a moment ±torsion about the normal. Ferrari & Canny (1992):
 
 * ε_L1 — the radius of the largest ball about the origin inside the convex hull of the union
   of every contact's primitive wrenches (the contacts' normal forces summing to 1);
@@ -26,7 +29,7 @@ import numpy as np
 from .._validate import as_float, check_name, instance
 from ..errors import InvalidInputError
 from ..hand.hand import Hand
-from .contacts import _contacts, _facets, friction_cone_edges, grasp_matrix
+from .contacts import _contacts, _facets, friction_cone_edges, grasp_matrix, reference_point
 
 __all__ = ["MAX_HULL_POINTS", "characteristic_length", "ferrari_canny", "force_closure",
            "grasp_isotropy", "hand_manipulability", "min_singular_value", "primitive_wrenches"]
@@ -34,29 +37,33 @@ __all__ = ["MAX_HULL_POINTS", "characteristic_length", "ferrari_canny", "force_c
 NORMS = ("L1", "Linf")
 # Points of the 6-D hull ε is read from, checked before qhull starts (issue 19): its cost grows
 # steeply with them. Measured here (2 cores): L1 192 points 2 s, 384 points 26 s; L∞ (the
-# Minkowski sum, mostly interior points) 2197–2401 points 2–3.5 s, and 33³ points never ended.
+# Minkowski sum of the contacts' sets, (m + 1)^k points) 729 points 0.7 s, 2197 points 3.5 s,
+# 4096 points 5.2 s, 9⁵ = 59 049 points (5 contacts, m = 8) 47 s: at least ≈ 0.8 ms a point.
 MAX_HULL_POINTS = {"L1": 200, "Linf": 2500}
+_SECONDS_PER_POINT = {"L1": 0.01, "Linf": 8e-4}  # lower bounds of the measured times
 _LENGTH_RANGE = (1e-6, 1e3)  # [m] a characteristic length the caller gives
 
 
-def characteristic_length(contacts) -> float:
-    """Largest distance from the object frame's origin to a contact [m]."""
+def characteristic_length(contacts, *, com=(0.0, 0.0, 0.0)) -> float:
+    """Largest distance from ``com`` (the torque reference) to a contact [m]."""
     cs = _contacts(contacts)
-    length = max(float(np.linalg.norm(c.point)) for c in cs)
+    c0 = reference_point(com)
+    length = max(float(np.linalg.norm(c.point - c0)) for c in cs)
     if length <= 0.0:
         raise InvalidInputError("every contact is at the reference point: give length=")
     return length
 
 
 def primitive_wrenches(contacts, *, facets: int = 8, length: float | None = None,
-                       ) -> list[np.ndarray]:
-    """Per contact, its primitive wrenches (f, τ/L), each an (m or 2m, 6) array [N]."""
+                       com=(0.0, 0.0, 0.0)) -> list[np.ndarray]:
+    """Per contact, its primitive wrenches (f, τ/L about ``com``), each (m or 2m, 6) [N]."""
     cs = _contacts(contacts)
-    L = characteristic_length(cs) if length is None else _positive_length(length)
+    c0 = reference_point(com)
+    L = characteristic_length(cs, com=c0) if length is None else _positive_length(length)
     out = []
     for c in cs:
         edges = friction_cone_edges(c, facets)
-        torques = np.cross(c.point, edges) / L
+        torques = np.cross(c.point - c0, edges) / L
         if c.model == "soft":
             spin = c.torsion * c.normal / L
             w = np.vstack([np.hstack([edges, torques + spin]), np.hstack([edges, torques - spin])])
@@ -66,15 +73,16 @@ def primitive_wrenches(contacts, *, facets: int = 8, length: float | None = None
     return out
 
 
-def force_closure(contacts, *, facets: int = 8) -> bool:
+def force_closure(contacts, *, facets: int = 8, com=(0.0, 0.0, 0.0)) -> bool:
     """Whether the contacts can resist any object wrench (the linearised cones, an LP test).
 
     The inscribed pyramids make the test conservative: a grasp in force closure with them is
-    in force closure with the exact cones.
+    in force closure with the exact cones. (Force closure does not depend on the torque
+    reference ``com``; it is taken for the conditioning of the test.)
     """
     from scipy.optimize import linprog
 
-    W = np.vstack(primitive_wrenches(contacts, facets=facets)).T  # (6, P)
+    W = np.vstack(primitive_wrenches(contacts, facets=facets, com=com)).T  # (6, P)
     if np.linalg.matrix_rank(W, tol=1e-9) < 6:
         return False
     res = linprog(np.zeros(W.shape[1]), A_eq=W, b_eq=np.zeros(6),
@@ -83,7 +91,7 @@ def force_closure(contacts, *, facets: int = 8) -> bool:
 
 
 def ferrari_canny(contacts, *, norm: str = "L1", facets: int = 8,
-                  length: float | None = None) -> float:
+                  length: float | None = None, com=(0.0, 0.0, 0.0)) -> float:
     """The Ferrari–Canny ε [N per unit normal force]: 0 when not in force closure.
 
     Parameters
@@ -94,9 +102,18 @@ def ferrari_canny(contacts, *, norm: str = "L1", facets: int = 8,
         ``"L1"`` (hull of the union of primitive wrenches) or ``"Linf"`` (hull of their
         Minkowski sum, each contact's normal force in [0, 1]).
     facets : int
-        Edges of each linearised cone.
+        Edges of each linearised cone (the inscribed pyramids: ε of the exact cones is
+        approached from below).
     length : float, optional
         Characteristic length for the torques [m] (default :func:`characteristic_length`).
+    com : array_like, shape (3,)
+        The torque reference, object frame [m]: the centre of mass (default the origin).
+
+    Raises
+    ------
+    InvalidInputError
+        A hull of more than :data:`MAX_HULL_POINTS` points (L∞: (m + 1)^k; the message gives
+        the time it would take).
     """
     from scipy.spatial import ConvexHull, QhullError
 
@@ -106,12 +123,15 @@ def ferrari_canny(contacts, *, norm: str = "L1", facets: int = 8,
     sizes = [2 * m if c.model == "soft" else m for c in cs]  # primitive wrenches per contact
     points = sum(sizes) if norm == "L1" else math.prod(k + 1 for k in sizes)
     if points > MAX_HULL_POINTS[norm]:
+        expect = _SECONDS_PER_POINT[norm] * points
+        what = "; (m + 1)^k for the Minkowski sum" if norm == "Linf" else ""
+        other = " or norm='L1'" if norm == "Linf" else ""
         raise InvalidInputError(
             f"ferrari_canny(norm={norm!r}) would hull {points} points in 6-D ({len(cs)} "
-            f"contacts, {m} facets); at most {MAX_HULL_POINTS[norm]} (≈ 3 s at the bound, "
-            "qhull's time grows steeply past it): use fewer facets or contacts")
-    per_contact = primitive_wrenches(cs, facets=m, length=length)
-    if not force_closure(contacts, facets=facets):
+            f"contacts, {m} facets{what}): expect ≈ {expect:.0f} s or more; at most "
+            f"{MAX_HULL_POINTS[norm]} points (≈ 3 s): use fewer facets or contacts{other}")
+    per_contact = primitive_wrenches(cs, facets=m, length=length, com=com)
+    if not force_closure(cs, facets=facets, com=com):
         return 0.0
     if norm == "L1":
         points = np.vstack(per_contact)
@@ -128,14 +148,15 @@ def ferrari_canny(contacts, *, norm: str = "L1", facets: int = 8,
     return float(max(0.0, -offsets.max()))
 
 
-def min_singular_value(contacts, *, length: float | None = None) -> float:
-    """Smallest singular value of G with torques over L (0: some wrench cannot be applied)."""
-    return float(_scaled_g_svd(contacts, length)[-1])
+def min_singular_value(contacts, *, length: float | None = None,
+                       com=(0.0, 0.0, 0.0)) -> float:
+    """Smallest singular value of G, torques about ``com`` over L (0: a wrench it cannot make)."""
+    return float(_scaled_g_svd(contacts, length, com)[-1])
 
 
-def grasp_isotropy(contacts, *, length: float | None = None) -> float:
-    """σ_min(G) / σ_max(G) with torques over L, in [0, 1] (1: all directions alike)."""
-    s = _scaled_g_svd(contacts, length)
+def grasp_isotropy(contacts, *, length: float | None = None, com=(0.0, 0.0, 0.0)) -> float:
+    """σ_min(G) / σ_max(G) with torques about ``com`` over L, in [0, 1] (1: all alike)."""
+    s = _scaled_g_svd(contacts, length, com)
     return float(s[-1] / s[0])
 
 
@@ -150,10 +171,10 @@ def hand_manipulability(hand, q: dict[str, np.ndarray], *, point: str = "pad") -
     return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
 
 
-def _scaled_g_svd(contacts, length) -> np.ndarray:
+def _scaled_g_svd(contacts, length, com) -> np.ndarray:
     cs = _contacts(contacts)
-    L = characteristic_length(cs) if length is None else _positive_length(length)
-    G = grasp_matrix(cs)
+    L = characteristic_length(cs, com=com) if length is None else _positive_length(length)
+    G = grasp_matrix(cs, com=com)
     G[3:] /= L
     return np.linalg.svd(G, compute_uv=False)
 
