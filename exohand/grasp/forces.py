@@ -1,23 +1,44 @@
-"""Grasp force optimisation through the exoskeleton: a QP on the contact forces (proxsuite).
+"""Contact forces and grasp capacity through the exoskeleton, on the exact friction cones.
 
-Variables: the contact forces f (object frame; 3 per point contact, 4 per soft finger). The QP
+Variables: the contact forces f (object frame; 3 per point contact, 4 per soft finger). Every
+program here is a second-order cone program (Clarabel, an interior-point conic solver), so the
+friction cones are exact — no pyramids (those are left to :mod:`.quality`, which says so):
 
-    minimise  ½ fᵀ H f + gᵀ f
-    subject to  G f = −w                           (the contacts balance the external wrench)
-                A_i f_i ≤ 0                       (inscribed friction pyramids, :mod:`.contacts`)
-                n_i · f_i ≥ f_min                 (a minimum normal force)
-                τ_lo ≤ τ_exo(f) ≤ τ_hi            (every actuated exo joint's SEA torque range)
-                |τ_human(f)| ≤ budget              (finger joints the exo does not drive)
+    G f + w = 0                                (the contacts balance the load w, about ``com``)
+    ‖f_t,i‖ ≤ μ_i f_n,i                         (the exact Coulomb cone; μ = 0: f_t = 0)
+    ‖(f_t,i, μ_i τ_n,i / γ_i)‖ ≤ μ_i f_n,i      (a soft finger: MuJoCo's coupled elliptic cone,
+                                                inside the separate |τ_n| ≤ γ f_n bound)
+    f_n,i ≥ f_min                              (every contact presses: ``min_normal``)
+    τ_lo ≤ τ_exo(f) ≤ τ_hi                     (every actuated exo joint's SEA torque range)
+    |τ_human(f)| ≤ budget                      (joints no motor drives: the human's)
 
 with τ_exo(f) affine in f: for the contact on finger F, the force the pad exerts on the object
 (f_i, object frame) is rotated into F's base frame, τ_f = J_padᵀ f + τ_passive(q) + τ_g(q) —
 the torque that presses with f, holds the finger's passive stiffness at the grasp posture
-(:func:`passive_torques`) and the weight of its links in the given hand orientation — and
-τ_exo = J_feᵀ τ_f. Held joints take the human's torque beyond what the exo applies there.
-Objectives: ``"force"`` (least Σ‖f‖²) or ``"effort"`` (least Σ (τ_exo / range)²). Whether the
-problem is feasible is decided by an LP with a slack on every inequality (proxsuite's own
-infeasibility test can flag a feasible problem near its edge); an infeasible one returns a
-result that says so and names the constraints whose slacks stay positive; never NaN.
+(:func:`passive_torques`) and the weight of its links in the hand's orientation — and
+τ_exo = J_feᵀ τ_f. The SEA range at the posture is the spring law with each motor at the lab's
+absolute motor-angle limits (:meth:`exohand.exo.drives.JointDrive.torque_range`). Held joints
+(and, on a bare :class:`~exohand.Hand`, every joint) take the human's torque within
+``human_budget``.
+
+**Capacity** (:func:`capacity`): the largest object mass m such that, for each disturbance of
+the set — gravity in the evaluated hand orientation, alone and plus :data:`DISTURBANCE` × m
+along each of ±x, ±y, ±z of the world (DexGraspBench's six directions, used by BODex) — forces
+exist (each disturbance its own) within all of the above. The load is m·a_d, so the program is
+jointly convex in (f, m): one program per disturbance gives both ends of its feasible interval
+of masses (max m and min m, two independent copies in one solve); the capacity's interval is
+their intersection. ``binding`` lists the constraints active at the binding disturbance's upper
+end, read from the program's duals (each constraint's ‖Aᵀz‖: unchanged by scaling its rows).
+
+**Forces** (:func:`distribute_forces`, :class:`ForceQP`): the least-force answer that keeps a
+stated margin from every cone and range — each contact's friction margin μ f_n − ‖f_t‖ at
+least :data:`FRICTION_MARGIN`, each torque at least :data:`TORQUE_MARGIN` of its range from
+either end. Where the load does not leave that much, the torque margin gives way first (the
+largest fraction of it that fits: one more program), then the friction margin (a slip drops
+the object; a torque at its range's end is still delivered); ``margin`` reports the fractions
+kept. Not least force on the cone edge: a plan there slips at the first disturbance (and, in
+MuJoCo's soft contacts, drops: measured on the README's tripod, the least-force plan drops, the
+one with 0.05 N of friction in reserve holds).
 
 Left out (and said so in the README's limitations): the weight of the exo links (carried by the exo
 structure and its cuff straps, not by the fingers' joints), the soft finger's torsional moment
@@ -33,24 +54,24 @@ import numpy as np
 
 from .._validate import (
     MAX_EFFORT,
-    as_batch,
     as_float,
     as_vector,
     check_name,
     instance,
-    nonnegative,
     rigid_transform,
-    unit_vector,
 )
 from ..errors import InvalidInputError
 from ..exo.drives import MotorCommand
 from ..exo.hand_exo import HandExo
 from ..exo.modules import ThumbExo
-from .contacts import MAX_POINT, _contacts, _facets, cone_inequalities, grasp_matrix
+from ..hand.hand import Hand
+from .contacts import _contacts, grasp_matrix, reference_point
 
-__all__ = ["MAX_MASS", "MAX_QP_ROWS", "OBJECTIVES", "PASSIVE_STIFFNESS", "REST_POSTURE",
-           "ForceDistribution", "ForceQP", "distribute_forces", "gravity_wrench",
-           "heaviest_object", "passive_torques"]
+__all__ = ["DEFAULT_BUDGET", "DISTURBANCE", "DISTURBANCES", "FRICTION_MARGIN", "GRAVITY_RANGE",
+           "HUMAN_BUDGET", "HUMAN_PINCH_FORCE", "MAX_MASS", "MAX_QP_ROWS", "MIN_NORMAL",
+           "OBJECTIVES", "PASSIVE_STIFFNESS", "REST_POSTURE", "TORQUE_MARGIN", "Capacity",
+           "ForceDistribution", "ForceQP", "GraspForces", "capacity", "disturbance_set",
+           "distribute_forces", "gravity_wrench", "passive_torques", "world_axes"]
 
 OBJECTIVES = ("force", "effort")
 # Passive joint stiffness of a healthy finger [N·m/rad]: MCP 0.03-0.05 (PMC7775510, Table 2;
@@ -59,37 +80,59 @@ PASSIVE_STIFFNESS = 0.04
 # The relaxed posture the passive torques pull towards [E]: a light flexion of every flexion
 # joint, ab/ad at 0.
 REST_POSTURE = math.radians(15.0)
-_BIG = 1e20
-# [N] The linearised cones' faces are moved this far inwards: an answer accepted within the
-# solvers' tolerance (1e-7, `_satisfied`) then still lies in the inscribed pyramid, hence in the
-# exact cone. A feasible force's margin shrinks by 1e-6 N, 1e-5 of the least normal force.
-CONE_MARGIN = 1e-6
-# proxsuite iterations allowed any solve. Measured on the tripod task's 94 solves: every
-# solved problem took <= 19 iterations, cold or warm; the ones that ran on (to 36 000
-# iterations, 1.3 s each) never converged, and the slack LP then judges them in ~3 ms.
-_MAX_ITER = 200
-_STANDARD_GRAVITY = 9.81  # [m/s²]
-# Bounds checked before any work (issue 19). The QP's inequality rows (cones, minimum normal
-# forces, torque limits): a solve at the bound takes ≈ 0.05 s, and an infeasible problem's
-# slack LP (dense, rows × rows) ≈ 2 s; 8000 rows took 0.5 GB and was killed.
+MIN_NORMAL = 0.1  # [N] every contact presses at least this much [E]: the fingers stay on it
+# The stated margins of the default force objective [E]: 0.05 N of friction in reserve at
+# every contact (a tangential disturbance it takes before slipping; 0 where μ = 0, which has
+# none), and a tenth of each torque range at either end (a tenth of the motor's range).
+FRICTION_MARGIN = 0.05  # [N]
+TORQUE_MARGIN = 0.1  # [-] fraction of each torque range's width
+# The disturbance of the capacity (DexGraspBench, REFERENCE §10): 10 m/s² × m along each world
+# axis, both ways, on top of gravity.
+DISTURBANCE = 10.0  # [m/s²]
+DISTURBANCES = ("gravity", "+x", "-x", "+y", "-y", "+z", "-z")
+# Gravity as an acceleration [m/s²]: the Moon's 1.6 to three times Earth's. A unit direction
+# (the old convention) is refused below 1 only in its third digit, so the planner and the task
+# files name it differently (`gravity`, `gravity_mps2`): an old call fails by its name.
+GRAVITY_RANGE = (1.0, 30.0)
+# The human's torque budget without an exo [N·m, per joint]: the pulp-pinch strength of women
+# (the weaker group), 16 % of their 81 lb mean grip (Crosby & Wehbé, J Hand Surg 19A, 1994:
+# [R]) = 57.6 N at the index pad, times the pad's 11 mm lever about the DIP (60 % along the
+# 18.4 mm distal phalanx, REFERENCE §5 [E]): the torque every joint of the pinch chain supplies
+# at least (the proximal joints, with longer levers, supply more: a conservative budget).
+HUMAN_PINCH_FORCE = 0.16 * 81.0 * 0.45359237 * 9.80665  # [N] ≈ 57.6
+HUMAN_BUDGET = round(HUMAN_PINCH_FORCE * 0.011, 3)  # [N·m] ≈ 0.634
+MAX_MASS = 1e4  # [kg]: a capacity at this bound is reported as inf (nothing limits it)
+# Bounds checked before any work (issue 19): the inequality rows of one program (cones,
+# minimum normal forces, torque limits).
 MAX_QP_ROWS = 1024
-MAX_MASS = 1e4  # [kg] an object's mass (heaviest_object's max_mass too)
-_MAX_GRAVITY = 1e3  # [m/s²] gravity_hand: 100 g
+_MAX_GRAVITY = GRAVITY_RANGE[1]
+_TOL = 1e-7  # [N, N·m] a constraint met within this counts as met (Clarabel solves to 1e-8)
+
+
+class _Default:
+    def __repr__(self) -> str:
+        return "DEFAULT_BUDGET"
+
+
+# human_budget's default: 0 with an exoskeleton (a passive hand: the exo does the work),
+# HUMAN_BUDGET on a bare hand (the human does it all).
+DEFAULT_BUDGET = _Default()
 
 
 class ForceDistribution(NamedTuple):
-    """Result of :func:`distribute_forces`.
+    """Result of :meth:`ForceQP.solve` (and one disturbance of :func:`distribute_forces`).
 
     Attributes
     ----------
     feasible : bool
         Whether every constraint holds.
     binding : tuple of str
-        Infeasible: the constraints that cannot be met (most violated first); feasible:
-        the inequality constraints active at the optimum (within 1e-7).
+        Feasible: the inequality constraints active at the answer (within 1e-7); infeasible:
+        the constraints that conflict (the support of the solver's infeasibility certificate),
+        most involved first.
     forces : ndarray, shape (k, 3 or 4)
         Contact forces on the object, object frame [N] (a soft finger's moment [N·m] last);
-        for an infeasible problem the least-violating forces.
+        for an infeasible problem the least-squares balance −G⁺w (outside some limit).
     residual : float
         ‖G f + w‖ [N, N·m].
     friction_margins : ndarray, shape (k,)
@@ -101,10 +144,14 @@ class ForceDistribution(NamedTuple):
         Exo joint torques [N·m].
     torque_margins : dict of str to float
         Per exo joint, the distance of its torque from the nearer end of its SEA range [N·m].
-    commands : dict of str to FingerCommand-like tuples
+    commands : dict of str to tuples of MotorCommand
         Per finger, the :class:`~exohand.exo.drives.MotorCommand` of each exo joint.
     status : str
-        The QP solver's status.
+        The solver's status.
+    margin : tuple of float
+        The fractions of the stated margins kept, (friction, torque): (1, 1) all of them;
+        where the load does not leave them, the torque margin gives way first, then the
+        friction margin ((0, 0) for an infeasible problem).
     """
 
     feasible: bool
@@ -117,9 +164,49 @@ class ForceDistribution(NamedTuple):
     torque_margins: dict
     commands: dict
     status: str
+    margin: tuple[float, float] = (1.0, 1.0)
 
 
-def gravity_wrench(mass: float, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0)) -> np.ndarray:
+class GraspForces(dict):
+    """Per disturbance name (:data:`DISTURBANCES`), its :class:`ForceDistribution`."""
+
+    @property
+    def feasible(self) -> bool:
+        """Whether every disturbance is held."""
+        return all(d.feasible for d in self.values())
+
+    @property
+    def gravity(self) -> ForceDistribution:
+        """The forces under gravity alone."""
+        return self["gravity"]
+
+
+class Capacity(NamedTuple):
+    """Result of :func:`capacity`.
+
+    Attributes
+    ----------
+    mass : float
+        The capacity [kg]: the largest mass held under every disturbance (``inf`` if nothing
+        limits it; 0 if no mass is held under all of them).
+    range : tuple of float or None
+        (lo, hi) [kg]: every mass in it is held under every disturbance (lo > 0 when a light
+        object cannot be held, e.g. the minimum normal forces of a tray need a weight to
+        balance); None when no mass is.
+    binding : tuple of str
+        The constraints active at the binding disturbance's limit (from the duals; with no
+        mass held, those its infeasibility certificate involves), most involved first.
+    direction : str
+        The binding disturbance (one of :data:`DISTURBANCES`, or a custom one's name).
+    """
+
+    mass: float
+    range: tuple[float, float] | None
+    binding: tuple[str, ...]
+    direction: str
+
+
+def gravity_wrench(mass: float, gravity, *, com=(0.0, 0.0, 0.0)) -> np.ndarray:
     """The weight of an object as a wrench about the object frame's origin [N, N·m].
 
     Parameters
@@ -127,59 +214,150 @@ def gravity_wrench(mass: float, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0)) -> 
     mass : float
         [kg], ≥ 0.
     gravity : array_like, shape (3,)
-        Gravity's direction in the object frame (normalised; magnitude 9.81 m/s²).
+        Gravity's acceleration in the object frame [m/s²], |g| in :data:`GRAVITY_RANGE`.
     com : array_like, shape (3,)
         Centre of mass in the object frame [m].
     """
-    mass = nonnegative(mass, "mass", "kg")
-    if mass > MAX_MASS:
-        raise InvalidInputError(f"mass must be in [0, {MAX_MASS:g}] [kg], got {mass!r}")
-    g = as_vector(gravity, 3, "gravity")
-    if float(np.max(np.abs(g))) > 1e150:  # |g|² would overflow: the direction, rescaled
-        g = unit_vector(g, 3, "gravity")
-    norm = float(np.linalg.norm(g))
-    if not norm >= 1e-12:
-        raise InvalidInputError("gravity must be a non-zero direction")
-    force = mass * _STANDARD_GRAVITY * g / norm
-    c = as_vector(com, 3, "com", "m")
-    if float(np.max(np.abs(c))) > MAX_POINT:
-        raise InvalidInputError(f"com must lie within ±{MAX_POINT:g} m of the object frame, got "
-                                f"{c.tolist()}")
-    return np.concatenate([force, np.cross(c, force)])
+    mass = as_float(mass, "mass", "kg", lo=0.0, hi=MAX_MASS)
+    force = mass * _gravity(gravity, "gravity")
+    return np.concatenate([force, np.cross(reference_point(com), force)])
 
 
-def distribute_forces(contacts, wrench, *, hand_exo=None, q: dict | None = None,
-                      T_hand_object: np.ndarray | None = None, min_normal: float = 0.1,
-                      facets: int = 8, objective: str = "force", human_budget: float = 0.0,
-                      gravity_hand: np.ndarray | None = None, point: str = "pad",
-                      branch: str = "up") -> ForceDistribution:
-    """Contact forces that hold the object against ``wrench``, within every limit.
+def world_axes(gravity) -> np.ndarray:
+    """The world frame's axes in the hand frame (columns x, y, z), z up (against gravity).
+
+    The hand frame turned by the smallest rotation that makes its axis nearest to the
+    vertical (±x, ±y or ±z of the hand) vertical; that axis becomes the world's z, the next
+    hand axis (cyclically) its x. For a hand orientation with gravity along a hand axis (the
+    task files' palm up, sideways, down) the world's ±x, ±y, ±z are the hand's. Seams only
+    where two hand axes are equally near the vertical.
+    """
+    up = -_gravity(gravity, "gravity")
+    up = up / np.linalg.norm(up)
+    k = int(np.argmax(np.abs(up)))
+    e = np.zeros(3)
+    e[k] = math.copysign(1.0, up[k])
+    axis = np.cross(e, up)
+    s, c = float(np.linalg.norm(axis)), float(e @ up)
+    R = np.eye(3)
+    if s > 1e-15:
+        a = axis / s
+        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        R = R + s * K + (1.0 - c) * K @ K
+    x = np.zeros(3)
+    x[(k + 1) % 3] = 1.0
+    x = R @ x
+    return np.stack([x, np.cross(up, x), up], axis=1)
+
+
+def disturbance_set(gravity, disturbances=True) -> dict[str, np.ndarray]:
+    """The accelerations of the disturbance set, hand frame [m/s²], by name.
+
+    ``True``: gravity alone, then gravity + :data:`DISTURBANCE` along +x, −x, +y, −y, +z, −z of
+    :func:`world_axes`; ``False``: gravity alone; an (n, 3) array [m/s²] (n ≤ 32): gravity
+    alone, then gravity plus each row (hand frame), named ``"d0"``, ``"d1"``, ….
+    """
+    g = _gravity(gravity, "gravity")
+    out = {"gravity": g}
+    if disturbances is True:
+        W = world_axes(g)
+        for name, col, sign in (("+x", 0, 1.0), ("-x", 0, -1.0), ("+y", 1, 1.0),
+                                ("-y", 1, -1.0), ("+z", 2, 1.0), ("-z", 2, -1.0)):
+            out[name] = g + sign * DISTURBANCE * W[:, col]
+    elif disturbances is False:
+        pass
+    else:
+        if isinstance(disturbances, (bool, np.bool_, str, bytes)):
+            raise InvalidInputError("disturbances must be True, False or an (n, 3) array of "
+                                    f"accelerations [m/s²], got {disturbances!r}")
+        try:
+            D = np.asarray(disturbances, dtype=float)
+        except (TypeError, ValueError):
+            D = np.full(1, np.nan)
+        if D.ndim != 2 or D.shape[1] != 3 or not 1 <= D.shape[0] <= 32 or not np.isfinite(
+                D).all() or float(np.max(np.abs(D))) > 10.0 * _MAX_GRAVITY:
+            raise InvalidInputError(
+                "disturbances must be True, False or an (n, 3) array of accelerations "
+                f"[m/s²] (1 <= n <= 32, each within ±{10 * _MAX_GRAVITY:g}), got "
+                f"{getattr(D, 'shape', '?')}")
+        for i, d in enumerate(D):
+            out[f"d{i}"] = g + d
+    return out
+
+
+def capacity(contacts, *, com=(0.0, 0.0, 0.0), gravity, hand_exo=None, q: dict | None = None,
+             T_hand_object=None, human_budget=DEFAULT_BUDGET, disturbances=True,
+             min_normal: float = MIN_NORMAL, point: str = "pad",
+             branch: str = "up") -> Capacity:
+    """The grasp's capacity: the heaviest object it holds under every disturbance [kg].
 
     Parameters
     ----------
     contacts : sequence of Contact
-        The grasp, in the object frame (with ``finger`` names when ``hand_exo`` is given).
-    wrench : array_like, shape (6,)
-        External wrench on the object about the object frame's origin [N, N·m] (its weight,
-        :func:`gravity_wrench`, plus any disturbance).
-    hand_exo : HandExo, optional
-        The hand wearing the exoskeleton; with it the exo torque limits enter the problem.
+        The grasp, object frame (with ``finger`` names when ``hand_exo`` is given).
+    com : array_like, shape (3,)
+        The object's centre of mass, object frame [m].
+    gravity : array_like, shape (3,)
+        Gravity in the hand frame [m/s²] (the hand orientation), |g| in :data:`GRAVITY_RANGE`.
+    hand_exo : HandExo or Hand, optional
+        The hand wearing the exoskeleton (its SEA torque ranges and the human's budget at the
+        held joints bound the forces), or a bare :class:`~exohand.Hand` (the human drives
+        every joint, within ``human_budget``). None: only the cones and normal forces bind.
     q : dict of str to ndarray, optional
         Finger angles at the grasp [rad] (needed with ``hand_exo``).
     T_hand_object : ndarray, shape (4, 4), optional
-        Pose of the object frame in the hand frame (needed with ``hand_exo``).
+        The object frame in the hand frame (default: the same frame).
+    human_budget : float or None
+        The human's torque at each joint no motor drives [N·m]; default 0 with a HandExo
+        (a passive hand), :data:`HUMAN_BUDGET` on a bare hand; None: unbounded.
+    disturbances : bool or array_like
+        See :func:`disturbance_set` (default: gravity and the six world directions).
     min_normal : float
         Smallest normal force at every contact [N].
-    facets : int
-        Edges of each linearised cone.
+    point, branch : str
+        As for :func:`distribute_forces`.
+
+    Returns
+    -------
+    Capacity
+        ``mass`` is ``inf`` when nothing bounds it (no exo, or an unbounded budget), never an
+        error.
+    """
+    problem = _CapacityProgram(contacts, com=com, hand_exo=hand_exo,
+                               human_budget=human_budget, min_normal=min_normal, point=point,
+                               branch=branch)
+    return problem.capacity(gravity=gravity, q=q, T_hand_object=T_hand_object,
+                            disturbances=disturbances)
+
+
+def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), hand_exo=None,
+                      q: dict | None = None, T_hand_object=None,
+                      human_budget=DEFAULT_BUDGET, disturbances=True,
+                      min_normal: float = MIN_NORMAL, friction_margin: float = FRICTION_MARGIN,
+                      torque_margin: float = TORQUE_MARGIN, objective: str = "force",
+                      point: str = "pad", branch: str = "up") -> GraspForces:
+    """Contact forces that hold an object of ``mass`` under each disturbance, within every limit.
+
+    Parameters
+    ----------
+    contacts : sequence of Contact
+        The grasp, object frame (with ``finger`` names when ``hand_exo`` is given).
+    mass : float
+        The object's mass [kg].
+    gravity : array_like, shape (3,)
+        Gravity in the hand frame [m/s²]: the object's weight and the finger links'.
+    com : array_like, shape (3,)
+        Centre of mass, object frame [m]: the torque reference.
+    hand_exo, q, T_hand_object, human_budget, disturbances
+        As for :func:`capacity`.
+    min_normal : float
+        Smallest normal force at every contact [N].
+    friction_margin : float
+        Friction kept in reserve at every contact with μ > 0 [N] (0: on the cone if need be).
+    torque_margin : float
+        Fraction of each torque range kept from either end, in [0, 0.5).
     objective : str
-        ``"force"`` (least Σ‖f‖²) or ``"effort"`` (least Σ (τ_exo/range)², with ``hand_exo``).
-    human_budget : float
-        Largest torque the human supplies at each finger joint the exo does not drive
-        [N·m] (0: a passive hand; the thumb's brace is structural and unbounded).
-    gravity_hand : array_like, shape (3,), optional
-        Gravity in the hand frame [m/s²] (direction × 9.81) for the finger links' weight
-        (default: none).
+        ``"force"`` (least Σ‖f‖² within the margins) or ``"effort"`` (least Σ (τ/range)²).
     point : str
         ``"pad"`` or ``"tip"``: where each finger touches.
     branch : str
@@ -187,165 +365,83 @@ def distribute_forces(contacts, wrench, *, hand_exo=None, q: dict | None = None,
 
     Returns
     -------
-    ForceDistribution
+    GraspForces
+        Per disturbance (``"gravity"``, ``"+x"``, …) its forces, joint and exo torques and
+        motor commands.
     """
-    return ForceQP(contacts, hand_exo=hand_exo, min_normal=min_normal, facets=facets,
-                   objective=objective, human_budget=human_budget, point=point,
-                   branch=branch).solve(wrench, q=q, T_hand_object=T_hand_object,
-                                        gravity_hand=gravity_hand)
+    mass = as_float(mass, "mass", "kg", lo=0.0, hi=MAX_MASS)
+    problem = ForceQP(contacts, hand_exo=hand_exo, com=com, min_normal=min_normal,
+                      friction_margin=friction_margin, torque_margin=torque_margin,
+                      objective=objective, human_budget=human_budget, point=point,
+                      branch=branch)
+    accelerations = disturbance_set(gravity, disturbances)
+    g = accelerations["gravity"]
+    R = _rotation(T_hand_object)
+    out = GraspForces()
+    for name, a in accelerations.items():
+        w = np.concatenate([mass * (R.T @ a), np.zeros(3)])  # about com: no torque
+        out[name] = problem.solve(w, q=q, T_hand_object=T_hand_object, gravity=g)
+    return out
 
 
 class ForceQP:
     """The force distribution of one grasp, built once and re-solved (what the bench times).
 
-    :func:`distribute_forces` in reusable form: the contact set, the exo's structure and the
-    options are checked and the constant blocks (grasp matrix and its pseudo-inverse,
-    friction pyramids, minimum normal forces, the drives' constants) built once; each
-    :meth:`solve` fills in what the wrench and the posture change (the exo torque rows), then
-    updates one proxsuite ``dense.QP`` and solves it warm-started from the previous answer.
-    The answers equal :func:`distribute_forces`' (to the QP tolerance, 1e-10).
+    The contact set, the exo's structure and the options are checked and the constant part of
+    the program (grasp matrix, cones, minimum normal forces: its sparsity pattern and values)
+    built once; each :meth:`solve` fills in what the load and the posture change (the torque
+    rows: their maps are kept while the posture, the pose and gravity stay) and re-solves the
+    kept Clarabel solver with the new values.
 
     Parameters
     ----------
     contacts : sequence of Contact
         The grasp (with ``finger`` names when ``hand_exo`` is given).
-    hand_exo, min_normal, facets, objective, human_budget, point, branch
+    hand_exo, com, min_normal, friction_margin, torque_margin, objective, human_budget, point,
+    branch
         As for :func:`distribute_forces`.
 
     Notes
     -----
-    Owns a proxsuite solver and Pinocchio data: use one object per thread.
+    Owns solvers and Pinocchio data: use one object per thread.
     """
 
-    def __init__(self, contacts, *, hand_exo=None, min_normal: float = 0.1, facets: int = 8,
-                 objective: str = "force", human_budget: float = 0.0, point: str = "pad",
-                 branch: str = "up"):
-        cs = _contacts(contacts)
+    def __init__(self, contacts, *, hand_exo=None, com=(0.0, 0.0, 0.0),
+                 min_normal: float = MIN_NORMAL, friction_margin: float = FRICTION_MARGIN,
+                 torque_margin: float = TORQUE_MARGIN, objective: str = "force",
+                 human_budget=DEFAULT_BUDGET, point: str = "pad", branch: str = "up"):
         check_name(objective, OBJECTIVES, "objective")
-        check_name(point, ("pad", "tip"), "point")
-        check_name(branch, ("up", "down"), "backlash branch")
-        _check_nonnegative(min_normal, "min_normal", "N")
-        _check_nonnegative(human_budget, "human_budget", "N·m")
-        if hand_exo is not None:
-            instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
-        if objective == "effort" and hand_exo is None:
+        self._base = _Structure(contacts, com=com, hand_exo=hand_exo, human_budget=human_budget,
+                                min_normal=min_normal, point=point, branch=branch)
+        if objective == "effort" and not self._base.limits.rows:
             raise InvalidInputError("objective='effort' needs hand_exo (the actuators' limits)")
-        facets = _facets(facets)
-        # Every row counted before any is built: the solver's and the slack LP's cost.
-        modules = {} if hand_exo is None else hand_exo.modules
-        rows = sum(facets + (3 if c.model == "soft" else 1) for c in cs) + sum(
-            len(m.joint_names) + (0 if isinstance(m, ThumbExo) else len(m.held))
-            for m in (modules.get(c.finger) for c in cs) if m is not None)
-        if rows > MAX_QP_ROWS:
-            raise InvalidInputError(
-                f"the force QP would have {rows} inequality rows ({len(cs)} contacts × "
-                f"{facets} facets + the limits); at most {MAX_QP_ROWS} (≈ 0.05 s a solve, ≈ 2 s "
-                "for the slack LP that judges an infeasible one): use fewer facets or contacts")
-        self._cs, self._objective, self._point, self._branch = cs, objective, point, branch
-        self._hand_exo = hand_exo
-        G = self._G = grasp_matrix(cs)
-        n = self._n = G.shape[1]
-        self._G_pinv = np.linalg.pinv(G)
-        self._sizes = [c.size for c in cs]
-        offsets = self._offsets = np.cumsum([0] + self._sizes)
-        rows, lower, upper, names, spans = [], [], [], [], []
-
-        def block(name, C, lo, hi):
-            spans.append((len(names), sum(len(r) for r in rows), C.shape[0]))
-            names.append(name)
-            rows.append(C)
-            lower.append(lo)
-            upper.append(hi)
-
-        for i, c in enumerate(cs):
-            A_i = cone_inequalities(c, facets)
-            A = np.zeros((A_i.shape[0], n))
-            A[:, offsets[i]:offsets[i + 1]] = A_i
-            block(f"friction cone of contact {i}{_on(c)}", A, np.full(A.shape[0], -_BIG),
-                  np.full(A.shape[0], -CONE_MARGIN * np.linalg.norm(A_i[0, :3])))
-            N = np.zeros((1, n))
-            N[0, offsets[i]:offsets[i] + 3] = c.normal
-            block(f"minimum normal force of contact {i}{_on(c)}", N, np.array([min_normal]),
-                  np.array([_BIG]))
-        self._fingers = []
-        if hand_exo is not None:
-            seen = set()
-            for i, c in enumerate(cs):
-                self._fingers.append(self._finger_setup(i, c, seen))
-                f = self._fingers[-1]
-                for joint in f["joints"]:
-                    f["rows"].append(sum(len(r) for r in rows))
-                    block(f"torque limit of {joint}", np.zeros((1, n)), np.zeros(1),
-                          np.zeros(1))
-                for joint in f["human_joints"]:
-                    f["human_rows"].append(sum(len(r) for r in rows))
-                    block(f"human torque budget at {joint}", np.zeros((1, n)),
-                          np.array([-human_budget]), np.array([human_budget]))
-        for f in self._fingers:  # row indices as arrays: filled in one step per solve
-            f["rows"], f["human_rows"] = np.array(f["rows"]), np.array(f["human_rows"], int)
-        self._C = np.vstack(rows)
-        self._lo = np.concatenate(lower)
-        self._hi = np.concatenate(upper)
-        self._budget = float(human_budget)
-        self._names = names
-        self._spans = spans  # (block index, first row, row count)
-        self._block_of_row = np.repeat(np.arange(len(names)), [sp[2] for sp in spans])
-        self._qp = None
-        self._pose_key, self._R_ho = None, None
+        self._fmargin = _nonnegative(friction_margin, "friction_margin", "N")
+        self._tmargin = as_float(torque_margin, "torque_margin", lo=0.0, hi=0.499)
+        self._objective = objective
+        self._least = _Program(self._base, None)  # least force (or effort), margins in b
+        self._max_t = None  # the largest fraction of the margins (built when first needed)
+        self._scale = None  # the largest fraction of the load (why an infeasible one fails)
+        self._maps_key, self._maps = None, None
 
     def __repr__(self) -> str:
-        return (f"ForceQP(contacts={len(self._cs)}, variables={self._n}, "
-                f"inequalities={self._C.shape[0]}, exo={self._hand_exo is not None}, "
+        b = self._base
+        return (f"ForceQP(contacts={len(b.cs)}, variables={b.n}, "
+                f"inequalities={b.inequality_rows}, exo={b.limits.rows != []}, "
                 f"objective={self._objective!r})")
 
-    def _finger_setup(self, i, c, seen) -> dict:
-        hand_exo = self._hand_exo
-        if c.finger is None:
-            raise InvalidInputError(f"contact {i} names no finger; with hand_exo each must")
-        if c.finger in seen:
-            raise InvalidInputError(f"two contacts on finger '{c.finger}'")
-        seen.add(c.finger)
-        module = hand_exo.modules.get(c.finger)
-        if module is None:
-            raise InvalidInputError(
-                f"contact {i} is on '{c.finger}', which wears no module; modules: "
-                f"{', '.join(hand_exo.modules)}")
-        finger = hand_exo.hand.finger(c.finger)
-        drives = hand_exo.drives[c.finger]
-        # Held joints take the human's torque (what they need beyond what the exo applies
-        # there), except the thumb's brace (structural).
-        human = [] if isinstance(module, ThumbExo) else list(module.held)
-        model = finger.model  # our own copy: its gravity is set per solve
-        offset = np.array([d.backlash[0] if self._branch == "up" else d.backlash[1]
-                           for d in drives])
-        return {
-            "name": c.finger, "finger": finger, "module": module, "drives": drives,
-            "joints": module.joint_names, "human_joints": human,
-            "human_idx": [finger.joint_names.index(j) for j in human],
-            "R_bh": finger.T_hand_base[:3, :3].copy(), "col": int(self._offsets[i]),
-            "model": model, "data": model.createData(), "rows": [], "human_rows": [],
-            # The SEA law per drive, vectorised: τ = kk (r_m θ_m − r_j (θ_j − θ_j0)).
-            "kk": np.array([2.0 * d.sea.k * d.sea.r_j for d in drives]),
-            "r_m": np.array([d.sea.r_m for d in drives]),
-            "r_j": np.array([d.sea.r_j for d in drives]),
-            "theta0": np.array([d.sea.theta_j0 for d in drives]),
-            "offset": offset,
-            "m_lo": np.array([d.motor_limits[0] for d in drives]),
-            "m_hi": np.array([d.motor_limits[1] for d in drives]),
-            "rest": np.array([0.0 if j.endswith("_abad") else REST_POSTURE
-                              for j in finger.joint_names]),
-        }
-
-    def solve(self, wrench, *, q: dict | None = None, T_hand_object: np.ndarray | None = None,
-              gravity_hand: np.ndarray | None = None) -> ForceDistribution:
-        """Contact forces that hold the object against ``wrench`` (see :func:`distribute_forces`).
+    def solve(self, wrench, *, q: dict | None = None, T_hand_object=None,
+              gravity=None) -> ForceDistribution:
+        """Contact forces that hold the object against ``wrench`` (about ``com``).
 
         Parameters
         ----------
         wrench : array_like, shape (6,)
-            External wrench on the object [N, N·m].
-        q, T_hand_object, gravity_hand
-            As for :func:`distribute_forces` (``q`` and ``T_hand_object`` with ``hand_exo``).
+            External load on the object about ``com``, object frame [N, N·m] (its weight
+            m·g and any disturbance: ``[m a, 0]``).
+        q, T_hand_object : optional
+            As for :func:`distribute_forces` (``q`` with ``hand_exo``).
+        gravity : array_like, shape (3,), optional
+            Gravity in the hand frame [m/s²] for the finger links' weight (default: none).
 
         Returns
         -------
@@ -355,234 +451,639 @@ class ForceQP:
         if float(np.max(np.abs(w))) > MAX_EFFORT:
             raise InvalidInputError(f"wrench must lie within ±{MAX_EFFORT:g} [N, N·m], got "
                                     f"{w.tolist()}")
-        G, n, C, lo, hi = self._G, self._n, self._C, self._lo, self._hi
-        # Every input is checked (and every map computed) before the kept rows change.
-        maps = self._maps(q, T_hand_object, gravity_hand) if self._fingers else []
-        for f, m in zip(self._fingers, maps, strict=True):
-            col, rows = f["col"], f["rows"]
-            C[rows, col:col + 3] = m["M"]
-            lo[rows], hi[rows] = m["lo"] - m["c"], m["hi"] - m["c"]
-            if f["human_idx"]:
-                rows = f["human_rows"]
-                C[rows, col:col + 3] = m["Mh"]
-                lo[rows], hi[rows] = -self._budget - m["ch"], self._budget - m["ch"]
-        if self._objective == "effort":
-            H, g = 1e-6 * np.eye(n), np.zeros(n)
-            for f, m in zip(self._fingers, maps, strict=True):
-                scale = 1.0 / (m["hi"] - m["lo"])
-                Ms = np.zeros((len(scale), n))
-                Ms[:, f["col"]:f["col"] + 3] = m["M"] * scale[:, None]
-                H += Ms.T @ Ms
-                g += Ms.T @ (m["c"] * scale)
-        else:
-            H, g = np.eye(n), np.zeros(n)
-        x, status = self._solve_qp(H, g, -w)
-        feasible = x is not None and _satisfied(G, w, C, lo, hi, x)
-        if not feasible:
-            # proxsuite's infeasibility test is a heuristic and can flag feasible problems
-            # near the edge: an LP with a slack on every inequality is the judge. If every
-            # slack is zero the problem is feasible: re-solve the QP from the LP's point,
-            # else keep that point.
-            f_lp, binding, slack = _least_violation(G, w, C, lo, hi, self._names,
-                                                    self._spans)
-            if slack <= 1e-9:
-                x2, status2 = _solve_qp(H, g, G, -w, C, lo, hi, x0=f_lp)
-                if x2 is not None and _satisfied(G, w, C, lo, hi, x2):
-                    x, status = x2, status2 + " (warm-started from the slack LP)"
-                else:
-                    x, status = f_lp, "feasible point of the slack LP (the QP did not converge)"
-                feasible = True
-            else:
-                x = f_lp
-                status = status if status != "solved" else "solved but constraints violated"
-        if feasible:
-            x = x - self._G_pinv @ (G @ x + w)  # polish the balance to machine precision
-            r = C @ x
-            active = np.minimum(r - lo, hi - r) <= 1e-7
-            binding = tuple(self._names[b] for b in np.unique(self._block_of_row[active]))
-        F = np.zeros((len(self._cs), max(self._sizes)))
-        for i, size in enumerate(self._sizes):
-            F[i, :size] = x[self._offsets[i]:self._offsets[i + 1]]
-        tau_f, tau_e, margins, commands = {}, {}, {}, {}
-        for f, m in zip(self._fingers, maps, strict=True):
-            fi = x[f["col"]:f["col"] + 3]
-            te = m["M"] @ fi + m["c"]
-            tau_e[f["name"]] = te
-            tau_f[f["name"]] = m["Mf"] @ fi + m["cf"]
-            # Each drive's MotorCommand (drives.JointDrive.command, vectorised).
-            motor = (te / f["kk"] + f["r_j"] * (m["qe"] - f["theta0"])) / f["r_m"] + f["offset"]
-            margin = np.minimum(te - m["lo"], m["hi"] - te).tolist()
-            saturated = ((motor < f["m_lo"]) | (motor > f["m_hi"])).tolist()
-            commands[f["name"]] = tuple(map(MotorCommand, te.tolist(), (te / f["kk"]).tolist(),
-                                            motor.tolist(), saturated, margin))
-            margins.update(zip(f["joints"], margin, strict=True))
-        return ForceDistribution(
-            bool(feasible), binding, F, float(np.linalg.norm(G @ x + w)),
-            _friction_margins(self._cs, F), tau_f, tau_e, margins, commands, status)
+        b = self._base
+        key = _maps_key(q, T_hand_object, gravity)
+        if key is None or key != self._maps_key:  # the same posture: all of this is kept
+            M, c, lo, hi, maps = b.limits.affine(q, T_hand_object, gravity)
+            torque = b.torque_values(M, c, lo, hi)
+            # The stated margins: friction in N on each cone's first row, a fraction of each
+            # torque range (its rows normalised, their margins with them).
+            d_rows = self._tmargin * np.concatenate([hi - lo, hi - lo]) * torque[2]
+            self._maps = (M, c, lo, hi, maps, torque, d_rows,
+                          self._objective_terms(M, c, hi - lo))
+            self._maps_key = key
+        M, c, lo, hi, maps, torque, d_rows, (P, qv) = self._maps
+        n = b.n
+        d_cone = np.full(len(b.socs), self._fmargin)
+        sol = self._least.solve(P, qv, w, torque, cone_shift=d_cone, row_shift=d_rows)
+        kept = (1.0, 1.0)
+        if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0):
+            # The margins do not fit. Friction first (a slip drops the object; a torque at
+            # its range's end is still delivered): the largest fraction of the torque margin
+            # with all of the friction margin, else the largest fraction of the friction
+            # margin with no torque margin — each one program (max t) — then the least force
+            # there.
+            if self._max_t is None:
+                self._max_t = _Program(b, "t")
+            zero_c, zero_r = np.zeros_like(d_cone), np.zeros_like(d_rows)
+            stages = ((d_cone, zero_r, zero_c, d_rows, lambda t: (1.0, t)),
+                      (zero_c, zero_r, d_cone, zero_r, lambda t: (t, 0.0)))
+            for fixed_c, fixed_r, var_c, var_r, fractions in stages:
+                sol_t = self._max_t.solve(None, None, w, torque, cone_shift=fixed_c,
+                                          row_shift=fixed_r, extra_column=(var_c, var_r),
+                                          bounds=(0.0, 1.0))
+                if not sol_t.ok:
+                    continue
+                kept = fractions(max(float(sol_t.x[n]) * (1.0 - 1e-6), 0.0))
+                sol = self._least.solve(P, qv, w, torque, cone_shift=kept[0] * d_cone,
+                                        row_shift=kept[1] * d_rows)
+                if not sol.ok:  # within the solver's tolerance of t*: its own point
+                    sol = sol_t
+                break
+        if sol.ok:
+            x = sol.x[:n]
+            x = x - b.G_pinv @ (b.G @ x + w)  # the balance to machine precision
+            binding = b.active_at(x, M @ x + c, lo, hi)
+            return b.result(x, w, maps, True, binding, sol.status, kept)
+        # Infeasible: what binds is what stops the largest fraction s of this load (the
+        # duals there), or, if not even s = 0 holds, what the certificate involves.
+        if self._scale is None:
+            self._scale = _Program(b, "m")
+        sol_s = self._scale.solve(None, None, w, torque, mass_column=w, bounds=(0.0, 1.0))
+        binding = (b.dual_groups(sol_s) if sol_s.ok
+                   else b.certificate_groups(sol_s))
+        return b.result(-b.G_pinv @ w, w, maps, False, binding, sol.status, (0.0, 0.0))
 
-    def _maps(self, q, T_hand_object, gravity_hand) -> list[dict]:
-        """Per finger: the affine maps f_i ↦ τ_f = M_f f_i + c_f, τ_exo = M f_i + c, ranges."""
-        if q is None or T_hand_object is None:
-            raise InvalidInputError("with hand_exo, give q (finger angles) and T_hand_object")
+    def _objective_terms(self, M, c, width):
+        n = self._base.n
+        if self._objective == "effort":
+            scale = 1.0 / np.where(width > 0.0, width, 1.0)
+            Ms, cs = M * scale[:, None], c * scale
+            return 1e-6 * np.eye(n) + Ms.T @ Ms, Ms.T @ cs
+        return np.eye(n), np.zeros(n)
+
+
+class _CapacityProgram:
+    """The capacity's programs of one grasp, on the mass: no bisection anywhere.
+
+    Per disturbance one program for the upper end of its interval of masses (max m); the lower
+    ends need one program in all when a massless object is held — the load then vanishes, so
+    m = 0 is held under every disturbance as soon as it is under one: min m for gravity alone
+    says which — and else one per disturbance (min m).
+    """
+
+    def __init__(self, contacts, *, com, hand_exo, human_budget, min_normal, point, branch):
+        self._base = _Structure(contacts, com=com, hand_exo=hand_exo, human_budget=human_budget,
+                                min_normal=min_normal, point=point, branch=branch)
+        self._prog = _Program(self._base, "m")
+        self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
+
+    def capacity(self, *, gravity, q, T_hand_object, disturbances) -> Capacity:
+        b = self._base
+        accelerations = disturbance_set(gravity, disturbances)
+        g = accelerations["gravity"]
+        R = _rotation(T_hand_object)
+        M, c, lo, hi, _ = b.limits.affine(q, T_hand_object, g)
+        torque = b.torque_values(M * self.row_scale, c * self.row_scale, lo * self.row_scale,
+                                 hi * self.row_scale)
+        loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
+                 for name, a in accelerations.items()}
+        first = self._end(loads["gravity"], torque, "min")
+        shared = first.ok and float(first.x[b.n]) <= 1e-9  # m = 0 is held: every lo is 0
+        intervals, bindings = {}, {}
+        for name, w in loads.items():
+            if name == "gravity" and not first.ok:
+                intervals[name], bindings[name] = None, b.certificate_groups(first)
+                continue
+            if shared:
+                m_lo = 0.0
+            else:
+                low = first if name == "gravity" else self._end(w, torque, "min")
+                if not low.ok:
+                    intervals[name], bindings[name] = None, b.certificate_groups(low)
+                    continue
+                m_lo = max(float(low.x[b.n]), 0.0)
+            high = self._end(w, torque, "max")
+            if not high.ok:  # (not expected: the lower end was feasible)
+                intervals[name], bindings[name] = None, b.certificate_groups(high)
+                continue
+            m_hi = float(high.x[b.n])
+            if m_hi >= MAX_MASS * (1.0 - 1e-6):  # nothing bounds it
+                intervals[name], bindings[name] = (_clean(m_lo, 1.0), math.inf), ()
+            else:
+                intervals[name] = (_clean(m_lo, m_hi), max(m_hi, m_lo))
+                bindings[name] = b.dual_groups(high)
+        return _combine(intervals, bindings)
+
+    def _end(self, w, torque, objective):
+        return self._prog.solve(None, None, np.zeros(6), torque, mass_column=w,
+                                bounds=(0.0, MAX_MASS), objective=objective)
+
+
+def _clean(m_lo: float, scale: float) -> float:
+    """A lower end at the solver's tolerance of 0 is 0."""
+    return 0.0 if m_lo <= 1e-7 * max(scale, 1e-3) else m_lo
+
+
+def _combine(intervals: dict, bindings: dict) -> Capacity:
+    empty = [name for name, iv in intervals.items() if iv is None]
+    if empty:
+        return Capacity(0.0, None, bindings[empty[0]], empty[0])
+    lo = max(iv[0] for iv in intervals.values())
+    direction = min(intervals, key=lambda name: intervals[name][1])  # first of equals
+    hi = intervals[direction][1]
+    if hi == math.inf:
+        return Capacity(math.inf, (lo, math.inf), (), direction)
+    if lo > hi * (1.0 + 1e-9):  # each disturbance holds some mass, not one for all
+        return Capacity(0.0, None, bindings[direction], direction)
+    return Capacity(hi, (lo, min(lo, hi) if lo > hi else hi), bindings[direction], direction)
+
+
+def _maps_key(q, T, g):
+    """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
+    try:
+        parts = [b"-" if T is None else np.asarray(T, dtype=float).tobytes(),
+                 b"-" if g is None else np.asarray(g, dtype=float).tobytes()]
+        if q is not None:
+            if not isinstance(q, dict):
+                return None
+            for name in sorted(q):
+                parts += [name.encode(), np.asarray(q[name], dtype=float).tobytes()]
+    except (TypeError, ValueError, AttributeError):
+        return None
+    return b"|".join(parts)
+
+
+class _Limits:
+    """The torque rows of a grasp: τ = M f + c within [lo, hi], affine in the forces.
+
+    Per finger touching (with a HandExo): each actuated exo joint's SEA range, and the human's
+    budget at its held joints; on a bare Hand: the budget at every joint. No rows without a
+    hand (hand_exo None).
+    """
+
+    def __init__(self, cs, offsets, hand_exo, human_budget, point, branch):
+        self.point, self.branch = point, branch
+        self.fingers, self.rows = [], []  # rows: (name, finger index, kind)
+        self.n = int(offsets[-1])
+        if hand_exo is None:
+            self.budget = None
+            return
+        if isinstance(human_budget, _Default):
+            budget = 0.0 if isinstance(hand_exo, HandExo) else HUMAN_BUDGET
+        elif human_budget is None:
+            budget = None
+        else:
+            budget = _nonnegative(human_budget, "human_budget", "N·m")
+        self.budget = budget
+        hand = hand_exo.hand if isinstance(hand_exo, HandExo) else hand_exo
+        seen = set()
+        for i, c in enumerate(cs):
+            if c.finger is None:
+                raise InvalidInputError(f"contact {i} names no finger; with hand_exo each must")
+            if c.finger in seen:
+                raise InvalidInputError(f"two contacts on finger '{c.finger}'")
+            seen.add(c.finger)
+            check_name(c.finger, hand.finger_names, "finger")
+            finger = hand.finger(c.finger)
+            f = {"name": c.finger, "finger": finger, "col": int(offsets[i]),
+                 "R_bh": finger.T_hand_base[:3, :3].copy(), "model": finger.model,
+                 "rest": np.array([0.0 if j.endswith("_abad") else REST_POSTURE
+                                   for j in finger.joint_names]), "module": None}
+            f["data"] = f["model"].createData()
+            if isinstance(hand_exo, HandExo):
+                module = hand_exo.modules.get(c.finger)
+                if module is None:
+                    raise InvalidInputError(
+                        f"contact {i} is on '{c.finger}', which wears no module; modules: "
+                        f"{', '.join(hand_exo.modules)}")
+                drives = hand_exo.drives[c.finger]
+                # Held joints take the human's torque (what they need beyond what the exo
+                # applies there), except the thumb's brace (structural).
+                human = [] if isinstance(module, ThumbExo) else list(module.held)
+                f.update(module=module, drives=drives, joints=module.joint_names,
+                         kk=np.array([2.0 * d.sea.k * d.sea.r_j for d in drives]),
+                         r_m=np.array([d.sea.r_m for d in drives]),
+                         r_j=np.array([d.sea.r_j for d in drives]),
+                         theta0=np.array([d.sea.theta_j0 for d in drives]),
+                         offset=np.array([d.backlash[0] if branch == "up" else d.backlash[1]
+                                          for d in drives]),
+                         m_lo=np.array([d.motor_limits[0] for d in drives]),
+                         m_hi=np.array([d.motor_limits[1] for d in drives]))
+            else:
+                human = list(finger.joint_names)
+                f.update(joints=())
+            f["human_joints"] = human if budget is not None else []
+            f["human_idx"] = [finger.joint_names.index(j) for j in f["human_joints"]]
+            for j in f["joints"]:
+                self.rows.append((f"torque limit of {j}", len(self.fingers), "exo"))
+            for j in f["human_joints"]:
+                self.rows.append((f"human torque budget at {j}", len(self.fingers), "human"))
+            self.fingers.append(f)
+
+    def affine(self, q, T_hand_object, gravity):
+        """(M, c, lo, hi, per-finger maps): every torque row's τ = M f + c ∈ [lo, hi]."""
+        k = len(self.rows)
+        if not self.fingers:
+            if T_hand_object is not None:
+                _rotation(T_hand_object)
+            if gravity is not None:
+                _gravity(gravity, "gravity")
+            return np.zeros((0, self.n)), np.zeros(0), np.zeros(0), np.zeros(0), []
+        if q is None:
+            raise InvalidInputError("with hand_exo, give q (finger angles)")
         if not isinstance(q, dict):
             raise InvalidInputError(
                 f"q must be a dict of finger name to joint angles, got {type(q).__name__}")
-        key = (T_hand_object.tobytes() if isinstance(T_hand_object, np.ndarray)
-               and T_hand_object.dtype == np.float64 and T_hand_object.shape == (4, 4)
-               else None)
-        if key is None or key != self._pose_key:  # a pose seen last time is valid already
-            try:
-                T = rigid_transform(T_hand_object, "T_hand_object")
-            except InvalidInputError as exc:
-                raise InvalidInputError(
-                    f"T_hand_object must be a finite 4x4 rigid transform: {exc}") from exc
-            R_ho = T[:3, :3].copy()
-        else:
-            R_ho = self._R_ho
-        g_hand = None if gravity_hand is None else as_vector(gravity_hand, 3, "gravity_hand",
-                                                             "m/s²")
-        if g_hand is not None and float(np.max(np.abs(g_hand))) > _MAX_GRAVITY:
-            raise InvalidInputError(f"gravity_hand must lie within ±{_MAX_GRAVITY:g} [m/s²], got "
-                                    f"{g_hand.tolist()}")
-        out = []
-        for f in self._fingers:
+        R_ho = _rotation(T_hand_object)
+        g_hand = None if gravity is None else _gravity(gravity, "gravity")
+        M = np.zeros((k, self.n))
+        c, lo, hi = np.zeros(k), np.zeros(k), np.zeros(k)
+        maps, row = [], 0
+        for f in self.fingers:
             name, finger = f["name"], f["finger"]
             if name not in q:
                 raise InvalidInputError(f"q has no angles for finger '{name}'")
             qf = as_vector(q[name], finger.nq, f"q[{name!r}]", "rad")
-            J = finger.jacobian(qf, point=self._point)  # (3, n) in the base frame
+            J = finger.jacobian(qf, point=self.point)  # (3, n) in the base frame
             Mf = J.T @ (f["R_bh"].T @ R_ho)  # τ_f = Jᵀ R_bhᵀ R_ho f_i + bias
             bias = PASSIVE_STIFFNESS * (qf - f["rest"])  # passive_torques
             if g_hand is not None:
                 bias = bias + _link_gravity_into(f["model"], f["data"], qf, f["R_bh"].T @ g_hand)
-            qe, Jfe = f["module"].exo_angles_and_jacobian(qf)
-            M, cvec = Jfe.T @ Mf, Jfe.T @ bias
-            # The drives' torque range at qe (drives.JointDrive.torque_range, vectorised).
-            spring = f["r_j"] * (qe - f["theta0"])
-            t_lo = f["kk"] * (f["r_m"] * (f["m_lo"] - f["offset"]) - spring)
-            t_hi = f["kk"] * (f["r_m"] * (f["m_hi"] - f["offset"]) - spring)
-            idx = f["human_idx"]
-            Mh, ch = Mf[idx], bias[idx]
-            if idx:
-                A = f["module"].applied_map(qe)[idx]
-                Mh, ch = Mh - A @ M, ch - A @ cvec
-            out.append({"M": M, "c": cvec, "Mf": Mf, "cf": bias, "qe": qe, "lo": t_lo,
-                        "hi": t_hi, "Mh": Mh, "ch": ch})
-        self._pose_key, self._R_ho = key, R_ho  # remembered once every finger's map is made
-        return out
-
-    def _solve_qp(self, H, g, b):
-        """Update the kept proxsuite QP and solve it from the previous answer."""
-        import proxsuite
-
-        if self._qp is None:
-            qp = self._qp = proxsuite.proxqp.dense.QP(self._n, 6, self._C.shape[0])
-            qp.settings.eps_abs = 1e-10
-            qp.settings.eps_rel = 0.0
-            qp.settings.max_iter = _MAX_ITER
-            qp.init(H, g, self._G, b, self._C, self._lo, self._hi)
-            qp.solve()
-            # Later solves start from this answer (set only once there is one: proxsuite
-            # crashes warm-starting from a result it does not have yet).
-            qp.settings.initial_guess = (
-                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT)
-            qp.settings.max_iter = _MAX_ITER
-        else:
-            qp = self._qp
-            if self._objective == "effort":  # H and g follow the exo maps
-                qp.update(H=H, g=g, b=b, C=self._C, l=self._lo, u=self._hi)
-            else:  # H, g and G stay
-                qp.update(b=b, C=self._C, l=self._lo, u=self._hi)
-            qp.solve()
-            if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-                # Warm-started from a neighbour's answer, proxsuite's infeasibility
-                # heuristic fires on a third of feasible problems (measured): solve cold.
-                qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
-                qp.settings.max_iter = _MAX_ITER
-                qp.solve()
-                qp.settings.initial_guess = (
-                    proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT)
-                qp.settings.max_iter = _MAX_ITER
-        status = str(qp.results.info.status).rsplit(".", 1)[-1]
-        x = np.array(qp.results.x)
-        if status != "PROXQP_SOLVED" or not np.isfinite(x).all():
-            return None, status
-        return _refine(H, g, self._G, b, self._C, self._lo, self._hi, x), "solved"
+            m = {"Mf": Mf, "cf": bias}
+            col = f["col"]
+            if f["module"] is not None:
+                qe, Jfe = f["module"].exo_angles_and_jacobian(qf)
+                Me, ce = Jfe.T @ Mf, Jfe.T @ bias
+                spring = f["r_j"] * (qe - f["theta0"])
+                t_lo = f["kk"] * (f["r_m"] * (f["m_lo"] - f["offset"]) - spring)
+                t_hi = f["kk"] * (f["r_m"] * (f["m_hi"] - f["offset"]) - spring)
+                r = len(f["joints"])
+                M[row:row + r, col:col + 3] = Me
+                c[row:row + r], lo[row:row + r], hi[row:row + r] = ce, t_lo, t_hi
+                row += r
+                m.update(M=Me, c=ce, qe=qe, lo=t_lo, hi=t_hi)
+                idx = f["human_idx"]
+                Mh, ch = Mf[idx], bias[idx]
+                if idx:
+                    A = f["module"].applied_map(qe)[idx]
+                    Mh, ch = Mh - A @ Me, ch - A @ ce
+            else:
+                idx = f["human_idx"]
+                Mh, ch = Mf[idx], bias[idx]
+            r = len(idx)
+            if r:
+                M[row:row + r, col:col + 3] = Mh
+                c[row:row + r] = ch
+                lo[row:row + r], hi[row:row + r] = -self.budget, self.budget
+                row += r
+            maps.append(m)
+        return M, c, lo, hi, maps
 
 
-def heaviest_object(contacts, gravity: np.ndarray, *, com=(0.0, 0.0, 0.0),
-                    disturbance=None, tol: float = 1e-4, max_mass: float = 100.0,
-                    **options) -> tuple[float, ForceDistribution]:
-    """The largest object mass [kg] the grasp can hold, by bisection on the weight.
+class _Structure:
+    """Rows, cones and names of one grasp's programs (the constant part, built once).
 
-    Parameters
-    ----------
-    contacts : sequence of Contact
-        The grasp.
-    gravity : array_like, shape (3,)
-        Gravity's direction in the object frame.
-    com : array_like, shape (3,)
-        Centre of mass in the object frame [m].
-    disturbance : array_like, shape (6,), optional
-        Extra wrench on the object [N, N·m].
-    tol : float
-        Relative precision of the mass.
-    max_mass : float
-        Search bound [kg].
-    **options
-        Passed to :func:`distribute_forces` (``hand_exo``, ``q``, ``T_hand_object``, ...).
-
-    Returns
-    -------
-    mass : float
-        [kg] (0 when even a massless object cannot be held).
-    limit : ForceDistribution
-        The infeasible problem just above that mass: its ``binding`` names what limits it.
+    Row order of one copy (Clarabel's cones in turn): the zero cone (the balance G f + w = 0,
+    then f_t = 0 of frictionless contacts and τ_n = 0 of soft fingers without torsion), the
+    nonnegative cone (minimum normal forces, every torque row's upper then lower bound, and
+    with an extra variable e its two bounds), then one second-order cone per contact with
+    μ > 0 (the friction cone: s = (μ f_n − margin, f_t1, f_t2[, μ τ_n / γ])).
     """
-    extra = np.zeros(6) if disturbance is None else as_vector(disturbance, 6, "disturbance")
-    if float(np.max(np.abs(extra))) > MAX_EFFORT:
-        raise InvalidInputError(f"disturbance must lie within ±{MAX_EFFORT:g} [N, N·m], got "
-                                f"{extra.tolist()}")
-    tol = as_float(tol, "tol", expect="a number in (0, 1)")
-    if not 0.0 < tol < 1.0:  # any: the bisection stops after 200 halvings
-        raise InvalidInputError(f"tol must be a number in (0, 1), got {tol!r}")
-    max_mass = as_float(max_mass, "max_mass", "kg", expect="a finite number > 0")
-    if not 0.0 < max_mass <= MAX_MASS:
-        raise InvalidInputError(f"max_mass must be in (0, {MAX_MASS:g}] [kg], got {max_mass!r}")
-    unit_vector(gravity, 3, "gravity")
-    as_vector(com, 3, "com", "m")
-    unknown = sorted(set(options) - _OPTIONS)
-    if unknown:
-        raise InvalidInputError(f"unknown options {unknown}; heaviest_object takes the options "
-                                f"of distribute_forces: {', '.join(sorted(_OPTIONS))}")
 
-    solve_options = {k: options.pop(k) for k in ("q", "T_hand_object", "gravity_hand")
-                     if k in options}
-    problem = ForceQP(contacts, **options)  # built once: only the weight changes
+    def __init__(self, contacts, *, com, hand_exo, human_budget, min_normal, point, branch):
+        cs = _contacts(contacts)
+        check_name(point, ("pad", "tip"), "point")
+        check_name(branch, ("up", "down"), "backlash branch")
+        self.fmin = _nonnegative(min_normal, "min_normal", "N")
+        if hand_exo is not None:
+            instance(hand_exo, (HandExo, Hand), "hand_exo",
+                     "an exohand.HandExo, an exohand.Hand (no exo) or None")
+        self.cs = cs
+        self.com = reference_point(com)
+        self.G = grasp_matrix(cs, com=self.com)
+        self.n = self.G.shape[1]
+        self.G_pinv = np.linalg.pinv(self.G)
+        self.offsets = np.cumsum([0] + [c.size for c in cs])
+        self.limits = _Limits(cs, self.offsets, hand_exo, human_budget, point, branch)
+        eq = []  # zero-cone rows beyond the balance: (contact, row over its variables)
+        for i, c in enumerate(cs):
+            t1, t2 = c.tangents
+            if c.mu == 0.0:  # exact: no tangential force at all, and no margin to keep
+                eq += [(i, np.append(t1, 0.0)[:c.size]), (i, np.append(t2, 0.0)[:c.size])]
+            if c.model == "soft" and (c.torsion == 0.0 or c.mu == 0.0):
+                eq.append((i, np.array([0.0, 0.0, 0.0, 1.0])))
+        self.eq = eq
+        self.n_zero = 6 + len(eq)
+        self.k = len(self.limits.rows)
+        self.n_nonneg = len(cs) + 2 * self.k
+        self.t_rows = np.arange(self.n_zero + len(cs), self.n_zero + len(cs) + 2 * self.k)
+        self.socs = [(i, 4 if c.model == "soft" and c.torsion > 0.0 else 3)
+                     for i, c in enumerate(cs) if c.mu > 0.0]
+        rows = self.n_nonneg + sum(d for _, d in self.socs)
+        if rows > MAX_QP_ROWS:
+            raise InvalidInputError(
+                f"the force program would have {rows} inequality rows ({len(cs)} contacts + "
+                f"the limits); at most {MAX_QP_ROWS}: use fewer contacts")
+        self.inequality_rows = rows
+        self._normals = np.array([c.normal for c in cs])
+        self._soc_contacts = np.array([i for i, _ in self.socs], dtype=int)
+        self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
+        self.names = ([f"minimum normal force of contact {i}{_on(c)}" for i, c in enumerate(cs)]
+                      + [f"{name} (upper)" for name, _, _ in self.limits.rows]
+                      + [f"{name} (lower)" for name, _, _ in self.limits.rows]
+                      + [f"friction cone of contact {i}{_on(cs[i])}" for i, _ in self.socs])
 
-    def attempt(mass: float) -> ForceDistribution:
-        return problem.solve(gravity_wrench(mass, gravity, com=com) + extra, **solve_options)
+    def layout(self, extra: bool):
+        """(rows of one copy, first rows of the cones, the bound rows of e or None)."""
+        e = 2 if extra else 0
+        first, row = [], self.n_zero + self.n_nonneg + e
+        for _, dim in self.socs:
+            first.append(row)
+            row += dim
+        bounds = (self.n_zero + self.n_nonneg, self.n_zero + self.n_nonneg + 1) if extra else None
+        return row, np.array(first, dtype=int), bounds
 
-    if not attempt(0.0).feasible:
-        return 0.0, attempt(0.0)
-    lo, hi = 0.0, 0.1
-    while attempt(hi).feasible:
-        lo, hi = hi, 2.0 * hi
-        if hi > max_mass:
-            raise InvalidInputError(f"the grasp holds more than max_mass = {max_mass} kg")
-    for _ in range(200):  # bisection halves the bracket: 200 steps reach any float tolerance
-        if hi - lo <= tol * hi:
-            break
-        mid = 0.5 * (lo + hi)
-        if attempt(mid).feasible:
-            lo = mid
+    def constant_rows(self, extra: bool):
+        """A (rows × n[+1]) and b of one copy: the values that never change.
+
+        The torque rows and the balance's load are left at zero (filled per solve).
+        """
+        n = self.n
+        m, first, bounds = self.layout(extra)
+        A = np.zeros((m, n + (1 if extra else 0)))
+        b = np.zeros(m)
+        A[:6, :n] = self.G
+        for r, (i, vec) in enumerate(self.eq, start=6):
+            A[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
+        r = self.n_zero
+        for i, ct in enumerate(self.cs):  # −n·f ≤ −f_min
+            A[r + i, self.offsets[i]:self.offsets[i] + 3] = -ct.normal
+            b[r + i] = -self.fmin
+        if extra:
+            A[bounds[0], n], A[bounds[1], n] = -1.0, 1.0  # lo ≤ e ≤ hi (b per solve)
+        for (i, dim), row in zip(self.socs, first, strict=True):
+            ct = self.cs[i]
+            o = self.offsets[i]
+            t1, t2 = ct.tangents
+            A[row, o:o + 3] = -ct.mu * ct.normal
+            A[row + 1, o:o + 3] = -t1
+            A[row + 2, o:o + 3] = -t2
+            if dim == 4:
+                A[row + 3, o + 3] = -ct.mu / ct.torsion
+        return A, b
+
+    def pattern(self, extra: bool) -> np.ndarray:
+        """Where a copy's A can be non-zero (fixed: the solver's values are updated in it)."""
+        A, _ = self.constant_rows(extra)
+        P = A != 0.0
+        P[:6, :self.n] = True  # G (its zeros depend on the contact points)
+        for j, (_, fi, _) in enumerate(self.limits.rows):
+            col = self.limits.fingers[fi]["col"]
+            P[self.t_rows[j], col:col + 3] = True
+            P[self.t_rows[self.k + j], col:col + 3] = True
+        if extra:  # e's column: the load (mass), or a margin on the cones and torque rows
+            _, first, _ = self.layout(True)
+            P[:6, self.n] = True
+            P[first, self.n] = True
+            P[self.t_rows, self.n] = True
+        return P
+
+    def torque_values(self, M, c, lo, hi):
+        """The torque rows, normalised: (their 3 force coefficients (2k, n), b, the scale).
+
+        τ = M f + c ≤ hi and −τ ≤ −lo, each divided by ‖M row‖: a row's scale (its units)
+        changes nothing in the program or its duals' ranking.
+        """
+        if not self.k:
+            return np.zeros((0, self.n)), np.zeros(0), np.zeros(0)
+        norm = np.linalg.norm(M, axis=1)
+        s = np.where(norm > 0.0, 1.0 / np.where(norm > 0.0, norm, 1.0), 1.0)
+        rows = np.vstack([M * s[:, None], -M * s[:, None]])
+        rhs = np.concatenate([(hi - c) * s, (c - lo) * s])
+        return rows, rhs, np.concatenate([s, s])
+
+    def cones(self, extra: bool, copies: int = 1):
+        """Clarabel's cones, and the (kind, size) layout, for ``copies`` copies."""
+        import clarabel
+
+        e = 2 if extra else 0
+        one = [("zero", self.n_zero), ("nonneg", self.n_nonneg + e)] + [
+            ("soc", d) for _, d in self.socs]
+        layout = one * copies
+        make = {"zero": clarabel.ZeroConeT, "nonneg": clarabel.NonnegativeConeT,
+                "soc": clarabel.SecondOrderConeT}
+        return [make[k](d) for k, d in layout if d > 0], layout
+
+    def active_at(self, x, tau, lo, hi) -> tuple[str, ...]:
+        """Inequality groups active at a feasible x (within 1e-7), in row order."""
+        cs, off = self.cs, self.offsets
+        F = np.stack([x[off[i]:off[i] + 3] for i in range(len(cs))])
+        N = self._normals
+        fn = np.einsum("ij,ij->i", F, N)
+        act = [fn - self.fmin <= _TOL, hi - tau <= _TOL, tau - lo <= _TOL]
+        if self.socs:
+            idx = self._soc_contacts
+            ft = F[idx] - fn[idx, None] * N[idx]
+            spin = np.array([cs[i].mu * x[off[i] + 3] / cs[i].torsion if dim == 4 else 0.0
+                             for i, dim in self.socs])
+            mu = self._soc_mu
+            act.append(mu * fn[idx] - np.sqrt(np.einsum("ij,ij->i", ft, ft) + spin ** 2)
+                       <= _TOL)
+        mask = np.concatenate(act)
+        return tuple(self.names[i] for i in np.flatnonzero(mask))
+
+    def _group_activity(self, sol):
+        """‖A_gᵀ z_g‖ of every inequality group (unchanged by scaling its rows)."""
+        A, z = sol.A, sol.z
+        _, first, _ = self.layout(sol.extra)
+        rows = np.arange(self.n_zero, self.n_zero + self.n_nonneg)
+        out = list(np.abs(z[rows]) * np.linalg.norm(A[rows], axis=1))
+        for row, (_, dim) in zip(first, self.socs, strict=True):
+            out.append(float(np.linalg.norm(A[row:row + dim].T @ z[row:row + dim])))
+        return np.array(out)
+
+    def dual_groups(self, sol) -> tuple[str, ...]:
+        """Groups whose dual is not zero (≥ 1e-6 of the largest), most involved first."""
+        return self._ranked(self._group_activity(sol), 1e-6)
+
+    def certificate_groups(self, sol) -> tuple[str, ...]:
+        """The groups an infeasibility certificate involves most, or the wrench balance.
+
+        Those within 1 % of the largest (an interior-point certificate is not sparse).
+        """
+        if sol.z is None or not np.all(np.isfinite(sol.z)):
+            return (f"the solver did not converge ({sol.status})",)
+        return self._ranked(self._group_activity(sol), 1e-2) or (
+            "wrench balance (G f = −w has no solution with these contacts)",)
+
+    def _ranked(self, act, rel) -> tuple[str, ...]:
+        if not act.size or not float(np.max(act)) > 0.0:
+            return ()
+        keep = np.flatnonzero(act >= rel * float(np.max(act)))
+        keep = keep[np.argsort(-act[keep], kind="stable")]
+        return tuple(self.names[i] for i in keep)
+
+    def result(self, x, w, maps, feasible, binding, status, margin) -> ForceDistribution:
+        cs = self.cs
+        F = np.zeros((len(cs), max(c.size for c in cs)))
+        for i, c in enumerate(cs):
+            F[i, :c.size] = x[self.offsets[i]:self.offsets[i + 1]]
+        tau_f, tau_e, margins, commands = {}, {}, {}, {}
+        for f, m in zip(self.limits.fingers, maps, strict=True):
+            fi = x[f["col"]:f["col"] + 3]
+            tau_f[f["name"]] = m["Mf"] @ fi + m["cf"]
+            if f["module"] is None:
+                continue
+            te = m["M"] @ fi + m["c"]
+            tau_e[f["name"]] = te
+            # Each drive's MotorCommand (drives.JointDrive.command, vectorised).
+            motor = (te / f["kk"] + f["r_j"] * (m["qe"] - f["theta0"])) / f["r_m"] + f["offset"]
+            margin_j = np.minimum(te - m["lo"], m["hi"] - te).tolist()
+            saturated = ((motor < f["m_lo"]) | (motor > f["m_hi"])).tolist()
+            commands[f["name"]] = tuple(map(MotorCommand, te.tolist(), (te / f["kk"]).tolist(),
+                                            motor.tolist(), saturated, margin_j))
+            margins.update(zip(f["joints"], margin_j, strict=True))
+        return ForceDistribution(
+            bool(feasible), tuple(binding), F, float(np.linalg.norm(self.G @ x + w)),
+            _friction_margins(cs, F), tau_f, tau_e, margins, commands, status,
+            (float(margin[0]), float(margin[1])))
+
+
+class _Solution:
+    def __init__(self, ok, x, z, status, program, data):
+        self.ok, self.x, self.z, self.status = ok, x, z, status
+        self._program, self._data = program, data
+
+    @property
+    def A(self) -> np.ndarray:
+        """The program's A as solved (dense; for reading the duals)."""
+        p = self._program
+        A = np.zeros(p.shape)
+        A[p.rows, p.cols] = self._data
+        return A
+
+    @property
+    def extra(self) -> bool:
+        return self._program.extra is not None
+
+
+class _Program:
+    """One conic program of a grasp, kept in a Clarabel solver and re-solved with new values.
+
+    ``extra``: None (variables f), ``"t"`` (f and a margin fraction t) or ``"m"`` (f and a
+    mass, or a fraction of the load). The sparsity pattern is fixed when it is built (the
+    torque rows' three force columns of their contact, G, the cones); each solve writes the
+    new values into the kept solver (Clarabel's data update) and solves.
+    """
+
+    def __init__(self, base: _Structure, extra: str | None):
+        self.base, self.extra = base, extra
+        ext = extra is not None
+        A, b = base.constant_rows(ext)
+        pattern = base.pattern(ext)
+        self.shape = A.shape
+        cols, rows = np.nonzero(pattern.T)  # column-major: CSC order
+        self.rows, self.cols = rows, cols
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=A.shape[1]))])
+        pos = np.full(A.shape, -1, dtype=np.int64)
+        pos[rows, cols] = np.arange(len(rows))
+        self.data0, self.b0 = A[rows, cols], b
+        N = A.shape[1]
+        # P's pattern: each contact's block and the diagonal (the effort objective couples a
+        # contact's own forces only; least force is the identity, the LPs zero).
+        pu = np.eye(N, dtype=bool)
+        for i in range(len(base.cs)):
+            o = base.offsets[i]
+            pu[o:o + 3, o:o + 3] = True
+        pc, pr = np.nonzero(np.triu(pu).T)
+        self.prow, self.pcol = pr, pc
+        self.pindptr = np.concatenate([[0], np.cumsum(np.bincount(pc, minlength=N))])
+        self.cones, layout = base.cones(ext, 1)
+        m, self.first, self.bounds = base.layout(ext)
+        # the cone checks, vectorised: zero rows, nonnegative rows, each SOC's head and tail
+        self.zero = np.arange(base.n_zero)
+        self.nonneg = np.arange(base.n_zero, base.n_zero + base.n_nonneg + (2 if ext else 0))
+        tails = np.full((len(base.socs), 3), m, dtype=np.int64)  # index m: a padded zero
+        for j, ((_, dim), row) in enumerate(zip(base.socs, self.first, strict=True)):
+            tails[j, :dim - 1] = np.arange(row + 1, row + dim)
+        self.tails = tails
+        n, t = base.n, base.t_rows
+        force_cols = np.zeros((2 * base.k, 3), dtype=np.int64)
+        for j, (_, fi, _) in enumerate(base.limits.rows):
+            col = base.limits.fingers[fi]["col"]
+            force_cols[j] = force_cols[base.k + j] = np.arange(col, col + 3)
+        self.t_pos = pos[t[:, None], force_cols]  # where the torque rows' values go
+        self.force_cols, self.trow_index = force_cols, np.arange(2 * base.k)[:, None]
+        if ext:
+            self.load_pos = pos[np.arange(6), n]
+            self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
+        self.solver, self.P_last, self.q_last = None, None, None
+
+    def solve(self, P, q, w, torque, *, cone_shift=None, row_shift=None, mass_column=None,
+              extra_column=None, bounds=None, objective="max") -> _Solution:
+        """Solve with load ``w`` (the balance's b), the torque rows, and the extra column.
+
+        ``P``, ``q``: the objective ½ xᵀP x + qᵀx; None with an extra variable: ``objective``
+        "max" (max e) or "min" (min e).
+        """
+        import clarabel
+        import scipy.sparse as sp
+
+        base = self.base
+        rows, rhs, _ = torque
+        data = self.data0.copy()
+        b = self.b0.copy()
+        b[:6] = -w
+        if base.k:
+            data[self.t_pos] = rows[self.trow_index, self.force_cols]
+            b[base.t_rows] = rhs
+        if mass_column is not None:
+            data[self.load_pos] = mass_column
+        if extra_column is not None:
+            d_cone, d_rows = extra_column
+            data[self.cone_pos] = d_cone
+            if base.k:
+                data[self.trow_pos] = d_rows
+        if cone_shift is not None and len(self.first):
+            b[self.first] -= cone_shift
+        if row_shift is not None and base.k:
+            b[base.t_rows] -= row_shift
+        if bounds is not None:
+            b[self.bounds[0]], b[self.bounds[1]] = -bounds[0], bounds[1]
+        N = self.shape[1]
+        if P is None:
+            pdata = np.zeros(len(self.prow))
+            q = np.zeros(N)
+            q[base.n] = -1.0 if objective == "max" else 1.0
         else:
-            hi = mid
-    return lo, attempt(hi)
+            pdata = P[self.prow, self.pcol]
+        if self.solver is None:
+            s = clarabel.DefaultSettings()
+            s.verbose = False
+            s.presolve_enable = False  # every row kept: later solves only change values
+            s.iterative_refinement_enable = False  # 30 % faster here, the same answers
+            self.solver = clarabel.DefaultSolver(
+                sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)), q,
+                sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape), b,
+                self.cones, s)
+        else:  # only what changed (P and q stay for least force and for the LPs)
+            same = (self.P_last is not None and np.array_equal(pdata, self.P_last)
+                    and np.array_equal(q, self.q_last))
+            if same:
+                self.solver.update(A=data, b=b)
+            else:
+                self.solver.update(P=pdata, q=q, A=data, b=b)
+        self.P_last, self.q_last = pdata, q
+        sol = self.solver.solve()
+        status = str(sol.status)
+        x = np.array(sol.x)
+        ok = status in ("Solved", "AlmostSolved") and np.isfinite(x).all() and self._met(
+            data, b, x)
+        return _Solution(ok, x, np.array(sol.z), status.lower(), self, data)
 
-
-_OPTIONS = {"hand_exo", "q", "T_hand_object", "min_normal", "facets", "objective",
-            "human_budget", "gravity_hand", "point", "branch"}
+    def _met(self, data, b, x) -> bool:
+        """Whether A x + s = b with s in the cones, within _TOL (the answer is trusted)."""
+        s = b - np.bincount(self.rows, weights=data * x[self.cols], minlength=self.shape[0])
+        if self.zero.size and float(np.max(np.abs(s[self.zero]))) > 1e-6:
+            return False
+        if self.nonneg.size and float(np.min(s[self.nonneg])) < -_TOL:
+            return False
+        if self.first.size:
+            tails = np.append(s, 0.0)[self.tails]
+            if float(np.max(np.sqrt(np.sum(tails ** 2, axis=1)) - s[self.first])) > _TOL:
+                return False
+        return True
 
 
 # ---------------------------------------------------------------------- internals
@@ -590,12 +1091,35 @@ def _on(c) -> str:
     return f" ({c.finger})" if c.finger else ""
 
 
-def _check_nonnegative(v, name: str, unit: str) -> None:
-    if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating))
-            or not math.isfinite(v) or v < 0):
-        raise InvalidInputError(f"{name} must be a finite number >= 0 [{unit}], got {v!r}")
-    if v > MAX_EFFORT:
-        raise InvalidInputError(f"{name} must be <= {MAX_EFFORT:g} [{unit}], got {v!r}")
+def _nonnegative(v, name: str, unit: str) -> float:
+    x = as_float(v, name, unit, expect="a finite number >= 0")
+    if not 0.0 <= x <= MAX_EFFORT:
+        raise InvalidInputError(f"{name} must be in [0, {MAX_EFFORT:g}] [{unit}], got {v!r}")
+    return x
+
+
+def _gravity(g, name: str) -> np.ndarray:
+    """Gravity [m/s²] with |g| in GRAVITY_RANGE (a unit direction is refused, naming why)."""
+    v = as_vector(g, 3, name, "m/s²")
+    norm = float(np.linalg.norm(v)) if float(np.max(np.abs(v))) < 1e150 else math.inf
+    lo, hi = GRAVITY_RANGE
+    if not lo <= norm <= hi:
+        raise InvalidInputError(
+            f"{name} must be gravity's acceleration [m/s²] with |{name}| in [{lo:g}, {hi:g}] "
+            f"(9.81 on Earth; a direction is no longer accepted: scale it by 9.81), got "
+            f"|{name}| = {norm:.6g}")
+    return v
+
+
+def _rotation(T_hand_object) -> np.ndarray:
+    if T_hand_object is None:
+        return np.eye(3)
+    try:
+        T = rigid_transform(T_hand_object, "T_hand_object")
+    except InvalidInputError as exc:
+        raise InvalidInputError(
+            f"T_hand_object must be a finite 4x4 rigid transform: {exc}") from exc
+    return T[:3, :3].copy()
 
 
 def passive_torques(finger, q: np.ndarray) -> np.ndarray:
@@ -604,13 +1128,8 @@ def passive_torques(finger, q: np.ndarray) -> np.ndarray:
     K (q − q_rest) with K = :data:`PASSIVE_STIFFNESS` and q_rest = :data:`REST_POSTURE` for
     every flexion joint, 0 for the ab/ad joints.
     """
-    from ..hand.finger import Finger
-
-    instance(finger, Finger, "finger", "an exohand.Finger")
-    qv, single = as_batch(q, finger.nq, "q", "rad", bound=1e6)
     rest = np.array([0.0 if n.endswith("_abad") else REST_POSTURE for n in finger.joint_names])
-    out = PASSIVE_STIFFNESS * (qv - rest)
-    return out[0] if single else out
+    return PASSIVE_STIFFNESS * (np.asarray(q, dtype=float) - rest)
 
 
 def _link_gravity_into(model, data, q, g_base) -> np.ndarray:
@@ -637,105 +1156,3 @@ def _friction_margins(cs, F) -> np.ndarray:
             out[i] = min(out[i], fn[i] - abs(float(F[i, 3])) / c.torsion if c.torsion > 0.0
                          else -abs(float(F[i, 3])))
     return out
-
-
-def _solve_qp(H, g, A, b, C, lo, hi, x0=None):
-    import proxsuite
-
-    n = H.shape[0]
-    qp = proxsuite.proxqp.dense.QP(n, A.shape[0], C.shape[0])
-    qp.settings.eps_abs = 1e-10
-    qp.settings.eps_rel = 0.0
-    qp.settings.max_iter = _MAX_ITER
-    if x0 is not None:
-        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
-    qp.init(H, g, A, b, C, lo, hi)
-    if x0 is None:
-        qp.solve()
-    else:
-        qp.solve(np.asarray(x0, dtype=float), np.zeros(A.shape[0]), np.zeros(C.shape[0]))
-    status = str(qp.results.info.status).rsplit(".", 1)[-1]
-    x = np.array(qp.results.x)
-    if status != "PROXQP_SOLVED" or not np.isfinite(x).all():
-        return None, status
-    return _refine(H, g, A, b, C, lo, hi, x), "solved"
-
-
-# [N, N·m] a row this close to its bound at proxsuite's answer counts as active: tried in turn
-# (proxsuite's 1e-10 is absolute on the scaled problem, so a row's slack lands anywhere below
-# about 1e-8 at an active bound; measured on the tripod plans).
-_ACTIVE = (1e-9, 1e-8, 1e-7, 1e-6)
-
-
-def _refine(H, g, A, b, C, lo, hi, x) -> np.ndarray:
-    """The QP's answer made reproducible: the exact optimum on proxsuite's active set.
-
-    proxsuite's last bits depend on where its buffers land in memory (measured: the same QP
-    gives answers 1–2 ULP apart in two processes, with the environment or ``PYTHONHASHSEED``
-    the only difference). The rows active at its answer and the equalities fix the optimum
-    through the KKT system ``[[H, Aₐᵀ], [Aₐ, 0]] (x, λ) = (−g, bₐ)``, solved here by an SVD
-    least squares (numpy: deterministic, and exact for dependent active rows) — a function of
-    the problem's bits and the discrete active set only. Active means within each tolerance of
-    :data:`_ACTIVE` in turn; the first refined point that satisfies every constraint within
-    1e-9 and lies within 1e-6 of proxsuite's answer (the same optimum) is returned, else
-    proxsuite's answer (a degenerate face; not met in the tests).
-    """
-    r = C @ x
-    n = H.shape[0]
-    tried = None
-    for tol in _ACTIVE:
-        at_hi = hi - r <= tol
-        at_lo = (r - lo <= tol) & ~at_hi  # an equality row (lo = hi) once
-        rows = np.flatnonzero(at_hi | at_lo)
-        if tried is not None and np.array_equal(rows, tried):
-            continue
-        tried = rows
-        Aa = np.vstack([A, C[rows]])
-        ba = np.concatenate([b, np.where(at_hi[rows], hi[rows], lo[rows])])
-        m = Aa.shape[0]
-        K = np.zeros((n + m, n + m))
-        K[:n, :n], K[:n, n:], K[n:, :n] = H, Aa.T, Aa
-        x_star = np.linalg.lstsq(K, np.concatenate([-g, ba]), rcond=None)[0][:n]
-        r_star = C @ x_star
-        if (np.all(np.isfinite(x_star)) and float(np.max(np.abs(x_star - x))) <= 1e-6
-                and float(np.max(np.abs(A @ x_star - b))) <= 1e-9
-                and np.all(r_star <= hi + 1e-9) and np.all(r_star >= lo - 1e-9)):
-            return x_star
-    return x
-
-
-def _satisfied(G, w, C, lo, hi, x) -> bool:
-    return bool(np.linalg.norm(G @ x + w) <= 1e-6 and np.all(C @ x <= hi + 1e-7)
-                and np.all(C @ x >= lo - 1e-7))
-
-
-def _least_violation(G, w, Cx, lo, hi, names, spans):
-    """The forces that violate the inequalities least (a slack on each), and what binds.
-
-    An LP (scipy's HiGHS: robust where an infeasible QP is not): minimise Σ s subject to
-    G f = −w and l − s ≤ C f ≤ u + s, s ≥ 0; the groups whose slack stays above 1e-9 bind,
-    most violated first. If G f = −w itself has no solution, the wrench balance binds.
-    Returns the forces, the binding groups and the total slack (0: feasible).
-    """
-    from scipy.optimize import linprog
-
-    n = G.shape[1]
-    rows = Cx.shape[0]
-    eye = np.eye(rows)
-    fin_hi, fin_lo = hi < _BIG, lo > -_BIG
-    A_ub = np.vstack([np.hstack([Cx, -eye])[fin_hi], np.hstack([-Cx, -eye])[fin_lo]])
-    b_ub = np.concatenate([hi[fin_hi], -lo[fin_lo]])
-    res = linprog(np.concatenate([np.zeros(n), np.ones(rows)]), A_ub=A_ub, b_ub=b_ub,
-                  A_eq=np.hstack([G, np.zeros((6, rows))]), b_eq=-w,
-                  bounds=[(None, None)] * n + [(0.0, None)] * rows, method="highs")
-    if res.status != 0:
-        f = np.linalg.lstsq(G, -w, rcond=None)[0]
-        return f, ("wrench balance (G f = −w has no solution with these contacts)",), np.inf
-    f, slack = res.x[:n], res.x[n:]
-    binding = []
-    for b, row, k in spans:
-        worst = float(np.max(slack[row:row + k]))
-        if worst > 1e-9:
-            binding.append((worst, names[b]))
-    binding.sort(reverse=True)
-    return f, tuple(name for _, name in binding), float(np.sum(slack))
