@@ -492,13 +492,14 @@ def _grasp_task(task, args: argparse.Namespace) -> int:
     for rank, evaluation in enumerate(result.evaluations):
         plan = result.plans[rank]
         for name, e in evaluation.items():
+            cap = e["capacity"]
             rows.append([str(rank + 1), f"{plan.quality['epsilon_l1']:.3f}", name,
                          "yes" if e["forces"].feasible else "no",
-                         "—" if e["heaviest_mass"] is None else f"{1e3 * e['heaviest_mass']:.0f}",
-                         (e["limit"] or ("—",))[0]])
+                         "∞" if cap.mass == float("inf") else f"{1e3 * cap.mass:.0f}",
+                         cap.direction, (cap.binding or ("—",))[0]])
     if rows:
         print(_table(["rank", "ε_L1", "orientation", f"holds {1e3 * task.mass:g} g",
-                      "heaviest [g]", "limited by"], rows))
+                      "capacity [g]", "under", "limited by"], rows))
     print(f"wrote {', '.join(f.name for f in files)} in {out.resolve()}")
     if args.view:
         if not result.plans:

@@ -1,17 +1,41 @@
 """Multi-finger grasp analysis through the exoskeleton.
 
-Contacts and the grasp map (:mod:`.contacts`), grasp quality (:mod:`.quality`), and the
-contact-force distribution that a hand wearing the exoskeleton can realise within its actuator
-limits (:mod:`.forces`). Conventions (Prattichizzo & Trinkle, *Springer Handbook of Robotics*,
-"Grasping"): a contact's force is the force the finger applies **to the object**, written in the
-object frame as (f_x, f_y, f_z), followed for a soft finger by its moment about the contact
-normal; the normal points into the object; the grasp matrix G maps contact forces to the
-object wrench (force, torque about the object frame's origin).
+Objects of any shape in their own frame (:mod:`.objects`: primitives, watertight meshes and
+the shipped everyday set), contacts and the grasp map (:mod:`.contacts`), grasp quality
+(:mod:`.quality`), the contact forces a hand wearing the exoskeleton can apply within its
+actuator limits and the grasp's capacity under disturbances (:mod:`.forces`, exact friction
+cones), the planner (:mod:`.planner`) and a MuJoCo check (:mod:`.physics`). Conventions
+(Prattichizzo & Trinkle, *Springer Handbook of Robotics*, "Grasping"): a contact's force is
+the force the finger applies **to the object**, written in the object frame as
+(f_x, f_y, f_z), followed for a soft finger by its moment about the contact normal; the normal
+points into the object; the grasp matrix G maps contact forces to the object wrench (force,
+torque about ``com``, the centre of mass; default the object frame's origin). Gravity is an
+acceleration [m/s²] in the hand frame everywhere (|g| in [1, 30]); where the object sits in
+the hand is ``T_hand_object``, never part of the object.
 """
 
-from .contacts import Contact, friction_cone_edges, friction_margin, grasp_matrix, in_cone
-from .forces import ForceDistribution, ForceQP, distribute_forces, gravity_wrench, heaviest_object
-from .objects import Box, Cylinder, Sphere
+from . import objects
+from .contacts import (
+    Contact,
+    default_tangent,
+    friction_cone_edges,
+    friction_margin,
+    grasp_matrix,
+    in_cone,
+)
+from .forces import (
+    HUMAN_BUDGET,
+    Capacity,
+    ForceDistribution,
+    ForceQP,
+    GraspForces,
+    capacity,
+    distribute_forces,
+    disturbance_set,
+    gravity_wrench,
+    world_axes,
+)
+from .objects import Box, Capsule, Cylinder, Ellipsoid, GraspObject, Mesh, Sphere
 from .physics import GraspCheck, check_grasp
 from .planner import GraspPlan, GraspPlans, plan_grasps
 from .quality import (
@@ -23,27 +47,38 @@ from .quality import (
 )
 
 __all__ = [
+    "HUMAN_BUDGET",
     "Box",
+    "Capacity",
+    "Capsule",
     "Contact",
     "Cylinder",
-    "GraspCheck",
-    "GraspPlan",
-    "GraspPlans",
-    "Sphere",
+    "Ellipsoid",
     "ForceDistribution",
     "ForceQP",
+    "GraspCheck",
+    "GraspForces",
+    "GraspObject",
+    "GraspPlan",
+    "GraspPlans",
+    "Mesh",
+    "Sphere",
+    "capacity",
     "check_grasp",
+    "default_tangent",
+    "disturbance_set",
     "distribute_forces",
     "ferrari_canny",
     "force_closure",
     "friction_cone_edges",
     "friction_margin",
-    "gravity_wrench",
     "grasp_isotropy",
     "grasp_matrix",
+    "gravity_wrench",
     "hand_manipulability",
-    "heaviest_object",
     "in_cone",
     "min_singular_value",
+    "objects",
     "plan_grasps",
+    "world_axes",
 ]

@@ -25,8 +25,12 @@ joint hold soft (5 N·m/rad holds, 20 drops: a stiff hold takes part of the feed
 pads need) and the contacts stiff (2 ms holds, 5 ms drops); ``impratio`` 1 holds too
 (0.09 mm). A plan with friction margin (a larger ``min_normal``) is less delicate.
 
-The object's weight and the planned forces come from the plan itself: the plan's forces
-balance the object's weight, G f = −w, so w = −G f gives the mass and gravity's direction.
+The object is the plan's, at the plan's ``T_hand_object`` and gravity, with its own mass and
+centre of mass; the feed-forward is the plan's forces under gravity alone. MuJoCo keeps its
+own shapes for the object: its sphere, cylinder, box, ellipsoid and capsule geoms are the
+primitives exactly; a :class:`~exohand.grasp.objects.Mesh` becomes a MuJoCo mesh, which MuJoCo
+collides by its **convex hull** (its own rule for mesh geoms) — for a non-convex object (the
+mug's handle) the check is that hull's, said here rather than hidden.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ from ..errors import InvalidInputError
 from ..hand.hand import Hand
 from .contacts import grasp_matrix
 from .forces import PASSIVE_STIFFNESS, REST_POSTURE
-from .objects import Box, Cylinder, Sphere
+from .objects import GraspObject
 from .planner import GraspPlan
 
 __all__ = ["GraspCheck", "check_grasp"]
@@ -54,7 +58,6 @@ HOLD_STIFFNESS = 5.0  # [N·m/rad] the joint hold's position gain [E]
 HOLD_DAMPING = 0.02  # [N·m·s/rad] [E]
 PULP_RADIUS = 8e-3  # [m] the fingertip pulp's curvature at the contact [E]
 ARMATURE = 1e-5  # [kg·m²] per finger joint: gram-scale links need it (REFERENCE §8) [E]
-_STANDARD_GRAVITY = 9.81  # [m/s²]
 
 
 class GraspCheck(NamedTuple):
@@ -69,10 +72,10 @@ class GraspCheck(NamedTuple):
     positions : ndarray, shape (n, 3)
         The object's centre in the hand frame, sampled every 10 ms [m].
     mass : float
-        The object's mass [kg] (from the plan's forces).
+        The object's mass [kg].
     contact_forces : ndarray, shape (k,)
         Total normal force MuJoCo finds between each finger of the grasp and the object at
-        the end [N] (the plan's normal forces are ``plan.forces.forces @ n``).
+        the end [N] (the plan's are ``plan.forces["gravity"].forces @ n``).
     """
 
     drift: float
@@ -89,9 +92,9 @@ def check_grasp(plan, obj, *, hand, feedforward: bool = True, duration: float = 
     Parameters
     ----------
     plan : GraspPlan
-        From :func:`~exohand.grasp.plan_grasps`, whose ``forces`` are feasible.
-    obj : Sphere, Cylinder or Box
-        The object the plan grasps (at the plan's ``T_hand_object``).
+        From :func:`~exohand.grasp.plan_grasps`, whose forces under gravity are feasible.
+    obj : GraspObject
+        The object the plan grasps (placed at the plan's ``T_hand_object``).
     hand : Hand
         The hand the plan is for (its ``hand.urdf`` is what MuJoCo loads).
     feedforward : bool
@@ -108,7 +111,7 @@ def check_grasp(plan, obj, *, hand, feedforward: bool = True, duration: float = 
     import mujoco  # lazy: the physics check is the only grasp code that needs it
 
     instance(plan, GraspPlan, "plan", "a GraspPlan (exohand.grasp.plan_grasps)")
-    instance(obj, (Sphere, Cylinder, Box), "obj", "an exohand.grasp Sphere, Cylinder or Box")
+    instance(obj, GraspObject, "obj", "the exohand.grasp object the plan grasps")
     instance(hand, Hand, "hand", "an exohand.Hand")
     feedforward = as_bool(feedforward, "feedforward")
     duration = as_float(duration, "duration", "s")
@@ -117,26 +120,24 @@ def check_grasp(plan, obj, *, hand, feedforward: bool = True, duration: float = 
                                                    for c in plan.contacts):
         raise InvalidInputError(f"hand has no finger of the plan's ({', '.join(plan.q)}): "
                                 "give the hand the plan is for")
-    if not plan.forces.feasible:
-        raise InvalidInputError("check_grasp needs a plan whose forces are feasible; this "
-                                f"one is limited by {', '.join(plan.forces.binding)}")
+    held = plan.forces["gravity"]
+    if not held.feasible:
+        raise InvalidInputError("check_grasp needs a plan whose forces under gravity are "
+                                f"feasible; this one is limited by {', '.join(held.binding)}")
     if not (isinstance(duration, (int, float)) and 0.01 <= duration <= 10.0):
         raise InvalidInputError(f"duration must be a number in [0.01, 10] s, got {duration!r}")
     if not (isinstance(tolerance, (int, float)) and tolerance > 0.0):
         raise InvalidInputError(f"tolerance must be a number > 0 [m], got {tolerance!r}")
     contacts = plan.contacts
-    f = np.concatenate([row[:c.size] for row, c in zip(plan.forces.forces, contacts,
-                                                        strict=True)])
-    w = -grasp_matrix(contacts) @ f  # the wrench the forces balance: the object's weight
-    weight = float(np.linalg.norm(w[:3]))
-    if weight <= 0.0:
-        raise InvalidInputError("the plan's forces balance no weight: nothing to hold")
-    mass = weight / _STANDARD_GRAVITY
+    f = np.concatenate([row[:c.size] for row, c in zip(held.forces, contacts, strict=True)])
+    w = -grasp_matrix(contacts, com=obj.com) @ f  # the load the forces balance: m g
     T = np.asarray(plan.T_hand_object, dtype=float)
-    if not hasattr(obj, "pose") or not np.allclose(obj.pose, T, atol=1e-12):
-        raise InvalidInputError("obj must be the object the plan grasps, at the plan's "
-                                "T_hand_object")
-    gravity = T[:3, :3] @ (w[:3] / weight) * _STANDARD_GRAVITY  # in the hand frame
+    gravity = np.asarray(plan.gravity, dtype=float)  # in the hand frame
+    mass = obj.mass
+    if not np.allclose(w, np.concatenate([mass * (T[:3, :3].T @ gravity), np.zeros(3)]),
+                       rtol=1e-6, atol=1e-9):
+        raise InvalidInputError("obj must be the object the plan grasps (its mass and centre "
+                                "of mass are what the plan's forces hold)")
     mu, torsion = contacts[0].mu, contacts[0].torsion
     condim = 4 if contacts[0].model == "soft" else 3
 
@@ -165,7 +166,7 @@ def check_grasp(plan, obj, *, hand, feedforward: bool = True, duration: float = 
     for name, (_, _, value) in joints.items():
         data.ctrl[model.actuator(f"hold_{name}").id] = value
     if feedforward:
-        for finger, tau in plan.forces.tau_finger.items():
+        for finger, tau in held.tau_finger.items():
             for name, t in zip(hand.finger(finger).joint_names, tau, strict=True):
                 data.qfrc_applied[joints[name][1]] = float(t)
     mujoco.mj_forward(model, data)
@@ -220,7 +221,7 @@ def _spec(hand, obj, mass, gravity, mu, torsion, condim):
     body.add_freejoint()
     geom = body.add_geom(name="object", contype=2, conaffinity=1, condim=condim,
                          friction=friction, solref=[CONTACT_TIMECONST, 1.0])
-    _shape(geom, obj, mujoco)
+    _shape(spec, geom, obj, mujoco)
     geom.mass = mass
     return spec
 
@@ -261,8 +262,8 @@ def _distal_link(model, hand, finger: str) -> str:
     return model.body(model.jnt_bodyid[model.joint(last).id]).name
 
 
-def _shape(geom, shape, mujoco) -> None:
-    """The object's MuJoCo geom: the primitive's shape (MuJoCo sizes are half lengths)."""
+def _shape(spec, geom, shape, mujoco) -> None:
+    """The object's MuJoCo geom: the primitive (sizes are half lengths), or a mesh (its hull)."""
     kind = type(shape).__name__
     if kind == "Sphere":
         geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius, 0.0, 0.0]
@@ -272,8 +273,16 @@ def _shape(geom, shape, mujoco) -> None:
     elif kind == "Box":
         geom.type = mujoco.mjtGeom.mjGEOM_BOX
         geom.size = [0.5 * s for s in shape.size]
+    elif kind == "Ellipsoid":
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_ELLIPSOID, list(shape.radii)
+    elif kind == "Capsule":
+        geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+        geom.size = [shape.radius, 0.5 * shape.length, 0.0]
     else:
-        raise InvalidInputError(f"unknown object {shape!r}")
+        V, F = shape.surface_mesh()
+        spec.add_mesh(name="object_mesh", uservert=np.asarray(V, dtype=float).ravel().tolist(),
+                      userface=np.asarray(F, dtype=int).ravel().tolist())
+        geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, "object_mesh"
 
 
 def _normal_forces(model, data, fingers, hand) -> np.ndarray:

@@ -20,10 +20,14 @@ the grasp if
   stay straight;
 * it is in force closure.
 
-Kept grasps are ranked by score = ε_L1 + 1 if the contact forces can hold the object's weight
-(and the finger links' own, in the same hand orientation) within every limit
-(:func:`~exohand.grasp.distribute_forces`); the best ``keep`` get the heaviest object they
-can hold. Seeded and deterministic.
+Kept grasps are ranked by score = ε_L1 (torques about the object's centre of mass) + 1 if the
+contact forces can hold the object (its own mass) under gravity and every disturbance of the
+capacity's set, with the finger links' own weight in the same hand orientation, within every
+limit (:func:`~exohand.grasp.distribute_forces`); the best ``keep`` get their
+:func:`~exohand.grasp.capacity`. Without an exoskeleton the human's budget bounds the joint
+torques (:data:`~exohand.grasp.forces.HUMAN_BUDGET`). The object is any
+:class:`~exohand.grasp.objects.GraspObject` (primitive or mesh) at ``T_hand_object``, which
+the planner keeps fixed (the pose search is the next issue's). Seeded and deterministic.
 """
 
 from __future__ import annotations
@@ -34,27 +38,28 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validate import (
-    MAX_EFFORT,
     as_float,
     as_seed,
     as_vector,
     bounded_int,
     check_name,
     instance,
-    unit_vector,
+    rigid_transform,
 )
 from ..errors import AssemblyError, InvalidInputError
 from ..exo.hand_exo import HandExo
 from ..hand.hand import Hand
 from .contacts import MAX_MU, MAX_TORSION, MODELS, Contact
 from .forces import (
-    MAX_MASS,
-    ForceDistribution,
+    DEFAULT_BUDGET,
+    Capacity,
+    GraspForces,
+    _gravity,
+    _nonnegative,
+    capacity,
     distribute_forces,
-    gravity_wrench,
-    heaviest_object,
 )
-from .objects import Box, Cylinder, Sphere
+from .objects import GraspObject
 from .quality import ferrari_canny, force_closure, grasp_isotropy, hand_manipulability
 
 __all__ = ["FACING", "MAX_SAMPLES", "PRESHAPE", "SAMPLE_SECONDS", "SOFT_TISSUE", "GraspPlan",
@@ -76,7 +81,6 @@ _REACH_TOL = 1e-6  # [m]
 # SAMPLE_SECONDS here (2 cores; most take a third of it), so the bound is about 15 minutes.
 MAX_SAMPLES = 2000
 SAMPLE_SECONDS = 0.5
-_STANDARD_GRAVITY = 9.81  # [m/s²]
 
 
 class GraspPlan(NamedTuple):
@@ -92,14 +96,12 @@ class GraspPlan(NamedTuple):
         In the object frame.
     quality : dict of str to float
         ``epsilon_l1``, ``isotropy``, ``manipulability`` (every plan is in force closure).
-    forces : ForceDistribution
-        Contact forces, finger and exo torques, motor commands and margins at the task's mass
-        and hand orientation.
-    heaviest_mass : float or None
-        The heaviest object this grasp holds [kg] (the best ``keep`` plans with an
-        exoskeleton only: without one no actuator limit binds, so there is none).
-    limit : tuple of str
-        What limits that mass (the binding constraints just above it).
+    forces : GraspForces
+        Per disturbance, the contact forces, finger and exo torques, motor commands and
+        margins at the object's mass in the planned hand orientation.
+    capacity : Capacity or None
+        The grasp's :func:`~exohand.grasp.capacity` (the best ``keep`` plans; None for the
+        others).
     ik_errors : dict of str to float
         Pad-to-contact distances [m].
     normal_angles : dict of str to float
@@ -110,20 +112,22 @@ class GraspPlan(NamedTuple):
         Smallest distance of any exo transmission angle from the 30°/150° limits [rad].
     score : float
         The ranking value (higher is better).
+    gravity : ndarray, shape (3,)
+        Gravity in the hand frame [m/s²]: the orientation planned for.
     """
 
     q: dict
     T_hand_object: np.ndarray
     contacts: tuple
     quality: dict
-    forces: ForceDistribution
-    heaviest_mass: float | None
-    limit: tuple
+    forces: GraspForces
+    capacity: Capacity | None
     ik_errors: dict
     normal_angles: dict
     clearance: float
     transmission: float | None
     score: float
+    gravity: np.ndarray
 
 
 class GraspPlans(list):
@@ -147,32 +151,34 @@ class GraspPlans(list):
         return f"{len(self)} grasps kept; rejected: {parts or 'none'}"
 
 
-def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "middle"),
-                hand_exo=None, mu: float = 0.5, mass: float | None = None,
-                gravity_hand=(0.0, -1.0, 0.0), samples: int = 24, seed: int = 0,
-                spread: float = 0.3, cone: float = math.radians(35.0),
+def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb", "index",
+                                                                       "middle"),
+                hand_exo=None, mu: float = 0.5, gravity=(0.0, -9.81, 0.0), samples: int = 24,
+                seed: int = 0, spread: float = 0.3, cone: float = math.radians(35.0),
                 facing: float | None = None, preshape: dict | None = None, keep: int = 3,
                 model: str = "point", torsion: float = 0.0,
-                human_budget: float = 0.0) -> GraspPlans:
+                human_budget=DEFAULT_BUDGET) -> GraspPlans:
     """Plan multi-finger grasps of ``obj`` with ``hand`` (and its exoskeleton).
 
     Parameters
     ----------
     hand : Hand
         The hand.
-    obj : Sphere, Cylinder or Box
-        The object, with its pose in the hand frame.
+    obj : GraspObject
+        The object (a primitive or a :class:`~exohand.grasp.objects.Mesh`), in its own frame;
+        its ``mass`` and ``com`` are what the forces hold.
+    T_hand_object : ndarray, shape (4, 4)
+        Where the object sits in the hand frame (kept fixed: the planner does not search it).
     fingers : tuple of str
         The fingers of the grasp: ``("thumb", "index")`` a pinch, three a tripod.
     hand_exo : HandExo, optional
-        The exoskeleton the hand wears (its ROM, collisions and actuator limits then count).
+        The exoskeleton the hand wears (its ROM, collisions and actuator limits then count);
+        without one the human's budget bounds the joint torques.
     mu : float
-        Friction coefficient of every contact.
-    mass : float, optional
-        The object's mass [kg] (default: at 500 kg/m³).
-    gravity_hand : array_like, shape (3,)
-        Gravity's direction in the hand frame: the hand orientation (default (0, −1, 0):
-        palm up, the object resting on the fingers' palmar side).
+        Friction coefficient of every contact, in [0, 10].
+    gravity : array_like, shape (3,)
+        Gravity in the hand frame [m/s²], |g| in [1, 30]: the hand orientation (default
+        (0, −9.81, 0): palm up, the object resting on the fingers' palmar side).
     samples : int
         Warm starts tried, 1 to :data:`MAX_SAMPLES` (each takes up to
         :data:`SAMPLE_SECONDS`).
@@ -190,11 +196,12 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
         Warm-start centre per finger [rad] (default :data:`PRESHAPE`; fingers it does not
         name start about mid-range).
     keep : int
-        How many of the best plans get the heaviest-object search (>= 1; with ``hand_exo``).
+        How many of the best plans get their capacity (>= 1).
     model, torsion : str, float
         Contact model (``"point"`` or ``"soft"``) and soft-finger torsion [m].
-    human_budget : float
-        Torque budget of the human at joints the exo does not drive [N·m].
+    human_budget : float or None
+        Torque budget of the human at joints no motor drives [N·m] (default: 0 with an exo,
+        :data:`~exohand.grasp.forces.HUMAN_BUDGET` without; None: unbounded).
 
     Returns
     -------
@@ -202,7 +209,12 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
         Ranked best first (maybe empty: ``.why`` says what rejected the samples).
     """
     hand = instance(hand, Hand, "hand", "an exohand.Hand")
-    obj = instance(obj, (Sphere, Cylinder, Box), "obj", "an exohand.grasp Sphere, Cylinder or Box")
+    obj = instance(obj, GraspObject, "obj",
+                   "an exohand.grasp object (Sphere, Cylinder, Box, Ellipsoid, Capsule, Mesh)")
+    T = rigid_transform(T_hand_object, "T_hand_object")
+    if float(np.max(np.abs(T[:3, 3]))) > 1.0:
+        raise InvalidInputError(f"T_hand_object must put the object within ±1 m of the hand, "
+                                f"got {T[:3, 3].tolist()}")
     if not isinstance(fingers, (tuple, list)) or not all(isinstance(f, str) for f in fingers):
         raise InvalidInputError(f"fingers must be a tuple of finger names, got {fingers!r}")
     for f in fingers:
@@ -212,13 +224,11 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
     if hand_exo is not None:
         instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
     mu = as_float(mu, "mu", lo=0.0, hi=MAX_MU)
-    if mass is not None:
-        mass = as_float(mass, "mass", "kg", lo=0.0, hi=MAX_MASS)
     cost = (f"≈ {SAMPLE_SECONDS:g} s each: {MAX_SAMPLES} take ≈ "
             f"{MAX_SAMPLES * SAMPLE_SECONDS / 60:.0f} min")
     samples = bounded_int(samples, "samples", lo=1, hi=MAX_SAMPLES, cost=cost)
     keep = bounded_int(keep, "keep", lo=1, hi=MAX_SAMPLES,
-                       cost="each kept plan gets a heaviest-object search, ≈ 30 QP solves")
+                       cost="each kept plan gets a capacity, ≈ 7 conic programs")
     if seed is None:
         raise InvalidInputError("seed must be an integer >= 0, got None: plans are seeded so "
                                 "that a run can be repeated (the default is 0)")
@@ -238,31 +248,27 @@ def plan_grasps(hand, obj, *, fingers: tuple[str, ...] = ("thumb", "index", "mid
                     for f, v in preshape.items()}
     check_name(model, MODELS, "contact model")
     torsion = as_float(torsion, "torsion", "m", lo=0.0, hi=MAX_TORSION)
-    human_budget = as_float(human_budget, "human_budget", "N·m", lo=0.0, hi=MAX_EFFORT)
-    unit_vector(gravity_hand, 3, "gravity_hand")  # non-zero (the plan uses it as given)
-    g = as_vector(gravity_hand, 3, "gravity_hand")
-    if float(np.max(np.abs(g))) > 1e150:  # only its direction matters: keep |g|² finite
-        g = g / float(np.max(np.abs(g)))
-    return _plan_grasps(hand, obj, tuple(fingers), hand_exo, mu, mass, g, samples, seed, spread,
+    if human_budget is not None and human_budget is not DEFAULT_BUDGET:
+        human_budget = _nonnegative(human_budget, "human_budget", "N·m")
+    g = _gravity(gravity, "gravity")
+    return _plan_grasps(hand, obj, T, tuple(fingers), hand_exo, mu, g, samples, seed, spread,
                         cone, facing, preshape, keep, model, torsion, human_budget)
 
 
-def _plan_grasps(hand, obj, fingers, hand_exo, mu, mass, g, samples, seed, spread, cone,
+def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, cone,
                  facing, preshape, keep, model, torsion, human_budget) -> GraspPlans:
-    """:func:`plan_grasps` on checked inputs.
+    """:func:`plan_grasps` on checked inputs (``T``: T_hand_object, ``g``: gravity [m/s²]).
 
-    ``keep`` 0: no heaviest-object search (the grasp task runner does its own in every
-    orientation).
+    ``keep`` 0: no capacity (the grasp task runner computes its own in every orientation).
     """
     from ..hand.hand_ik import HandIK
 
-    g_links = _STANDARD_GRAVITY * g / np.linalg.norm(g)  # the finger links' weight too
-    mass = obj.mass() if mass is None else float(mass)
-    T = obj.pose
     R, centre = T[:3, :3], T[:3, 3]
-    g_object = R.T @ g
-    ik = HandIK(hand, obstacle=obj)  # fingers keep apart and off the object as they move
-    checker = _Collisions(hand, obj, fingers, hand_exo)
+    ik = HandIK(hand, obstacle=obj, obstacle_pose=T)  # fingers keep apart and off the object
+    checker = _Collisions(hand, obj, T, fingers, hand_exo)
+    surface = obj.in_hand(T)
+    limits = hand if hand_exo is None else hand_exo  # without an exo, the human's budget
+    com = obj.com
     rng = np.random.default_rng(seed)
     held = {}
     for f in hand.finger_names:  # the fingers not in the grasp stay straight
@@ -291,8 +297,8 @@ def _plan_grasps(hand, obj, fingers, hand_exo, mu, mass, g, samples, seed, sprea
             half = 0.5 * (finger.upper - finger.lower)
             q0[f] = np.clip(starts[f] + spread * half * rng.uniform(-1.0, 1.0, finger.nq),
                             finger.lower, finger.upper)
-        sol, points, normals = ik.touch(obj.surface_in_hand, fingers, cone=cone, facing=facing,
-                                        q0=q0, held=held)
+        sol, points, normals = ik.touch(surface, fingers, cone=cone, facing=facing, q0=q0,
+                                        held=held)
         if max(sol.position_errors.values()) > _REACH_TOL:
             _count(rejected, "a pad cannot reach the surface")
             continue
@@ -312,30 +318,23 @@ def _plan_grasps(hand, obj, fingers, hand_exo, mu, mass, g, samples, seed, sprea
             continue
         contacts = [Contact(R.T @ (points[f] - centre), R.T @ normals[f], mu=mu, model=model,
                             torsion=torsion, finger=f) for f in fingers]
-        if not force_closure(contacts):
+        if not force_closure(contacts, com=com):
             _count(rejected, "not in force closure")
             continue
-        w = gravity_wrench(mass, g_object)
-        options = ({"hand_exo": hand_exo, "q": q, "T_hand_object": T,
-                    "human_budget": human_budget, "gravity_hand": g_links}
-                   if hand_exo is not None else {})
-        forces = distribute_forces(contacts, w, **options)
-        eps = ferrari_canny(contacts)
-        quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts),
+        forces = distribute_forces(contacts, mass=obj.mass, gravity=g, com=com,
+                                   hand_exo=limits, q=q, T_hand_object=T,
+                                   human_budget=human_budget)
+        eps = ferrari_canny(contacts, com=com)
+        quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts, com=com),
                    "manipulability": hand_manipulability(hand, q)}
-        plans.append(GraspPlan(q, T, tuple(contacts), quality, forces, None, (),
+        plans.append(GraspPlan(q, T, tuple(contacts), quality, forces, None,
                                sol.position_errors, sol.normal_angles, clearance, margin,
-                               eps + (1.0 if forces.feasible else 0.0)))
+                               eps + (1.0 if forces.feasible else 0.0), g))
     plans.sort(key=lambda p: -p.score)
-    best = []
-    # Without an exo no actuator limit binds: the forces scale with the weight, so there is no
-    # heaviest object (heaviest_mass stays None).
-    for plan in plans[:keep] if hand_exo is not None else ():
-        options = ({"hand_exo": hand_exo, "q": plan.q, "T_hand_object": T,
-                    "human_budget": human_budget, "gravity_hand": g_links}
-                   if hand_exo is not None else {})
-        heaviest, limit = heaviest_object(plan.contacts, g_object, **options)
-        best.append(plan._replace(heaviest_mass=heaviest, limit=limit.binding))
+    best = [plan._replace(capacity=capacity(plan.contacts, com=com, gravity=g,
+                                            hand_exo=limits, q=plan.q, T_hand_object=T,
+                                            human_budget=human_budget))
+            for plan in plans[:keep]]
     return GraspPlans(best + plans[len(best):], rejected)
 
 
@@ -372,7 +371,7 @@ def _exo_margin(hand_exo, q) -> float | None:
 class _Collisions:
     """Pinocchio collision models of the hand (and exo) with the object, checked by distance."""
 
-    def __init__(self, hand, obj, fingers, hand_exo):
+    def __init__(self, hand, obj, T, fingers, hand_exo):
         import pinocchio as pin
 
         from .. import assets
@@ -381,8 +380,9 @@ class _Collisions:
         path = assets.urdf_path("hand_exo" if hand_exo is not None else "hand")
         self._model, self._geom, _ = pin.buildModelsFromUrdf(str(path))
         self._data = self._model.createData()
+        # The object's one collision geometry (the IK's obstacle is the same coal object).
         index = self._geom.addGeometryObject(pin.GeometryObject(
-            "object", 0, 0, pin.SE3(np.array(obj.pose)), obj.collision_geometry()))
+            "object", 0, 0, pin.SE3(np.array(T)), obj.collision_geometry()))
         names = [g.name for g in self._geom.geometryObjects]
         owners = [_owner(n) for n in names]
         self._pairs = []  # (kind, label, allowed distance)

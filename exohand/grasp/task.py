@@ -1,35 +1,35 @@
 """Grasp tasks as data (``tasks/*.toml`` with ``kind = "grasp"``): load, plan, evaluate, save.
 
-A grasp task names the fingers of the grasp, the object (a primitive, its pose in the hand
-frame, its mass and friction), optionally a box of object positions to search, the planner's
-settings, and a set of hand orientations (gravity's direction in the hand frame). Running it
-(:func:`run_grasp_task`) plans grasps at every searched object pose
+A grasp task names the fingers of the grasp, the object (one of the shipped everyday objects,
+a primitive, or a mesh file; its mass and friction), its pose in the hand frame
+(``T_hand_object``), optionally a box of object positions to search, the planner's settings,
+and a set of hand orientations (gravity in the hand frame [m/s²]). Running it
+(:func:`exohand.tasks.grasp.run_grasp_task`) plans grasps at every searched object pose
 (:func:`~exohand.grasp.plan_grasps`, ranked under the first orientation), then evaluates the
 best ``keep`` plans in **every** orientation: the contact forces that hold the object there
-(:func:`~exohand.grasp.distribute_forces`, with the finger and exo links' weight in that
-orientation) and the heaviest object the exoskeleton can hold
-(:func:`~exohand.grasp.heaviest_object`). :meth:`GraspTaskResult.save` writes ``grasps.json``
-(everything, SI), ``grasps.csv`` (one row per ranked plan) and figures. The format is in
-``tasks/README.md``.
+under each disturbance (:func:`~exohand.grasp.distribute_forces`, with the finger and exo
+links' weight in that orientation) and the grasp's capacity (:func:`~exohand.grasp.capacity`).
+The format is in ``tasks/README.md``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidInputError
+from .forces import DEFAULT_BUDGET
 
 __all__ = ["CONTACT_MODELS", "EXO_MODES", "MAX_ORIENTATIONS", "MAX_POSES", "SHAPES", "GraspTask",
            "Orientation", "parse_grasp_task"]
 
 EXO_MODES = ("full", "built", "none")
-SHAPES = ("sphere", "cylinder", "box")
+SHAPES = ("sphere", "cylinder", "box", "ellipsoid", "capsule")
 CONTACT_MODELS = ("point", "soft")
-G = 9.81  # [m/s²]
 # Sizes that set a run's cost, checked when the file is loaded (issue 19): poses × samples
 # warm starts (the planner's MAX_SAMPLES in all), the best ``keep`` plans each evaluated in
 # every orientation (a force QP and a heaviest-object search, ≈ 30 solves).
@@ -40,7 +40,7 @@ MAX_ORIENTATIONS = 16
 
 @dataclass(frozen=True)
 class Orientation:
-    """A hand orientation: a name and gravity's unit direction in the hand frame."""
+    """A hand orientation: a name and gravity in the hand frame [m/s²]."""
 
     name: str
     gravity: tuple[float, float, float]
@@ -58,10 +58,12 @@ class GraspTask:
         Fingers of the grasp (two or more).
     exo : str
         ``"full"`` or ``"built"`` (the hand wears the exoskeleton in that mode), ``"none"``.
-    obj : Sphere, Cylinder or Box
-        The object at its nominal pose in the hand frame.
+    obj : GraspObject
+        The object, in its own frame (its mass, centre of mass and shape).
+    T_hand_object : ndarray, shape (4, 4)
+        Its nominal pose in the hand frame.
     mass : float
-        Object mass [kg].
+        Object mass [kg] (``obj.mass``).
     mu : float
         Friction coefficient of every contact.
     contact_model : str
@@ -76,8 +78,9 @@ class GraspTask:
         Planner warm starts per pose, its seed, and how many best plans are evaluated.
     cone : float
         Largest pad-to-normal angle [rad].
-    human_budget : float
-        Human torque budget at joints the exo does not drive [N·m].
+    human_budget : float or DEFAULT_BUDGET
+        Human torque budget at joints no motor drives [N·m] (absent from the file: the
+        default, 0 with an exo and :data:`~exohand.grasp.forces.HUMAN_BUDGET` without).
     orientations : tuple of Orientation
         The hand orientations; the first ranks the plans.
     source : str
@@ -89,6 +92,7 @@ class GraspTask:
     fingers: tuple[str, ...]
     exo: str
     obj: Any
+    T_hand_object: np.ndarray
     mass: float
     mu: float
     contact_model: str
@@ -99,13 +103,13 @@ class GraspTask:
     seed: int
     keep: int
     cone: float
-    human_budget: float
+    human_budget: Any
     orientations: tuple[Orientation, ...]
     source: str = ""
 
     def object_poses(self) -> list[np.ndarray]:
         """The object poses searched (hand frame): nominal first, then seeded in the box."""
-        T0 = self.obj.pose
+        T0 = self.T_hand_object
         poses = [np.array(T0)]
         rng = np.random.default_rng(self.seed)
         for _ in range(self.search_poses - 1):
@@ -117,31 +121,39 @@ class GraspTask:
 
 # ---------------------------------------------------------------------- parsing
 _TOP = {"name": "str", "description": "str", "kind": "str", "fingers": "fingers",
-        "exo": "exo", "object": None, "search": None, "planner": None, "orientation": None}
-_OBJECT = {"shape": "shape", "radius_m": "positive", "length_m": "positive",
-           "size_m": "lengths", "position_m": "vector", "rotation_deg": "vector",
-           "mass_kg": "positive", "friction_coefficient": "nonnegative",
-           "contact_model": "contact_model", "torsion_m": "nonnegative"}
+        "exo": "exo", "object": None, "pose": None, "search": None, "planner": None,
+        "orientation": None}
+_OBJECT = {"name": "str", "shape": "shape", "mesh": "str", "scale": "positive",
+           "radius_m": "positive", "length_m": "positive", "size_m": "lengths",
+           "radii_m": "lengths", "mass_kg": "positive", "density_kgpm3": "positive",
+           "friction_coefficient": "nonnegative", "contact_model": "contact_model",
+           "torsion_m": "nonnegative"}
 _SHAPE_KEYS = {"sphere": ("radius_m",), "cylinder": ("radius_m", "length_m"),
-               "box": ("size_m",)}
+               "box": ("size_m",), "ellipsoid": ("radii_m",),
+               "capsule": ("radius_m", "length_m")}
+_POSE = {"position_m": "vector", "rotation_deg": "vector"}
 _SEARCH = {"half_extent_m": "lengths0", "poses": "count1"}
 # Ranges (the file's units) checked after the kinds: the grasp code's own bounds.
 _RANGES = {"object.radius_m": (0.0, 10.0), "object.length_m": (0.0, 10.0),
-           "object.size_m": (0.0, 10.0), "object.position_m": (-1.0, 1.0),
-           "object.rotation_deg": (-360.0, 360.0), "object.mass_kg": (0.0, 1e4),
+           "object.size_m": (0.0, 10.0), "object.radii_m": (0.0, 10.0),
+           "object.scale": (1e-6, 1e3), "pose.position_m": (-1.0, 1.0),
+           "pose.rotation_deg": (-360.0, 360.0), "object.mass_kg": (0.0, 1e4),
+           "object.density_kgpm3": (0.0, 1e5),
            "object.friction_coefficient": (0.0, 10.0), "object.torsion_m": (0.0, 1.0),
            "search.half_extent_m": (0.0, 1.0), "search.poses": (1, MAX_POSES),
            "planner.samples": (1, 2000), "planner.keep": (1, MAX_KEEP),
            "planner.human_budget_Nm": (0.0, 1e6)}
 _PLANNER = {"samples": "count1", "seed": "seed", "keep": "count1", "cone_deg": "angle",
             "human_budget_Nm": "nonnegative"}
-_ORIENTATION = {"name": "str", "gravity": "unit"}
+_ORIENTATION = {"name": "str", "gravity_mps2": "gravity"}
 _EXPECTED = {
     "str": "a string", "fingers": "a list of two or more distinct finger names",
     "exo": "one of: " + ", ".join(EXO_MODES), "shape": "one of: " + ", ".join(SHAPES),
     "positive": "a number > 0", "nonnegative": "a number >= 0",
     "lengths": "a list of 3 numbers > 0", "lengths0": "a list of 3 numbers >= 0",
-    "vector": "a list of 3 numbers", "unit": "a list of 3 numbers, not all zero",
+    "vector": "a list of 3 numbers",
+    "gravity": "gravity in the hand frame, a list of 3 numbers [m/s²] with |g| in [1, 30] "
+               "(9.81 on Earth)",
     "contact_model": "one of: " + ", ".join(CONTACT_MODELS), "count1": "an integer >= 1",
     "seed": "an integer >= 0", "angle": "a number in (0, 90]",
 }
@@ -156,30 +168,20 @@ def parse_grasp_task(data: dict, source: str, finger_names: tuple[str, ...]) -> 
         Unknown, missing or badly formed key; the message names the file, the key and the
         expected form.
     """
-    from .objects import Box, Cylinder, Sphere
-
-    top = _table(data, _TOP, "", source, required=("name", "fingers", "object", "orientation"))
+    top = _table(data, _TOP, "", source,
+                 required=("name", "fingers", "object", "pose", "orientation"))
     fingers = tuple(top["fingers"])
     for f in fingers:
         if f not in finger_names:
             raise InvalidInputError(f"{source}: key 'fingers' names an unknown finger {f!r}; "
                                     f"expected some of: {', '.join(finger_names)}")
     obj = _table(data["object"], _OBJECT, "object", source,
-                 required=("shape", "position_m", "mass_kg", "friction_coefficient"))
-    shape = obj["shape"]
-    for key in _SHAPE_KEYS[shape]:
-        if key not in obj:
-            raise InvalidInputError(f"{source}: a {shape} needs 'object.{key}'")
-    for key in {"radius_m", "length_m", "size_m"} - set(_SHAPE_KEYS[shape]):
-        if key in obj:
-            raise InvalidInputError(f"{source}: 'object.{key}' does not apply to a {shape}")
+                 required=("friction_coefficient",))
+    grasped = _object(obj, source)
+    pose = _table(data["pose"], _POSE, "pose", source, required=("position_m",))
     T = np.eye(4)
-    T[:3, :3] = _rotation(np.radians(obj.get("rotation_deg", [0.0, 0.0, 0.0])))
-    T[:3, 3] = obj["position_m"]
-    primitive = {"sphere": lambda: Sphere(radius=obj["radius_m"], pose=T),
-                 "cylinder": lambda: Cylinder(radius=obj["radius_m"], length=obj["length_m"],
-                                              pose=T),
-                 "box": lambda: Box(size=tuple(obj["size_m"]), pose=T)}[shape]()
+    T[:3, :3] = _rotation(np.radians(pose.get("rotation_deg", [0.0, 0.0, 0.0])))
+    T[:3, 3] = pose["position_m"]
     search = _table(data.get("search", {}), _SEARCH, "search", source)
     planner = _table(data.get("planner", {}), _PLANNER, "planner", source)
     poses, samples = search.get("poses", 1), planner.get("samples", 24)
@@ -190,31 +192,88 @@ def parse_grasp_task(data: dict, source: str, finger_names: tuple[str, ...]) -> 
     entries = data["orientation"]
     if not isinstance(entries, list) or not entries:
         raise InvalidInputError(f"{source}: [[orientation]] must be one or more tables with "
-                                "'name' and 'gravity' (a direction in the hand frame)")
+                                "'name' and 'gravity_mps2' (gravity in the hand frame [m/s²])")
     if len(entries) > MAX_ORIENTATIONS:
         raise InvalidInputError(f"{source}: at most {MAX_ORIENTATIONS} [[orientation]] tables "
                                 f"(each one evaluates every kept plan), got {len(entries)}")
-    from .._validate import unit_vector
-
     orientations = []
     for k, entry in enumerate(entries):
         o = _table(entry, _ORIENTATION, f"orientation[{k}]", source,
-                   required=("name", "gravity"))
-        g = unit_vector(o["gravity"], 3, f"orientation[{k}].gravity")  # g / |g|, overflow-safe
-        orientations.append(Orientation(o["name"], tuple(float(x) for x in g)))
+                   required=("name", "gravity_mps2"))
+        orientations.append(Orientation(o["name"], tuple(o["gravity_mps2"])))
     if len({o.name for o in orientations}) != len(orientations):
         raise InvalidInputError(f"{source}: orientation names must be distinct")
+    T.setflags(write=False)
     return GraspTask(
         name=top["name"], description=top.get("description", ""), fingers=fingers,
-        exo=top.get("exo", "full"), obj=primitive, mass=obj["mass_kg"],
+        exo=top.get("exo", "full"), obj=grasped, T_hand_object=T, mass=grasped.mass,
         mu=obj["friction_coefficient"], contact_model=obj.get("contact_model", "point"),
         torsion=obj.get("torsion_m", 0.0),
         search_half_extent=np.asarray(search.get("half_extent_m", [0.0, 0.0, 0.0])),
         search_poses=search.get("poses", 1), samples=planner.get("samples", 24),
         seed=planner.get("seed", 0), keep=planner.get("keep", 3),
         cone=math.radians(planner.get("cone_deg", 35.0)),
-        human_budget=planner.get("human_budget_Nm", 0.0),
+        human_budget=planner.get("human_budget_Nm", DEFAULT_BUDGET),
         orientations=tuple(orientations), source=source)
+
+
+def _object(obj: dict, source: str):
+    """The grasped object of an [object] table: a shipped one, a primitive or a mesh file."""
+    from .objects import Box, Capsule, Cylinder, Ellipsoid, Mesh, Sphere, load, names
+
+    kinds = [k for k in ("name", "shape", "mesh") if k in obj]
+    if len(kinds) != 1:
+        raise InvalidInputError(
+            f"{source}: [object] needs exactly one of 'name' (a shipped object: "
+            f"{', '.join(names())}), 'shape' ({', '.join(SHAPES)}) or 'mesh' (a file), got "
+            f"{', '.join(kinds) or 'none'}")
+    kind = kinds[0]
+    dims = {"radius_m", "length_m", "size_m", "radii_m"}
+    given = dims & set(obj)
+    mass, density = obj.get("mass_kg"), obj.get("density_kgpm3")
+    if kind != "shape" and given:
+        raise InvalidInputError(f"{source}: 'object.{sorted(given)[0]}' applies to a 'shape' "
+                                "only")
+    if "scale" in obj and kind != "mesh":
+        raise InvalidInputError(f"{source}: 'object.scale' applies to a 'mesh' only")
+    if kind == "name":
+        if density is not None:
+            raise InvalidInputError(f"{source}: a shipped object has its own mass: give "
+                                    "'object.mass_kg' to override it, not a density")
+        if obj["name"] not in names():
+            raise InvalidInputError(f"{source}: key 'object.name' must be one of: "
+                                    f"{', '.join(names())}, got {obj['name']!r}")
+        return load(obj["name"], mass=mass)
+    if (mass is None) == (density is None):
+        raise InvalidInputError(f"{source}: [object] needs exactly one of 'mass_kg' or "
+                                "'density_kgpm3'")
+    if kind == "mesh":
+        path = Path(obj["mesh"])
+        if not path.is_absolute():  # relative to the task file
+            path = Path(source).resolve().parent / path
+        try:
+            return Mesh.from_file(path, scale=obj.get("scale", 1.0), mass=mass,
+                                  density=density)
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"{source}: object.mesh: {exc}") from exc
+    shape = obj["shape"]
+    for key in _SHAPE_KEYS[shape]:
+        if key not in obj:
+            raise InvalidInputError(f"{source}: a {shape} needs 'object.{key}'")
+    for key in dims - set(_SHAPE_KEYS[shape]):
+        if key in obj:
+            raise InvalidInputError(f"{source}: 'object.{key}' does not apply to a {shape}")
+    kw = {"mass": mass, "density": density}
+    try:
+        return {"sphere": lambda: Sphere(radius=obj["radius_m"], **kw),
+                "cylinder": lambda: Cylinder(radius=obj["radius_m"], length=obj["length_m"],
+                                             **kw),
+                "box": lambda: Box(size=tuple(obj["size_m"]), **kw),
+                "ellipsoid": lambda: Ellipsoid(radii=tuple(obj["radii_m"]), **kw),
+                "capsule": lambda: Capsule(radius=obj["radius_m"], length=obj["length_m"],
+                                           **kw)}[shape]()
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{source}: [object]: {exc}") from exc
 
 
 def _table(table: Any, schema: dict, section: str, source: str, *,
@@ -276,11 +335,14 @@ def _check(value: Any, kind: str, key: str, source: str) -> Any:
                 1 if kind == "count1" else 0):
             raise bad()
         return value
-    if kind in ("vector", "unit", "lengths", "lengths0"):
+    if kind in ("vector", "gravity", "lengths", "lengths0"):
         if not isinstance(value, list) or len(value) != 3 or not all(map(finite_number, value)):
             raise bad()
-        if kind == "unit" and math.hypot(*value) < 1e-12:
-            raise bad()
+        if kind == "gravity" and not 1.0 <= math.hypot(*value) <= 30.0:
+            raise InvalidInputError(
+                f"{source}: key '{key}' must be {_EXPECTED[kind]}, got {value!r} (|g| = "
+                f"{math.hypot(*value):.6g}; a unit direction, the old 'gravity' key's form, "
+                "is refused: give m/s²)")
         if (kind == "lengths" and min(value) <= 0) or (kind == "lengths0" and min(value) < 0):
             raise bad()
         return [float(v) for v in value]

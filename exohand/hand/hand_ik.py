@@ -31,7 +31,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import _show, as_float, as_vector, bounded_int, check_name, unit_vector
+from .._validate import (
+    _show,
+    as_float,
+    as_vector,
+    bounded_int,
+    check_name,
+    rigid_transform,
+    unit_vector,
+)
 from ..errors import InvalidInputError, ModelError
 
 __all__ = ["COLLISION_MARGIN", "INWARD", "OBSTACLE", "HandIK", "HandIKResult"]
@@ -85,16 +93,20 @@ class HandIK:
         The hand (its ``hand.urdf`` text is loaded into placo).
     point : str
         ``"pad"`` or ``"tip"``: which point of each finger goes on its target.
-    obstacle : Sphere, Cylinder or Box, optional
-        An object (pose in the hand frame) the fingers' links must not enter; the distal
-        phalanges may touch it.
+    obstacle : exohand.grasp object, optional
+        An object the fingers' links must not enter (any shape with a ``collision_geometry()``:
+        its coal shape is what placo collides, the same one the grasp planner checks); the
+        distal phalanges may touch it.
+    obstacle_pose : ndarray, shape (4, 4), optional
+        Where the obstacle sits in the hand frame (default: the obstacle's own ``pose`` if it
+        has one, else the hand frame's origin).
     avoid_collisions : bool
         Keep links of different fingers apart (implied by ``obstacle``).
     margin : float
         Distance the avoided pairs keep [m], 0 to 0.01.
     """
 
-    def __init__(self, hand, *, point: str = "pad", obstacle=None,
+    def __init__(self, hand, *, point: str = "pad", obstacle=None, obstacle_pose=None,
                  avoid_collisions: bool = False, margin: float = COLLISION_MARGIN):
         import placo  # lazy: only the IK needs it
 
@@ -104,19 +116,30 @@ class HandIK:
         # a normal. Any other hand (Hand.from_model) gets a URDF written from its chains, and
         # takes positions and distal directions, which assume no axes of its own.
         self._palmar = hand.urdf_text is not None
-        if obstacle is not None and not hasattr(obstacle, "urdf_geometry"):
-            raise InvalidInputError(f"obstacle must be a grasp object primitive (Sphere, "
-                                    f"Cylinder, Box), got {obstacle!r}")
+        if obstacle is not None and not (hasattr(obstacle, "urdf_geometry")
+                                         and hasattr(obstacle, "collision_geometry")):
+            raise InvalidInputError(f"obstacle must be a grasp object (Sphere, Cylinder, Box, "
+                                    f"Ellipsoid, Capsule, Mesh), got {obstacle!r}")
+        if obstacle is not None:
+            pose = obstacle_pose if obstacle_pose is not None else getattr(obstacle, "pose",
+                                                                           np.eye(4))
+            pose = rigid_transform(pose, "obstacle_pose")
         margin = as_float(margin, "margin", "m", lo=0.0, hi=0.01)
         self._hand, self._point = hand, point
         text = _with_inward_frames(hand, point) if self._palmar else _chains_urdf(hand)
         self._avoid = bool(avoid_collisions) or obstacle is not None
         if obstacle is not None:
-            text = text.replace("</robot>", _obstacle_link(obstacle) + "</robot>")
+            text = text.replace("</robot>", _obstacle_link(obstacle, pose) + "</robot>")
         if self._avoid:
             self._robot = _robot_with_pairs(text, _collision_pairs(hand, text, point))
         else:
             self._robot = placo.RobotWrapper("", placo.Flags.ignore_collisions, text)
+        if obstacle is not None:
+            # The URDF carries a stand-in (URDF has no capsule, ellipsoid or in-memory mesh):
+            # the obstacle's own coal shape replaces it, so placo collides exactly that.
+            for g in self._robot.collision_model.geometryObjects:
+                if g.name.startswith(f"{OBSTACLE}_"):
+                    g.geometry = obstacle.collision_geometry()
         s = self._solver = placo.KinematicsSolver(self._robot)
         s.mask_fbase(True)  # placo always adds a floating base (REFERENCE §2)
         s.enable_joint_limits(True)
@@ -563,11 +586,10 @@ def _robot_with_pairs(text: str, pairs: list[list[str]]):
     return robot
 
 
-def _obstacle_link(obj) -> str:
-    """A fixed URDF link ``obstacle`` with the object's collision shape at its pose."""
+def _obstacle_link(obj, T: np.ndarray) -> str:
+    """A fixed URDF link ``obstacle`` at pose ``T`` (its shape is replaced after loading)."""
     import pinocchio as pin
 
-    T = np.asarray(obj.pose, dtype=float)
     xyz = " ".join(repr(float(v)) for v in T[:3, 3])
     rpy = " ".join(repr(float(v)) for v in pin.rpy.matrixToRpy(T[:3, :3]))
     return (f'  <joint name="{OBSTACLE}_joint" type="fixed">\n    <parent link="hand"/>\n'

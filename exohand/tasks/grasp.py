@@ -1,16 +1,17 @@
 """Running a grasp task (``kind = "grasp"``): plan, evaluate, save.
 
-A grasp task names the fingers of the grasp, the object (a primitive, its pose in the hand
-frame, its mass and friction), optionally a box of object positions to search, the planner's
-settings, and a set of hand orientations (gravity's direction in the hand frame). Running it
-(:func:`run_grasp_task`) plans grasps at every searched object pose
-(:func:`~exohand.grasp.plan_grasps`, ranked under the first orientation), then evaluates the
-best ``keep`` plans in **every** orientation: the contact forces that hold the object there
+A grasp task names the fingers of the grasp, the object (a shipped everyday object, a
+primitive or a mesh file, with its mass and friction), its pose in the hand frame, optionally a
+box of object positions to search, the planner's settings, and a set of hand orientations
+(gravity in the hand frame [m/s²]). Running it (:func:`run_grasp_task`) plans grasps at every
+searched object pose (:func:`~exohand.grasp.plan_grasps`, ranked under the first
+orientation), then evaluates the best ``keep`` plans in **every** orientation: the contact
+forces that hold the object there under each disturbance
 (:func:`~exohand.grasp.distribute_forces`, with the finger and exo links' weight in that
-orientation) and the heaviest object the exoskeleton can hold
-(:func:`~exohand.grasp.heaviest_object`). :meth:`GraspTaskResult.save` writes ``grasps.json``
-(everything, SI), ``grasps.csv`` (one row per ranked plan) and figures. The format is in
-``tasks/README.md``.
+orientation) and the grasp's capacity (:func:`~exohand.grasp.capacity`: the heaviest object
+held under gravity and the six disturbances, what binds and in which direction).
+:meth:`GraspTaskResult.save` writes ``grasps.json`` (everything, SI), ``grasps.csv`` (one row
+per ranked plan) and figures. The format is in ``tasks/README.md``.
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_text, json_text, out_folder
-from ..grasp.task import G, GraspTask
+from .._io import atomic_text, json_text
+from ..grasp.task import GraspTask
 
 __all__ = ["GraspTaskResult", "run_grasp_task"]
 
@@ -43,9 +44,9 @@ class GraspTaskResult:
         Every kept plan over the searched poses, best first (``.why`` says what was rejected).
     evaluations : list of dict
         For each of the best ``task.keep`` plans, per orientation name: ``forces``
-        (:class:`~exohand.grasp.ForceDistribution` at ``task.mass``), ``heaviest_mass`` [kg]
-        (None with ``exo = "none"``: no actuator limit binds) and ``limit`` (what binds just
-        above it).
+        (:class:`~exohand.grasp.GraspForces` at ``task.mass``: per disturbance) and
+        ``capacity`` (:class:`~exohand.grasp.Capacity`; with ``exo = "none"`` the human's
+        budget bounds it).
     hand, hand_exo :
         The hand and its exoskeleton (None with ``exo = "none"``).
     """
@@ -80,10 +81,11 @@ class GraspTaskResult:
             for o in self.task.orientations:
                 slug = o.name.replace(" ", "_")
                 e = None if evaluation is None else evaluation[o.name]
+                cap = None if e is None else e["capacity"]
                 row[f"{slug}_feasible"] = None if e is None else e["forces"].feasible
-                row[f"{slug}_heaviest_g"] = (None if e is None or e["heaviest_mass"] is None
-                                             else 1e3 * e["heaviest_mass"])
-                row[f"{slug}_limit"] = None if e is None else "; ".join(e["limit"][:1])
+                row[f"{slug}_capacity_g"] = None if cap is None else 1e3 * cap.mass
+                row[f"{slug}_direction"] = None if cap is None else cap.direction
+                row[f"{slug}_limit"] = None if cap is None else "; ".join(cap.binding[:1])
             rows.append(row)
         return rows
 
@@ -104,14 +106,16 @@ class GraspTaskResult:
                 "transmission_margin_rad": plan.transmission}
             if rank < len(self.evaluations):
                 entry["orientations"] = {
-                    name: {"heaviest_mass_kg": e["heaviest_mass"], "limit": list(e["limit"]),
-                           **_forces_json(e["forces"])}
+                    name: {"capacity": _capacity_json(e["capacity"]),
+                           "disturbances": {d: _forces_json(fd)
+                                            for d, fd in e["forces"].items()}}
                     for name, e in self.evaluations[rank].items()}
             plans.append(entry)
         return {"task": t.name, "description": t.description, "fingers": list(t.fingers),
                 "exo": t.exo, "object": {"shape": type(t.obj).__name__.lower(),
                                          "mass_kg": t.mass, "mu": t.mu,
-                                         "T_hand_object": np.asarray(t.obj.pose).tolist()},
+                                         "com_m": np.asarray(t.obj.com).tolist(),
+                                         "T_hand_object": np.asarray(t.T_hand_object).tolist()},
                 "orientations": {o.name: list(o.gravity) for o in t.orientations},
                 "kept": len(self.plans), "rejected": dict(self.plans.rejected),
                 "why": self.plans.why, "plans": plans}
@@ -121,7 +125,8 @@ class GraspTaskResult:
 
         Each file goes to a temporary name and is renamed into place (atomic).
         """
-        out, figures = out_folder(out_dir, figures)
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
         files = [atomic_text(out / "grasps.json", json_text(self.to_json(), "grasps.json"))]
         rows = self.summary()
         buffer = io.StringIO()
@@ -137,8 +142,18 @@ class GraspTaskResult:
         return files
 
 
+def _capacity_json(cap) -> dict:
+    """A Capacity as JSON: inf (nothing bounds it) as None, with ``unbounded`` saying so."""
+    def kg(v):
+        return None if v is None or math.isinf(v) else float(v)
+
+    return {"mass_kg": kg(cap.mass), "unbounded": math.isinf(cap.mass),
+            "range_kg": None if cap.range is None else [kg(v) for v in cap.range],
+            "binding": list(cap.binding), "direction": cap.direction}
+
+
 def _forces_json(fd) -> dict:
-    return {"feasible": fd.feasible, "binding": list(fd.binding),
+    return {"feasible": fd.feasible, "margin": fd.margin, "binding": list(fd.binding),
             "contact_forces_N": np.asarray(fd.forces).tolist(), "residual": fd.residual,
             "friction_margins_N": np.asarray(fd.friction_margins).tolist(),
             "tau_finger_Nm": {f: np.asarray(v).tolist() for f, v in fd.tau_finger.items()},
@@ -169,7 +184,7 @@ def run_grasp_task(task: GraspTask, *, hand=None, samples: int | None = None,
     """
     from .._validate import bounded_int, instance
     from ..exo.hand_exo import HandExo
-    from ..grasp.forces import distribute_forces, gravity_wrench, heaviest_object
+    from ..grasp.forces import capacity, distribute_forces
     from ..grasp.planner import MAX_SAMPLES, SAMPLE_SECONDS, GraspPlans, _plan_grasps
     from ..hand.hand import Hand
 
@@ -181,14 +196,15 @@ def run_grasp_task(task: GraspTask, *, hand=None, samples: int | None = None,
     for f in task.fingers:
         hand.finger(f)  # a hand without the task's fingers fails here, not mid-run
     hand_exo = None if task.exo == "none" else HandExo.maestro(hand, mode=task.exo)
+    limits = hand if hand_exo is None else hand_exo  # without an exo: the human's budget
     first = np.asarray(task.orientations[0].gravity)
     poses = task.object_poses()
     kept, rejected = [], {}
     for k, T in enumerate(poses):
-        plans = _plan_grasps(hand, task.obj.placed(T), task.fingers, hand_exo, task.mu,
-                             task.mass, first, task.samples if samples is None else samples,
-                             task.seed + k, 0.3, task.cone, None, None, 0,
-                             task.contact_model, task.torsion, task.human_budget)
+        plans = _plan_grasps(hand, task.obj, T, task.fingers, hand_exo, task.mu, first,
+                             task.samples if samples is None else samples, task.seed + k, 0.3,
+                             task.cone, None, None, 0, task.contact_model, task.torsion,
+                             task.human_budget)
         kept += plans
         for why, n in plans.rejected.items():
             rejected[why] = rejected.get(why, 0) + n
@@ -196,28 +212,20 @@ def run_grasp_task(task: GraspTask, *, hand=None, samples: int | None = None,
             progress(k + 1, len(poses))
     kept.sort(key=lambda p: -p.score)  # stable: ties keep the pose and sample order
     evaluations = []
+    com = task.obj.com
     for plan in kept[: task.keep]:
-        R = plan.T_hand_object[:3, :3]
         per = {}
         for o in task.orientations:
-            g_hand = np.asarray(o.gravity)
-            # Without an exo there are no actuator limits, so the links' weight cannot bind.
-            options = {} if hand_exo is None else {
-                "hand_exo": hand_exo, "q": plan.q, "T_hand_object": plan.T_hand_object,
-                "gravity_hand": G * g_hand, "human_budget": task.human_budget}
-            forces = distribute_forces(plan.contacts, gravity_wrench(task.mass, R.T @ g_hand),
-                                       **options)
-            if hand_exo is None:  # no actuator limits: no heaviest object (any mass is held)
-                mass, binding = None, ()
-            else:
-                mass, limit = heaviest_object(plan.contacts, R.T @ g_hand, **options)
-                binding = limit.binding
-            per[o.name] = {"forces": forces, "heaviest_mass": mass, "limit": binding}
+            options = {"gravity": np.asarray(o.gravity), "com": com, "hand_exo": limits,
+                       "q": plan.q, "T_hand_object": plan.T_hand_object,
+                       "human_budget": task.human_budget}
+            per[o.name] = {"forces": distribute_forces(plan.contacts, mass=task.mass,
+                                                       **options),
+                           "capacity": capacity(plan.contacts, **options)}
         evaluations.append(per)
     best = kept[: task.keep]
-    if best:  # the first orientation's heaviest mass on the plan itself, as plan_grasps does
-        best = [p._replace(heaviest_mass=e[task.orientations[0].name]["heaviest_mass"],
-                           limit=e[task.orientations[0].name]["limit"])
+    if best:  # the first orientation's capacity on the plan itself, as plan_grasps does
+        best = [p._replace(capacity=e[task.orientations[0].name]["capacity"])
                 for p, e in zip(best, evaluations, strict=True)]
     return GraspTaskResult(task, GraspPlans(best + kept[task.keep:], rejected), evaluations,
                            hand, hand_exo)

@@ -255,10 +255,10 @@ def _hand_skeleton(hand, q: dict) -> list[np.ndarray]:
     return segments
 
 
-def _object_wire(obj) -> list[np.ndarray]:
-    """Polylines (n, 3) [m] outlining a primitive, in the hand frame."""
+def _object_wire(obj, T) -> list[np.ndarray]:
+    """Polylines (n, 3) [m] outlining an object at pose ``T``, in the hand frame."""
     t = np.linspace(0.0, 2.0 * np.pi, 49)
-    R, c = obj.pose[:3, :3], obj.pose[:3, 3]
+    R, c = np.asarray(T)[:3, :3], np.asarray(T)[:3, 3]
     lines = []
     kind = type(obj).__name__
     if kind == "Sphere":
@@ -277,13 +277,28 @@ def _object_wire(obj) -> list[np.ndarray]:
         for a in np.linspace(0, 2 * np.pi, 8, endpoint=False):
             lines.append(np.array([[r * np.cos(a), r * np.sin(a), -h],
                                    [r * np.cos(a), r * np.sin(a), h]]))
-    else:
+    elif kind == "Box":
         half = 0.5 * np.asarray(obj.size)
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
         for i in range(8):
             for j in range(i + 1, 8):
                 if np.sum(corners[i] != corners[j]) == 1:
                     lines.append(np.stack([corners[i], corners[j]]) * half)
+    else:  # any other shape: its surface's sections by a few planes of constant z
+        V, F = obj.surface_mesh()
+        z = V[:, 2]
+        for level in np.linspace(z.min(), z.max(), 7)[1:-1]:
+            pts = []
+            for tri in V[F]:
+                s = tri[:, 2] - level
+                for a, b in ((0, 1), (1, 2), (2, 0)):
+                    if s[a] * s[b] < 0.0:
+                        pts.append(tri[a] + (tri[b] - tri[a]) * s[a] / (s[a] - s[b]))
+            if pts:
+                pts = np.array(pts)
+                centre = pts.mean(axis=0)
+                order = np.argsort(np.arctan2(pts[:, 1] - centre[1], pts[:, 0] - centre[0]))
+                lines.append(pts[order])
     return [c + line @ R.T for line in lines]
 
 
@@ -310,7 +325,7 @@ def grasp_figures(result, out_dir: str | Path, *, force_scale: float = 0.02) -> 
     ax = fig.add_subplot(projection="3d")
     for seg in _hand_skeleton(result.hand, result.hand.neutral() | plan.q):
         ax.plot(*(1e3 * seg.T), color="0.35", lw=2.5)
-    for line in _object_wire(task.obj.placed(plan.T_hand_object)):
+    for line in _object_wire(task.obj, plan.T_hand_object):
         ax.plot(*(1e3 * line.T), color="tab:blue", lw=0.6, alpha=0.6)
     for i, contact in enumerate(plan.contacts):
         p = c + R @ contact.point
@@ -320,9 +335,9 @@ def grasp_figures(result, out_dir: str | Path, *, force_scale: float = 0.02) -> 
             e = R @ edge / np.linalg.norm(edge)
             ax.plot(*(1e3 * np.stack([p - 0.008 * e, p]).T), color="tab:orange", lw=0.6)
         if evaluation is not None:
-            f = R @ np.asarray(evaluation["forces"].forces[i][:3])
+            f = R @ np.asarray(evaluation["forces"]["gravity"].forces[i][:3])
             ax.quiver(*(1e3 * p), *(1e3 * force_scale * f), color="tab:green", lw=1.5)
-    g = np.asarray(task.orientations[0].gravity)
+    g = np.asarray(task.orientations[0].gravity) / np.linalg.norm(task.orientations[0].gravity)
     ax.quiver(*(1e3 * c), *(15.0 * g), color="k", lw=1.0)
     ax.text(*(1e3 * c + 15.0 * g), " g", fontsize=8)
     ax.set_xlabel("x [mm]")
@@ -351,7 +366,7 @@ def grasp_figures(result, out_dir: str | Path, *, force_scale: float = 0.02) -> 
                 highs.append(hi)
                 for o in task.orientations:
                     values[o.name].append(float(result.evaluations[0][o.name]["forces"]
-                                                .tau_exo[f][j]))
+                                                ["gravity"].tau_exo[f][j]))
         fig, ax = plt.subplots(figsize=(max(6.0, 0.6 * len(labels)), 4.0), dpi=110)
         x = np.arange(len(labels))
         ax.bar(x, np.subtract(highs, lows), bottom=lows, width=0.7, color="0.9",

@@ -415,9 +415,15 @@ class GraspScene:
         viewer.display(self.q)
         scene = viewer.scene["grasp"]
         obj = task.obj
-        shape = {"Sphere": lambda: g.Sphere(obj.radius),
-                 "Cylinder": lambda: g.Cylinder(obj.length, obj.radius),
-                 "Box": lambda: g.Box(list(obj.size))}[type(obj).__name__]()
+        kind = type(obj).__name__
+        if kind in ("Sphere", "Cylinder", "Box"):
+            shape = {"Sphere": lambda: g.Sphere(obj.radius),
+                     "Cylinder": lambda: g.Cylinder(obj.length, obj.radius),
+                     "Box": lambda: g.Box(list(obj.size))}[kind]()
+        else:  # any other object: its triangulated surface
+            V, F = obj.surface_mesh()
+            shape = g.TriangularMeshGeometry(np.asarray(V, dtype=np.float32),
+                                             np.asarray(F, dtype=np.uint32))
         T = np.array(plan.T_hand_object)
         if type(obj).__name__ == "Cylinder":  # meshcat's cylinder runs along its y, ours z
             T = T @ tf.rotation_matrix(math.pi / 2, [1.0, 0.0, 0.0])
@@ -437,7 +443,7 @@ class GraspScene:
             node["cone"].set_object(g.LineSegments(g.PointsGeometry(cone.astype(np.float32)),
                                                    g.LineBasicMaterial(color=0xFF8800)))
             if ev is not None:
-                f = R @ np.asarray(ev["forces"].forces[i][:3])
+                f = R @ np.asarray(ev["forces"]["gravity"].forces[i][:3])
                 seg = np.stack([p, p + force_scale * f]).T
                 node["force"].set_object(g.Line(g.PointsGeometry(seg.astype(np.float32)),
                                                 g.LineBasicMaterial(color=0x00AA00)))
