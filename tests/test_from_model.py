@@ -78,11 +78,15 @@ def test_grasp_analysis_on_the_allegro(allegro, rng):
     contacts = [grasp.Contact(p - centre, centre - p, mu=0.8, finger=n) for n, p in tips.items()]
     assert grasp.hand_manipulability(hand, q, point="tip") > 0.0
     assert grasp.force_closure(contacts) and grasp.ferrari_canny(contacts) > 0.1
-    w = grasp.gravity_wrench(0.1, [0, 0, -1])
-    res = grasp.distribute_forces(contacts, w)
+    w = grasp.gravity_wrench(0.1, [0, 0, -9.81])
+    res = grasp.distribute_forces(contacts, mass=0.1, gravity=[0, 0, -9.81],
+                                  disturbances=False)["gravity"]
     assert res.feasible
     assert np.max(np.abs(grasp.grasp_matrix(contacts) @ res.forces.ravel() + w)) < 1e-9
     assert all(grasp.in_cone(c, f) for c, f in zip(contacts, res.forces, strict=True))
+    # its capacity with its own joints at the human's budget (a bare hand: no exo)
+    cap = grasp.capacity(contacts, gravity=[0, 0, -9.81], hand_exo=hand, q=q, point="tip")
+    assert 0.0 < cap.mass < float("inf") and cap.binding
 
 
 def test_bad_chains_are_refused(allegro):

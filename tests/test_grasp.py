@@ -53,8 +53,11 @@ def test_epsilon_grows_with_friction_and_with_facets_towards_the_exact_cone():
     eps_m = [grasp.ferrari_canny(ring(0.5), facets=m) for m in (4, 8, 16, 32)]
     assert all(a < b for a, b in zip(eps_m, eps_m[1:], strict=False))
     assert eps_m[-1] < 0.2875 < eps_m[-1] + 0.002
-    # ±1e-4: at m = 64 the cone's tangent frame alone moves ε by 0.02 % (REFERENCE §9).
-    assert grasp.ferrari_canny(ring(0.5), facets=64) == pytest.approx(0.2875, abs=1e-4)
+    # ±2e-4: at m = 64 the cone's tangent frame alone moves ε by up to 0.06 % (REFERENCE §9
+    # measured 0.02 % on its frames; the default tangent of issue 20 gives 0.28734), from
+    # below: the exact cone's ε is 0.28766-0.28770.
+    assert grasp.ferrari_canny(ring(0.5), facets=64) == pytest.approx(0.2875, abs=2e-4)
+    assert grasp.ferrari_canny(ring(0.5), facets=64) < 0.28766
 
 
 def test_linf_epsilon_is_at_least_l1():
@@ -125,24 +128,35 @@ def test_bad_contacts():
 # ---------------------------------------------------------------- the force QP
 def test_force_qp_balances_the_wrench_inside_every_cone():
     cs = ring(0.5, 4)
-    for g in ([0, 0, -1], [1, 0, 0], [0.3, -0.5, 0.8]):
-        w = grasp.gravity_wrench(0.2, g, com=[0.0, 0.0, 0.005]) + [0, 0, 0, 0.002, 0, 0]
-        res = grasp.distribute_forces(cs, w, min_normal=0.2)
+    com = np.array([0.0, 0.0, 0.005])
+    for g in ([0, 0, -9.81], [9.81, 0, 0], [3.0, -5.0, 8.0]):
+        out = grasp.distribute_forces(cs, mass=0.2, gravity=g, com=com, min_normal=0.2,
+                                      disturbances=False)
+        res = out["gravity"]
         assert res.feasible, res.binding
+        w = grasp.gravity_wrench(0.2, g, com=com)  # the same load about the origin
         G = grasp.grasp_matrix(cs)
         assert np.max(np.abs(G @ res.forces.ravel() + w)) < 1e-9
         for c, f in zip(cs, res.forces, strict=True):
-            assert grasp.in_cone(c, f)  # the linearised answer is inside the exact cone
+            assert grasp.in_cone(c, f)  # the exact cone
             assert f @ c.normal >= 0.2 - 1e-9
-        assert np.all(res.friction_margins >= -1e-12)
+        # the stated margin: 0.05 N of friction in reserve at every contact
+        assert np.all(res.friction_margins >= 0.05 - 1e-9) and res.margin == (1.0, 1.0)
+    # every disturbance of the set: its own forces, each balancing its own load
+    out = grasp.distribute_forces(cs, mass=0.05, gravity=[0, 0, -9.81])
+    assert list(out) == list(grasp.forces.DISTURBANCES)
+    for name, a in grasp.disturbance_set([0, 0, -9.81]).items():
+        np.testing.assert_allclose(grasp.grasp_matrix(cs) @ out[name].forces.ravel(),
+                                   -np.concatenate([0.05 * a, np.zeros(3)]), atol=1e-9)
 
 
 def test_force_qp_infeasible_is_detected_and_named():
-    res = grasp.distribute_forces(ring(0.0), grasp.gravity_wrench(0.1, [0, 0, -1]))
+    res = grasp.distribute_forces(ring(0.0), mass=0.1, gravity=[0, 0, -9.81],
+                                  disturbances=False)["gravity"]
     assert not res.feasible and np.all(np.isfinite(res.forces))
-    assert any(b.startswith("friction cone of contact") for b in res.binding)
+    assert res.binding and all(b.startswith("no friction at contact") for b in res.binding)
     two = ring(0.5, 2)  # no torque about the contact axis at all
-    res = grasp.distribute_forces(two, [0, 0, 0, 0.01, 0, 0])
+    res = grasp.ForceQP(two).solve([0, 0, 0, 0.01, 0, 0])
     assert not res.feasible
     assert res.binding == ("wrench balance (G f = −w has no solution with these contacts)",)
 
@@ -166,8 +180,8 @@ def test_finger_torques_are_pinocchio_frame_jacobians_transposed(hand, tripod):
     """τ_i = J_iᵀ f_i with J_i the pad Jacobian of hand.urdf (Pinocchio), not ours."""
     q, T, cs = tripod
     hx = eh.HandExo.maestro(hand)
-    res = grasp.distribute_forces(cs, grasp.gravity_wrench(0.05, [0, 0, -1]), hand_exo=hx,
-                                  q=q, T_hand_object=T)
+    res = grasp.ForceQP(cs, hand_exo=hx).solve(grasp.gravity_wrench(0.05, [0, 0, -9.81]), q=q,
+                                               T_hand_object=T)  # no link weight: gravity=None
     model = pin.buildModelFromUrdf(str(assets.urdf_path("hand")))
     data = model.createData()
     q_all = np.concatenate([q[n] for n in hand.finger_names])
@@ -187,17 +201,18 @@ def test_finger_torques_are_pinocchio_frame_jacobians_transposed(hand, tripod):
         np.testing.assert_allclose(res.tau_finger[c.finger], expected, atol=1e-12)
 
 
-def test_heaviest_object_is_where_feasibility_ends_and_names_the_actuator(hand, tripod):
+def test_capacity_is_where_feasibility_ends_and_names_the_actuator(hand, tripod):
     q, T, cs = tripod
     hx = eh.HandExo.maestro(hand)
-    options = {"hand_exo": hx, "q": q, "T_hand_object": T}
-    mass, limit = grasp.heaviest_object(cs, [0, 0, -1], **options)
-    assert 0.05 < mass < 5.0
-    below = grasp.distribute_forces(cs, grasp.gravity_wrench(0.99 * mass, [0, 0, -1]), **options)
-    above = grasp.distribute_forces(cs, grasp.gravity_wrench(1.01 * mass, [0, 0, -1]), **options)
+    options = {"hand_exo": hx, "q": q, "T_hand_object": T, "gravity": [0, 0, -9.81],
+               "disturbances": False}
+    cap = grasp.capacity(cs, **options)
+    assert 0.05 < cap.mass < 5.0 and cap.direction == "gravity"
+    below = grasp.distribute_forces(cs, mass=0.99 * cap.mass, **options)["gravity"]
+    above = grasp.distribute_forces(cs, mass=1.01 * cap.mass, **options)["gravity"]
     assert below.feasible and not above.feasible
-    assert above.binding[0].startswith("torque limit of ")
-    assert limit.binding[0] == above.binding[0]
+    assert any(b.startswith("torque limit of ") for b in cap.binding)
+    assert above.binding[0] in cap.binding
     # Below the limit every exo torque is inside its SEA range, with the margin reported.
     for finger, taus in below.tau_exo.items():
         for d, tau, e in zip(hx.drives[finger], taus, hx.exo_angles({finger: q[finger]})[finger],
@@ -207,35 +222,30 @@ def test_heaviest_object_is_where_feasibility_ends_and_names_the_actuator(hand, 
             assert below.torque_margins[d.joint] == pytest.approx(min(tau - lo, hi - tau))
 
 
-def test_feasibility_is_judged_by_the_slack_lp_not_the_qp_heuristic(hand, tripod):
-    """With little friction the QP solver's infeasibility heuristic fires near the limit; the
-    heaviest mass must still be where feasibility really ends (1 % below: feasible and inside
-    every limit; 1 % above: infeasible, naming the binding actuator)."""
+def test_little_friction_capacity_is_where_the_exact_cones_end(hand, tripod):
+    """μ = 0.2: 1 % below the capacity the forces are inside every exact cone and torque
+    range; 1 % above there are none, and what binds is among the capacity's binding set."""
     q, T, cs = tripod
     slippery = [grasp.Contact(c.point, c.normal, mu=0.2, finger=c.finger) for c in cs]
     hx = eh.HandExo.maestro(hand)
-    options = {"hand_exo": hx, "q": q, "T_hand_object": T}
-    mass, limit = grasp.heaviest_object(slippery, [0, 0, -1], **options)
-    below = grasp.distribute_forces(slippery, grasp.gravity_wrench(0.99 * mass, [0, 0, -1]),
-                                    **options)
-    above = grasp.distribute_forces(slippery, grasp.gravity_wrench(1.01 * mass, [0, 0, -1]),
-                                    **options)
+    options = {"hand_exo": hx, "q": q, "T_hand_object": T, "gravity": [0, 0, -9.81],
+               "disturbances": False}
+    cap = grasp.capacity(slippery, **options)
+    below = grasp.distribute_forces(slippery, mass=0.99 * cap.mass, **options)["gravity"]
+    above = grasp.distribute_forces(slippery, mass=1.01 * cap.mass, **options)["gravity"]
     assert below.feasible and not above.feasible
     assert min(below.torque_margins.values()) >= -1e-9
-    assert np.all(below.friction_margins >= -1e-12)
-    assert above.binding[0].startswith("torque limit of ")
-    assert "solver tolerance" not in above.binding
-    with pytest.raises(eh.InvalidInputError, match="tol must be a number in \\(0, 1\\)"):
-        grasp.heaviest_object(slippery, [0, 0, -1], tol=0.0, **options)
+    assert np.all(below.friction_margins >= -1e-9)
+    assert above.binding[0] in cap.binding
 
 
 def test_effort_objective_and_as_built_mode(hand, tripod):
     q, T, cs = tripod
-    w = grasp.gravity_wrench(0.05, [0, -1, 0])
+    w = grasp.gravity_wrench(0.05, [0, -9.81, 0])
     full = eh.HandExo.maestro(hand)
-    force = grasp.distribute_forces(cs, w, hand_exo=full, q=q, T_hand_object=T)
-    effort = grasp.distribute_forces(cs, w, hand_exo=full, q=q, T_hand_object=T,
-                                     objective="effort")
+    force = grasp.ForceQP(cs, hand_exo=full).solve(w, q=q, T_hand_object=T)
+    effort = grasp.ForceQP(cs, hand_exo=full, objective="effort").solve(w, q=q,
+                                                                         T_hand_object=T)
     assert force.feasible and effort.feasible
 
     def cost(r):
@@ -251,11 +261,11 @@ def test_effort_objective_and_as_built_mode(hand, tripod):
     # The as built exo cannot push on the held ab/ad at 0: with a passive hand (budget 0)
     # these contact normals, off the fingers' flexion planes, put ab/ad torque there that
     # nothing supplies; with a budget the human supplies it, within the budget.
-    passive = grasp.distribute_forces(cs, w, hand_exo=built, q=qb, T_hand_object=T)
+    passive = grasp.ForceQP(cs, hand_exo=built).solve(w, q=qb, T_hand_object=T)
     assert not passive.feasible
-    assert passive.binding[0].startswith("human torque budget at ")
-    helped = grasp.distribute_forces(cs, w, hand_exo=built, q=qb, T_hand_object=T,
-                                     human_budget=0.05)
+    assert any(b.startswith("human torque budget at ") for b in passive.binding)
+    helped = grasp.ForceQP(cs, hand_exo=built, human_budget=0.05).solve(w, q=qb,
+                                                                        T_hand_object=T)
     assert helped.feasible
     for n in ("index", "middle"):
         assert abs(helped.tau_finger[n][0]) <= 0.05 + 1e-9
@@ -265,24 +275,27 @@ def test_effort_objective_and_as_built_mode(hand, tripod):
 def test_exo_options_are_checked(hand, tripod):
     q, T, cs = tripod
     hx = eh.HandExo.maestro(hand)
-    w = grasp.gravity_wrench(0.05, [0, 0, -1])
-    with pytest.raises(eh.InvalidInputError, match="give q \\(finger angles\\) and T_hand_object"):
-        grasp.distribute_forces(cs, w, hand_exo=hx)
+    g = [0, 0, -9.81]
+    with pytest.raises(eh.InvalidInputError, match="give q \\(finger angles\\)"):
+        grasp.distribute_forces(cs, mass=0.05, gravity=g, hand_exo=hx)
     with pytest.raises(eh.InvalidInputError, match="T_hand_object must be a finite 4x4 rigid"):
-        grasp.distribute_forces(cs, w, hand_exo=hx, q=q, T_hand_object=2 * np.eye(4))
+        grasp.distribute_forces(cs, mass=0.05, gravity=g, hand_exo=hx, q=q,
+                                T_hand_object=2 * np.eye(4))
     with pytest.raises(eh.InvalidInputError, match="objective='effort' needs hand_exo"):
-        grasp.distribute_forces(cs, w, objective="effort")
+        grasp.ForceQP(cs, objective="effort")
     anonymous = [grasp.Contact(c.point, c.normal, mu=c.mu) for c in cs]
     with pytest.raises(eh.InvalidInputError, match="contact 0 names no finger"):
-        grasp.distribute_forces(anonymous, w, hand_exo=hx, q=q, T_hand_object=T)
+        grasp.capacity(anonymous, gravity=g, hand_exo=hx, q=q, T_hand_object=T)
+    with pytest.raises(eh.InvalidInputError, match="hand_exo must be an exohand.HandExo"):
+        grasp.capacity(cs, gravity=g, hand_exo="maestro")
 
 
 # ---------------------------------------------------------------- objects and the planner
 def test_primitives_nearest_points_and_normals(rng):
     from exohand.grasp import Box, Cylinder, Sphere
 
-    for obj in (Sphere(radius=0.02), Cylinder(radius=0.015, length=0.06),
-                Box(size=(0.04, 0.02, 0.06))):
+    for obj in (Sphere(radius=0.02, mass=0.01), Cylinder(radius=0.015, length=0.06, mass=0.01),
+                Box(size=(0.04, 0.02, 0.06), mass=0.01)):
         for p in rng.normal(size=(200, 3)) * 0.05:
             point, normal = obj.closest(p)
             assert abs(np.linalg.norm(normal) - 1.0) < 1e-12
@@ -299,14 +312,15 @@ def test_primitives_nearest_points_and_normals(rng):
                     assert bool(np.all(np.abs(q) < np.array(obj.size) / 2 + 1e-12)) == inside
     T = np.eye(4)
     T[:3, 3] = [0.1, 0.0, 0.0]
-    moved = Sphere(radius=0.02, pose=T)
-    point, normal = moved.surface_in_hand([0.2, 0.0, 0.0])
+    point, normal = Sphere(radius=0.02, mass=0.01).in_hand(T)([0.2, 0.0, 0.0])
     np.testing.assert_allclose(point, [0.12, 0.0, 0.0])
     np.testing.assert_allclose(normal, [-1.0, 0.0, 0.0])
-    with pytest.raises(eh.InvalidInputError, match="pose must be a finite 4x4 rigid transform"):
-        Sphere(radius=0.02, pose=2 * np.eye(4))
+    with pytest.raises(eh.InvalidInputError, match="T_hand_object must be a rigid transform"):
+        Sphere(radius=0.02, mass=0.01).in_hand(2 * np.eye(4))
+    with pytest.raises(TypeError):  # an object has no pose of its own
+        Sphere(radius=0.02, mass=0.01, pose=T)
     with pytest.raises(eh.InvalidInputError, match="radius must be a finite number > 0"):
-        Sphere(radius=-1.0)
+        Sphere(radius=-1.0, mass=0.01)
 
 
 def test_touch_slides_every_pad_onto_the_sphere_facing_it(hand):
@@ -316,7 +330,7 @@ def test_touch_slides_every_pad_onto_the_sphere_facing_it(hand):
 
     T = np.eye(4)
     T[:3, 3] = [0.1143, 0.0328, 0.0249]  # a sphere the tripod's pads can all face
-    sphere = Sphere(radius=0.021, pose=T)
+    sphere = Sphere(radius=0.021, mass=0.01)
     ik = HandIK(hand)
     rng = np.random.default_rng(0)
     fingers = ("thumb", "index", "middle")
@@ -326,7 +340,7 @@ def test_touch_slides_every_pad_onto_the_sphere_facing_it(hand):
             finger = hand.finger(f)
             mid, half = 0.5 * (finger.lower + finger.upper), 0.5 * (finger.upper - finger.lower)
             q0[f] = mid + 0.6 * half * rng.uniform(-1, 1, finger.nq)
-        sol, points, normals = ik.touch(sphere.surface_in_hand, fingers, q0=q0,
+        sol, points, normals = ik.touch(sphere.in_hand(T), fingers, q0=q0,
                                         held={"thumb_mcp_abad": 0.0})
         assert sol.converged, (sol.position_errors, sol.normal_angles)
         for f in fingers:
@@ -340,12 +354,15 @@ def test_plan_grasps_out_of_reach_returns_none_and_says_why(hand):
 
     T = np.eye(4)
     T[:3, 3] = [0.3, 0.0, 0.0]
-    plans = plan_grasps(hand, Sphere(radius=0.02, pose=T), samples=4, seed=0)
+    sphere = Sphere(radius=0.02, mass=0.05)
+    plans = plan_grasps(hand, sphere, T_hand_object=T, samples=4, seed=0)
     assert len(plans) == 0
     assert plans.rejected == {"a pad cannot reach the surface": 4}
     assert plans.why == "0 grasps kept; rejected: a pad cannot reach the surface: 4"
     with pytest.raises(eh.InvalidInputError, match="fingers must be two or more distinct"):
-        plan_grasps(hand, Sphere(radius=0.02, pose=T), fingers=("index",))
+        plan_grasps(hand, sphere, T_hand_object=T, fingers=("index",))
+    with pytest.raises(TypeError):  # the old unit-direction keyword fails loudly
+        plan_grasps(hand, sphere, T_hand_object=T, gravity_hand=(0.0, -1.0, 0.0))
 
 
 @pytest.fixture(scope="module")
@@ -357,18 +374,17 @@ def planned_tripods(hand):
     hx = eh.HandExo.maestro(hand)
     T = np.eye(4)
     T[:3, 3] = [0.09, 0.06, 0.01]
-    sphere = Sphere(radius=0.025, pose=T)
-    return hx, sphere, plan_grasps(hand, sphere, hand_exo=hx, mu=0.8, samples=6, seed=0,
-                                   keep=1)
+    sphere = Sphere(radius=0.025, mass=0.05)
+    return hx, sphere, T, plan_grasps(hand, sphere, T_hand_object=T, hand_exo=hx, mu=0.8,
+                                      samples=6, seed=0, keep=1)
 
 
 def test_plan_grasps_finds_collision_free_force_closure_tripods(hand, planned_tripods):
-    """Collision-free tripods in force closure; the best one's heaviest object is where the
-    force QP's feasibility ends, limited by an exo actuator."""
+    """Collision-free tripods in force closure; the best one's capacity is where the forces'
+    feasibility ends under its binding disturbance."""
     from exohand.grasp.planner import SOFT_TISSUE
 
-    hx, sphere, plans = planned_tripods
-    T = sphere.pose
+    hx, sphere, T, plans = planned_tripods
     assert len(plans) >= 3, plans.why
     # Collision-free, checked here on every pair of hand_exo.urdf's collision geometry that
     # belongs to different fingers (or modules) and on every link against the sphere.
@@ -409,15 +425,13 @@ def test_plan_grasps_finds_collision_free_force_closure_tripods(hand, planned_tr
             pad = hand.fingertip_in_hand(f, qf, point="pad")
             assert abs(np.linalg.norm(pad - T[:3, 3]) - 0.025) < 1e-6
     best = plans[0]
-    assert best.heaviest_mass > 0.0
-    g = T[:3, :3].T @ np.array([0.0, -1.0, 0.0])  # palm up
-    options = {"hand_exo": hx, "q": best.q, "T_hand_object": T}
-    below = grasp.distribute_forces(
-        best.contacts, grasp.gravity_wrench(0.99 * best.heaviest_mass, g), **options)
-    above = grasp.distribute_forces(
-        best.contacts, grasp.gravity_wrench(1.01 * best.heaviest_mass, g), **options)
-    assert below.feasible and not above.feasible
-    assert above.binding[0].startswith("torque limit of ") and above.binding[0] == best.limit[0]
+    cap = best.capacity
+    assert cap.mass > 0.0 and plans[1].capacity is None  # keep = 1
+    options = {"hand_exo": hx, "q": best.q, "T_hand_object": T, "gravity": [0.0, -9.81, 0.0]}
+    below = grasp.distribute_forces(best.contacts, mass=0.99 * cap.mass, **options)
+    above = grasp.distribute_forces(best.contacts, mass=1.01 * cap.mass, **options)
+    assert below.feasible and not above[cap.direction].feasible
+    assert above[cap.direction].binding[0] in cap.binding
 
 
 def test_mujoco_holds_the_best_tripod_with_the_planned_torques_and_drops_it_without(
@@ -425,40 +439,44 @@ def test_mujoco_holds_the_best_tripod_with_the_planned_torques_and_drops_it_with
     """Physics independent of our maps: MuJoCo finds the contact forces itself."""
     from exohand.grasp.physics import check_grasp
 
-    hx, sphere, plans = planned_tripods
+    hx, sphere, T, plans = planned_tripods
     best = plans[0]
-    assert best.forces.feasible
+    planned_forces = best.forces["gravity"]
+    assert planned_forces.feasible
     held = check_grasp(best, sphere, hand=hand)
     assert held.held and held.drift < 2e-3
     # MuJoCo's normal forces are the planned ones within 10 % (its soft contacts and the
     # hold's small yield share the load a little differently).
-    planned = np.array([f[:3] @ c.normal for f, c in zip(best.forces.forces, best.contacts,
+    planned = np.array([f[:3] @ c.normal for f, c in zip(planned_forces.forces, best.contacts,
                                                           strict=True)])
     np.testing.assert_allclose(held.contact_forces, planned, rtol=0.1)
-    assert held.mass == pytest.approx(sphere.mass(), rel=1e-9)
+    assert held.mass == sphere.mass
     dropped = check_grasp(best, sphere, hand=hand, feedforward=False)
     assert not dropped.held and dropped.drift > 0.1  # it falls out of the hand
     with pytest.raises(eh.InvalidInputError, match="obj must be the object the plan grasps"):
-        check_grasp(best, sphere.placed(np.eye(4)), hand=hand)
+        check_grasp(best, grasp.Sphere(radius=0.025, mass=0.08), hand=hand)
 
 
 def test_reused_force_qp_equals_distribute_forces(hand, tripod, rng):
-    """One ForceQP re-solved (updated, warm-started) across hand orientations, postures and
-    an infeasible weight in between answers as distribute_forces does, to 1e-9."""
+    """One ForceQP re-solved (its solver's values updated) across hand orientations,
+    postures and an infeasible weight in between answers as distribute_forces does, to the
+    solver's tolerance (1e-7 N: an interior-point answer, not a vertex)."""
     q, T, cs = tripod
     hx = eh.HandExo.maestro(hand)
     problem = grasp.ForceQP(cs, hand_exo=hx)
     for k in range(12):
         qk = {f: v + rng.uniform(-0.01, 0.01, v.size) for f, v in q.items()}
         qk["thumb"][2] = 0.0  # the brace
-        w = grasp.gravity_wrench(3.0 if k == 5 else 0.05, rng.normal(size=3))
-        a = problem.solve(w, q=qk, T_hand_object=T, gravity_hand=[0.0, -9.81, 0.0])
-        b = grasp.distribute_forces(cs, w, hand_exo=hx, q=qk, T_hand_object=T,
-                                    gravity_hand=[0.0, -9.81, 0.0])
+        g = rng.normal(size=3)
+        g *= 9.81 / np.linalg.norm(g)
+        mass = 3.0 if k == 5 else 0.05
+        a = problem.solve(grasp.gravity_wrench(mass, g), q=qk, T_hand_object=T, gravity=g)
+        b = grasp.distribute_forces(cs, mass=mass, gravity=g, hand_exo=hx, q=qk,
+                                    T_hand_object=T, disturbances=False)["gravity"]
         assert a.feasible == b.feasible and a.binding == b.binding
         assert a.feasible == (k != 5)
-        np.testing.assert_allclose(a.forces, b.forces, atol=1e-9)
+        np.testing.assert_allclose(a.forces, b.forces, atol=1e-7)
         for f in q:
-            np.testing.assert_allclose(a.tau_exo[f], b.tau_exo[f], atol=1e-9)
+            np.testing.assert_allclose(a.tau_exo[f], b.tau_exo[f], atol=1e-8)
             np.testing.assert_allclose([c.motor for c in a.commands[f]],
-                                       [c.motor for c in b.commands[f]], atol=1e-9)
+                                       [c.motor for c in b.commands[f]], atol=1e-6)

@@ -26,33 +26,57 @@ def test_shipped_grasp_tasks_load_in_si():
     assert isinstance(pinch, GraspTask) and isinstance(tripod, GraspTask)
     assert pinch.fingers == ("thumb", "index") and pinch.contact_model == "soft"
     assert tripod.fingers == ("thumb", "index", "middle") and tripod.exo == "full"
-    assert tripod.obj.radius == 0.025 and tripod.mass == 0.05
+    assert tripod.obj.radius == 0.025 and tripod.mass == 0.05 == tripod.obj.mass
     assert tripod.cone == pytest.approx(math.radians(35.0), abs=1e-15)
     assert [o.name for o in tripod.orientations] == ["palm up", "palm sideways", "palm down"]
-    for o in tripod.orientations:
-        assert np.linalg.norm(o.gravity) == pytest.approx(1.0, abs=1e-15)
+    for o in tripod.orientations:  # gravity [m/s²] in the hand frame
+        assert np.linalg.norm(o.gravity) == pytest.approx(9.81, abs=1e-12)
+    np.testing.assert_array_equal(tripod.T_hand_object[:3, 3], [0.09, 0.06, 0.01])
 
 
 def test_object_rotation_is_urdf_rpy(tmp_path):
     text = TRIPOD.replace('shape = "sphere"\nradius_m = 0.025',
-                          'shape = "cylinder"\nradius_m = 0.01\nlength_m = 0.06\n'
-                          'rotation_deg = [90.0, 0.0, 0.0]')
+                          'shape = "cylinder"\nradius_m = 0.01\nlength_m = 0.06').replace(
+        "position_m = [0.09, 0.06, 0.01]",
+        "position_m = [0.09, 0.06, 0.01]\nrotation_deg = [90.0, 0.0, 0.0]")
     task = tasks.load(_write(tmp_path, text))
     # roll 90°: the cylinder's axis (its frame's z) along the hand's −y
-    np.testing.assert_allclose(task.obj.pose[:3, 2], [0.0, -1.0, 0.0], atol=1e-15)
-    np.testing.assert_allclose(task.obj.pose[:3, 3], [0.09, 0.06, 0.01], atol=0)
+    np.testing.assert_allclose(task.T_hand_object[:3, 2], [0.0, -1.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(task.T_hand_object[:3, 3], [0.09, 0.06, 0.01], atol=0)
+
+
+def test_objects_by_name_by_shape_and_from_a_mesh_file(tmp_path):
+    """[object] takes a shipped object by name (its mass, or mass_kg), any primitive, or a
+    mesh file (relative to the task file)."""
+    from exohand import grasp
+
+    base = TRIPOD.replace('shape = "sphere"\nradius_m = 0.025\nmass_kg = 0.05\n', "")
+    task = tasks.load(_write(tmp_path, base.replace("[object]\n", '[object]\nname = "egg"\n')))
+    assert isinstance(task.obj, grasp.Mesh) and task.mass == pytest.approx(0.0567, rel=1e-3)
+    task = tasks.load(_write(tmp_path, base.replace(
+        "[object]\n", '[object]\nshape = "capsule"\nradius_m = 0.01\nlength_m = 0.03\n'
+        'density_kgpm3 = 1000.0\n')))
+    assert isinstance(task.obj, grasp.Capsule)
+    from exohand.models.objects import mesh_path
+
+    (tmp_path / "mug.stl").write_bytes(mesh_path("mug").read_bytes())
+    task = tasks.load(_write(tmp_path, base.replace(
+        "[object]\n", '[object]\nmesh = "mug.stl"\nmass_kg = 0.3\n')))
+    assert isinstance(task.obj, grasp.Mesh) and task.obj.mass == 0.3
+    with pytest.raises(eh.InvalidInputError, match="needs exactly one of 'name'"):
+        tasks.load(_write(tmp_path, base))
 
 
 def test_object_poses_are_seeded_inside_the_search_box():
     task = tasks.load("grasp_tripod")
     poses = task.object_poses()
     assert len(poses) == task.search_poses == 4
-    np.testing.assert_array_equal(poses[0], task.obj.pose)  # the nominal pose first
-    offsets = np.array([T[:3, 3] - task.obj.pose[:3, 3] for T in poses[1:]])
+    np.testing.assert_array_equal(poses[0], task.T_hand_object)  # the nominal pose first
+    offsets = np.array([T[:3, 3] - task.T_hand_object[:3, 3] for T in poses[1:]])
     assert np.all(np.abs(offsets) <= task.search_half_extent)
     assert np.all(np.abs(offsets) > 0)  # they do move
     for T in poses:
-        np.testing.assert_array_equal(T[:3, :3], task.obj.pose[:3, :3])
+        np.testing.assert_array_equal(T[:3, :3], task.T_hand_object[:3, :3])
     again = task.object_poses()
     for a, b in zip(poses, again, strict=True):
         np.testing.assert_array_equal(a, b)
@@ -77,11 +101,20 @@ def test_object_poses_are_seeded_inside_the_search_box():
     (("cone_deg = 35", "cone_deg = 120"), "key 'planner.cone_deg' must be a number in (0, 90]"),
     (("seed = 0", "sed = 0"), "unknown key 'planner.sed' in [planner]; expected one of: "
                               "cone_deg, human_budget_Nm, keep, samples, seed"),
-    (("gravity = [0.0, 1.0, 0.0]", "gravity = [0.0, 0.0, 0.0]"),
-     "key 'orientation[2].gravity' must be a list of 3 numbers, not all zero"),
+    (("gravity_mps2 = [0.0, 9.81, 0.0]", "gravity_mps2 = [0.0, 0.0, 0.0]"),
+     "key 'orientation[2].gravity_mps2' must be gravity in the hand frame"),
+    (("gravity_mps2 = [0.0, 9.81, 0.0]", "gravity_mps2 = [0.0, 1.0, 0.0]"),
+     "key 'orientation[2].gravity_mps2' must be gravity in the hand frame"),
+    (("gravity_mps2 = [0.0, 9.81, 0.0]", "gravity_mps2 = [0.0, 31.0, 0.0]"),
+     "key 'orientation[2].gravity_mps2' must be gravity in the hand frame"),
+    (("gravity_mps2 = [0.0, 9.81, 0.0]", "gravity = [0.0, 1.0, 0.0]"),
+     "unknown key 'orientation[2].gravity' in [orientation[2]]; expected one of: "
+     "gravity_mps2, name"),
+    (("friction_coefficient = 0.8", "friction_coefficient = 10.5"),
+     "key 'object.friction_coefficient' must lie in [0, 10]"),
     (('name = "palm down"', 'name = "palm up"'), "orientation names must be distinct"),
     (("position_m = [0.09, 0.06, 0.01]", "position_m = [0.09, 0.06]"),
-     "key 'object.position_m' must be a list of 3 numbers"),
+     "key 'pose.position_m' must be a list of 3 numbers"),
 ])
 def test_bad_grasp_tasks_name_the_key_and_the_allowed_form(tmp_path, edit, message):
     old, new = edit
@@ -123,8 +156,8 @@ def tripod_result():
 
 
 def test_grasp_task_evaluates_every_orientation_with_its_own_gravity(tripod_result):
-    """Each orientation's forces balance *that* orientation's weight (G f = −w to 1e-9 N),
-    lie in the exact cones, and the heaviest mass is where feasibility ends (±1 %)."""
+    """Each orientation's forces balance *that* orientation's loads (G f = −w to 1e-9 N, per
+    disturbance), lie in the exact cones, and its capacity is where feasibility ends (±1 %)."""
     from exohand import grasp
 
     r = tripod_result
@@ -135,23 +168,22 @@ def test_grasp_task_evaluates_every_orientation_with_its_own_gravity(tripod_resu
     forces = {}
     for o in r.task.orientations:
         e = evaluation[o.name]
+        gravity = e["forces"]["gravity"]
         w = grasp.gravity_wrench(r.task.mass, R.T @ np.asarray(o.gravity))
-        if e["forces"].feasible:
-            np.testing.assert_allclose(G @ e["forces"].forces.ravel(), -w, atol=1e-9)
-            for c, f in zip(plan.contacts, e["forces"].forces, strict=True):
+        if gravity.feasible:
+            np.testing.assert_allclose(G @ gravity.forces.ravel(), -w, atol=1e-9)
+            for c, f in zip(plan.contacts, gravity.forces, strict=True):
                 assert grasp.in_cone(c, f)
-            forces[o.name] = e["forces"].forces
+            forces[o.name] = gravity.forces
         options = {"hand_exo": r.hand_exo, "q": plan.q, "T_hand_object": plan.T_hand_object,
-                   "gravity_hand": 9.81 * np.asarray(o.gravity)}
-        m = e["heaviest_mass"]
-        assert m > 0
-        below = grasp.distribute_forces(plan.contacts, grasp.gravity_wrench(
-            0.99 * m, R.T @ np.asarray(o.gravity)), **options)
-        above = grasp.distribute_forces(plan.contacts, grasp.gravity_wrench(
-            1.01 * m, R.T @ np.asarray(o.gravity)), **options)
-        assert below.feasible and not above.feasible
-        assert e["limit"] and e["limit"][0] in above.binding
-        assert e["forces"].feasible == (r.task.mass <= m)
+                   "gravity": np.asarray(o.gravity)}
+        cap = e["capacity"]
+        assert cap.mass > 0
+        below = grasp.distribute_forces(plan.contacts, mass=0.99 * cap.mass, **options)
+        above = grasp.distribute_forces(plan.contacts, mass=1.01 * cap.mass, **options)
+        assert below.feasible and not above[cap.direction].feasible
+        assert cap.binding and above[cap.direction].binding[0] in cap.binding
+        assert e["forces"].feasible == (r.task.mass <= cap.mass)
     assert len(forces) >= 2  # at least two orientations hold it, with different forces
     a, b = list(forces.values())[:2]
     assert np.max(np.abs(a - b)) > 1e-3
@@ -177,9 +209,10 @@ def test_grasp_task_saves_json_csv_and_figures(tripod_result, tmp_path):
     for f, q in plan.q.items():
         np.testing.assert_array_equal(best["q_rad"][f], q)  # repr round trip: exact
     up = best["orientations"]["palm up"]
-    assert up["heaviest_mass_kg"] == tripod_result.evaluations[0]["palm up"]["heaviest_mass"]
-    assert float(rows[0]["palm_up_heaviest_g"]) == pytest.approx(1e3 * up["heaviest_mass_kg"],
-                                                                  rel=1e-12)
+    cap = tripod_result.evaluations[0]["palm up"]["capacity"]
+    assert up["capacity"]["mass_kg"] == cap.mass and up["capacity"]["direction"] == cap.direction
+    assert set(up["disturbances"]) == {"gravity", "+x", "-x", "+y", "-y", "+z", "-z"}
+    assert float(rows[0]["palm_up_capacity_g"]) == pytest.approx(1e3 * cap.mass, rel=1e-12)
     assert "rank" in rows[0] and "epsilon_l1" in rows[0]
     for name in ("best_grasp.png", "actuator_torques.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -90,9 +90,9 @@ TORQUE_MARGIN = 0.1  # [-] fraction of each torque range's width
 # axis, both ways, on top of gravity.
 DISTURBANCE = 10.0  # [m/s²]
 DISTURBANCES = ("gravity", "+x", "-x", "+y", "-y", "+z", "-z")
-# Gravity as an acceleration [m/s²]: the Moon's 1.6 to three times Earth's. A unit direction
-# (the old convention) is refused below 1 only in its third digit, so the planner and the task
-# files name it differently (`gravity`, `gravity_mps2`): an old call fails by its name.
+# Gravity as an acceleration [m/s²]: 1 (below the Moon's 1.6) to three times Earth's. A unit
+# direction (the old convention, |g| = 1 exactly) is refused by name, and the planner and the
+# task files call it differently now (`gravity`, `gravity_mps2`): an old call fails loudly.
 GRAVITY_RANGE = (1.0, 30.0)
 # The human's torque budget without an exo [N·m, per joint]: the pulp-pinch strength of women
 # (the weaker group), 16 % of their 81 lb mean grip (Crosby & Wehbé, J Hand Surg 19A, 1994:
@@ -107,6 +107,7 @@ MAX_MASS = 1e4  # [kg]: a capacity at this bound is reported as inf (nothing lim
 MAX_QP_ROWS = 1024
 _MAX_GRAVITY = GRAVITY_RANGE[1]
 _TOL = 1e-7  # [N, N·m] a constraint met within this counts as met (Clarabel solves to 1e-8)
+_BALANCE = "wrench balance (G f = −w has no solution with these contacts)"
 
 
 class _Default:
@@ -492,15 +493,21 @@ class ForceQP:
                 break
         if sol.ok:
             x = sol.x[:n]
-            x = x - b.G_pinv @ (b.G @ x + w)  # the balance to machine precision
+            # the balance (and f_t = 0 where μ = 0) to machine precision
+            x = x - b.eq_pinv @ (b.eq_matrix @ x - np.concatenate([-w, b.eq_zeros]))
             binding = b.active_at(x, M @ x + c, lo, hi)
             return b.result(x, w, maps, True, binding, sol.status, kept)
         # Infeasible: what binds is what stops the largest fraction s of this load (the
-        # duals there), or, if not even s = 0 holds, what the certificate involves.
+        # duals there), or, if not even s = 0 holds, what the certificate involves — unless
+        # no forces at all make this load (w outside G's range: the contacts' geometry).
+        if float(np.linalg.norm(b.G @ (b.G_pinv @ w) - w)) > 1e-9 * max(
+                float(np.linalg.norm(w)), 1e-12):
+            return b.result(-b.G_pinv @ w, w, maps, False, (_BALANCE,), sol.status,
+                            (0.0, 0.0))
         if self._scale is None:
             self._scale = _Program(b, "m")
         sol_s = self._scale.solve(None, None, w, torque, mass_column=w, bounds=(0.0, 1.0))
-        binding = (b.dual_groups(sol_s) if sol_s.ok
+        binding = ((b.dual_groups(sol_s) or (_BALANCE,)) if sol_s.ok
                    else b.certificate_groups(sol_s))
         return b.result(-b.G_pinv @ w, w, maps, False, binding, sol.status, (0.0, 0.0))
 
@@ -757,13 +764,23 @@ class _Structure:
         self.offsets = np.cumsum([0] + [c.size for c in cs])
         self.limits = _Limits(cs, self.offsets, hand_exo, human_budget, point, branch)
         eq = []  # zero-cone rows beyond the balance: (contact, row over its variables)
+        eq_groups = []  # (name, its rows' indices within eq)
         for i, c in enumerate(cs):
             t1, t2 = c.tangents
             if c.mu == 0.0:  # exact: no tangential force at all, and no margin to keep
+                eq_groups.append((f"no friction at contact {i}{_on(c)} (mu = 0)",
+                                  [len(eq), len(eq) + 1]))
                 eq += [(i, np.append(t1, 0.0)[:c.size]), (i, np.append(t2, 0.0)[:c.size])]
             if c.model == "soft" and (c.torsion == 0.0 or c.mu == 0.0):
+                eq_groups.append((f"no torsion at contact {i}{_on(c)}", [len(eq)]))
                 eq.append((i, np.array([0.0, 0.0, 0.0, 1.0])))
-        self.eq = eq
+        self.eq, self.eq_groups = eq, eq_groups
+        E = np.zeros((len(eq), self.n))
+        for r, (i, vec) in enumerate(eq):
+            E[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
+        self.eq_matrix = np.vstack([self.G, E])
+        self.eq_pinv = np.linalg.pinv(self.eq_matrix)
+        self.eq_zeros = np.zeros(len(eq))
         self.n_zero = 6 + len(eq)
         self.k = len(self.limits.rows)
         self.n_nonneg = len(cs) + 2 * self.k
@@ -782,7 +799,8 @@ class _Structure:
         self.names = ([f"minimum normal force of contact {i}{_on(c)}" for i, c in enumerate(cs)]
                       + [f"{name} (upper)" for name, _, _ in self.limits.rows]
                       + [f"{name} (lower)" for name, _, _ in self.limits.rows]
-                      + [f"friction cone of contact {i}{_on(cs[i])}" for i, _ in self.socs])
+                      + [f"friction cone of contact {i}{_on(cs[i])}" for i, _ in self.socs]
+                      + [name for name, _ in eq_groups])
 
     def layout(self, extra: bool):
         """(rows of one copy, first rows of the cones, the bound rows of e or None)."""
@@ -891,6 +909,9 @@ class _Structure:
         out = list(np.abs(z[rows]) * np.linalg.norm(A[rows], axis=1))
         for row, (_, dim) in zip(first, self.socs, strict=True):
             out.append(float(np.linalg.norm(A[row:row + dim].T @ z[row:row + dim])))
+        for _, rows_eq in self.eq_groups:  # μ = 0 (or γ = 0) rows: equalities, any sign
+            r = 6 + np.array(rows_eq)
+            out.append(float(np.linalg.norm(A[r].T @ z[r])))
         return np.array(out)
 
     def dual_groups(self, sol) -> tuple[str, ...]:
@@ -904,8 +925,7 @@ class _Structure:
         """
         if sol.z is None or not np.all(np.isfinite(sol.z)):
             return (f"the solver did not converge ({sol.status})",)
-        return self._ranked(self._group_activity(sol), 1e-2) or (
-            "wrench balance (G f = −w has no solution with these contacts)",)
+        return self._ranked(self._group_activity(sol), 1e-2) or (_BALANCE,)
 
     def _ranked(self, act, rel) -> tuple[str, ...]:
         if not act.size or not float(np.max(act)) > 0.0:
@@ -1053,6 +1073,9 @@ class _Program:
             s.verbose = False
             s.presolve_enable = False  # every row kept: later solves only change values
             s.iterative_refinement_enable = False  # 30 % faster here, the same answers
+            # 1e-10, not Clarabel's 1e-8: a re-solve agrees with a fresh solver to 3e-8 N,
+            # not 4e-7 N (measured on the tripod); 1-2 iterations more
+            s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
             self.solver = clarabel.DefaultSolver(
                 sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)), q,
                 sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape), b,
@@ -1103,6 +1126,10 @@ def _gravity(g, name: str) -> np.ndarray:
     v = as_vector(g, 3, name, "m/s²")
     norm = float(np.linalg.norm(v)) if float(np.max(np.abs(v))) < 1e150 else math.inf
     lo, hi = GRAVITY_RANGE
+    if abs(norm - 1.0) <= 1e-9:  # the old convention's unit direction: refused by name
+        raise InvalidInputError(
+            f"{name} looks like a unit direction (|{name}| = 1): it is gravity's acceleration "
+            f"[m/s²] now, |{name}| in [{lo:g}, {hi:g}] (9.81 on Earth): scale it by 9.81")
     if not lo <= norm <= hi:
         raise InvalidInputError(
             f"{name} must be gravity's acceleration [m/s²] with |{name}| in [{lo:g}, {hi:g}] "

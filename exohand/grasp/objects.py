@@ -52,8 +52,10 @@ _MIN_VOLUME = 1e-15  # [m³] (a 0.1 mm cube): below it a mesh "has no volume"
 
 def _positive(v, name: str) -> float:
     x = as_float(v, name, "m", expect="a finite number > 0")
-    if not 0.0 < x <= MAX_SIZE:
-        raise InvalidInputError(f"{name} must be in (0, {MAX_SIZE:g}] [m], got {v!r}")
+    if not x > 0.0:
+        raise InvalidInputError(f"{name} must be a finite number > 0 [m], got {v!r}")
+    if x > MAX_SIZE:
+        raise InvalidInputError(f"{name} must be at most {MAX_SIZE:g} m, got {v!r}")
     return x
 
 
@@ -457,7 +459,8 @@ class Capsule(_Primitive):
         import trimesh
 
         m = trimesh.creation.capsule(height=self.length, radius=self.radius, count=[32, 16])
-        return m.vertices, m.faces
+        hull = m.convex_hull  # trimesh's capsule repeats its poles: the hull is watertight
+        return hull.vertices, hull.faces
 
 
 class Mesh(GraspObject):
@@ -507,6 +510,7 @@ class Mesh(GraspObject):
         if f.size and (f.min() < 0 or f.max() >= v.shape[0]):
             raise InvalidInputError("faces index vertices that do not exist")
         label = name or "mesh"
+        self.name = label
         m = trimesh.Trimesh(v, f, process=True, validate=False)
         if not m.is_watertight:
             open_edges = int(np.sum(np.bincount(m.edges_unique_inverse) != 2))
@@ -517,12 +521,13 @@ class Mesh(GraspObject):
         if not m.is_winding_consistent:
             raise InvalidInputError(f"{label}: its faces are wound inconsistently (some "
                                     "normals point in, some out): fix the mesh")
-        if m.volume < 0.0:  # closed but inside out: turn it
+        with np.errstate(invalid="ignore", divide="ignore"):  # a flat mesh's 0/0
+            volume = float(m.volume)
+        if not math.isfinite(volume) or abs(volume) <= _MIN_VOLUME:
+            raise InvalidInputError(f"{label} has no volume ({volume:.3g} m³): a grasped "
+                                    "object must enclose a solid")
+        if volume < 0.0:  # closed but inside out: turn it
             m.invert()
-        if not m.volume > _MIN_VOLUME:
-            raise InvalidInputError(f"{label} has no volume ({float(m.volume):.3g} m³): a "
-                                    "grasped object must enclose a solid")
-        self.name = label
         self._mesh = m
         self.vertices = _frozen_array(m.vertices)
         self.faces = np.array(m.faces, dtype=np.int64)

@@ -338,11 +338,12 @@ def _check(value: Any, kind: str, key: str, source: str) -> Any:
     if kind in ("vector", "gravity", "lengths", "lengths0"):
         if not isinstance(value, list) or len(value) != 3 or not all(map(finite_number, value)):
             raise bad()
-        if kind == "gravity" and not 1.0 <= math.hypot(*value) <= 30.0:
+        norm = math.hypot(*value)
+        if kind == "gravity" and (not 1.0 <= norm <= 30.0 or abs(norm - 1.0) <= 1e-9):
             raise InvalidInputError(
                 f"{source}: key '{key}' must be {_EXPECTED[kind]}, got {value!r} (|g| = "
-                f"{math.hypot(*value):.6g}; a unit direction, the old 'gravity' key's form, "
-                "is refused: give m/s²)")
+                f"{norm:.6g}; a unit direction, the old 'gravity' key's form, is refused: "
+                "give m/s²)")
         if (kind == "lengths" and min(value) <= 0) or (kind == "lengths0" and min(value) < 0):
             raise bad()
         return [float(v) for v in value]

@@ -1,0 +1,209 @@
+"""Grasped objects of any shape (issue 20): mass properties, meshes, distances, the object set."""
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+import exohand as eh
+from exohand import grasp
+from exohand.grasp import objects
+from exohand.models.objects import OBJECTS
+
+RHO = 1200.0  # [kg/m³]
+
+
+def closed_forms(obj):
+    """(volume [m³], inertia diagonal about the com [kg m²]) written out here, independently."""
+    name = type(obj).__name__
+    if name == "Sphere":
+        r = obj.radius
+        V = 4 / 3 * math.pi * r ** 3
+        return V, [0.4 * RHO * V * r ** 2] * 3
+    if name == "Cylinder":
+        r, L = obj.radius, obj.length
+        V = math.pi * r ** 2 * L
+        m = RHO * V
+        return V, [m * (3 * r ** 2 + L ** 2) / 12] * 2 + [m * r ** 2 / 2]
+    if name == "Box":
+        a, b, c = obj.size
+        m = RHO * a * b * c
+        return a * b * c, [m * (b * b + c * c) / 12, m * (a * a + c * c) / 12,
+                           m * (a * a + b * b) / 12]
+    if name == "Ellipsoid":
+        a, b, c = obj.radii
+        V = 4 / 3 * math.pi * a * b * c
+        m = RHO * V
+        return V, [m * (b * b + c * c) / 5, m * (a * a + c * c) / 5, m * (a * a + b * b) / 5]
+    r, L = obj.radius, obj.length  # capsule: a cylinder and two hemispheres (parallel axes)
+    mc, ms = RHO * math.pi * r ** 2 * L, RHO * 4 / 3 * math.pi * r ** 3
+    hemi = ms / 2
+    d = L / 2 + 3 * r / 8  # a hemisphere's com from the centre
+    side = mc * (3 * r ** 2 + L ** 2) / 12 + 2 * (hemi * 83 / 320 * r ** 2 + hemi * d ** 2)
+    return math.pi * r ** 2 * L + 4 / 3 * math.pi * r ** 3, [side, side,
+                                                               mc * r ** 2 / 2 + 0.4 * ms * r ** 2]
+
+
+PRIMITIVES = [grasp.Sphere(radius=0.021, density=RHO),
+              grasp.Cylinder(radius=0.015, length=0.07, density=RHO),
+              grasp.Box(size=(0.04, 0.02, 0.06), density=RHO),
+              grasp.Ellipsoid(radii=(0.02, 0.03, 0.015), density=RHO),
+              grasp.Capsule(radius=0.012, length=0.05, density=RHO)]
+
+
+@pytest.mark.parametrize("obj", PRIMITIVES, ids=lambda o: type(o).__name__)
+def test_primitive_mass_properties_are_the_closed_forms(obj):
+    V, diag = closed_forms(obj)
+    assert obj.volume == pytest.approx(V, rel=1e-12)
+    assert obj.mass == pytest.approx(RHO * V, rel=1e-12)
+    np.testing.assert_allclose(obj.inertia, np.diag(diag), rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(obj.com, np.zeros(3))
+    # and a fine triangulation of its surface, integrated by trimesh, agrees to 1e-3
+    if type(obj).__name__ in ("Sphere", "Ellipsoid"):
+        m = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
+        m.apply_scale(obj.radii if hasattr(obj, "radii") else obj.radius)
+    elif type(obj).__name__ == "Cylinder":
+        m = trimesh.creation.cylinder(radius=obj.radius, height=obj.length, sections=256)
+    elif type(obj).__name__ == "Box":
+        m = trimesh.creation.box(extents=obj.size)
+    else:
+        m = trimesh.creation.capsule(height=obj.length, radius=obj.radius,
+                                     count=[128, 128]).convex_hull  # (its poles repeat)
+    mesh = grasp.Mesh(m.vertices, m.faces, density=RHO)
+    assert mesh.mass == pytest.approx(obj.mass, rel=1e-3)
+    np.testing.assert_allclose(np.diag(mesh.inertia), diag, rtol=1e-3)
+    assert np.max(np.abs(mesh.com)) < 1e-9
+
+
+def test_a_triangulated_sphere_has_the_sphere_s_mass_properties():
+    r = 0.03
+    m = trimesh.creation.icosphere(subdivisions=5, radius=r)
+    shift = np.array([0.01, -0.02, 0.005])
+    mesh = grasp.Mesh(m.vertices + shift, m.faces, density=RHO)
+    sphere = grasp.Sphere(radius=r, density=RHO)
+    assert mesh.mass == pytest.approx(sphere.mass, rel=1e-3)
+    np.testing.assert_allclose(mesh.com, shift, atol=1e-3 * r)
+    np.testing.assert_allclose(mesh.inertia, sphere.inertia, rtol=1e-3,
+                               atol=1e-3 * sphere.inertia[0, 0])
+    given = grasp.Mesh(m.vertices, m.faces, mass=0.2)
+    assert given.mass == 0.2 and given.density == pytest.approx(0.2 / given.volume)
+    np.testing.assert_allclose(given.inertia, 0.4 * 0.2 * r ** 2 * np.eye(3), rtol=1e-3,
+                               atol=1e-9)
+
+
+def test_meshes_that_are_not_solids_are_refused(tmp_path):
+    m = trimesh.creation.icosphere(subdivisions=2, radius=0.02)
+    with pytest.raises(eh.InvalidInputError, match="is not watertight"):
+        grasp.Mesh(m.vertices, m.faces[1:], density=RHO)
+    flipped = np.array(m.faces)
+    flipped[0] = flipped[0][::-1]
+    with pytest.raises(eh.InvalidInputError, match="wound inconsistently"):
+        grasp.Mesh(m.vertices, flipped, density=RHO)
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 0.0]]) * 0.01
+    faces = np.array([[0, 1, 2], [0, 2, 3], [2, 1, 3], [1, 0, 3]])
+    with pytest.raises(eh.InvalidInputError, match="has no volume"):
+        grasp.Mesh(flat, faces, density=RHO)
+    inside_out = grasp.Mesh(m.vertices, m.faces[:, ::-1], density=RHO)  # turned, not refused
+    assert inside_out.volume > 0 and inside_out.signed_distance([0, 0, 0]) < 0
+    with pytest.raises(eh.InvalidInputError, match="exactly one of mass="):
+        grasp.Mesh(m.vertices, m.faces)
+    with pytest.raises(eh.InvalidInputError, match="exactly one of mass="):
+        grasp.Sphere(radius=0.02, mass=0.1, density=RHO)
+    with pytest.raises(eh.InvalidInputError, match="exactly one of mass="):
+        grasp.Sphere(radius=0.02)
+    path = tmp_path / "open.stl"
+    trimesh.Trimesh(m.vertices, m.faces[1:]).export(path)
+    with pytest.raises(eh.InvalidInputError, match="open: .*not watertight|is not watertight"):
+        grasp.Mesh.from_file(path, density=RHO)
+    with pytest.raises(eh.InvalidInputError, match="mesh files must be one of"):
+        grasp.Mesh.from_file(tmp_path / "x.dae", density=RHO)
+
+
+@pytest.mark.parametrize("ext", ["obj", "stl", "ply"])
+def test_from_file_reads_every_format_with_scale_and_pose(tmp_path, ext):
+    m = trimesh.creation.box(extents=(40.0, 20.0, 10.0))  # in mm
+    path = tmp_path / f"box.{ext}"
+    m.export(path)
+    pose = np.eye(4)
+    pose[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]  # 90° about z
+    pose[:3, 3] = [0.01, 0.0, 0.0]
+    mesh = grasp.Mesh.from_file(path, scale=1e-3, mass=0.05, pose=pose)
+    assert mesh.volume == pytest.approx(8e-6, rel=1e-9)
+    np.testing.assert_allclose(mesh.com, [0.01, 0.0, 0.0], atol=1e-12)
+    box = grasp.Box(size=(0.02, 0.04, 0.01), mass=0.05)  # the box turned by the pose
+    np.testing.assert_allclose(mesh.inertia, box.inertia, rtol=1e-9, atol=1e-15)
+    assert mesh.name == "box" and mesh.source == str(path)
+
+
+def test_closest_points_and_signed_distances(rng):
+    """Every object: the nearest point is on the surface (a step along the inward normal goes
+    in, one against it out), and the signed distance is |p − point| with the right sign."""
+    shapes = PRIMITIVES + [objects.load("mug"), objects.load("egg")]
+    for obj in shapes:
+        for p in rng.normal(size=(60, 3)) * 0.04:
+            point, normal = obj.closest(p)
+            assert abs(np.linalg.norm(normal) - 1.0) < 1e-12
+            d = obj.signed_distance(p)
+            assert abs(abs(d) - np.linalg.norm(p - point)) < 1e-9
+            assert obj.signed_distance(point + 1e-5 * normal) < 0 < obj.signed_distance(
+                point - 1e-5 * normal) or type(obj).__name__ in ("Box", "Cylinder")
+    # a mesh of a sphere against the sphere: distances within the triangulation's sag
+    m = trimesh.creation.icosphere(subdivisions=4, radius=0.03)
+    mesh, sphere = grasp.Mesh(m.vertices, m.faces, density=RHO), grasp.Sphere(radius=0.03,
+                                                                             density=RHO)
+    for p in rng.normal(size=(200, 3)) * 0.03:
+        assert abs(mesh.signed_distance(p) - sphere.signed_distance(p)) < 1e-4
+    mug = objects.load("mug")
+    assert mug.signed_distance([0.0, 0.0, 0.05]) == pytest.approx(0.036, abs=1e-4)  # the cavity
+    assert mug.signed_distance([0.038, 0.0, 0.05]) == pytest.approx(-0.002, abs=1e-6)  # wall
+
+
+def test_the_object_set():
+    """At least 10 everyday objects made from documented dimensions, 2 of them mesh files;
+    every number has a source, [R] or [E]; each loads through grasp.objects.load."""
+    assert len(OBJECTS) >= 10
+    meshes = [n for n, o in OBJECTS.items() if "mesh" in o]
+    assert len(meshes) >= 2
+    for name, spec in OBJECTS.items():
+        obj = grasp.objects.load(name)
+        assert isinstance(obj, grasp.GraspObject)
+        assert obj.mass == pytest.approx(spec["mass_kg"], rel=1e-12)
+        keys = set(spec["sources"])
+        assert "mass" in keys and keys - {"mass"}, name
+        for text in spec["sources"].values():
+            assert text.startswith(("[R]", "[E]")), (name, text)
+        assert 50.0 < obj.density < 20000.0, (name, obj.density)  # hollow balls to metal
+    mug = grasp.objects.load("mug")
+    assert isinstance(mug, grasp.Mesh) and mug.com[2] > 0.03  # the handle and walls: up, +x
+    assert grasp.objects.load("mug", mass=0.4).mass == 0.4
+    with pytest.raises(eh.InvalidInputError, match="unknown object 'cup'"):
+        grasp.objects.load("cup")
+    for name in meshes:  # small files
+        from exohand.models.objects import mesh_path
+
+        assert mesh_path(name).stat().st_size < 200_000
+
+
+@pytest.mark.regeneration
+def test_the_mesh_files_are_what_their_script_writes(tmp_path):
+    pytest.importorskip("manifold3d")
+    from exohand.models.objects import FOLDER
+    from exohand.models.objects.meshes import write_meshes
+
+    for path in write_meshes(tmp_path):
+        assert path.read_bytes() == (FOLDER / path.name).read_bytes(), path.name
+
+
+def test_one_collision_geometry_shared_by_planner_and_ik(hand):
+    """The object's coal shape is built once; the IK's placo obstacle is that same object."""
+    from exohand.hand.hand_ik import OBSTACLE, HandIK
+
+    egg = objects.load("egg")
+    assert egg.collision_geometry() is egg.collision_geometry()
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]
+    ik = HandIK(hand, obstacle=egg, obstacle_pose=T)
+    geoms = [g for g in ik._robot.collision_model.geometryObjects
+             if g.name.startswith(f"{OBSTACLE}_")]
+    assert len(geoms) == 1 and geoms[0].geometry.num_tris == len(egg.faces)
