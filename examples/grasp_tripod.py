@@ -1,12 +1,13 @@
-"""A tripod grasp through the exoskeleton: quality, forces to the motors, the heaviest object.
+"""A tripod grasp through the exoskeleton: quality, forces to the motors, the capacity.
 
-It ends with the planner on a 50 mm sphere in front of the tripod's pads, and the best plan
-checked in MuJoCo (its own contact physics): held with the planned finger torques, dropped
-without them.
+The grasp is the one whose contacts sit at the finger pads of a tripod-like posture (its frame
+at the pads' centroid, normals towards it), held palm up. Its forces keep a stated margin from
+every cone and torque range, per disturbance; its capacity is the heaviest object held under
+gravity and a 10 m/s² push along each world axis, from one conic program per disturbance.
+It ends with the planner on a shipped object, an egg (a mesh), and a 50 mm ball checked in
+MuJoCo (its own contact physics): held with the planned finger torques, dropped without them.
 
 Run: python examples/grasp_tripod.py
-The object is the one whose contacts sit at the finger pads of a tripod-like posture (its
-frame at the pads' centroid, normals towards it), held palm up.
 """
 
 import numpy as np
@@ -30,28 +31,43 @@ print(f"force closure: {grasp.force_closure(contacts)}, "
       f"{grasp.ferrari_canny(contacts, norm='Linf'):.4f}, "
       f"isotropy = {grasp.grasp_isotropy(contacts):.3f}")
 
-gravity = [0.0, -1.0, 0.0]  # palm up: gravity against the palmar side, in the object frame
-res = grasp.distribute_forces(contacts, grasp.gravity_wrench(0.05, gravity), hand_exo=hx,
-                              q=q, T_hand_object=T_hand_object)
-print(f"50 g object: feasible {res.feasible}, |G f + w| = {res.residual:.1e}")
+gravity = [0.0, -9.81, 0.0]  # palm up: gravity in the hand frame [m/s²]
+options = {"hand_exo": hx, "q": q, "T_hand_object": T_hand_object, "gravity": gravity}
+forces = grasp.distribute_forces(contacts, mass=0.05, **options)
+res = forces["gravity"]
+print(f"50 g object: held under every disturbance {forces.feasible}; under gravity alone "
+      f"|G f + w| = {res.residual:.1e}, margins kept {res.margin}")
 for c, f in zip(contacts, res.forces, strict=True):
     print(f"  {c.finger}: force {np.round(f, 3)} N, friction margin "
           f"{grasp.friction_margin(c, f):.3f} N, motors "
           f"{np.round(np.degrees([m.motor for m in res.commands[c.finger]]), 2)} deg")
-mass, limit = grasp.heaviest_object(contacts, gravity, hand_exo=hx, q=q,
-                                    T_hand_object=T_hand_object)
-print(f"heaviest object: {1e3 * mass:.0f} g, limited by {limit.binding[0]}")
+cap = grasp.capacity(contacts, **options)
+print(f"capacity: {1e3 * cap.mass:.0f} g, bound under {cap.direction} by {', '.join(cap.binding)}")
+alone = grasp.capacity(contacts, disturbances=False, **options)
+print(f"under gravity alone: {1e3 * alone.mass:.0f} g; without the exo (the human's "
+      f"{grasp.HUMAN_BUDGET} N·m a joint): "
+      f"{1e3 * grasp.capacity(contacts, **(options | {'hand_exo': hand})).mass:.0f} g")
 
-T_sphere = np.eye(4)
-T_sphere[:3, 3] = [0.09, 0.06, 0.01]                       # [m], hand frame
-sphere = grasp.Sphere(radius=0.025, pose=T_sphere)
-plans = grasp.plan_grasps(hand, sphere, hand_exo=hx, mu=0.8, samples=6, seed=0, keep=1)
-print(f"plan_grasps on a 50 mm sphere: {plans.why}")
+T = np.eye(4)
+T[:3, 3] = [0.09, 0.06, 0.01]                               # [m], hand frame
+T_egg = T.copy()
+T_egg[:3, :3] = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]  # lying: its axis on x
+egg = grasp.objects.load("egg")                             # a mesh, 57 g
+plans = grasp.plan_grasps(hand, egg, T_hand_object=T_egg, hand_exo=hx, mu=0.8, samples=6,
+                          seed=0, keep=1)  # (the pose is kept: its search is the next issue)
+print(f"plan_grasps on the egg: {plans.why}")
+if plans:
+    c = plans[0].capacity
+    print(f"  best: ε_L1 = {plans[0].quality['epsilon_l1']:.3f}, capacity {1e3 * c.mass:.0f} g"
+          f" ({c.direction})")
+ball = grasp.Sphere(radius=0.025, mass=0.05)
+plans = grasp.plan_grasps(hand, ball, T_hand_object=T, hand_exo=hx, mu=0.8, samples=6, seed=0,
+                          keep=1)
 best = plans[0]
-print(f"  best: ε_L1 = {best.quality['epsilon_l1']:.3f}, heaviest object "
-      f"{1e3 * best.heaviest_mass:.0f} g, limited by {best.limit[0]}")
+print(f"plan_grasps on a 50 mm ball: {plans.why}; best capacity "
+      f"{1e3 * best.capacity.mass:.0f} g ({best.capacity.direction})")
 for feedforward in (True, False):
-    check = grasp.check_grasp(best, sphere, hand=hand, feedforward=feedforward)
+    check = grasp.check_grasp(best, ball, hand=hand, feedforward=feedforward)
     print(f"  MuJoCo, {'with' if feedforward else 'without'} the planned torques: the "
-          f"{1e3 * check.mass:.0f} g sphere drifts {1e3 * check.drift:.2f} mm in 1 s "
+          f"{1e3 * check.mass:.0f} g ball drifts {1e3 * check.drift:.2f} mm in 1 s "
           f"({'held' if check.held else 'dropped'})")

@@ -671,7 +671,9 @@ class _Proximity:
         self.edge_normal = en / np.linalg.norm(en, axis=1, keepdims=True)
         self.faces, self.face_edges = F, edges
         self._coal = coal
-        self._distance = coal.ComputeDistance(bvh, coal.Sphere(0.0))
+        # Both shapes kept alive here: ComputeDistance holds raw pointers to them.
+        self._bvh, self._point = bvh, coal.Sphere(0.0)
+        self._distance = coal.ComputeDistance(self._bvh, self._point)
         self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
         self._identity = coal.Transform3s()
 
