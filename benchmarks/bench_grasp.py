@@ -1,15 +1,16 @@
-"""Grasp analysis per call: grasp matrix + hand Jacobians + force QP, Ferrari–Canny ε.
+"""Grasp analysis per call: forces on exact cones (a reused solve, fixed and moving posture),
+the capacity under gravity and six disturbances, ε, a mesh's nearest point, the planner.
 
 Run: python benchmarks/bench_grasp.py [--calls 300]
 A three-finger grasp at the pads of a tripod-like posture of the default hand, wearing the
-exoskeleton (full mode). The force QP has 9 variables, 6 equalities and ~50 inequalities
-(8-facet cones, minimum normal forces, 12 exo torque limits); its cost grows with the cube of
-the contact count, ε_L1 with the number of primitive wrenches (3 × facets) through qhull.
-``distribute_forces`` builds its problem on every call; a ``ForceQP`` is built once for the
-grasp and re-solved (its proxsuite QP updated and warm-started), as a controller holding the
-grasp would: each timed call takes the next of 64 hand orientations (the object's weight
-turning) and the next of 64 postures near the grasp (every Jacobian and exo map recomputed),
-so no call repeats the one before.
+exoskeleton (full mode). The force program has 9 variables, 6 equalities, 3 minimum normal
+forces, 24 torque rows (12 exo joints, both ends) and 3 second-order cones (Clarabel).
+``ForceQP`` is built once for the grasp and re-solved, as a controller holding the grasp
+would: "fixed posture" takes the next of 64 loads (the object's weight turning) at the same
+posture (the torque maps kept), "posture moving" also the next of 64 postures near the grasp
+(every Jacobian and exo map recomputed), so no call repeats the one before. ``capacity`` runs
+its programs on the mass (one per disturbance, and one for the lower ends). Targets (issue
+20): reused solve ≤ 200 µs fixed, ≤ 400 µs moving; capacity ≤ 1 ms per grasp.
 """
 
 from __future__ import annotations
@@ -39,16 +40,11 @@ def main() -> None:
     T = np.eye(4)
     T[:3, 3] = centre
     contacts = [grasp.Contact(p - centre, centre - p, mu=0.8, finger=n) for n, p in pads.items()]
-    w = grasp.gravity_wrench(0.05, [0.0, 0.0, -1.0])
-
-    def chain():
-        grasp.grasp_matrix(contacts)
-        hand.stacked_jacobian(q, point="pad")
-        return grasp.distribute_forces(contacts, w, hand_exo=hx, q=q, T_hand_object=T)
+    g = np.array([0.0, -9.81, 0.0])
 
     rng = np.random.default_rng(0)
     g_dirs = rng.normal(size=(64, 3))
-    wrenches = [grasp.gravity_wrench(0.05, g) for g in g_dirs]
+    loads = [grasp.gravity_wrench(0.05, 9.81 * d / np.linalg.norm(d)) for d in g_dirs]
     postures = [{f: v + rng.uniform(-0.01, 0.01, v.size) for f, v in q.items()}
                 for _ in range(64)]
     for p in postures:
@@ -56,11 +52,21 @@ def main() -> None:
     problem = grasp.ForceQP(contacts, hand_exo=hx)
     k = [0]
 
-    def reused():
+    def fixed():
         i = k[0] = (k[0] + 1) % 64
-        grasp.grasp_matrix(contacts)
-        hand.stacked_jacobian(postures[i], point="pad")
-        return problem.solve(wrenches[i], q=postures[i], T_hand_object=T)
+        return problem.solve(loads[i], q=q, T_hand_object=T, gravity=g)
+
+    def moving():
+        i = k[0] = (k[0] + 1) % 64
+        return problem.solve(loads[i], q=postures[i], T_hand_object=T, gravity=g)
+
+    options = {"hand_exo": hx, "q": q, "T_hand_object": T, "gravity": g}
+    egg = grasp.objects.load("egg")
+    points = rng.normal(size=(64, 3)) * 0.03
+
+    def nearest():
+        i = k[0] = (k[0] + 1) % 64
+        return egg.closest(points[i])
 
     ik = HandIK(hand)
     rows = [
@@ -68,14 +74,20 @@ def main() -> None:
                                                   args.calls)),
         ("stacked pad Jacobian (3 fingers)",
          per_call_us(lambda: hand.stacked_jacobian(q, point="pad"), args.calls)),
-        ("force QP alone (no exo)", per_call_us(lambda: grasp.distribute_forces(contacts, w),
-                                                args.calls)),
-        ("G + Jacobians + force QP through HandExo", per_call_us(chain, args.calls)),
-        ("G + Jacobians + ForceQP.solve through HandExo (reused)",
-         per_call_us(reused, args.calls)),
+        ("ForceQP.solve through HandExo, reused, fixed posture (target 200)",
+         per_call_us(fixed, args.calls)),
+        ("ForceQP.solve through HandExo, reused, posture moving (target 400)",
+         per_call_us(moving, args.calls)),
+        ("distribute_forces, 7 disturbances (built each call)",
+         per_call_us(lambda: grasp.distribute_forces(contacts, mass=0.05, **options),
+                     max(args.calls // 10, 10), warmup=3)),
+        ("capacity, 7 disturbances (target 1000)",
+         per_call_us(lambda: grasp.capacity(contacts, **options), max(args.calls // 10, 10),
+                     warmup=3)),
         ("force_closure (LP)", per_call_us(lambda: grasp.force_closure(contacts), args.calls)),
         ("ferrari_canny L1, m = 8", per_call_us(lambda: grasp.ferrari_canny(contacts),
                                                 args.calls)),
+        ("Mesh.closest (the egg, 1472 faces)", per_call_us(nearest, args.calls)),
         ("multi-fingertip IK (3 pads, from mid-range)",
          per_call_us(lambda: ik.solve(pads), max(args.calls // 3, 10), warmup=5)),
     ]
@@ -84,17 +96,18 @@ def main() -> None:
     for name, us in rows:
         print(f"| `{name}` | {us:.0f} |")
 
-    # End to end: the planner on the README's sphere (time grows with the warm starts; the
+    # End to end: the planner on the README's ball (time grows with the warm starts; the
     # first call also builds the IK and collision models).
     import time
 
-    T_sphere = np.eye(4)
-    T_sphere[:3, 3] = [0.09, 0.06, 0.01]
-    sphere = grasp.Sphere(radius=0.025, pose=T_sphere)
+    T_ball = np.eye(4)
+    T_ball[:3, 3] = [0.09, 0.06, 0.01]
+    ball = grasp.Sphere(radius=0.025, mass=0.05)
     for samples in (6, 24):
         t0 = time.perf_counter()
-        plans = grasp.plan_grasps(hand, sphere, hand_exo=hx, mu=0.8, samples=samples, seed=0)
-        print(f"\nplan_grasps, tripod on a 50 mm sphere, {samples} warm starts: "
+        plans = grasp.plan_grasps(hand, ball, T_hand_object=T_ball, hand_exo=hx, mu=0.8,
+                                  samples=samples, seed=0)
+        print(f"\nplan_grasps, tripod on a 50 mm ball, {samples} warm starts: "
               f"{time.perf_counter() - t0:.1f} s ({plans.why})", end="")
     print()
 

@@ -207,3 +207,10 @@ def test_one_collision_geometry_shared_by_planner_and_ik(hand):
     geoms = [g for g in ik._robot.collision_model.geometryObjects
              if g.name.startswith(f"{OBSTACLE}_")]
     assert len(geoms) == 1 and geoms[0].geometry.num_tris == len(egg.faces)
+    # the mesh's distance query keeps its coal shapes alive (it once held a collected point
+    # sphere: garbage in its swept-sphere radius, "Swept-sphere radius not yet supported")
+    import gc
+
+    gc.collect()
+    for p in np.random.default_rng(0).normal(size=(200, 3)) * 0.04:
+        egg.closest(p)

@@ -233,22 +233,30 @@ def world_axes(gravity) -> np.ndarray:
     task files' palm up, sideways, down) the world's ±x, ±y, ±z are the hand's. Seams only
     where two hand axes are equally near the vertical.
     """
-    up = -_gravity(gravity, "gravity")
-    up = up / np.linalg.norm(up)
-    k = int(np.argmax(np.abs(up)))
-    e = np.zeros(3)
+    gv = _gravity(gravity, "gravity").tolist()
+    norm = math.sqrt(sum(v * v for v in gv))
+    up = [-v / norm for v in gv]
+    k = max(range(3), key=lambda i: abs(up[i]))
+    e = [0.0, 0.0, 0.0]
     e[k] = math.copysign(1.0, up[k])
-    axis = np.cross(e, up)
-    s, c = float(np.linalg.norm(axis)), float(e @ up)
-    R = np.eye(3)
-    if s > 1e-15:
-        a = axis / s
-        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-        R = R + s * K + (1.0 - c) * K @ K
-    x = np.zeros(3)
+    # Rodrigues for the rotation taking e to up, applied to the next hand axis x_h:
+    # R x = x cos θ + (a × x) sin θ + a (a·x)(1 − cos θ), a sin θ = e × up, cos θ = e·up
+    c = sum(ei * ui for ei, ui in zip(e, up, strict=True))
+    axis = _cross(e, up)
+    x = [0.0, 0.0, 0.0]
     x[(k + 1) % 3] = 1.0
-    x = R @ x
-    return np.stack([x, np.cross(up, x), up], axis=1)
+    s = math.sqrt(sum(v * v for v in axis))
+    if s > 1e-15:
+        a = [v / s for v in axis]
+        ax = _cross(a, x)
+        dot = sum(ai * xi for ai, xi in zip(a, x, strict=True))
+        x = [xi * c + axi * s + ai * dot * (1.0 - c) for xi, axi, ai in zip(x, ax, a,
+                                                                             strict=True)]
+    return np.array([x, _cross(up, x), up]).T
+
+
+def _cross(a, b) -> list[float]:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
 def disturbance_set(gravity, disturbances=True) -> dict[str, np.ndarray]:
@@ -569,8 +577,11 @@ class _CapacityProgram:
                 intervals[name], bindings[name] = (_clean(m_lo, 1.0), math.inf), ()
             else:
                 intervals[name] = (_clean(m_lo, m_hi), max(m_hi, m_lo))
-                bindings[name] = b.dual_groups(high)
-        return _combine(intervals, bindings)
+                bindings[name] = high  # its duals are read only if it binds
+        out = _combine(intervals, bindings)
+        if isinstance(out.binding, _Solution):
+            out = out._replace(binding=b.dual_groups(out.binding))
+        return out
 
     def _end(self, w, torque, objective):
         return self._prog.solve(None, None, np.zeros(6), torque, mass_column=w,
@@ -796,6 +807,13 @@ class _Structure:
         self._normals = np.array([c.normal for c in cs])
         self._soc_contacts = np.array([i for i, _ in self.socs], dtype=int)
         self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
+        self._uniform = len({c.size for c in cs}) == 1
+        self._fidx = np.array([np.arange(o, o + 3) for o in self.offsets[:-1]])
+        # a soft finger's moment (index n: a padded zero for point contacts) and its scale
+        self._spin_idx = np.array([self.offsets[i] + 3 if d == 4 else self.n
+                                   for i, d in self.socs], dtype=int)
+        self._spin_scale = np.array([cs[i].mu / cs[i].torsion if d == 4 else 0.0
+                                     for i, d in self.socs])
         self.names = ([f"minimum normal force of contact {i}{_on(c)}" for i, c in enumerate(cs)]
                       + [f"{name} (upper)" for name, _, _ in self.limits.rows]
                       + [f"{name} (lower)" for name, _, _ in self.limits.rows]
@@ -885,21 +903,17 @@ class _Structure:
 
     def active_at(self, x, tau, lo, hi) -> tuple[str, ...]:
         """Inequality groups active at a feasible x (within 1e-7), in row order."""
-        cs, off = self.cs, self.offsets
-        F = np.stack([x[off[i]:off[i] + 3] for i in range(len(cs))])
+        F = x[self._fidx]
         N = self._normals
         fn = np.einsum("ij,ij->i", F, N)
         act = [fn - self.fmin <= _TOL, hi - tau <= _TOL, tau - lo <= _TOL]
         if self.socs:
             idx = self._soc_contacts
             ft = F[idx] - fn[idx, None] * N[idx]
-            spin = np.array([cs[i].mu * x[off[i] + 3] / cs[i].torsion if dim == 4 else 0.0
-                             for i, dim in self.socs])
-            mu = self._soc_mu
-            act.append(mu * fn[idx] - np.sqrt(np.einsum("ij,ij->i", ft, ft) + spin ** 2)
-                       <= _TOL)
-        mask = np.concatenate(act)
-        return tuple(self.names[i] for i in np.flatnonzero(mask))
+            spin = np.append(x, 0.0)[self._spin_idx] * self._spin_scale
+            act.append(self._soc_mu * fn[idx]
+                       - np.sqrt(np.einsum("ij,ij->i", ft, ft) + spin ** 2) <= _TOL)
+        return tuple(self.names[i] for i in np.flatnonzero(np.concatenate(act)))
 
     def _group_activity(self, sol):
         """‖A_gᵀ z_g‖ of every inequality group (unchanged by scaling its rows)."""
@@ -936,9 +950,12 @@ class _Structure:
 
     def result(self, x, w, maps, feasible, binding, status, margin) -> ForceDistribution:
         cs = self.cs
-        F = np.zeros((len(cs), max(c.size for c in cs)))
-        for i, c in enumerate(cs):
-            F[i, :c.size] = x[self.offsets[i]:self.offsets[i + 1]]
+        if self._uniform:  # every contact the same size: one reshape
+            F = x.reshape(len(cs), -1).copy()
+        else:
+            F = np.zeros((len(cs), max(c.size for c in cs)))
+            for i, c in enumerate(cs):
+                F[i, :c.size] = x[self.offsets[i]:self.offsets[i + 1]]
         tau_f, tau_e, margins, commands = {}, {}, {}, {}
         for f, m in zip(self.limits.fingers, maps, strict=True):
             fi = x[f["col"]:f["col"] + 3]
@@ -1028,7 +1045,7 @@ class _Program:
         if ext:
             self.load_pos = pos[np.arange(6), n]
             self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
-        self.solver, self.P_last, self.q_last = None, None, None
+        self.solver, self.P_last, self.q_last, self._lp = None, None, None, {}
 
     def solve(self, P, q, w, torque, *, cone_shift=None, row_shift=None, mass_column=None,
               extra_column=None, bounds=None, objective="max") -> _Solution:
@@ -1062,10 +1079,12 @@ class _Program:
         if bounds is not None:
             b[self.bounds[0]], b[self.bounds[1]] = -bounds[0], bounds[1]
         N = self.shape[1]
-        if P is None:
-            pdata = np.zeros(len(self.prow))
-            q = np.zeros(N)
-            q[base.n] = -1.0 if objective == "max" else 1.0
+        if P is None:  # an LP on the extra variable: max e or min e (the same arrays reused)
+            pdata, q = self._lp.get(objective, (None, None))
+            if pdata is None:
+                pdata, q = np.zeros(len(self.prow)), np.zeros(N)
+                q[base.n] = -1.0 if objective == "max" else 1.0
+                self._lp[objective] = (pdata, q)
         else:
             pdata = P[self.prow, self.pcol]
         if self.solver is None:
@@ -1073,16 +1092,19 @@ class _Program:
             s.verbose = False
             s.presolve_enable = False  # every row kept: later solves only change values
             s.iterative_refinement_enable = False  # 30 % faster here, the same answers
-            # 1e-10, not Clarabel's 1e-8: a re-solve agrees with a fresh solver to 3e-8 N,
-            # not 4e-7 N (measured on the tripod); 1-2 iterations more
-            s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+            if self.extra is None:
+                # the forces' program: 1e-10, not Clarabel's 1e-8 — a re-solve agrees with a
+                # fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2 iterations
+                # more. The programs on a mass or a margin keep 1e-8 (a capacity to 1e-8).
+                s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
             self.solver = clarabel.DefaultSolver(
                 sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)), q,
                 sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape), b,
                 self.cones, s)
         else:  # only what changed (P and q stay for least force and for the LPs)
-            same = (self.P_last is not None and np.array_equal(pdata, self.P_last)
-                    and np.array_equal(q, self.q_last))
+            same = (pdata is self.P_last and q is self.q_last) or (
+                self.P_last is not None and np.array_equal(pdata, self.P_last)
+                and np.array_equal(q, self.q_last))
             if same:
                 self.solver.update(A=data, b=b)
             else:
