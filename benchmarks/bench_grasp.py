@@ -1,5 +1,6 @@
-"""Grasp analysis per call: forces on exact cones (a reused solve, fixed and moving posture),
-the capacity under gravity and six disturbances, ε, a mesh's nearest point, the planner.
+"""Grasp analysis per call: exact-cone forces, the capacity, ε, a mesh's nearest point.
+
+Also the planner end to end.
 
 Run: python benchmarks/bench_grasp.py [--calls 300]
 A three-finger grasp at the pads of a tripod-like posture of the default hand, wearing the
