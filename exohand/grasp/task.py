@@ -32,7 +32,7 @@ SHAPES = ("sphere", "cylinder", "box", "ellipsoid", "capsule")
 CONTACT_MODELS = ("point", "soft")
 # Sizes that set a run's cost, checked when the file is loaded (issue 19): poses × samples
 # warm starts (the planner's MAX_SAMPLES in all), the best ``keep`` plans each evaluated in
-# every orientation (a force QP and a heaviest-object search, ≈ 30 solves).
+# every orientation (the forces under 7 disturbances and a capacity, ≈ 15 conic programs).
 MAX_POSES = 100
 MAX_KEEP = 100
 MAX_ORIENTATIONS = 16
