@@ -609,14 +609,19 @@ def _combine(intervals: dict, bindings: dict) -> Capacity:
 
 def _maps_key(q, T, g):
     """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
+    def real(x) -> bytes:
+        a = np.asarray(x)
+        if a.dtype.kind not in "fiu":  # complex, strings, objects: no key (the checks refuse)
+            raise TypeError
+        return a.astype(float).tobytes()
+
     try:
-        parts = [b"-" if T is None else np.asarray(T, dtype=float).tobytes(),
-                 b"-" if g is None else np.asarray(g, dtype=float).tobytes()]
+        parts = [b"-" if T is None else real(T), b"-" if g is None else real(g)]
         if q is not None:
             if not isinstance(q, dict):
                 return None
             for name in sorted(q):
-                parts += [name.encode(), np.asarray(q[name], dtype=float).tobytes()]
+                parts += [name.encode(), real(q[name])]
     except (TypeError, ValueError, AttributeError):
         return None
     return b"|".join(parts)

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import as_float, as_vector, check_name, rigid_transform
+from .._validate import as_array, as_float, as_vector, check_name, rigid_transform
 from ..errors import InvalidInputError
 
 __all__ = ["MAX_DENSITY", "MAX_FACES", "MAX_MASS", "MAX_SIZE", "Box", "Capsule", "Cylinder",
@@ -488,9 +488,12 @@ class Mesh(GraspObject):
                  density: float | None = None, name: str | None = None):
         import trimesh
 
-        v = np.asarray(vertices, dtype=float) if not isinstance(vertices, np.ndarray) else \
-            vertices.astype(float)
-        if v.ndim != 2 or v.shape[1] != 3 or not np.isfinite(v).all() or v.shape[0] < 4:
+        try:  # real numbers only: a string, complex or object array is refused, not cast
+            v = np.array(as_array(vertices, "vertices", "m"), dtype=float)
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"vertices must be a finite (n >= 4, 3) array [m]: "
+                                    f"{exc}") from exc
+        if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 4:
             raise InvalidInputError(f"vertices must be a finite (n >= 4, 3) array [m], got "
                                     f"shape {v.shape}")
         if float(np.max(np.abs(v))) > MAX_SIZE:
