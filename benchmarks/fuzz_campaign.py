@@ -1,7 +1,7 @@
 """Issue 19's fuzz campaign: every target of tests/fuzz_targets.py, each call in a worker process.
 
 Run: python benchmarks/fuzz_campaign.py [--scale 1.0] [--workers 2] [--base 1000000]
-(from the checkout, with the worktree's interpreter). About 21 000 calls at --scale 1 (≈ 2 min
+(from the checkout, with the worktree's interpreter). About 22 000 calls at --scale 1 (≈ 2 min
 on 2 cores), on seeds from --base up, disjoint from the suite's (which draws 0–2³¹ through
 hypothesis, and 1000+ for its native calls); every target has its own stream of calls.
 The ``cli`` target runs ``exohand`` command lines in-process: ``ok`` there means exit 0, or
@@ -38,10 +38,10 @@ sys.path.insert(0, str(ROOT))
 # task few (their cost per call in ms, measured here, in the comments).
 COUNTS = {
     "grasp": {"Contact": 1200, "Contact.moved": 800, "grasp_matrix": 800, "cones": 800,
-              "friction_margin": 800, "objects": 800, "gravity_wrench": 600,
-              "distribute_forces": 600,  # 10
+              "friction_margin": 800, "objects": 800, "Mesh": 800, "objects.load": 200,
+              "gravity_wrench": 600, "distribute_forces": 600,
               "distribute_forces (exo)": 800, "ForceQP.solve": 1200,
-              "heaviest_object": 400,  # 22
+              "capacity": 400,
               "force_closure": 800, "ferrari_canny": 600, "quality": 800,
               "hand_manipulability": 600, "plan_grasps": 200,  # 100
               "check_grasp": 150},  # 40

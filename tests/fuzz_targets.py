@@ -98,14 +98,21 @@ def hand_ik():
 
 SPHERE_T = np.eye(4)
 SPHERE_T[:3, 3] = [0.09, 0.06, 0.01]
+PALM_UP = np.array([0.0, -9.81, 0.0])  # [m/s²] gravity in the hand frame
+
+
+def ball() -> grasp.Sphere:
+    """The tripod's ball (placed in the hand at ``SPHERE_T``)."""
+    return grasp.Sphere(radius=0.025, mass=0.05)
 
 
 @functools.cache
 def plan():
-    """A feasible tripod plan with the exo (for check_grasp)."""
-    obj = grasp.Sphere(radius=0.025, pose=SPHERE_T)
-    plans = grasp.plan_grasps(hand(), obj, hand_exo=hand_exo(), mu=0.8, samples=2, keep=1)
-    return next(p for p in plans if p.forces.feasible), obj
+    """A tripod plan with the exo whose forces under gravity are feasible (for check_grasp)."""
+    obj = ball()
+    plans = grasp.plan_grasps(hand(), obj, T_hand_object=SPHERE_T, hand_exo=hand_exo(), mu=0.8,
+                              samples=2, keep=1)
+    return next(p for p in plans if p.forces.gravity.feasible), obj
 
 
 @functools.cache
@@ -216,6 +223,28 @@ def pose(rng, spread: float = 0.05):
     return pick(rng, None, 2.0 * np.eye(4), T[:3], T * NAN, "T", np.eye(4) * 1e300)
 
 
+def gravity(rng, good: float = 0.8):
+    """Gravity's acceleration [m/s²], |g| in [1, 30] mostly; else what the checks refuse (a
+    unit direction — the old convention —, zero, too weak or strong, NaN, junk)."""
+    if rng.random() < good:
+        g = rng.normal(size=3)
+        return g / np.linalg.norm(g) * float(rng.uniform(1.0, 30.0))
+    return pick(rng, np.zeros(3), [0.0, -1.0, 0.0], rotation(rng)[0], [0.0, -0.5, 0.0],
+                [0.0, -31.0, 0.0], [NAN, 0.0, 9.81], [1e300] * 3, "g", [0.0, -9.81],
+                vec(rng, 3, -10, 10, 0.0))
+
+
+def mass_kwargs(rng, good: float = 0.85) -> dict:
+    """``mass=`` [kg] or ``density=`` [kg/m³] (the objects' constructors take exactly one)."""
+    r = rng.random()
+    if r < good / 2:
+        return {"mass": num(rng, 0.001, 2.0)}
+    if r < good:
+        return {"density": num(rng, 100.0, 2000.0)}
+    return pick(rng, {}, {"mass": 0.1, "density": 1000.0}, {"mass": 1e5}, {"density": 1e6},
+                {"mass": None, "density": None}, {"mass": "0.1"}, {"density": -1.0})
+
+
 def contact(rng, p: float = 0.9) -> Any:
     if rng.random() > p:
         return _junk(rng)
@@ -285,42 +314,170 @@ def t_margin(rng):
     return Call(grasp.in_cone, (c, vec(rng, size, -2, 2)), {"tol": num(rng, 0, 1e-3)})
 
 
+_PRIMITIVES = ("Sphere", "Cylinder", "Box", "Ellipsoid", "Capsule")
+
+
+def _primitive_args(rng, kind: str) -> tuple:
+    if kind in ("Sphere",):
+        return (num(rng, 0.005, 0.05),)
+    if kind in ("Cylinder", "Capsule"):
+        return (num(rng, 0.005, 0.05), num(rng, 0.01, 0.1))
+    return (vec(rng, 3, 0.005, 0.08),)
+
+
 def t_objects(rng):
-    kind = int(rng.integers(3))
-    T = pose(rng, 0.2)
+    """The primitives: the mass=/density= constructor (what ``.mass(density)`` checked), and
+    each object's queries in its own frame and in the hand (``in_hand(T_hand_object)``)."""
+    kind = pick(rng, *_PRIMITIVES)
+    cls = getattr(grasp, kind)
+    args, kw = _primitive_args(rng, kind), mass_kwargs(rng)
     try:
-        obj = (grasp.Sphere(num(rng, 0.005, 0.05), pose=T) if kind == 0 else
-               grasp.Cylinder(num(rng, 0.005, 0.05), num(rng, 0.01, 0.1), pose=T) if kind == 1
-               else grasp.Box(vec(rng, 3, 0.005, 0.08), pose=T))
-    except eh.ExohandError:
-        return Call(grasp.Sphere, (num(rng, -1, 1),), {"pose": pose(rng)})
-    which = int(rng.integers(4))
-    if which == 0:
-        return Call(obj.mass, (num(rng, 100, 2000),))
+        obj = cls(*args, **kw)
+    except Exception:  # noqa: BLE001 - the refused construction is itself the call
+        return Call(cls, args, kw)
+    which = int(rng.integers(5))
+    if which == 0:  # the same shape with other mass arguments
+        return Call(cls, args, mass_kwargs(rng, 0.5))
     if which == 1:
         return Call(obj.closest, (vec(rng, 3, -0.2, 0.2),))
     if which == 2:
-        return Call(obj.surface_in_hand, (vec(rng, 3, -0.3, 0.3),))
-    return Call(obj.placed, (pose(rng),))
+        return Call(obj.signed_distance, (vec(rng, 3, -0.2, 0.2),))
+    if which == 3:
+        return Call(_in_hand, (obj, pose(rng, 0.2), vec(rng, 3, -0.3, 0.3)))
+    return Call(_properties, (obj,))
+
+
+def _in_hand(obj, T, p):
+    return obj.in_hand(T)(p)
+
+
+def _properties(obj):
+    """Every mass property and the shared geometry (built once, the same object again)."""
+    geometry = obj.collision_geometry()
+    assert obj.collision_geometry() is geometry
+    V, F = obj.surface_mesh()
+    return obj.mass, obj.density, obj.volume, obj.com, obj.inertia, V, F
+
+
+CUBE_V = 0.02 * np.array([[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
+                          [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], dtype=float)
+CUBE_F = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+                   [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]])
+
+
+def _obj_text(V, F) -> str:
+    return "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in V) + "".join(
+        f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in F)
+
+
+@functools.cache
+def mesh_files() -> dict[str, str]:
+    """Small generated mesh files (and broken ones) in a scratch folder, by name."""
+    import os
+
+    import trimesh
+
+    folder = _scratch()
+    ico = trimesh.creation.icosphere(subdivisions=1, radius=0.02)
+    flipped = CUBE_F.copy()
+    flipped[0] = flipped[0, ::-1]
+    texts = {"cube.obj": _obj_text(CUBE_V, CUBE_F),
+             "open.obj": _obj_text(CUBE_V, CUBE_F[:-1]),  # not watertight
+             "flipped.obj": _obj_text(CUBE_V, flipped),  # wound inconsistently
+             "inside_out.obj": _obj_text(CUBE_V, CUBE_F[:, ::-1]),  # closed, turned
+             "flat.obj": _obj_text(CUBE_V * [1, 1, 0], CUBE_F),  # no volume
+             "bad_index.obj": _obj_text(CUBE_V, CUBE_F) + "f 1 2 99\n",
+             "junk.obj": "v a b c\nf x y z\n", "empty.stl": "", "cube.txt": "v 0 0 0\n"}
+    out = {}
+    for name, text in texts.items():
+        out[name] = os.path.join(folder, name)
+        with open(out[name], "w", encoding="utf-8") as fh:
+            fh.write(text)
+    for name in ("ico.stl", "ico.ply"):
+        out[name] = os.path.join(folder, name)
+        ico.export(out[name])
+    with open(os.path.join(folder, "bytes.ply"), "wb") as fh:
+        fh.write(b"ply\nformat binary_little_endian 1.0\nelement vertex 99999999\n\xff\xfe")
+    out["bytes.ply"] = os.path.join(folder, "bytes.ply")
+    out["missing.obj"] = os.path.join(folder, "missing.obj")
+    out["folder.obj"] = folder + os.sep + "."
+    return out
+
+
+@functools.cache
+def cube_mesh() -> grasp.Mesh:
+    return grasp.Mesh(CUBE_V, CUBE_F, mass=0.05)
+
+
+def t_mesh(rng):
+    """Watertight meshes: Mesh.from_file on generated files (good and broken), the constructor
+    on arrays, and the nearest-point queries (coal's BVH)."""
+    which = int(rng.integers(4))
+    if which == 0:
+        files = mesh_files()
+        path = files[pick(rng, *sorted(files))] if rng.random() < 0.9 else _junk(rng)
+        good = {"scale": pick(rng, 1.0, float(rng.uniform(0.5, 2.0))),
+                "pose": pick(rng, None, pose(rng, 0.02)), **mass_kwargs(rng, 1.0)}
+        bad = {"scale": [0.0, -1.0, NAN, 1e9, "1"], "pose": [2 * np.eye(4), "T", np.eye(3)],
+               "mass": [NAN, -1.0, 1e5, "m"], "density": [NAN, 0.0, 1e9]}
+        kw = variant(rng, good, bad, 0.6)
+        if "mass" in kw and "density" in kw and rng.random() < 0.8:
+            kw.pop(pick(rng, "mass", "density"))
+        return Call(grasp.Mesh.from_file, (path,), kw)
+    if which == 1:
+        big = np.zeros((grasp.objects.MAX_FACES + 1, 3), dtype=np.int64)
+        good = {"vertices": CUBE_V * float(rng.uniform(0.5, 2.0)), "faces": CUBE_F,
+                **mass_kwargs(rng, 1.0)}
+        bad = {"vertices": [CUBE_V * NAN, CUBE_V[:3], CUBE_V * 1e3, "v", CUBE_V[:, :2],
+                            CUBE_V * 0.0, CUBE_V + 0j],
+               "faces": [CUBE_F[:-1], CUBE_F[:, ::-1], CUBE_F.astype(float), CUBE_F + 100,
+                         -CUBE_F, CUBE_F[:1], big, "f", [[0, 1]]],
+               "mass": [NAN, -1.0, 0.0, 1e5], "name": [3, None]}
+        kw = variant(rng, good, bad, 0.3)
+        return Call(grasp.Mesh, (kw.pop("vertices"), kw.pop("faces")), kw)
+    mesh = cube_mesh()
+    p = vec(rng, 3, -0.05, 0.05) if rng.random() < 0.9 else pick(rng, [1e4, 0, 0], CUBE_V[0],
+                                                                  np.zeros(3))
+    return Call(pick(rng, mesh.closest, mesh.signed_distance), (p,))
+
+
+def t_load(rng):
+    names = grasp.objects.names()
+    return Call(grasp.objects.load, (pick(rng, *names, *names, "nope", "", 3, None, "mug.stl"),),
+                {"mass": pick(rng, None, None, num(rng, 0.01, 1.0))})
 
 
 def t_gravity_wrench(rng):
-    return Call(grasp.gravity_wrench, (num(rng, 0, 1), vec(rng, 3, -1, 1)),
+    return Call(grasp.gravity_wrench, (num(rng, 0, 1), gravity(rng)),
                 {"com": vec(rng, 3, -0.05, 0.05)})
+
+
+def _disturbances(rng):
+    return pick(rng, True, True, False, rng.uniform(-10.0, 10.0, (int(rng.integers(1, 4)), 3)))
+
+
+BAD_DISTURBANCES = ["yes", np.zeros((33, 3)), [[NAN, 0.0, 0.0]], np.ones((2, 3)) * 1e9,
+                    np.zeros(3), np.zeros((0, 3)), None]
 
 
 def t_distribute(rng):
     good = {"contacts": contacts(rng, 4) if rng.random() < 0.3 else
             [contact(rng, 1.0) for _ in range(int(rng.integers(2, 5)))],
-            "wrench": rng.uniform(-1, 1, 6) * [1, 1, 1, 0.02, 0.02, 0.02],
-            "min_normal": float(rng.uniform(0, 0.5)), "facets": int(rng.integers(3, 24)),
-            "objective": "force", "human_budget": float(rng.uniform(0, 0.1)),
+            "mass": float(rng.uniform(0, 0.3)), "gravity": gravity(rng, 1.0),
+            "com": rng.uniform(-0.005, 0.005, 3), "disturbances": _disturbances(rng),
+            "min_normal": float(rng.uniform(0, 0.5)),
+            "friction_margin": float(rng.uniform(0, 0.1)),
+            "torque_margin": float(rng.uniform(0, 0.3)), "objective": "force",
+            "human_budget": float(rng.uniform(0, 0.1)),
             "point": pick(rng, "pad", "tip"), "branch": pick(rng, "up", "down")}
-    bad = {"wrench": [vec(rng, 6, -2, 2, 0.0), [1e300] * 6], "min_normal": [NAN, -1.0, 1e9],
-           "facets": [2, 10 ** 5, 10 ** 9, 300, "8", 8.0], "objective": ["effort", "x"],
-           "human_budget": [NAN, -0.1], "point": [3, "x"], "branch": ["sideways"]}
+    bad = {"mass": [NAN, -1.0, 1e300, "0.1", None], "gravity": [gravity(rng, 0.0)],
+           "com": [[NAN] * 3, [1e9] * 3, "c"], "disturbances": BAD_DISTURBANCES,
+           "min_normal": [NAN, -1.0, 1e9], "friction_margin": [NAN, -0.1, 1e9],
+           "torque_margin": [NAN, -0.1, 0.5, 2.0], "objective": ["effort", "x"],
+           "human_budget": [NAN, -0.1], "point": [3, "x"], "branch": ["sideways"],
+           "T_hand_object": [2 * np.eye(4), "T"]}
     kw = variant(rng, good, bad)
-    return Call(grasp.distribute_forces, (kw.pop("contacts"), kw.pop("wrench")), kw)
+    return Call(grasp.distribute_forces, (kw.pop("contacts"),), kw)
 
 
 def _tripod_inputs(rng):
@@ -336,41 +493,47 @@ def _tripod_inputs(rng):
 
 def t_distribute_exo(rng):
     cs, q, T = _tripod_inputs(rng)
-    g = rng.normal(size=3)
-    return Call(grasp.distribute_forces,
-                (cs, grasp.gravity_wrench(float(rng.uniform(0, 0.3)), g) if rng.random() < 0.85
-                 else vec(rng, 6, -5, 5)),
-                {"hand_exo": maybe(rng, hand_exo(), 0.95), "q": q, "T_hand_object": T,
-                 "objective": pick(rng, "force", "effort"), "human_budget": num(rng, 0, 0.1),
-                 "gravity_hand": pick(rng, None, vec(rng, 3, -10, 10)),
-                 "facets": facets(rng, 3, 12)})
+    return Call(grasp.distribute_forces, (cs,),
+                {"mass": num(rng, 0, 0.3, 0.9), "gravity": gravity(rng, 0.9),
+                 "com": pick(rng, np.zeros(3), rng.uniform(-0.005, 0.005, 3)),
+                 "hand_exo": pick(rng, hand_exo(), hand_exo(), hand(), "exo"), "q": q,
+                 "T_hand_object": T, "objective": pick(rng, "force", "effort"),
+                 "human_budget": pick(rng, num(rng, 0, 0.1), None),
+                 "disturbances": pick(rng, _disturbances(rng), _disturbances(rng),
+                                      *BAD_DISTURBANCES[:2])})
 
 
 def t_force_qp(rng):
     qp = force_qp()
     _, q, T = _tripod_inputs(rng)
-    w = (grasp.gravity_wrench(float(rng.uniform(0, 0.3)), rng.normal(size=3))
+    w = (grasp.gravity_wrench(float(rng.uniform(0, 0.3)), gravity(rng, 1.0))
          if rng.random() < 0.85 else vec(rng, 6, -5, 5))
     return Call(qp.solve, (w,), {"q": q, "T_hand_object": T,
-                                 "gravity_hand": pick(rng, None, vec(rng, 3, -10, 10))},
+                                 "gravity": pick(rng, None, gravity(rng))},
                 state=qp)
 
 
-def t_heaviest(rng):
+def t_capacity(rng):
+    """The grasp's capacity (what heaviest_object was): the largest mass held under gravity
+    and the disturbances, with the exo, a bare hand or neither."""
     cs, T = tripod()
     q = {f: v + rng.uniform(-0.03, 0.03, v.size) for f, v in TRIPOD_Q.items()}
     q["thumb"][2] = 0.0  # the thumb module's brace
-    good = {"gravity": rng.normal(size=3), "com": rng.uniform(-0.005, 0.005, 3),
-            "disturbance": pick(rng, None, rng.uniform(-0.02, 0.02, 6)),
-            "tol": float(rng.uniform(1e-3, 0.1)), "max_mass": 100.0, "hand_exo": hand_exo(),
-            "q": q, "T_hand_object": T}
-    bad = {"gravity": [np.zeros(3), [NAN, 0, 1], [1e300] * 3, "g"],
-           "com": [[NAN] * 3, [1e9] * 3], "disturbance": [[NAN] * 6, [1e300] * 6, "d"],
-           "tol": [0.0, 1.0, NAN, "0.1"], "max_mass": [0.0, -1.0, 1e300, NAN, 1e-6],
-           "hand_exo": [None, "exo"], "q": [{"index": q["index"]}, None, "q"],
-           "T_hand_object": [2 * np.eye(4), None], "bogus": [1]}
+    good = {"com": rng.uniform(-0.005, 0.005, 3), "gravity": gravity(rng, 1.0),
+            "hand_exo": pick(rng, hand_exo(), hand_exo(), hand(), None), "q": q,
+            "T_hand_object": T, "disturbances": _disturbances(rng),
+            "min_normal": float(rng.uniform(0.0, 0.3)), "point": pick(rng, "pad", "tip"),
+            "branch": pick(rng, "up", "down")}
+    if rng.random() < 0.5:
+        good["human_budget"] = pick(rng, 0.0, float(rng.uniform(0.0, 1.0)), None)
+    bad = {"gravity": [gravity(rng, 0.0)], "com": [[NAN] * 3, [1e9] * 3, "c"],
+           "disturbances": BAD_DISTURBANCES, "hand_exo": ["exo", hand_exo().modules],
+           "q": [{"index": q["index"]}, None, "q", {**q, "index": [NAN] * 4}],
+           "T_hand_object": [2 * np.eye(4), "T", np.eye(4) * 1e300],
+           "human_budget": [NAN, -1.0, "b", 1e300], "min_normal": [NAN, -1.0, 1e9],
+           "point": ["x", 3], "branch": ["sideways"]}
     kw = variant(rng, good, bad)
-    return Call(grasp.heaviest_object, (cs, kw.pop("gravity")), kw)
+    return Call(grasp.capacity, (cs,), kw)
 
 
 def t_closure(rng):
@@ -403,20 +566,25 @@ def t_manipulability(rng):
 
 
 def t_plan(rng):
-    good = {"hand": hand(), "obj": grasp.Sphere(radius=0.025, pose=SPHERE_T),
+    good = {"hand": hand(), "obj": pick(rng, ball(), ball(), grasp.Sphere(0.025, density=800.0),
+                                        grasp.Ellipsoid((0.025, 0.022, 0.02), mass=0.04)),
+            "T_hand_object": SPHERE_T,
             "fingers": pick(rng, ("thumb", "index", "middle"), ("thumb", "index")),
             "hand_exo": pick(rng, None, hand_exo(), hand_exo()),
-            "mu": float(rng.uniform(0.3, 1.0)), "mass": pick(rng, None, 0.05),
-            "gravity_hand": rng.normal(size=3), "samples": 1,
-            "seed": int(rng.integers(0, 100)), "spread": float(rng.uniform(0, 0.5)),
-            "cone": float(rng.uniform(0.3, 1.2)), "facing": pick(rng, None, 0.05),
+            "mu": float(rng.uniform(0.3, 1.0)), "gravity": pick(rng, PALM_UP, gravity(rng, 1.0)),
+            "samples": 1, "seed": int(rng.integers(0, 100)),
+            "spread": float(rng.uniform(0, 0.5)), "cone": float(rng.uniform(0.3, 1.2)),
+            "facing": pick(rng, None, 0.05),
             "preshape": pick(rng, None, {"index": [0.0, 0.7, 0.8, 0.5]}),
             "keep": pick(rng, 1, 2), "model": pick(rng, "point", "soft"),
             "torsion": pick(rng, 0.0, 0.004), "human_budget": pick(rng, 0.0, 0.02)}
-    bad = {"hand": [None, "hand", hand_exo()], "obj": [None, "sphere", grasp.Sphere(0.02)],
+    moved = SPHERE_T.copy()
+    moved[:3, 3] = [2.0, 0.0, 0.0]
+    bad = {"hand": [None, "hand", hand_exo()], "obj": [None, "sphere", grasp.Sphere],
+           "T_hand_object": [None, np.eye(4), 2 * np.eye(4), "T", moved, SPHERE_T[:3]],
            "fingers": [("index",), "thumb", ("thumb", "thumb"), [3, 4], ("ring", "index")],
            "hand_exo": ["exo", hand()], "mu": [NAN, -1.0, 1e300, "0.5"],
-           "mass": [NAN, -1.0, 1e9], "gravity_hand": [np.zeros(3), [NAN, 0, 1], [1e300] * 3],
+           "gravity": [gravity(rng, 0.0)],
            "samples": [0, -1, 10 ** 6, "2", None, 1.0], "seed": [None, -1, 1.5, "0"],
            "spread": [NAN, -0.1, 2.0], "cone": [NAN, 0.0, 4.0], "facing": [NAN, 3.0],
            "preshape": ["x", {"index": [0.1]}, {"ring": [0.0] * 4}],
@@ -431,7 +599,8 @@ def t_check_grasp(rng):
     good = {"plan": p, "obj": obj, "hand": hand(), "feedforward": pick(rng, True, False),
             "duration": float(rng.uniform(0.01, 0.03)),
             "tolerance": float(rng.uniform(1e-4, 1e-2))}
-    bad = {"plan": [None, "plan", p.forces], "obj": [None, grasp.Sphere(0.02), "obj"],
+    bad = {"plan": [None, "plan", p.forces, p.forces.gravity],
+           "obj": [None, grasp.Box((0.03, 0.03, 0.03), mass=0.05), "obj"],
            "hand": [None, hand_exo()], "feedforward": ["yes", None],
            "duration": [20.0, NAN, 0.0, True, "1"], "tolerance": [NAN, -1.0, 0.0]}
     kw = variant(rng, good, bad, 0.3)
@@ -568,8 +737,7 @@ def t_hand_ik_solve(rng):
 
 def t_hand_ik_touch(rng):
     ik = hand_ik()
-    sphere = grasp.Sphere(radius=0.025, pose=SPHERE_T)
-    good = {"surface": sphere.surface_in_hand, "fingers": pick(rng, ("thumb", "index"),
+    good = {"surface": ball().in_hand(SPHERE_T), "fingers": pick(rng, ("thumb", "index"),
                                                                ("index",)),
             "cone": float(rng.uniform(0.3, 1.0)), "facing": float(rng.uniform(0.0, 0.2)),
             "max_iterations": int(rng.integers(1, 30)),
@@ -589,7 +757,9 @@ def t_hand_ik_init(rng):
 
     return Call(HandIK, (pick(rng, hand(), hand(), None, "hand"),),
                 {"point": pick(rng, "pad", "tip", "x"),
-                 "obstacle": pick(rng, None, None, grasp.Sphere(0.02, pose=SPHERE_T), "ball"),
+                 "obstacle": pick(rng, None, None, grasp.Sphere(0.02, mass=0.03), cube_mesh(),
+                                  "ball"),
+                 "obstacle_pose": pick(rng, None, SPHERE_T, SPHERE_T, pose(rng, 0.1)),
                  "avoid_collisions": pick(rng, False, True), "margin": num(rng, 0, 0.02)})
 
 
@@ -848,9 +1018,10 @@ def t_cli(rng):
 TARGETS: dict[str, dict[str, Callable]] = {
     "grasp": {"Contact": t_contact, "Contact.moved": t_contact_moved,
               "grasp_matrix": t_grasp_matrix, "cones": t_cone, "friction_margin": t_margin,
-              "objects": t_objects, "gravity_wrench": t_gravity_wrench,
+              "objects": t_objects, "Mesh": t_mesh, "objects.load": t_load,
+              "gravity_wrench": t_gravity_wrench,
               "distribute_forces": t_distribute, "distribute_forces (exo)": t_distribute_exo,
-              "ForceQP.solve": t_force_qp, "heaviest_object": t_heaviest,
+              "ForceQP.solve": t_force_qp, "capacity": t_capacity,
               "force_closure": t_closure, "ferrari_canny": t_ferrari, "quality": t_quality,
               "hand_manipulability": t_manipulability, "plan_grasps": t_plan,
               "check_grasp": t_check_grasp},
@@ -867,17 +1038,30 @@ TARGETS: dict[str, dict[str, Callable]] = {
     "cli": {"main": t_cli},
 }
 
-# Calls that reach C++ solvers with caller-sized problems (proxsuite, qhull, HiGHS, placo,
-# MuJoCo): the suite runs these in a subprocess, where an abort is a return code.
+# Calls that reach C++ solvers with caller-sized problems (Clarabel, qhull, HiGHS, coal,
+# placo, MuJoCo): the suite runs these in a subprocess, where an abort is a return code.
 NATIVE = ("distribute_forces", "distribute_forces (exo)", "ForceQP.solve", "force_closure",
-          "ferrari_canny", "cones", "heaviest_object", "HandIK.solve", "check_grasp")
+          "ferrari_canny", "cones", "capacity", "Mesh", "HandIK.solve", "check_grasp")
 
 
 # ---------------------------------------------------------------------- running one call
 def finite(value) -> bool:
-    """Whether every number in ``value`` (nested tuples, dicts, NamedTuples, arrays) is finite."""
+    """Whether every number in ``value`` (nested tuples, dicts, NamedTuples, arrays) is finite.
+
+    One documented exception: a :class:`~exohand.grasp.Capacity` of ``inf`` kg, which is the
+    answer when nothing bounds the mass (no exo, an unbounded human budget) — then its range
+    ends at ``inf`` too; never NaN, never −inf, and a finite lower end.
+    """
     if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
         return True
+    if isinstance(value, grasp.Capacity):
+        m, r = value.mass, value.range
+        if math.isnan(m) or m < 0.0 or (r is None and m != 0.0):
+            return False
+        if r is not None and not (math.isfinite(r[0]) and 0.0 <= r[0] <= r[1]
+                                  and (math.isfinite(r[1]) or m == math.inf)):
+            return False
+        return math.isfinite(m) or (r is not None and r[1] == math.inf)
     if isinstance(value, (int, float, np.number)):
         return math.isfinite(float(value))
     if isinstance(value, np.ndarray):
@@ -899,10 +1083,20 @@ def snapshot(obj, depth: int = 0) -> Any:
     if isinstance(obj, HandIK):
         return {"q": np.array(obj._robot.state.q, dtype=float)}
     if isinstance(obj, grasp.ForceQP):
-        qp = obj._qp
-        return {"C": obj._C.copy(), "lo": obj._lo.copy(), "hi": obj._hi.copy(),
-                "pose": obj._pose_key, "R": None if obj._R_ho is None else obj._R_ho.copy(),
-                "x": None if qp is None else np.array(qp.results.x)}
+        # the kept maps of the last posture (and their key), and what each kept Clarabel
+        # solver was last given: an error must leave the next solve where the last one was
+        maps = obj._maps
+        out = {"key": obj._maps_key,
+               "maps": None if maps is None else {k: np.array(v, dtype=float) for k, v in
+                                                  zip(("M", "c", "lo", "hi"), maps[:4],
+                                                      strict=True)}}
+        for name in ("_least", "_max_t", "_scale"):
+            program = getattr(obj, name)
+            out[name] = None if program is None else {
+                "P": None if program.P_last is None else np.array(program.P_last),
+                "q": None if program.q_last is None else np.array(program.q_last),
+                "solver": program.solver is not None}
+        return out
     out = {}
     for key, value in vars(obj).items():
         if isinstance(value, (control.ExoMaps, control.controllers._Table)):

@@ -352,7 +352,8 @@ def test_tasks_load_generated_files(base, key, value, garbage, tmp_path_factory)
 # ---------------------------------------------------------------------- issue 19
 # In-process targets and their examples (≈ 15 s in all here); the native ones further down.
 IN_PROCESS = {"grasp": {"Contact": 150, "Contact.moved": 80, "grasp_matrix": 80,
-                        "friction_margin": 100, "objects": 120, "gravity_wrench": 80,
+                        "friction_margin": 100, "objects": 120, "objects.load": 20,
+                        "gravity_wrench": 80,
                         "quality": 80, "hand_manipulability": 80, "plan_grasps": 16},
               "exo.hand_exo": {"HandExo": 80, "HandExo.maestro": 8, "maps": 120,
                                "force chain": 120},
@@ -388,8 +389,8 @@ def test_issue19_targets(module, name, examples):
 
 
 NATIVE_SEEDS = {"distribute_forces": 40, "distribute_forces (exo)": 60, "ForceQP.solve": 100,
-                "force_closure": 80, "ferrari_canny": 60, "cones": 100, "heaviest_object": 30,
-                "HandIK.solve": 80, "check_grasp": 15}
+                "force_closure": 80, "ferrari_canny": 60, "cones": 100, "capacity": 40,
+                "Mesh": 60, "HandIK.solve": 80, "check_grasp": 15}
 _NATIVE_RUN = """
 import json, sys, warnings
 warnings.simplefilter("error")
@@ -403,9 +404,9 @@ for module, name, seed in json.loads(sys.argv[1]):
 
 
 def test_issue19_native_calls_in_a_subprocess():
-    """proxsuite, qhull, HiGHS, placo and MuJoCo with fuzzed problem sizes, in a fresh
-    interpreter: an abort there (what facets=10**5 did) fails this test with the call that
-    was running, instead of killing the suite's worker."""
+    """Clarabel, qhull, HiGHS, coal, placo and MuJoCo with fuzzed problem sizes, in a fresh
+    interpreter: an abort there (what facets=10**5 did to proxsuite) fails this test with the
+    call that was running, instead of killing the suite's worker."""
     module = {n: m for m, targets in FT.TARGETS.items() for n in targets}
     todo = [(module[n], n, 1000 + i) for n, k in NATIVE_SEEDS.items() for i in range(k)]
     root = Path(__file__).resolve().parents[1]
