@@ -43,7 +43,10 @@ def _ring(mu: float = 0.5, k: int = 3) -> list[grasp.Contact]:
 
 
 C3 = _ring()
-W = grasp.gravity_wrench(0.05, [0, -1, 0])
+G = [0.0, -9.81, 0.0]  # [m/s²] gravity in the hand frame (palm up)
+W = grasp.gravity_wrench(0.05, G)
+BALL_T = np.eye(4)
+BALL_T[:3, 3] = [0.09, 0.06, 0.01]  # the tripod's ball in the hand
 
 
 def _message(call, error=eh.InvalidInputError) -> str:
@@ -91,7 +94,14 @@ def test_invalid_input_is_also_a_type_error():
 # ---------------------------------------------------------------------- crash
 def test_huge_facets_no_longer_abort_the_interpreter():
     # facets=10**5 made proxsuite allocate past memory inside C++ ("terminate called without
-    # an active exception"): the interpreter died. Now refused before any allocation.
+    # an active exception"): the interpreter died. The force programs now take the exact
+    # cones (no facets at all); what still linearises a cone (closure, ε, the primitive
+    # wrenches) refuses the size before any allocation, and so does a force program asked for
+    # more contacts than it holds — in a fresh interpreter, where an abort is a return code.
+    import inspect
+
+    assert "facets" not in inspect.signature(grasp.distribute_forces).parameters
+    assert "facets" not in inspect.signature(grasp.capacity).parameters
     run = _python("""
         from exohand import grasp
         from exohand.errors import InvalidInputError
@@ -99,13 +109,20 @@ def test_huge_facets_no_longer_abort_the_interpreter():
         cs = [grasp.Contact(0.03 * np.array([math.cos(a), math.sin(a), 0.0]),
                             -np.array([math.cos(a), math.sin(a), 0.0]), mu=0.5)
               for a in (0.0, 2.1, 4.2)]
-        try:
-            grasp.distribute_forces(cs, grasp.gravity_wrench(0.05, [0, -1, 0]), facets=10**5)
-        except InvalidInputError as exc:
-            print("refused:", exc)
+        calls = [lambda: grasp.force_closure(cs, facets=10**5),
+                 lambda: grasp.ferrari_canny(cs, facets=10**5),
+                 lambda: grasp.quality.primitive_wrenches(cs, facets=10**5),
+                 lambda: grasp.distribute_forces(cs * 10**4, mass=0.05, gravity=[0, -9.81, 0]),
+                 lambda: grasp.capacity(cs * 10**4, gravity=[0, -9.81, 0])]
+        for call in calls:
+            try:
+                call()
+            except InvalidInputError as exc:
+                print("refused:", exc)
     """)
     assert run.returncode == 0, run.stderr
-    assert "refused: facets must be an integer <= 256" in run.stdout
+    assert run.stdout.count("refused: facets must be an integer <= 256") == 3, run.stdout
+    assert run.stdout.count("refused: contacts must hold at most 32 Contacts") == 2, run.stdout
 
 
 @pytest.mark.parametrize("call", [
@@ -149,7 +166,7 @@ def test_linf_epsilon_refuses_a_hull_it_cannot_finish(facets):
     message = _message(lambda: grasp.ferrari_canny(C3, norm="Linf", facets=facets))
     assert time.monotonic() - start < 1.0  # refused before qhull starts (it took 10 s / ∞)
     assert f"would hull {(facets + 1) ** 3} points in 6-D" in message
-    assert "at most 2500 (≈ 3 s at the bound" in message
+    assert "at most 2500 points (≈ 3 s)" in message and "expect ≈ " in message
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -176,7 +193,16 @@ def test_contact_normal_does_not_overflow_to_zero():
 
 @pytest.mark.parametrize("density", [float("nan"), -1.0, 0.0, float("inf")])
 def test_object_mass_needs_a_positive_density(density):
-    assert "density must be" in _message(lambda: grasp.Sphere(0.02).mass(density))
+    # .mass(density) is gone: an object takes exactly one of mass= or density= when made.
+    assert "density must be" in _message(lambda: grasp.Sphere(0.02, density=density))
+    assert "mass must be" in _message(lambda: grasp.Sphere(0.02, mass=density))
+
+
+def test_gravity_is_an_acceleration_and_a_unit_direction_is_refused():
+    # The old convention (a unit direction) would silently be a 9.81× lighter load.
+    assert "looks like a unit direction" in _message(
+        lambda: grasp.gravity_wrench(0.05, [0, -1, 0]))
+    np.testing.assert_allclose(W, [0.0, -0.05 * 9.81, 0.0, 0.0, 0.0, 0.0])
 
 
 def test_motor_limits_must_be_ordered():
@@ -243,8 +269,9 @@ def test_hand_exo_module_must_be_its_fingers(hand):
     ({"preshape": "x"}, "preshape must be a dict of finger name to joint angles [rad], got 'x'"),
 ])
 def test_plan_grasps_refuses_what_it_used_to_accept(option, message, hand):
-    obj = grasp.Sphere(radius=0.02)
-    assert _message(lambda: grasp.plan_grasps(hand, obj, **option)).startswith(message)
+    obj = grasp.Sphere(radius=0.02, mass=0.05)
+    assert _message(lambda: grasp.plan_grasps(hand, obj, T_hand_object=BALL_T,
+                                              **option)).startswith(message)
 
 
 def test_plan_grasps_seed_defaults_to_zero():
@@ -268,7 +295,7 @@ def test_from_model_name_must_be_a_string():
 
 
 @pytest.mark.parametrize("call, expected", [
-    (lambda h, b: grasp.check_grasp(None, grasp.Sphere(0.02), hand=h),
+    (lambda h, b: grasp.check_grasp(None, grasp.Sphere(0.02, mass=0.05), hand=h),
      "plan must be a GraspPlan (exohand.grasp.plan_grasps), got None"),
     (lambda h, b: drives.maestro_drives(None),
      "module must be an exo module (ExoModule, BuiltFingerExo or ReducedFingerExo), got None"),
@@ -280,7 +307,8 @@ def test_from_model_name_must_be_a_string():
     (lambda h, b: grasp.friction_margin(None, [0, 0, 1]),
      "contact must be an exohand.grasp.Contact, got None"),
     (lambda h, b: grasp.in_cone(object(), [0, 0, 1]), "contact must be an exohand.grasp.Contact"),
-    (lambda h, b: grasp.plan_grasps(None, grasp.Sphere(0.02)), "hand must be an exohand.Hand"),
+    (lambda h, b: grasp.plan_grasps(None, grasp.Sphere(0.02, mass=0.05), T_hand_object=BALL_T),
+     "hand must be an exohand.Hand"),
     (lambda h, b: grasp.hand_manipulability(None, {}), "hand must be an exohand.Hand"),
     (lambda h, b: eh.HandExo.maestro(None), "hand must be an exohand.Hand, got None"),
 ], ids=["check_grasp", "maestro_drives", "reach", "ExoFeedback", "FingertipForce",
@@ -398,23 +426,30 @@ PLAN = """
     from exohand.grasp import Sphere, plan_grasps
     hand = eh.Hand.default()
     T = np.eye(4); T[:3, 3] = [0.09, 0.06, 0.01]
-    plans = plan_grasps(hand, Sphere(radius=0.025, pose=T), hand_exo=eh.HandExo.maestro(hand),
-                        mu=0.8, seed=3, samples=4, keep=1)
+    plans = plan_grasps(hand, Sphere(radius=0.025, mass=0.05), T_hand_object=T,
+                        hand_exo=eh.HandExo.maestro(hand), mu=0.8, seed=3, samples=4, keep=1)
     h = hashlib.sha256()
     for p in plans:
         for f in sorted(p.q):
             h.update(p.q[f].tobytes())
-        h.update(np.ascontiguousarray(p.forces.forces).tobytes())
-        h.update(np.array([p.score, p.heaviest_mass or 0.0, *p.quality.values()]).tobytes())
-        for cmds in p.forces.commands.values():
-            h.update(np.array([c.motor for c in cmds]).tobytes())
+        for name, d in p.forces.items():  # every disturbance's forces and motor commands
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(d.forces).tobytes())
+            for cmds in d.commands.values():
+                h.update(np.array([c.motor for c in cmds]).tobytes())
+        cap = p.capacity
+        h.update(np.array([p.score, *p.quality.values(), *((cap.mass, *(cap.range or ()))
+                                                           if cap else ())]).tobytes())
+        if cap:
+            h.update(repr((cap.binding, cap.direction)).encode())
     print(len(plans), h.hexdigest())
 """
 
 
 def test_plan_grasps_is_byte_identical_across_processes_and_hash_seeds():
     # Two fresh interpreters with different hash seeds (and environments) at once: proxsuite's
-    # last bits used to follow its buffers' addresses (1–2 ULP apart).
+    # last bits used to follow its buffers' addresses (1–2 ULP apart); now Clarabel's, every
+    # disturbance's forces and the capacity.
     procs = [subprocess.Popen([sys.executable, "-c", textwrap.dedent(PLAN)], cwd=ROOT,
                               env=dict(os.environ, PYTHONPATH=str(ROOT), PYTHONHASHSEED=seed,
                                        **extra),
