@@ -5,7 +5,8 @@ Run: python benchmarks/determinism.py [--no-reproduce] [--block all|testbed|huma
 ``PYTHONHASHSEED`` (and environments) each
 
 * plan tripods (``plan_grasps(seed=3, samples=4)``, with the exoskeleton) and hash every plan's
-  angles, forces, motor commands and quality (tests/test_reliability.py does this in the suite);
+  angles, forces and motor commands under every disturbance, quality and capacity
+  (tests/test_reliability.py does this in the suite);
 * run ``python -m exohand.cli reproduce --quick --no-figures`` (one worker each, the two side
   by side: ≈ 5 min on 2 cores) and keep its results.json;
 
@@ -32,16 +33,22 @@ PLAN = """
     from exohand.grasp import Sphere, plan_grasps
     hand = eh.Hand.default()
     T = np.eye(4); T[:3, 3] = [0.09, 0.06, 0.01]
-    plans = plan_grasps(hand, Sphere(radius=0.025, pose=T), hand_exo=eh.HandExo.maestro(hand),
-                        mu=0.8, seed=3, samples=4, keep=1)
+    plans = plan_grasps(hand, Sphere(radius=0.025, mass=0.05), T_hand_object=T,
+                        hand_exo=eh.HandExo.maestro(hand), mu=0.8, seed=3, samples=4, keep=1)
     h = hashlib.sha256()
     for p in plans:
         for f in sorted(p.q):
             h.update(p.q[f].tobytes())
-        h.update(np.ascontiguousarray(p.forces.forces).tobytes())
-        h.update(np.array([p.score, p.heaviest_mass or 0.0, *p.quality.values()]).tobytes())
-        for cmds in p.forces.commands.values():
-            h.update(np.array([c.motor for c in cmds]).tobytes())
+        for name, d in p.forces.items():  # every disturbance's forces and motor commands
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(d.forces).tobytes())
+            for cmds in d.commands.values():
+                h.update(np.array([c.motor for c in cmds]).tobytes())
+        cap = p.capacity
+        h.update(np.array([p.score, *p.quality.values(), *((cap.mass, *(cap.range or ()))
+                                                           if cap else ())]).tobytes())
+        if cap:
+            h.update(repr((cap.binding, cap.direction)).encode())
     print(len(plans), h.hexdigest())
 """
 
