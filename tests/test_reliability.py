@@ -198,6 +198,14 @@ def test_object_mass_needs_a_positive_density(density):
     assert "mass must be" in _message(lambda: grasp.Sphere(0.02, mass=density))
 
 
+@pytest.mark.parametrize("make", [lambda: grasp.Sphere(1e-300, mass=1.2),
+                                  lambda: grasp.Box((1e-200, 1e-200, 0.1), density=1000.0)],
+                         ids=["sphere", "box"])
+def test_a_vanishing_object_is_refused_not_a_division_by_zero(make):
+    # The fuzz campaign on issue 20's objects: mass / volume with a volume of 0.0 m³.
+    assert "has no volume (0.0 m³)" in _message(make)
+
+
 def test_gravity_is_an_acceleration_and_a_unit_direction_is_refused():
     # The old convention (a unit direction) would silently be a 9.81× lighter load.
     assert "looks like a unit direction" in _message(

@@ -68,6 +68,9 @@ def _point(p) -> np.ndarray:
 
 def _mass_from(mass, density, volume: float, what: str) -> tuple[float, float]:
     """(mass [kg], density [kg/m³]) from exactly one of them."""
+    if not (math.isfinite(volume) and volume > 0.0):  # e.g. a radius of 1e-300 m: 0 m³
+        raise InvalidInputError(f"{what} has no volume ({volume!r} m³): its dimensions are "
+                                "too small for a grasped object")
     if (mass is None) == (density is None):
         raise InvalidInputError(f"{what}: give exactly one of mass= [kg] or density= [kg/m³], "
                                 f"got mass={mass!r}, density={density!r}")
