@@ -54,7 +54,10 @@ def test_console_script_runs():
 
 @pytest.mark.parametrize("script", sorted((ROOT / "examples").glob("*.py")), ids=lambda p: p.name)
 def test_example_runs(script, tmp_path):
-    env = dict(os.environ, MPLBACKEND="Agg")
+    # The examples import exohand from the checkout under test, not whichever one is
+    # installed (they run in tmp_path, where the current folder does not put it on the path).
+    path = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=path)
     run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                          cwd=tmp_path, env=env, timeout=120, check=False)
     assert run.returncode == 0, run.stderr
