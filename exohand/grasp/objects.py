@@ -24,6 +24,7 @@ Bærentzen & Aanæs 2005) its side, which is exact for a watertight mesh.
 
 from __future__ import annotations
 
+import abc
 import functools
 import math
 import os
@@ -95,16 +96,16 @@ def _mass_from(mass, density, volume: float, what: str) -> tuple[float, float]:
     return m, rho
 
 
-class GraspObject:
+class GraspObject(abc.ABC):
     """What every grasped object provides (the interface of the primitives and meshes)."""
 
     mass: float
     density: float
 
     @property
+    @abc.abstractmethod
     def volume(self) -> float:
         """[m³]."""
-        raise NotImplementedError
 
     @property
     def com(self) -> np.ndarray:
@@ -112,17 +113,17 @@ class GraspObject:
         return np.zeros(3)
 
     @property
+    @abc.abstractmethod
     def inertia(self) -> np.ndarray:
         """Inertia tensor about the centre of mass, object axes [kg m²]."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def closest(self, p) -> tuple[np.ndarray, np.ndarray]:
         """Surface point nearest ``p`` (object frame) [m] and the inward unit normal there."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def signed_distance(self, p) -> float:
         """Distance of ``p`` (object frame) from the surface [m]: negative inside."""
-        raise NotImplementedError
 
     def collision_geometry(self):
         """The object's coal shape (built once: the same object on every call)."""
@@ -187,8 +188,9 @@ class _Primitive(GraspObject):
         self._check()
         self._mass_props(self.mass, self.density)
 
+    @abc.abstractmethod
     def _check(self) -> None:
-        raise NotImplementedError
+        """Refuse dimensions outside their ranges (each primitive its own)."""
 
     def __eq__(self, other) -> bool:
         return type(other) is type(self) and all(
