@@ -5,7 +5,8 @@ at the pads' centroid, normals towards it), held palm up. Its forces keep a stat
 every cone and torque range, per disturbance; its capacity is the heaviest object held under
 gravity and a 10 m/s² push along each world axis, from one conic program per disturbance.
 It ends with the planner on a shipped object, an egg (a mesh), and a 50 mm ball checked in
-MuJoCo (its own contact physics): held with the planned finger torques, dropped without them.
+MuJoCo (its own contact physics): closed onto, then disturbed along six world directions, at
+0.9x, 1.5x and 2x its claimed capacity, and dropped without the planned finger torques.
 
 Run: python examples/grasp_tripod.py
 """
@@ -66,8 +67,12 @@ plans = grasp.plan_grasps(hand, ball, T_hand_object=T, hand_exo=hx, mu=0.8, samp
 best = plans[0]
 print(f"plan_grasps on a 50 mm ball: {plans.why}; best capacity "
       f"{1e3 * best.capacity.mass:.0f} g ({best.capacity.direction})")
-for feedforward in (True, False):
-    check = grasp.check_grasp(best, ball, hand=hand, feedforward=feedforward)
-    print(f"  MuJoCo, {'with' if feedforward else 'without'} the planned torques: the "
-          f"{1e3 * check.mass:.0f} g ball drifts {1e3 * check.drift:.2f} mm in 1 s "
-          f"({'held' if check.held else 'dropped'})")
+agreement = grasp.capacity_agreement(best, ball, hand=hand, hand_exo=hx)  # six 2 s trials
+print(f"  MuJoCo at 0.9x the capacity: {'held' if agreement.holds_below else 'dropped'}; at "
+      f"1.5x fails {', '.join(agreement.checks[1.5].failed) or 'none'}; at 2x "
+      f"{'held' if agreement.holds_at_double else 'dropped'}")
+check = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx, mass=0.9 * best.capacity.mass,
+                          disturbances=False, feedforward=False)
+print(f"  without the planned torques, under gravity alone: the "
+      f"{1e3 * check.mass:.0f} g ball drifts {1e3 * check.drift:.0f} mm "
+      f"({'held' if check.held else 'dropped'})")

@@ -597,12 +597,13 @@ def t_plan(rng):
 def t_check_grasp(rng):
     p, obj = plan()
     good = {"plan": p, "obj": obj, "hand": hand(), "feedforward": pick(rng, True, False),
-            "duration": float(rng.uniform(0.01, 0.03)),
-            "tolerance": float(rng.uniform(1e-4, 1e-2))}
+            "disturbances": False, "duration": float(rng.uniform(0.01, 0.03)),
+            "mass": pick(rng, None, float(rng.uniform(0.01, 0.2)))}
     bad = {"plan": [None, "plan", p.forces, p.forces.gravity],
            "obj": [None, grasp.Box((0.03, 0.03, 0.03), mass=0.05), "obj"],
-           "hand": [None, hand_exo()], "feedforward": ["yes", None],
-           "duration": [20.0, NAN, 0.0, True, "1"], "tolerance": [NAN, -1.0, 0.0]}
+           "hand": [None, hand_exo()], "hand_exo": ["exo", hand()],
+           "feedforward": ["yes", None], "disturbances": ["all", 1, None],
+           "duration": [20.0, NAN, 0.0, True, "1"], "mass": [NAN, -1.0, 0.0, 1e3, "1"]}
     kw = variant(rng, good, bad, 0.3)
     return Call(grasp.check_grasp, (kw.pop("plan"), kw.pop("obj")), kw)
 

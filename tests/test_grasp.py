@@ -434,29 +434,6 @@ def test_plan_grasps_finds_collision_free_force_closure_tripods(hand, planned_tr
     assert above[cap.direction].binding[0] in cap.binding
 
 
-def test_mujoco_holds_the_best_tripod_with_the_planned_torques_and_drops_it_without(
-        hand, planned_tripods):
-    """Physics independent of our maps: MuJoCo finds the contact forces itself."""
-    from exohand.grasp.physics import check_grasp
-
-    hx, sphere, T, plans = planned_tripods
-    best = plans[0]
-    planned_forces = best.forces["gravity"]
-    assert planned_forces.feasible
-    held = check_grasp(best, sphere, hand=hand)
-    assert held.held and held.drift < 2e-3
-    # MuJoCo's normal forces are the planned ones within 10 % (its soft contacts and the
-    # hold's small yield share the load a little differently).
-    planned = np.array([f[:3] @ c.normal for f, c in zip(planned_forces.forces, best.contacts,
-                                                          strict=True)])
-    np.testing.assert_allclose(held.contact_forces, planned, rtol=0.1)
-    assert held.mass == sphere.mass
-    dropped = check_grasp(best, sphere, hand=hand, feedforward=False)
-    assert not dropped.held and dropped.drift > 0.1  # it falls out of the hand
-    with pytest.raises(eh.InvalidInputError, match="obj must be the object the plan grasps"):
-        check_grasp(best, grasp.Sphere(radius=0.025, mass=0.08), hand=hand)
-
-
 def test_reused_force_qp_equals_distribute_forces(hand, tripod, rng):
     """One ForceQP re-solved (its solver's values updated) across hand orientations,
     postures and an infeasible weight in between answers as distribute_forces does, to the

@@ -36,7 +36,7 @@ from .forces import (
     world_axes,
 )
 from .objects import Box, Capsule, Cylinder, Ellipsoid, GraspObject, Mesh, Sphere
-from .physics import GraspCheck, check_grasp
+from .physics import CapacityAgreement, DirectionCheck, GraspCheck, capacity_agreement, check_grasp
 from .planner import GraspPlan, GraspPlans, plan_grasps
 from .quality import (
     ferrari_canny,
@@ -50,9 +50,11 @@ __all__ = [
     "HUMAN_BUDGET",
     "Box",
     "Capacity",
+    "CapacityAgreement",
     "Capsule",
     "Contact",
     "Cylinder",
+    "DirectionCheck",
     "Ellipsoid",
     "ForceDistribution",
     "ForceQP",
@@ -64,6 +66,7 @@ __all__ = [
     "Mesh",
     "Sphere",
     "capacity",
+    "capacity_agreement",
     "check_grasp",
     "default_tangent",
     "disturbance_set",

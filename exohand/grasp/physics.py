@@ -1,54 +1,114 @@
 """A physics check of a planned grasp, independent of exohand's maps: MuJoCo.
 
-:func:`check_grasp` loads the hand (``hand.urdf``'s ``<collision>`` shapes, its link masses)
-and the object (a free body of the plan's mass) into MuJoCo at the planned posture, gravity
-on in the plan's hand orientation, and holds the fingers there with joint position servos,
-which at that posture press on nothing (the pads only touch the surface). The plan's finger
-joint torques (:attr:`ForceDistribution.tau_finger`: pressing with the planned contact forces
-and holding the joints' passive stiffness, which the model carries as MuJoCo joint springs)
-are applied on top as feed-forward. MuJoCo then finds the contact forces by itself — its own
-contact solver, friction cones and dynamics, none of exohand's grasp map, Jacobians or QP —
-and the check reports how far the object drifts.
+:func:`check_grasp` loads the hand (``hand.urdf_text``'s ``<collision>`` shapes and link
+masses: the hand given, so a left hand or another size is its own) and the object (a free
+body with the object's mass, centre of mass and inertia) into MuJoCo, **closes** the fingers
+onto the planned posture, and then runs one independent trial per disturbance from that same
+closed state. MuJoCo finds the contact forces by itself — its own contact solver, friction
+cones and dynamics, none of exohand's grasp map, Jacobians or QP — and the check reports how
+far the object moves.
 
-Contact model (MuJoCo soft contacts): the plan's μ on every geom; ``condim`` 3 for a point
-contact with friction, 4 for a soft finger (its torsion coefficient [m] is MuJoCo's torsional
-friction, the same |τ_n| ≤ γ f_n); elliptic cones (the exact Coulomb cone the QP's inscribed
-pyramids lie inside) with ``impratio`` 10 (stiffer friction than normal force, so that a
-force inside the cone does not creep); ``solref`` (2 ms, critically damped): a contact time
-constant of 4 steps, the stiffest MuJoCo integrates stably at 0.5 ms; default ``solimp``.
-Fingertip pulp deformation is left to that softness (a fraction of a millimetre here).
+**Closing.** The grasping fingers start opened: from ``plan.preshape`` (a dict finger →
+angles, if the plan has one) or else with every flexion joint backed off by :data:`OPENING`
+(clipped to its range; ab/ad joints and the fingers not in the grasp stay where the plan has
+them). Over :data:`CLOSE_SECONDS` the joint position servos' targets move to the planned
+posture (a smooth step) and the feed-forward of the gravity entry ramps in with them; then
+:data:`SETTLE_SECONDS` at the planned posture. During closing the object is held at the
+plan's ``T_hand_object`` (its free joint reset every step): it cannot be pushed away while the
+fingers arrive, so the pose after closing is the planned pose, and the state then (positions,
+velocities, the solver's warm start) is saved. Each trial restores it, sets its own load and
+feed-forward and releases the object for ``duration`` (default :data:`TRIAL_SECONDS`).
 
-MuJoCo's ``noslip_iterations`` pass (20) is on: the least-force plans sit on the friction
-cones of two contacts (zero margin), and MuJoCo's soft friction otherwise creeps — the
-default test tripod then drops (555 mm over 1 s). Measured on it: holding also needs the
-joint hold soft (5 N·m/rad holds, 20 drops: a stiff hold takes part of the feed-forward the
-pads need) and the contacts stiff (2 ms holds, 5 ms drops); ``impratio`` 1 holds too
-(0.09 mm). A plan with friction margin (a larger ``min_normal``) is less delicate.
+**The disturbances** are :func:`~exohand.grasp.forces.disturbance_set` (``plan.gravity``):
+gravity in the plan's hand orientation, plus :data:`~exohand.grasp.forces.DISTURBANCE` × m
+along ±x, ±y, ±z of :func:`~exohand.grasp.forces.world_axes` — trials ``"+x"`` … ``"-z"``
+(``disturbances=False``: gravity alone, one trial ``"gravity"``). The hand is fixed in
+MuJoCo's world, so its frame is the hand frame. In the trial of disturbance d the object's
+load is m·a_d, a_d = g + 10 m/s² along the axis: a constant inertial load on the object is an
+extra gravity on the object, applied as MuJoCo gravity g plus the force m (a_d − g) at the
+object's centre of mass (``xfrc_applied``). The finger links carry gravity g only, as in the
+force program: :func:`~exohand.grasp.forces.distribute_forces` puts the disturbance on the
+object's wrench and the links' weight under gravity alone in every entry.
 
-The object is the plan's, at the plan's ``T_hand_object`` and gravity, with its own mass and
-centre of mass; the feed-forward is the plan's forces under gravity alone. MuJoCo keeps its
-own shapes for the object: its sphere, cylinder, box, ellipsoid and capsule geoms are the
-primitives exactly; a :class:`~exohand.grasp.objects.Mesh` becomes a MuJoCo mesh, which MuJoCo
-collides by its **convex hull** (its own rule for mesh geoms) — for a non-convex object (the
-mug's handle) the check is that hull's, said here rather than hidden.
+**Feed-forward.** Each trial applies its own disturbance's planned finger joint torques
+(:attr:`~exohand.grasp.forces.ForceDistribution.tau_finger`: pressing with the planned contact
+forces, holding the joints' passive stiffness — carried here as MuJoCo joint springs — and the
+links' weight) on top of the servos' hold; :attr:`DirectionCheck.feedforward` says which. With
+``mass=None`` these are ``plan.forces`` (at the object's mass); with a mass, they are
+recomputed at that mass (:func:`~exohand.grasp.forces.distribute_forces`, the limits of
+``hand_exo`` or, without one, the human's budget on ``hand``, as the planner does) and the
+object in MuJoCo gets that mass (its inertia scaled with it). Where a disturbance's forces are
+**infeasible** at that mass, the trial still runs, with the forces at the heaviest mass that
+disturbance (with gravity) holds within every limit — the most the actuators deliver towards
+that load, from :func:`~exohand.grasp.forces.capacity` — or none if it holds no mass; it is
+expected to fail (the point of :func:`capacity_agreement`'s 1.5×). The exo's SEAs, cables and
+motors are **not** simulated here (the hand-plant issue does that): the torques act at the
+finger joints exactly as planned.
+
+**Success**: the object's frame within :data:`MAX_DISPLACEMENT` (2 cm) and
+:data:`MAX_ROTATION` (15°) of its pose after closing at the end of the trial (DexGraspBench's
+six directions, REFERENCE §10, with a stricter test). A trial stops early once the object is
+:data:`LOST` (5 cm) away: it has left the grasp (its reported displacement is then the one at
+that moment, already a failure).
+
+**Agreement with the capacity** (:func:`capacity_agreement`): the six trials at 0.9×, 1.5×
+and 2× the plan's claimed capacity (:data:`FACTORS`), each mass with its own recomputed
+feed-forward, on one compiled model (the object's mass and inertia changed in place, then
+``mj_setConst``); it holds below if all six hold at 0.9×, drops above if one fails at 1.5×,
+and ``holds_at_double`` flags a claim still held at 2× (a conservative one).
+
+**Fixed parameters** (chosen with the first version of this check, before any agreement run,
+and unchanged since): :data:`TIMESTEP` 0.5 ms, implicit-fast integrator; contacts ``solref``
+(:data:`CONTACT_TIMECONST` 2 ms, critically damped: 4 steps, the stiffest MuJoCo integrates
+stably at 0.5 ms), default ``solimp``; elliptic cones with :data:`IMPRATIO` 10 (stiffer
+friction than normal force: a force inside the cone does not creep) and MuJoCo's no-slip pass
+(:data:`NOSLIP_ITERATIONS` 20); joint hold :data:`HOLD_STIFFNESS` 5 N·m/rad and
+:data:`HOLD_DAMPING` 0.02 N·m·s/rad; each touching finger's pulp a sphere of
+:data:`PULP_RADIUS` 8 mm on its distal link, tangent to the object at the planned contact (the
+distal link's own shapes then do not collide with the object); :data:`ARMATURE` 1e-5 kg·m² on
+every finger joint. Measured on the default test tripod with the first version: holding needs
+the no-slip pass (without it soft friction creeps: a least-force plan dropped, 555 mm over
+1 s), a soft hold (5 N·m/rad holds, 20 drops: a stiff hold takes part of the feed-forward the
+pads need) and stiff contacts (2 ms holds, 5 ms drops); ``impratio`` 1 holds too (0.09 mm).
+
+**Contact model.** The plan's μ per contact; ``condim`` 3 for a point contact with friction,
+4 for a soft finger, whose MuJoCo geom friction is ``[μ, γ, 0]`` — MuJoCo's sliding and
+torsional coefficients, the torsional one a length [m] (the moment is at most γ f_n) — and
+with elliptic cones MuJoCo's condim-4 cone is the coupled (‖f_t‖/μ)² + (τ_n/γ)² ≤ f_n²: the
+very cone :mod:`.forces` plans inside (REFERENCE §9), so a planned soft contact force is inside
+MuJoCo's cone. The object's geom has friction 0 (MuJoCo takes the larger of two geoms' values,
+so each pulp's are the contact's); the other hand links touch it with the plan's largest μ.
+MuJoCo keeps its own shapes for the object: its sphere, cylinder, box, ellipsoid and capsule
+geoms are the primitives exactly; a :class:`~exohand.grasp.objects.Mesh` becomes a MuJoCo
+mesh, which MuJoCo collides by its **convex hull** (its rule for mesh geoms) — for a
+non-convex object (the mug's handle) the check is that hull's, said here rather than hidden.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from .. import assets
 from .._validate import as_bool, as_float, instance
 from ..errors import InvalidInputError
+from ..exo.hand_exo import HandExo
 from ..hand.hand import Hand
 from .contacts import grasp_matrix
-from .forces import PASSIVE_STIFFNESS, REST_POSTURE
+from .forces import (
+    DEFAULT_BUDGET,
+    PASSIVE_STIFFNESS,
+    REST_POSTURE,
+    capacity,
+    distribute_forces,
+    disturbance_set,
+)
 from .objects import GraspObject
 from .planner import GraspPlan
 
-__all__ = ["GraspCheck", "check_grasp"]
+__all__ = ["FACTORS", "CapacityAgreement", "DirectionCheck", "GraspCheck", "capacity_agreement",
+           "check_grasp"]
 
 TIMESTEP = 5e-4  # [s]
 CONTACT_TIMECONST = 2e-3  # [s] MuJoCo solref[0]: 4 steps
@@ -58,6 +118,47 @@ HOLD_STIFFNESS = 5.0  # [N·m/rad] the joint hold's position gain [E]
 HOLD_DAMPING = 0.02  # [N·m·s/rad] [E]
 PULP_RADIUS = 8e-3  # [m] the fingertip pulp's curvature at the contact [E]
 ARMATURE = 1e-5  # [kg·m²] per finger joint: gram-scale links need it (REFERENCE §8) [E]
+TRIAL_SECONDS = 2.0  # [s] each disturbance's trial (DexGraspBench, REFERENCE §10)
+CLOSE_SECONDS = 0.3  # [s] the fingers' ramp from open to the planned posture [E]
+SETTLE_SECONDS = 0.1  # [s] at the planned posture before the object is released [E]
+OPENING = math.radians(20.0)  # [rad] flexion backed off at the start of closing [E]
+MAX_DISPLACEMENT = 0.02  # [m] success: the object within this of its pose after closing
+MAX_ROTATION = math.radians(15.0)  # [rad] and within this rotation
+LOST = 0.05  # [m] a trial stops once the object is this far: it has left the grasp
+SAMPLE_SECONDS = 0.01  # [s] the object's position is sampled this often
+FACTORS = (0.9, 1.5, 2.0)  # capacity_agreement's masses, times the claimed capacity
+MAX_CHECK_MASS = 10.0  # [kg] the heaviest object check_grasp simulates
+
+
+class DirectionCheck(NamedTuple):
+    """One trial of :func:`check_grasp`.
+
+    Attributes
+    ----------
+    displacement : float
+        How far the object's frame moved from its pose after closing, at the end [m].
+    rotation : float
+        Its rotation from that pose at the end [rad].
+    success : bool
+        ``displacement`` < :data:`MAX_DISPLACEMENT` and ``rotation`` < :data:`MAX_ROTATION`.
+    feedforward : str
+        Which finger joint torques the trial applied (``"planned"``, the forces at the
+        heaviest mass held when the planned ones are infeasible, or ``"none"``).
+    acceleration : ndarray, shape (3,)
+        The object's load per kg, hand frame [m/s²] (gravity and the disturbance).
+    contact_forces : ndarray, shape (k,)
+        Normal force MuJoCo finds between each contact's finger and the object at the end [N].
+    positions : ndarray, shape (n, 3)
+        The object's frame origin in the hand frame, every :data:`SAMPLE_SECONDS` [m].
+    """
+
+    displacement: float
+    rotation: float
+    success: bool
+    feedforward: str
+    acceleration: np.ndarray
+    contact_forces: np.ndarray
+    positions: np.ndarray
 
 
 class GraspCheck(NamedTuple):
@@ -65,131 +166,389 @@ class GraspCheck(NamedTuple):
 
     Attributes
     ----------
-    drift : float
-        How far the object's centre moved from its planned pose by the end [m].
+    directions : dict of str to DirectionCheck
+        Per trial (``"+x"``, ``"-x"``, ``"+y"``, ``"-y"``, ``"+z"``, ``"-z"``, or ``"gravity"``
+        alone), its result.
     held : bool
-        ``drift`` below the ``tolerance`` given.
-    positions : ndarray, shape (n, 3)
-        The object's centre in the hand frame, sampled every 10 ms [m].
+        Every trial succeeded.
     mass : float
-        The object's mass [kg].
-    contact_forces : ndarray, shape (k,)
-        Total normal force MuJoCo finds between each finger of the grasp and the object at
-        the end [N] (the plan's are ``plan.forces["gravity"].forces @ n``).
+        The object's mass simulated [kg].
+    closed_pose : ndarray, shape (4, 4)
+        The object's pose in the hand frame after closing (the trials' reference).
+    closed_forces : ndarray, shape (k,)
+        Normal force on each contact's finger after closing, the object still held [N].
+    contact_model : str
+        The MuJoCo contact model of the check (condim and cone).
     """
 
-    drift: float
+    directions: dict
     held: bool
-    positions: np.ndarray
     mass: float
-    contact_forces: np.ndarray
+    closed_pose: np.ndarray
+    closed_forces: np.ndarray
+    contact_model: str
+
+    @property
+    def drift(self) -> float:
+        """The largest displacement over the trials [m]."""
+        return max(d.displacement for d in self.directions.values())
+
+    @property
+    def failed(self) -> tuple[str, ...]:
+        """The trials that did not succeed."""
+        return tuple(name for name, d in self.directions.items() if not d.success)
 
 
-def check_grasp(plan, obj, *, hand, feedforward: bool = True, duration: float = 1.0,
-                tolerance: float = 2e-3) -> GraspCheck:
-    """Simulate a planned grasp in MuJoCo and measure the object's drift.
+class CapacityAgreement(NamedTuple):
+    """Result of :func:`capacity_agreement`.
+
+    Attributes
+    ----------
+    holds_below : bool
+        All six trials held at 0.9 × the claimed capacity.
+    drops_above : bool
+        At least one trial failed at 1.5 ×.
+    checks : dict of float to GraspCheck
+        Per factor of :data:`FACTORS` (0.9, 1.5, 2.0), the check at that multiple.
+    capacity : float
+        The claimed capacity [kg].
+    """
+
+    holds_below: bool
+    drops_above: bool
+    checks: dict
+    capacity: float
+
+    @property
+    def holds_at_double(self) -> bool:
+        """All six trials held at 2 × the claim (the claim is then conservative)."""
+        return self.checks[2.0].held
+
+    @property
+    def agrees(self) -> bool:
+        """Holds below and drops above."""
+        return self.holds_below and self.drops_above
+
+
+def check_grasp(plan, obj, *, hand, hand_exo=None, mass=None, disturbances: bool = True,
+                feedforward: bool = True, duration: float = TRIAL_SECONDS,
+                human_budget=DEFAULT_BUDGET) -> GraspCheck:
+    """Close the hand on a planned grasp in MuJoCo and disturb the object, trial by trial.
 
     Parameters
     ----------
     plan : GraspPlan
-        From :func:`~exohand.grasp.plan_grasps`, whose forces under gravity are feasible.
+        From :func:`~exohand.grasp.plan_grasps` (its ``preshape``, if it has one, is where
+        closing starts).
     obj : GraspObject
         The object the plan grasps (placed at the plan's ``T_hand_object``).
     hand : Hand
-        The hand the plan is for (its ``hand.urdf`` is what MuJoCo loads).
+        The hand the plan is for, with a URDF (``hand.urdf_text``: what MuJoCo loads).
+    hand_exo : HandExo, optional
+        The exoskeleton the plan was planned with: its limits bound the forces recomputed at
+        ``mass`` (and the fallback of an infeasible disturbance). None: the human's budget.
+    mass : float, optional
+        The object's mass [kg], in (0, 10]; None: ``obj.mass``, with the plan's own forces.
+    disturbances : bool
+        ``True``: the six trials ``"+x"`` … ``"-z"``; ``False``: one trial under gravity.
     feedforward : bool
-        Apply the plan's finger joint torques on top of the hold (``False``: the hold alone).
+        Apply the planned finger joint torques (``False``: the servos' hold alone).
     duration : float
-        Simulated time [s], 0.01 to 10.
-    tolerance : float
-        Drift below which the object counts as held [m].
+        Each trial's simulated time [s], 0.01 to 10.
+    human_budget : float or None
+        As for :func:`~exohand.grasp.plan_grasps` (give the plan's if it was not the default).
 
     Returns
     -------
     GraspCheck
     """
-    import mujoco  # lazy: the physics check is the only grasp code that needs it
+    limits, m, names, feedforward, duration, budget = _checked(
+        plan, obj, hand, hand_exo, mass, disturbances, feedforward, duration, human_budget)
+    ff = _feedforwards(plan, obj, limits, m, names, budget, mass is None, feedforward)
+    return _Scene(plan, obj, hand).check(m, ff, duration)
 
+
+def capacity_agreement(plan, obj, *, hand, hand_exo=None,
+                       human_budget=DEFAULT_BUDGET) -> CapacityAgreement:
+    """Whether MuJoCo agrees with the plan's claimed capacity: holds at 0.9×, drops at 1.5×.
+
+    Runs :func:`check_grasp` (six disturbances, planned feed-forward recomputed at each mass)
+    at each multiple of :data:`FACTORS` of the claim, on one compiled MuJoCo model.
+
+    Parameters
+    ----------
+    plan : GraspPlan
+        The claim is ``plan.capacity.mass``; a plan without a capacity gets one here
+        (:func:`~exohand.grasp.capacity`, as the planner computes it).
+    obj, hand, hand_exo, human_budget
+        As for :func:`check_grasp`.
+
+    Returns
+    -------
+    CapacityAgreement
+
+    Raises
+    ------
+    InvalidInputError
+        The claim is 0 (nothing to hold) or infinite (nothing limits it: no claim to check).
+    """
+    limits, _, names, _, duration, budget = _checked(
+        plan, obj, hand, hand_exo, None, True, True, TRIAL_SECONDS, human_budget)
+    cap = plan.capacity
+    if cap is None:
+        cap = capacity(plan.contacts, com=obj.com, gravity=plan.gravity, hand_exo=limits,
+                       q=plan.q, T_hand_object=plan.T_hand_object, human_budget=budget)
+    claim = float(cap.mass)
+    if not 0.0 < claim < math.inf:
+        raise InvalidInputError(
+            f"capacity_agreement needs a finite capacity > 0 [kg], got {claim!r} (0: the grasp "
+            "holds no mass under every disturbance; inf: nothing bounds it, no claim)")
+    if FACTORS[-1] * claim > MAX_CHECK_MASS:
+        raise InvalidInputError(f"the capacity {claim:.6g} kg times {FACTORS[-1]:g} is beyond "
+                                f"the {MAX_CHECK_MASS:g} kg check_grasp simulates")
+    scene = _Scene(plan, obj, hand)  # one compiled model: the masses change in place
+    checks = {}
+    for factor in FACTORS:
+        m = factor * claim
+        checks[factor] = scene.check(
+            m, _feedforwards(plan, obj, limits, m, names, budget, False, True), duration)
+    return CapacityAgreement(checks[0.9].held, not checks[1.5].held, checks, claim)
+
+
+# ---------------------------------------------------------------------- internals
+def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duration, budget):
+    """The inputs checked.
+
+    Returns (limits, mass [kg], the trials' names, feedforward, duration, human budget).
+    """
     instance(plan, GraspPlan, "plan", "a GraspPlan (exohand.grasp.plan_grasps)")
     instance(obj, GraspObject, "obj", "the exohand.grasp object the plan grasps")
     instance(hand, Hand, "hand", "an exohand.Hand")
+    if hand_exo is not None:
+        instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
+        if hand_exo.hand.side != hand.side or set(hand_exo.hand.finger_names) != set(
+                hand.finger_names):
+            raise InvalidInputError("hand_exo must be worn by the hand given (its hand is a "
+                                    f"{hand_exo.hand.side} hand, hand a {hand.side} one)")
+    if hand.urdf_text is None:
+        raise InvalidInputError("the physics check needs a hand with a URDF (hand.urdf_text: "
+                                "Hand.default(), Hand.from_dimensions or Hand.from_urdf_dir); "
+                                "this one was built from a Pinocchio model (Hand.from_model)")
+    disturbances = as_bool(disturbances, "disturbances")
     feedforward = as_bool(feedforward, "feedforward")
-    duration = as_float(duration, "duration", "s")
-    tolerance = as_float(tolerance, "tolerance", "m")
-    if set(plan.q) - set(hand.finger_names) or any(c.finger not in hand.finger_names
-                                                   for c in plan.contacts):
+    duration = as_float(duration, "duration", "s", lo=0.01, hi=10.0)
+    if budget is not None and budget is not DEFAULT_BUDGET:
+        budget = as_float(budget, "human_budget", "N·m", lo=0.0, hi=1e3)
+    contacts = plan.contacts
+    if set(plan.q) - set(hand.finger_names) or any(c.finger not in plan.q for c in contacts):
         raise InvalidInputError(f"hand has no finger of the plan's ({', '.join(plan.q)}): "
                                 "give the hand the plan is for")
-    held = plan.forces["gravity"]
-    if not held.feasible:
-        raise InvalidInputError("check_grasp needs a plan whose forces under gravity are "
-                                f"feasible; this one is limited by {', '.join(held.binding)}")
-    if not (isinstance(duration, (int, float)) and 0.01 <= duration <= 10.0):
-        raise InvalidInputError(f"duration must be a number in [0.01, 10] s, got {duration!r}")
-    if not (isinstance(tolerance, (int, float)) and tolerance > 0.0):
-        raise InvalidInputError(f"tolerance must be a number > 0 [m], got {tolerance!r}")
-    contacts = plan.contacts
-    f = np.concatenate([row[:c.size] for row, c in zip(held.forces, contacts, strict=True)])
-    w = -grasp_matrix(contacts, com=obj.com) @ f  # the load the forces balance: m g
     T = np.asarray(plan.T_hand_object, dtype=float)
-    gravity = np.asarray(plan.gravity, dtype=float)  # in the hand frame
-    mass = obj.mass
-    if not np.allclose(w, np.concatenate([mass * (T[:3, :3].T @ gravity), np.zeros(3)]),
-                       rtol=1e-6, atol=1e-9):
+    for c in contacts:  # the plan's pads are on its contacts: the hand is the plan's
+        pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point="pad")
+        gap = float(np.linalg.norm(pad - (T[:3, :3] @ c.point + T[:3, 3])))
+        if gap > 1e-3:
+            raise InvalidInputError(
+                f"hand must be the hand the plan is for: its {c.finger} pad at the plan's "
+                f"posture is {1e3 * gap:.1f} mm from the planned contact (at most 1 mm)")
+    # obj must be the plan's: the plan's forces under gravity balance its weight about its com
+    held = plan.forces["gravity"]
+    f = np.concatenate([row[:c.size] for row, c in zip(held.forces, contacts, strict=True)])
+    w = -grasp_matrix(contacts, com=obj.com) @ f
+    g_obj = T[:3, :3].T @ np.asarray(plan.gravity, dtype=float)
+    m_plan = float(w[:3] @ g_obj / (g_obj @ g_obj))
+    if not np.allclose(w, np.concatenate([m_plan * g_obj, np.zeros(3)]), rtol=1e-6,
+                       atol=1e-9) or (mass is None and not math.isclose(
+                           m_plan, obj.mass, rel_tol=1e-6, abs_tol=1e-9)):
         raise InvalidInputError("obj must be the object the plan grasps (its mass and centre "
                                 "of mass are what the plan's forces hold)")
-    mu, torsion = contacts[0].mu, contacts[0].torsion
-    condim = 4 if contacts[0].model == "soft" else 3
+    if mass is None:
+        m = float(obj.mass)
+    else:
+        m = as_float(mass, "mass", "kg", expect="a mass in (0, 10] kg")
+        if not 0.0 < m <= MAX_CHECK_MASS:
+            raise InvalidInputError(f"mass must be in (0, {MAX_CHECK_MASS:g}] [kg], got {m!r}")
+    names = list(disturbance_set(plan.gravity, disturbances))
+    if disturbances:
+        names.remove("gravity")  # the six trials (gravity is on in each)
+    limits = hand if hand_exo is None else hand_exo
+    return limits, m, names, feedforward, duration, budget
 
-    spec = _spec(hand, obj, mass, gravity, mu, torsion, condim)
-    _add_pulps(spec, hand, plan, contacts, T)
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    joints = {}
-    for finger, qf in plan.q.items():
-        for name, value in zip(hand.finger(finger).joint_names, qf, strict=True):
-            j = model.joint(name)
-            joints[name] = (int(j.qposadr[0]), int(j.dofadr[0]), float(value))
-    for finger in hand.finger_names:  # the fingers not in the grasp: straight
-        for name in hand.finger(finger).joint_names:
-            if name not in joints:
+
+def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
+    """The closing torques, and per trial its feed-forward.
+
+    Returns (torques by finger while closing, {trial: (torques by finger, what they are, the
+    load per kg [m/s²])}).
+    """
+    accelerations = disturbance_set(plan.gravity, True)
+    if not on:
+        return {}, {n: ({}, "none (feedforward=False)", accelerations[n]) for n in names}
+    options = {"com": obj.com, "hand_exo": limits, "q": plan.q,
+               "T_hand_object": plan.T_hand_object, "human_budget": budget}
+    if own:
+        forces = plan.forces
+    else:
+        forces = distribute_forces(plan.contacts, mass=mass, gravity=plan.gravity,
+                                   disturbances=names != ["gravity"], **options)
+    out = {}
+    for n in dict.fromkeys(["gravity", *names]):
+        entry = forces[n]
+        if entry.feasible:
+            out[n] = (entry.tau_finger, "planned", accelerations[n])
+            continue
+        # Infeasible at this mass: the forces at the heaviest mass this disturbance (with
+        # gravity) holds within every limit, or none.
+        extra = False if n == "gravity" else (accelerations[n] - accelerations["gravity"])[None]
+        cap = capacity(plan.contacts, gravity=plan.gravity, disturbances=extra, **options)
+        label, tau = "none (infeasible at every mass)", {}
+        if 0.0 < cap.mass < math.inf:
+            at = distribute_forces(plan.contacts, mass=cap.mass * (1.0 - 1e-6),
+                                   gravity=plan.gravity, disturbances=extra, **options)
+            best = at["gravity" if n == "gravity" else "d0"]
+            if best.feasible:
+                label = (f"infeasible at {1e3 * mass:.4g} g: the forces at the heaviest mass "
+                         f"held, {1e3 * cap.mass:.4g} g")
+                tau = best.tau_finger
+        out[n] = (tau, label, accelerations[n])
+    closing = out["gravity"][0]  # closing presses with the gravity entry's torques
+    return closing, {n: out[n] for n in names}
+
+
+class _Scene:
+    """The compiled MuJoCo model of one plan (hand, pulps, object), reused across masses."""
+
+    def __init__(self, plan, obj, hand):
+        import mujoco
+
+        self._mj = mujoco
+        contacts = plan.contacts
+        T = np.asarray(plan.T_hand_object, dtype=float)
+        spec = _spec(hand, obj, plan.gravity, contacts)
+        _add_pulps(spec, hand, plan, contacts, T)
+        model = spec.compile()
+        self.model, self.data = model, mujoco.MjData(model)
+        self.hand, self.fingers = hand, [c.finger for c in contacts]
+        self.T = T
+        # joint addresses, the planned posture, and the open one closing starts from
+        preshape = getattr(plan, "preshape", None)
+        qpos, dofs, target, start, acts = [], [], [], [], []
+        self.dof_of = {}
+        for finger in hand.finger_names:
+            fg = hand.finger(finger)
+            if finger in plan.q:
+                q = np.asarray(plan.q[finger], dtype=float)
+                if isinstance(preshape, dict) and finger in preshape:
+                    q0 = np.clip(np.asarray(preshape[finger], dtype=float), fg.lower, fg.upper)
+                else:
+                    flex = np.array([0.0 if n.endswith("_abad") else 1.0
+                                     for n in fg.joint_names])
+                    q0 = np.clip(q - OPENING * flex, np.minimum(fg.lower, q), q)
+            else:  # the fingers not in the grasp: straight (as the planner keeps them)
+                q = q0 = np.clip(0.0, fg.lower, fg.upper)
+            for name, qi, q0i in zip(fg.joint_names, q, q0, strict=True):
                 j = model.joint(name)
-                joints[name] = (int(j.qposadr[0]), int(j.dofadr[0]), 0.0)
-    obj = model.body("object")
-    free = int(model.jnt_qposadr[obj.jntadr[0]])
-    for qadr, _, value in joints.values():
-        data.qpos[qadr] = value
-    data.qpos[free:free + 3] = T[:3, 3]
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, T[:3, :3].ravel())
-    data.qpos[free + 3:free + 7] = quat
-    for name, (_, _, value) in joints.items():
-        data.ctrl[model.actuator(f"hold_{name}").id] = value
-    if feedforward:
-        for finger, tau in held.tau_finger.items():
-            for name, t in zip(hand.finger(finger).joint_names, tau, strict=True):
-                data.qfrc_applied[joints[name][1]] = float(t)
-    mujoco.mj_forward(model, data)
-    start = data.qpos[free:free + 3].copy()
-    positions = [start.copy()]
-    steps = int(round(duration / TIMESTEP))
-    every = max(1, int(round(0.01 / TIMESTEP)))
-    for k in range(1, steps + 1):
-        mujoco.mj_step(model, data)
-        if k % every == 0:
-            positions.append(data.qpos[free:free + 3].copy())
-    positions = np.array(positions)
-    if not np.isfinite(positions).all():
-        raise InvalidInputError("the MuJoCo simulation diverged (NaN): check the plan")
-    drift = float(np.linalg.norm(positions[-1] - start))
-    return GraspCheck(drift, drift < tolerance, positions, mass,
-                      _normal_forces(model, data, [c.finger for c in contacts], hand))
+                qpos.append(int(j.qposadr[0]))
+                dofs.append(int(j.dofadr[0]))
+                self.dof_of[name] = int(j.dofadr[0])
+                target.append(float(qi))
+                start.append(float(q0i))
+                acts.append(model.actuator(f"hold_{name}").id)
+        self.qpos, self.dofs = np.array(qpos), np.array(dofs)
+        self.target, self.start, self.acts = np.array(target), np.array(start), np.array(acts)
+        body = model.body("object")
+        self.body = body.id
+        self.free = int(model.jnt_qposadr[body.jntadr[0]])
+        self.free_dof = int(model.jnt_dofadr[body.jntadr[0]])
+        self.mass0 = float(model.body_mass[self.body])
+        self.inertia0 = model.body_inertia[self.body].copy()
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, T[:3, :3].ravel())
+        self.pose = np.concatenate([T[:3, 3], quat])
+        self.gravity = np.asarray(plan.gravity, dtype=float)
+        self.sig = mujoco.mjtState.mjSTATE_INTEGRATION
+        self.model_name = ("condim 4 (soft finger, MuJoCo's coupled elliptic cone "
+                           "(|f_t|/mu)^2 + (tau_n/gamma)^2 <= f_n^2)"
+                           if contacts[0].model == "soft" and contacts[0].torsion > 0.0
+                           else "condim 3 (point contact with friction, elliptic cone)")
+
+    def _set_mass(self, mass: float) -> None:
+        m = self.model
+        m.body_mass[self.body] = mass
+        m.body_inertia[self.body] = self.inertia0 * (mass / self.mass0)
+        self._mj.mj_setConst(m, self.data)
+
+    def _torques(self, tau: dict) -> np.ndarray:
+        out = np.zeros(self.model.nv)
+        for finger, t in tau.items():
+            for name, ti in zip(self.hand.finger(finger).joint_names, t, strict=True):
+                out[self.dof_of[name]] = float(ti)
+        return out
+
+    def check(self, mass: float, ff: tuple, duration: float) -> GraspCheck:
+        closing_tau, feedforwards = ff
+        mj, model, data = self._mj, self.model, self.data
+        self._set_mass(mass)
+        # Closing: the object held at its planned pose, the targets and the gravity entry's
+        # feed-forward (the first trial's, for gravity alone) ramped in.
+        closing = self._torques(closing_tau)
+        mj.mj_resetData(model, data)
+        data.qpos[self.qpos] = self.start
+        self._hold_object()
+        n_close = int(round(CLOSE_SECONDS / TIMESTEP))
+        n_settle = int(round(SETTLE_SECONDS / TIMESTEP))
+        for k in range(n_close + n_settle):
+            s = min(1.0, (k + 1) / n_close)
+            s = s * s * (3.0 - 2.0 * s)  # a smooth step
+            data.ctrl[self.acts] = self.start + s * (self.target - self.start)
+            data.qfrc_applied[:] = s * closing
+            mj.mj_step(model, data)
+            self._hold_object()
+        mj.mj_forward(model, data)
+        closed_forces = _normal_forces(model, data, self.fingers)
+        state = np.zeros(mj.mj_stateSize(model, self.sig))
+        mj.mj_getState(model, data, state, self.sig)
+        every = max(1, int(round(SAMPLE_SECONDS / TIMESTEP)))
+        chunks = max(1, int(round(duration / (every * TIMESTEP))))
+        q0 = self.pose[3:]
+        out = {}
+        for name, (tau, label, a) in feedforwards.items():
+            mj.mj_setState(model, data, state, self.sig)
+            data.qfrc_applied[:] = self._torques(tau)
+            data.xfrc_applied[:] = 0.0
+            data.xfrc_applied[self.body, :3] = mass * (np.asarray(a) - self.gravity)
+            positions = [data.qpos[self.free:self.free + 3].copy()]
+            for _ in range(chunks):
+                mj.mj_step(model, data, nstep=every)
+                p = data.qpos[self.free:self.free + 3].copy()
+                positions.append(p)
+                if not np.isfinite(p).all() or np.linalg.norm(p - self.pose[:3]) > LOST:
+                    break
+            p = positions[-1]
+            quat = data.qpos[self.free + 3:self.free + 7]
+            if np.isfinite(p).all() and np.isfinite(quat).all():
+                disp = float(np.linalg.norm(p - self.pose[:3]))
+                dot = abs(float(quat @ q0)) / max(float(np.linalg.norm(quat)), 1e-300)
+                rot = 2.0 * math.acos(min(1.0, dot))
+            else:  # diverged: reported as lost
+                disp, rot = math.inf, math.pi
+            out[name] = DirectionCheck(disp, rot, disp < MAX_DISPLACEMENT and rot < MAX_ROTATION,
+                                       label, np.asarray(a, dtype=float).copy(),
+                                       _normal_forces(model, data, self.fingers),
+                                       np.array(positions))
+        return GraspCheck(out, all(d.success for d in out.values()), float(mass),
+                          self.T.copy(), closed_forces, self.model_name)
+
+    def _hold_object(self) -> None:
+        d = self.data
+        d.qpos[self.free:self.free + 7] = self.pose
+        d.qvel[self.free_dof:self.free_dof + 6] = 0.0
 
 
-def _spec(hand, obj, mass, gravity, mu, torsion, condim):
+def _spec(hand, obj, gravity, contacts):
     import mujoco
 
-    text = assets.urdf_path("hand").read_text(encoding="utf-8")
+    text = hand.urdf_text
     head = text[text.index("<robot"):text.index(">", text.index("<robot")) + 1]
     # MuJoCo imports only the URDF's collision shapes; keep static bodies (REFERENCE §8).
     text = text.replace(head, head + '<mujoco><compiler fusestatic="false" '
@@ -201,10 +560,10 @@ def _spec(hand, obj, mass, gravity, mu, torsion, condim):
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = IMPRATIO
     spec.option.noslip_iterations = NOSLIP_ITERATIONS
-    friction = [mu, torsion, 0.0]
+    mu = max(c.mu for c in contacts)
     for geom in spec.geoms:  # hand links touch the object only (contype 1 against 2)
         geom.contype, geom.conaffinity = 1, 0
-        geom.condim, geom.friction = condim, friction
+        geom.condim, geom.friction = 3, [mu, 0.0, 0.0]
         geom.solref = [CONTACT_TIMECONST, 1.0]
     for finger in hand.finger_names:
         for name in hand.finger(finger).joint_names:
@@ -219,10 +578,15 @@ def _spec(hand, obj, mass, gravity, mu, torsion, condim):
             act.set_to_position(kp=HOLD_STIFFNESS, kv=HOLD_DAMPING)
     body = spec.worldbody.add_body(name="object")
     body.add_freejoint()
-    geom = body.add_geom(name="object", contype=2, conaffinity=1, condim=condim,
-                         friction=friction, solref=[CONTACT_TIMECONST, 1.0])
+    # the object's own mass, centre of mass and inertia (not MuJoCo's from its shape)
+    body.explicitinertial = True
+    body.mass = float(obj.mass)
+    body.ipos = np.asarray(obj.com, dtype=float)
+    I = np.asarray(obj.inertia, dtype=float)  # noqa: E741
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+    geom = body.add_geom(name="object", contype=2, conaffinity=1, condim=1,
+                         friction=[0.0, 0.0, 0.0], solref=[CONTACT_TIMECONST, 1.0], mass=0.0)
     _shape(spec, geom, obj, mujoco)
-    geom.mass = mass
     return spec
 
 
@@ -231,7 +595,8 @@ def _add_pulps(spec, hand, plan, contacts, T) -> None:
 
     The distal link's own shapes stop colliding with the object: the planner lets them press
     :data:`~exohand.grasp.planner.SOFT_TISSUE` into it (the pulp's deformation), which a
-    rigid overlap in MuJoCo would turn into a spurious squeeze.
+    rigid overlap in MuJoCo would turn into a spurious squeeze. Each pulp has its contact's
+    model: condim 3 and friction [μ, 0, 0], or condim 4 and [μ, γ, 0] for a soft finger.
     """
     import mujoco
 
@@ -250,9 +615,11 @@ def _add_pulps(spec, hand, plan, contacts, T) -> None:
         centre = T[:3, :3] @ c.point + T[:3, 3] - PULP_RADIUS * n
         b = model.body(link).id
         local = data.xmat[b].reshape(3, 3).T @ (centre - data.xpos[b])
+        soft = c.model == "soft" and c.torsion > 0.0
         body.add_geom(name=f"{c.finger}_pulp", type=mujoco.mjtGeom.mjGEOM_SPHERE,
                       size=[PULP_RADIUS, 0.0, 0.0], pos=local, contype=1, conaffinity=0,
-                      condim=spec.geoms[0].condim, friction=spec.geoms[0].friction,
+                      condim=4 if soft else 3,
+                      friction=[c.mu, c.torsion if soft else 0.0, 0.0],
                       solref=[CONTACT_TIMECONST, 1.0], mass=0.0)
 
 
@@ -285,7 +652,8 @@ def _shape(spec, geom, shape, mujoco) -> None:
         geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, "object_mesh"
 
 
-def _normal_forces(model, data, fingers, hand) -> np.ndarray:
+def _normal_forces(model, data, fingers) -> np.ndarray:
+    """Total normal force between each finger (its bodies ``<finger>_*``) and the object [N]."""
     import mujoco
 
     obj = model.body("object").id

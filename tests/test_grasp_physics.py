@@ -1,0 +1,147 @@
+"""The physics check (issue 21 item 4): a planned grasp closed and disturbed in MuJoCo."""
+
+import numpy as np
+import pytest
+
+import exohand as eh
+from exohand import grasp
+from exohand.grasp import physics
+
+mujoco = pytest.importorskip("mujoco")
+
+MIRROR = np.diag([1.0, 1.0, -1.0])  # a left hand is the right one mirrored through z
+
+
+@pytest.fixture(scope="module")
+def planned(hand):
+    """The 50 mm sphere tripod of test_grasp (the exo, μ = 0.8), 20 g: its forces are feasible
+    under every disturbance (the capacity is 30 g)."""
+    hx = eh.HandExo.maestro(hand)
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]
+    ball = grasp.Sphere(radius=0.025, mass=0.02)
+    plans = grasp.plan_grasps(hand, ball, T_hand_object=T, hand_exo=hx, mu=0.8, samples=2,
+                              seed=0, keep=1)
+    best = plans[0]
+    assert best.forces.feasible and 0.02 < best.capacity.mass < 0.1, (plans.why, best.capacity)
+    return hx, ball, best
+
+
+@pytest.fixture(scope="module")
+def agreement(hand, planned):
+    hx, ball, best = planned
+    return grasp.capacity_agreement(best, ball, hand=hand, hand_exo=hx)
+
+
+def test_mujoco_holds_the_plan_in_all_six_directions_with_the_planned_forces(hand, planned):
+    hx, ball, best = planned
+    check = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx)
+    assert list(check.directions) == ["+x", "-x", "+y", "-y", "+z", "-z"]
+    assert check.held and check.mass == ball.mass and check.drift < 1e-3
+    np.testing.assert_allclose(check.closed_pose, best.T_hand_object)
+    for name, d in check.directions.items():
+        assert d.success and d.rotation < np.radians(2.0) and d.feedforward == "planned"
+        # MuJoCo's load is the disturbance set's: gravity + 10 m/s² along the world axis
+        np.testing.assert_allclose(d.acceleration,
+                                   grasp.disturbance_set(best.gravity)[name])
+        assert d.positions.shape == (201, 3)  # every 10 ms over 2 s
+    # MuJoCo's normal forces after closing are the planned ones under gravity within 25 %
+    # (its soft contacts and the hold's small yield share the load a little differently).
+    planned_n = np.array([f[:3] @ c.normal for f, c in zip(best.forces.gravity.forces,
+                                                             best.contacts, strict=True)])
+    np.testing.assert_allclose(check.closed_forces, planned_n, rtol=0.25)
+
+
+def test_the_claimed_capacity_holds_below_and_drops_above(agreement, planned):
+    _, _, best = planned
+    assert agreement.capacity == best.capacity.mass
+    assert agreement.holds_below and agreement.drops_above and agreement.agrees
+    assert sorted(agreement.checks) == [0.9, 1.5, 2.0]
+    assert not agreement.holds_at_double
+    above = agreement.checks[1.5]
+    assert above.mass == pytest.approx(1.5 * best.capacity.mass)
+    # what fails is a disturbance the forces cannot hold at that mass, which says so
+    for name in above.failed:
+        assert above.directions[name].feedforward.startswith("infeasible at")
+    assert best.capacity.direction in above.failed
+
+
+def test_a_check_can_fail_without_the_feedforward(hand, planned):
+    hx, ball, best = planned
+    dropped = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx, mass=0.06,
+                                disturbances=False, feedforward=False, duration=0.5)
+    assert list(dropped.directions) == ["gravity"] and not dropped.held
+    assert dropped.directions["gravity"].displacement > physics.MAX_DISPLACEMENT
+    assert dropped.directions["gravity"].feedforward.startswith("none")
+
+
+def test_a_left_hand_holds_the_mirrored_plan(hand, planned):
+    """The collision model is the hand's own URDF: the mirror image of the plan holds on a left
+    hand, recomputed there (a right hand is refused)."""
+    hx, ball, best = planned
+    left = eh.Hand.from_dimensions(side="left")
+    left_exo = eh.HandExo.maestro(left)
+    S = np.diag([1.0, 1.0, -1.0, 1.0])
+    T = S @ best.T_hand_object @ S
+    contacts = tuple(grasp.Contact(MIRROR @ c.point, MIRROR @ c.normal, mu=c.mu, model=c.model,
+                                   torsion=c.torsion, finger=c.finger) for c in best.contacts)
+    forces = grasp.distribute_forces(contacts, mass=ball.mass, gravity=best.gravity,
+                                     com=ball.com, hand_exo=left_exo, q=best.q,
+                                     T_hand_object=T)
+    plan = best._replace(T_hand_object=T, contacts=contacts, forces=forces, capacity=None)
+    check = grasp.check_grasp(plan, ball, hand=left, hand_exo=left_exo, disturbances=False,
+                              duration=0.5)
+    assert check.held and check.drift < 1e-3, check.directions
+    with pytest.raises(eh.InvalidInputError, match="hand must be the hand the plan is for"):
+        grasp.check_grasp(plan, ball, hand=hand)
+
+
+def test_soft_fingers_are_checked_in_mujocos_coupled_cone(hand, planned):
+    """A soft-finger plan's pulps are condim 4 with friction [μ, γ]: MuJoCo's contact then
+    carries the coupled cone the force program plans inside."""
+    hx, ball, best = planned
+    contacts = tuple(grasp.Contact(c.point, c.normal, mu=c.mu, model="soft", torsion=0.004,
+                                   finger=c.finger) for c in best.contacts)
+    forces = grasp.distribute_forces(contacts, mass=ball.mass, gravity=best.gravity,
+                                     com=ball.com, hand_exo=hx, q=best.q,
+                                     T_hand_object=best.T_hand_object)
+    soft = best._replace(contacts=contacts, forces=forces)
+    scene = physics._Scene(soft, ball, hand)
+    assert "coupled elliptic cone" in scene.model_name
+    mujoco.mj_forward(scene.model, scene.data)
+    for finger in ("thumb", "index", "middle"):
+        g = scene.model.geom(f"{finger}_pulp")
+        assert g.condim[0] == 4 and g.friction.tolist() == [0.8, 0.004, 0.0]
+    check = grasp.check_grasp(soft, ball, hand=hand, hand_exo=hx, disturbances=False,
+                              duration=0.5)
+    assert check.held and "condim 4" in check.contact_model
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"mass": 0.0}, r"mass must be in \(0, 10\] \[kg\], got 0.0"),
+    ({"mass": float("nan")}, "mass must be a mass in"),
+    ({"mass": 11.0}, r"mass must be in \(0, 10\]"),
+    ({"duration": 20.0}, r"duration must be in \[0.01, 10\] \[s\]"),
+    ({"disturbances": "yes"}, "disturbances must be True or False"),
+    ({"feedforward": None}, "feedforward must be True or False"),
+    ({"hand_exo": "exo"}, "hand_exo must be an exohand.HandExo or None"),
+], ids=["zero-mass", "nan-mass", "heavy", "duration", "disturbances", "feedforward", "exo"])
+def test_bad_inputs_raise_naming_the_range(hand, planned, kwargs, message):
+    _, ball, best = planned
+    with pytest.raises(eh.InvalidInputError, match=message):
+        grasp.check_grasp(best, ball, hand=hand, **kwargs)
+
+
+def test_wrong_objects_hands_and_claims_are_refused(hand, planned):
+    hx, ball, best = planned
+    with pytest.raises(eh.InvalidInputError, match="obj must be the object the plan grasps"):
+        grasp.check_grasp(best, grasp.Sphere(radius=0.025, mass=0.08), hand=hand)
+    with pytest.raises(eh.InvalidInputError, match="plan must be a GraspPlan"):
+        grasp.capacity_agreement(None, ball, hand=hand)
+    bare = eh.Hand({f: hand.finger(f) for f in hand.finger_names})  # no URDF (as from_model)
+    with pytest.raises(eh.InvalidInputError, match="the physics check needs a hand with a URDF"):
+        grasp.check_grasp(best, ball, hand=bare)
+    for cap in (0.0, float("inf")):
+        claim = best._replace(capacity=best.capacity._replace(mass=cap))
+        with pytest.raises(eh.InvalidInputError, match="needs a finite capacity > 0"):
+            grasp.capacity_agreement(claim, ball, hand=hand, hand_exo=hx)
