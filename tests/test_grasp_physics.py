@@ -145,3 +145,34 @@ def test_wrong_objects_hands_and_claims_are_refused(hand, planned):
         claim = best._replace(capacity=best.capacity._replace(mass=cap))
         with pytest.raises(eh.InvalidInputError, match="needs a finite capacity > 0"):
             grasp.capacity_agreement(claim, ball, hand=hand, hand_exo=hx)
+
+
+# Spheres 40-60 mm where the planner's pads reach them (palm up, the exo, μ = 0.8), in the
+# hand frame [m]; the 50 mm one is the fixture's (the same plan: a capacity does not depend on
+# the object's mass).
+SWEEP = {40: [0.10, 0.06, 0.01], 45: [0.095, 0.06, 0.01], 55: [0.0875, 0.0625, 0.01],
+         60: [0.085, 0.065, 0.01]}
+
+
+def test_the_physics_agrees_with_the_claimed_capacity_over_a_sweep(hand, planned, agreement):
+    """Issue 21: for >= 80 % of the best plans over the sweep, capacity_agreement holds below
+    and drops above; the table (and any plan held at 2x its claim, flagged) is printed.
+    ``python benchmarks/capacity_agreement.py`` runs the larger sweep."""
+    hx, _, best = planned
+    rows = {50: (best.capacity.mass, agreement)}
+    for diameter, centre in SWEEP.items():
+        ball = grasp.Sphere(radius=diameter / 2000.0, mass=0.03)
+        T = np.eye(4)
+        T[:3, 3] = centre
+        plan = grasp.plan_grasps(hand, ball, T_hand_object=T, hand_exo=hx, mu=0.8, samples=2,
+                                 seed=0, keep=1)[0]
+        rows[diameter] = (plan.capacity.mass,
+                          grasp.capacity_agreement(plan, ball, hand=hand, hand_exo=hx))
+    table = "\n".join(
+        f"sphere {d} mm: capacity {1e3 * cap:.1f} g, holds at 0.9x {a.holds_below}, drops at "
+        f"1.5x {a.drops_above}, holds at 2x {a.holds_at_double}"
+        + ("  <- FLAGGED: the physics holds at 2x the claim" if a.holds_at_double else "")
+        for d, (cap, a) in sorted(rows.items()))
+    print(table)
+    share = sum(a.agrees for _, a in rows.values()) / len(rows)
+    assert share >= 0.8, table
