@@ -40,7 +40,8 @@ recomputed at that mass (:func:`~exohand.grasp.forces.distribute_forces`, the li
 object in MuJoCo gets that mass (its inertia scaled with it). Where a disturbance's forces are
 **infeasible** at that mass, the trial still runs, with the forces at the heaviest mass that
 disturbance (with gravity) holds within every limit — the most the actuators deliver towards
-that load, from :func:`~exohand.grasp.forces.capacity` — or none if it holds no mass; it is
+that load, from :func:`~exohand.grasp.forces.capacity` (the lightest where the object is too
+light for its minimum normal forces) — or none if it holds no mass; it is
 expected to fail (the point of :func:`capacity_agreement`'s 1.5×). The exo's SEAs, cables and
 motors are **not** simulated here (the hand-plant issue does that): the torques act at the
 finger joints exactly as planned.
@@ -142,8 +143,9 @@ class DirectionCheck(NamedTuple):
     success : bool
         ``displacement`` < :data:`MAX_DISPLACEMENT` and ``rotation`` < :data:`MAX_ROTATION`.
     feedforward : str
-        Which finger joint torques the trial applied (``"planned"``, the forces at the
-        heaviest mass held when the planned ones are infeasible, or ``"none"``).
+        Which finger joint torques the trial applied: ``"planned"``; where the planned ones
+        are infeasible, ``"infeasible at … g: the forces at the heaviest mass held, … g"``
+        (or the lightest, for an object too light); or ``"none …"``.
     acceleration : ndarray, shape (3,)
         The object's load per kg, hand frame [m/s²] (gravity and the disturbance).
     contact_forces : ndarray, shape (k,)
@@ -386,7 +388,7 @@ def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
         return {}, {n: ({}, "none (feedforward=False)", accelerations[n]) for n in names}
     options = {"com": obj.com, "hand_exo": limits, "q": plan.q,
                "T_hand_object": plan.T_hand_object, "human_budget": budget}
-    if own:
+    if own and all(n in plan.forces for n in ("gravity", *names)):
         forces = plan.forces
     else:
         forces = distribute_forces(plan.contacts, mass=mass, gravity=plan.gravity,
@@ -397,18 +399,22 @@ def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
         if entry.feasible:
             out[n] = (entry.tau_finger, "planned", accelerations[n])
             continue
-        # Infeasible at this mass: the forces at the heaviest mass this disturbance (with
-        # gravity) holds within every limit, or none.
+        # Infeasible at this mass: the forces at the nearest mass this disturbance (with
+        # gravity) holds within every limit — the heaviest, or the lightest where the object
+        # is too light (a capacity range starting above 0) — or none.
         extra = False if n == "gravity" else (accelerations[n] - accelerations["gravity"])[None]
         cap = capacity(plan.contacts, gravity=plan.gravity, disturbances=extra, **options)
         label, tau = "none (infeasible at every mass)", {}
-        if 0.0 < cap.mass < math.inf:
-            at = distribute_forces(plan.contacts, mass=cap.mass * (1.0 - 1e-6),
-                                   gravity=plan.gravity, disturbances=extra, **options)
+        if cap.range is not None and 0.0 < cap.mass < math.inf:
+            lo, hi = cap.range
+            near = lo * (1.0 + 1e-6) if mass < lo else hi * (1.0 - 1e-6)
+            at = distribute_forces(plan.contacts, mass=near, gravity=plan.gravity,
+                                   disturbances=extra, **options)
             best = at["gravity" if n == "gravity" else "d0"]
             if best.feasible:
-                label = (f"infeasible at {1e3 * mass:.4g} g: the forces at the heaviest mass "
-                         f"held, {1e3 * cap.mass:.4g} g")
+                label = (f"infeasible at {1e3 * mass:.4g} g: the forces at the "
+                         f"{'lightest' if mass < lo else 'heaviest'} mass held, "
+                         f"{1e3 * near:.4g} g")
                 tau = best.tau_finger
         out[n] = (tau, label, accelerations[n])
     closing = out["gravity"][0]  # closing presses with the gravity entry's torques
