@@ -6,6 +6,7 @@ disturbance trials at 0.9×, 1.5× and 2× the claimed capacity. A plan agrees w
 0.9× and drops at 1.5×; one that still holds at 2× is flagged (its claim is conservative).
 
 Run: python benchmarks/capacity_agreement.py [--samples 12] [--keep 3] [--objects sphere40,...]
+[--also 1.0,1.2] (``--also``: check_grasp at more multiples of the claim, a column each).
 """
 
 from __future__ import annotations
@@ -41,12 +42,15 @@ def main() -> None:
     parser.add_argument("--keep", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--objects", default=",".join(objects()))
+    parser.add_argument("--also", default="", help="more factors, e.g. 1.0,1.2")
     args = parser.parse_args()
     hand = eh.Hand.default()
     hx = eh.HandExo.maestro(hand)
     table = objects()
+    also = [float(f) for f in args.also.split(",") if f]
     print(f"{'object':<11} {'plan':>4} {'capacity g':>10} {'binds':>5} {'0.9x':>5} "
-          f"{'1.5x':>5} {'2x':>5} {'agrees':>6}  fails at 1.5x")
+          f"{'1.5x':>5} {'2x':>5} {'agrees':>6}" + "".join(f" {f'{f:g}x':>5}" for f in also)
+          + "  fails at 1.5x")
     agree, total, flagged = 0, 0, []
     per_check = []
     for name in args.objects.split(","):
@@ -75,9 +79,14 @@ def main() -> None:
             if a.holds_at_double:
                 flagged.append(f"{name} plan {k}")
             yes = {True: "held", False: "drop"}
+
+            def check(mass, plan=plan, obj=obj):
+                return grasp.check_grasp(plan, obj, hand=hand, hand_exo=hx, mass=mass)
+
+            extra = "".join(f" {yes[check(f * cap.mass).held]:>5}" for f in also)
             print(f"{name:<11} {k:>4} {1e3 * cap.mass:>10.1f} {cap.direction:>5} "
                   f"{yes[a.checks[0.9].held]:>5} {yes[a.checks[1.5].held]:>5} "
-                  f"{yes[a.checks[2.0].held]:>5} {str(a.agrees):>6}  "
+                  f"{yes[a.checks[2.0].held]:>5} {str(a.agrees):>6}{extra}  "
                   f"{','.join(a.checks[1.5].failed) or '-'}"
                   + ("" if a.holds_below else
                      f"  (0.9x fails: {','.join(a.checks[0.9].failed)})"))
