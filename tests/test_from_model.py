@@ -161,3 +161,89 @@ def test_finger_ik_on_a_from_model_finger_lands_on_pinocchios_own_tip(allegro):
         reached = (data.oMf[palm].inverse() * data.oMf[tip]).translation
         assert np.linalg.norm(reached - target) < 1e-10
         assert r.flexion_error < 1e-10
+
+
+# ---------------------------------------------------------------- planning on the Allegro
+R_TIP = 0.012  # [m] the Allegro's fingertip sphere (its URDF's <collision>)
+
+
+@pytest.fixture(scope="module")
+def allegro_padded():
+    """The Allegro with its own collision shapes, a pad frame on each fingertip sphere's
+    palmar side and that side given (+x of the tip frame: where the tip moves as the last
+    joint flexes)."""
+    root = assets.example_robot_data_dir()
+    path = root / "example-robot-data/robots/allegro_hand_description/urdf/allegro_right_hand.urdf"
+    model, geom = pin.buildModelsFromUrdf(str(path), package_dirs=[str(root)],
+                                          geometry_types=pin.COLLISION)
+    for k in FINGERS.values():
+        tip = model.getFrameId(f"link_{k + 3}.0_tip")
+        frame = model.frames[tip]
+        model.addFrame(pin.Frame(f"link_{k + 3}.0_pad", frame.parentJoint, tip,
+                                 frame.placement * pin.SE3(np.eye(3), np.array([R_TIP, 0, 0])),
+                                 pin.FrameType.OP_FRAME))
+    spec = {name: {"joints": [f"joint_{k + i}.0" for i in range(4)], "base_frame": "palm_link",
+                   "tip_frame": f"link_{k + 3}.0_tip", "pad_frame": f"link_{k + 3}.0_pad",
+                   "palmar_axis": [1.0, 0.0, 0.0]} for name, k in FINGERS.items()}
+    return model, geom, spec, eh.Hand.from_model(model, fingers=spec, geometry=geom)
+
+
+def test_the_allegro_plans_a_tripod_on_its_own_collision_shapes(allegro_padded):
+    """Three fingers on a 90 mm sphere set where a tripod posture's palmar lines meet:
+    force-closure plans, every pad on the surface (checked on the Allegro's own model) and
+    facing it, and no link in the sphere or in another finger (its own boxes and spheres)."""
+    from exohand.grasp import Sphere, plan_grasps
+
+    model, geom, _, hand = allegro_padded
+    shape = {"index": [-0.08, 0.48, 0.78, 0.63], "middle": [0.19, 0.71, 0.43, 0.94],
+             "thumb": [1.38, 0.15, 0.31, 0.64]}
+    T = np.eye(4)
+    T[:3, 3] = [0.0665, 0.0247, 0.0109]  # [m]
+    sphere = Sphere(radius=0.045, mass=0.05)
+    plans = plan_grasps(hand, sphere, T_hand_object=T, fingers=("thumb", "index", "middle"),
+                        mu=0.8, samples=2, seed=0, keep=1, gravity=(0.0, 0.0, -9.81),
+                        preshape=shape, spread=0.2)
+    assert len(plans) >= 1, plans.why
+    data = model.createData()
+    ball = geom.copy()
+    obj = ball.addGeometryObject(pin.GeometryObject("sphere", 0, 0, pin.SE3(T),
+                                                    sphere.collision_geometry()))
+    for i in range(len(geom.geometryObjects)):
+        ball.addCollisionPair(pin.CollisionPair(i, obj))
+    gdata = pin.GeometryData(ball)
+    for plan in plans:
+        assert grasp.force_closure(plan.contacts)
+        q_all = pin.neutral(model)
+        for f, qf in plan.q.items():
+            for j, v in zip(hand.finger(f).joint_names, qf, strict=True):
+                q_all[model.idx_qs[model.getJointId(j)]] = v
+        pin.framesForwardKinematics(model, data, q_all)
+        for c in plan.contacts:
+            k = FINGERS[c.finger]
+            pad = data.oMf[model.getFrameId(f"link_{k + 3}.0_pad")]
+            assert abs(np.linalg.norm(pad.translation - T[:3, 3]) - 0.045) < 5e-4
+            inward = -c.point / np.linalg.norm(c.point)  # the sphere's own normal there
+            assert np.degrees(np.arccos(min(1.0, float(c.normal @ inward)))) < 1.0
+            palmar = pad.rotation @ np.array([1.0, 0.0, 0.0])
+            assert float(palmar @ (T[:3, :3] @ inward)) > np.cos(np.radians(35.0))
+        pin.computeDistances(model, data, ball, gdata, q_all)
+        for n, pair in enumerate(ball.collisionPairs):
+            g = ball.geometryObjects[pair.first]
+            distal = model.names[g.parentJoint] in {f"joint_{k + 3}.0" for k in FINGERS.values()}
+            assert gdata.distanceResults[n].min_distance >= (-1e-3 if distal else 0.0), g.name
+
+
+def test_a_from_model_hand_without_collision_shapes_plans_and_says_so(allegro_padded):
+    from exohand.grasp import Sphere, plan_grasps
+
+    model, _, spec, _ = allegro_padded
+    hand = eh.Hand.from_model(model, fingers=spec)
+    T = np.eye(4)
+    T[:3, 3] = [0.0665, 0.0247, 0.0109]
+    with pytest.warns(UserWarning, match="no link was checked against the object"):
+        plan_grasps(hand, Sphere(radius=0.045, mass=0.05), T_hand_object=T,
+                    fingers=("thumb", "index"), samples=1, seed=0)
+    with pytest.raises(eh.InvalidInputError, match="geometry must be a pinocchio.GeometryModel"):
+        eh.Hand.from_model(model, fingers=spec, geometry="allegro.urdf")
+    with pytest.raises(eh.InvalidInputError, match="palmar_axis must be"):
+        eh.Finger.from_model(model, **{**spec["index"], "palmar_axis": [0.0, 0.0, 0.0]})

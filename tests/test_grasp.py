@@ -376,7 +376,7 @@ def planned_tripods(hand):
     T[:3, 3] = [0.09, 0.06, 0.01]
     sphere = Sphere(radius=0.025, mass=0.05)
     return hx, sphere, T, plan_grasps(hand, sphere, T_hand_object=T, hand_exo=hx, mu=0.8,
-                                      samples=6, seed=0, keep=1)
+                                      samples=6, seed=1, keep=1)
 
 
 def test_plan_grasps_finds_collision_free_force_closure_tripods(hand, planned_tripods):

@@ -75,3 +75,30 @@ def test_bad_input(ik):
         ik.solve({"index": [0.1, 0.05, 0.0]}, normals={"thumb": [0, 1, 0]})
     with pytest.raises(eh.InvalidInputError, match="unknown joint 'index_nail'"):
         ik.solve({"index": [0.1, 0.05, 0.0]}, held={"index_nail": 0.0})
+
+
+def test_touch_stops_at_its_fixed_point_not_at_its_cap(hand):
+    """touch's first phase ends on its own criterion (no joint moving 1e-5 rad a step), far
+    below the 400-step cap it used to run to; started again from its answer it stays put."""
+    from exohand.grasp import Sphere
+
+    T = np.eye(4)
+    T[:3, 3] = [0.1143, 0.0328, 0.0249]
+    surface = Sphere(radius=0.021, mass=0.01).in_hand(T)
+    ik = HandIK(hand)
+    rng = np.random.default_rng(1)
+    fingers = ("thumb", "index", "middle")
+    for _ in range(4):
+        q0 = {}
+        for f in fingers:
+            finger = hand.finger(f)
+            mid, half = 0.5 * (finger.lower + finger.upper), 0.5 * (finger.upper - finger.lower)
+            q0[f] = mid + 0.6 * half * rng.uniform(-1, 1, finger.nq)
+        sol, _, _ = ik.touch(surface, fingers, q0=q0, facing=math.radians(10.0),
+                             held={"thumb_mcp_abad": 0.0})
+        assert sol.converged and sol.iterations < 100
+        again, _, _ = ik.touch(surface, fingers, q0=sol.q, facing=math.radians(10.0),
+                               held={"thumb_mcp_abad": 0.0})
+        assert again.iterations < 20
+        for f in fingers:
+            np.testing.assert_allclose(again.q[f], sol.q[f], atol=1e-3)

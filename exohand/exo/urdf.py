@@ -8,7 +8,10 @@ joints of :class:`exohand.exo.modules.ExoModule` and the closing frames
 from __future__ import annotations
 
 import math
+import re
+from types import SimpleNamespace
 
+from ..errors import ModelError
 from ..hand.anthropometry import FingerGeometry
 from ..hand.urdf import (  # the URDF writing helpers the finger and exo files share
     _EFFORT,
@@ -25,7 +28,7 @@ from ..hand.urdf import (  # the URDF writing helpers the finger and exo files s
 )
 from .rom import exo_range
 
-__all__ = ["exo_joint_limits", "exo_urdf", "hand_exo_urdf"]
+__all__ = ["exo_joint_limits", "exo_urdf", "hand_exo_urdf", "worn_hand_urdf"]
 
 _EXO_DENSITY = 0.045  # [kg/m], a 4 mm x 4 mm aluminium bar
 
@@ -67,6 +70,45 @@ def hand_exo_urdf(geometries: dict[str, FingerGeometry], exos: dict) -> str:
         lines += _module_body(geometries[name], exo)
     return _document(f"hand_exo_{geos[0].side}", _provenance(geos) + " Exo modules: exohand.exo.",
                      "\n".join(lines))
+
+
+def worn_hand_urdf(hand_exo) -> str:
+    """Return the URDF text of ``hand_exo``'s own hand wearing its modules, as one tree.
+
+    The hand's URDF (``hand.urdf_text``: any size, either side) with each module's links,
+    joints and closing frames hung from that hand's finger links, as :func:`hand_exo_urdf`
+    hangs them: for the default hand the two agree. As-built modules contribute the full
+    module they reduce (its exo joints all present, the passive ones following the loops).
+
+    Parameters
+    ----------
+    hand_exo : HandExo
+        The exoskeleton and the hand it is worn on (an exohand hand, with a URDF).
+
+    Raises
+    ------
+    ModelError
+        If the hand has no URDF of its own (``Hand.from_model``).
+    """
+    hand = hand_exo.hand
+    text = hand.urdf_text
+    if text is None:
+        raise ModelError("the hand has no URDF of its own (Hand.from_model): an exo URDF is "
+                         "written only for exohand's hands")
+    lines = []
+    for name, module in hand_exo.modules.items():
+        full = getattr(module, "reduced", None)
+        module = module if full is None else full.full
+        links = []
+        for joint in hand.finger(name).joint_names:
+            m = re.search(rf'<joint name="{re.escape(joint)}" type="revolute">.*?'
+                          r'<child link="([^"]+)"/>', text, re.S)
+            if m is None:
+                raise ModelError(f"hand URDF: no revolute joint '{joint}' of '{name}'")
+            links.append(SimpleNamespace(name=m.group(1)))
+        geometry = SimpleNamespace(name=name, side=hand.side, links=tuple(links))
+        lines += _module_body(geometry, module)
+    return text.replace("</robot>", "\n".join(lines) + "\n</robot>")
 
 
 def _module_body(geometry: FingerGeometry, exo) -> list[str]:

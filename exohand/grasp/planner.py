@@ -49,6 +49,7 @@ from .._validate import (
 from ..errors import AssemblyError, InvalidInputError
 from ..exo.hand_exo import HandExo
 from ..hand.hand import Hand
+from .collisions import HandCollisions
 from .contacts import MAX_MU, MAX_TORSION, MODELS, Contact
 from .forces import (
     DEFAULT_BUDGET,
@@ -265,7 +266,7 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
 
     R, centre = T[:3, :3], T[:3, 3]
     ik = HandIK(hand, obstacle=obj, obstacle_pose=T)  # fingers keep apart and off the object
-    checker = _Collisions(hand, obj, T, fingers, hand_exo)
+    checker = HandCollisions(hand, obj, T, fingers, hand_exo, soft_tissue=SOFT_TISSUE)
     surface = obj.in_hand(T)
     limits = hand if hand_exo is None else hand_exo  # without an exo, the human's budget
     com = obj.com
@@ -366,89 +367,3 @@ def _exo_margin(hand_exo, q) -> float | None:
             return None
         worst = min(worst, margin)
     return worst
-
-
-class _Collisions:
-    """Pinocchio collision models of the hand (and exo) with the object, checked by distance."""
-
-    def __init__(self, hand, obj, T, fingers, hand_exo):
-        import pinocchio as pin
-
-        from .. import assets
-
-        self._pin, self._hand = pin, hand
-        path = assets.urdf_path("hand_exo" if hand_exo is not None else "hand")
-        self._model, self._geom, _ = pin.buildModelsFromUrdf(str(path))
-        self._data = self._model.createData()
-        # The object's one collision geometry (the IK's obstacle is the same coal object).
-        index = self._geom.addGeometryObject(pin.GeometryObject(
-            "object", 0, 0, pin.SE3(np.array(T)), obj.collision_geometry()))
-        names = [g.name for g in self._geom.geometryObjects]
-        owners = [_owner(n) for n in names]
-        self._pairs = []  # (kind, label, allowed distance)
-        for i, name in enumerate(names):
-            if i == index:
-                continue
-            soft = any(name.startswith(f"{f}_distal") for f in fingers)
-            self._geom.addCollisionPair(pin.CollisionPair(i, index))
-            self._pairs.append(("object", name, -SOFT_TISSUE if soft else 0.0))
-        for i in range(len(names)):
-            for j in range(i + 1, len(names)):
-                a, b = owners[i], owners[j]
-                if index in (i, j) or a is None or b is None or a[0] == b[0] or a[1] != b[1]:
-                    continue  # the palm, one finger with itself, or a finger with an exo link
-                self._geom.addCollisionPair(pin.CollisionPair(i, j))
-                self._pairs.append(("links", f"{names[i]} / {names[j]}", 0.0))
-        self._gdata = pin.GeometryData(self._geom)
-
-    def clearance(self, q: dict, hand_exo) -> tuple[float, str]:
-        """Smallest distance beyond what is allowed [m], and a rejection reason ("" if clear)."""
-        pin = self._pin
-        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
-        pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
-        pin.computeDistances(self._model, self._data, self._geom, self._gdata, qv)
-        worst = math.inf
-        for k, (kind, label, allowed) in enumerate(self._pairs):
-            d = float(self._gdata.distanceResults[k].min_distance)
-            if d < allowed:
-                if kind == "object":
-                    return d, "a hand link penetrates the object"
-                return d, "exo modules collide" if "_exo_" in label else "fingers collide"
-            worst = min(worst, d - allowed)
-        return worst, ""
-
-
-def urdf_configuration(model, hand, q: dict, hand_exo=None) -> np.ndarray:
-    """Pinocchio configuration of ``hand.urdf`` / ``hand_exo.urdf`` at finger angles ``q``.
-
-    With ``hand_exo``, every module's exo joints (as built: the full module's passive joints
-    too) take the values that close its loops at ``q``; fingers not in ``q`` stay at zero.
-    """
-    import pinocchio as pin
-
-    values = {}
-    for f, qf in q.items():
-        values.update(zip(hand.finger(f).joint_names, qf, strict=True))
-        module = None if hand_exo is None else hand_exo.modules.get(f)
-        if module is None:
-            continue
-        reduced = getattr(module, "reduced", None)
-        if reduced is not None:
-            values.update(reduced.full.urdf_configuration(
-                reduced.full_exo_angles(module.exo_angles(qf))))
-        else:
-            values.update(module.urdf_configuration(module.exo_angles(qf)))
-    qv = pin.neutral(model)
-    for name, v in values.items():
-        qv[model.idx_qs[model.getJointId(name)]] = v
-    return qv
-
-
-def _owner(name: str):
-    """(finger, "finger" | "exo") owning a collision geometry, or None for the palm."""
-    for f in ("index", "middle", "thumb"):
-        if name.startswith(f"{f}_exo_"):
-            return f, "exo"
-        if name.startswith(f"{f}_"):
-            return f, "finger"
-    return None

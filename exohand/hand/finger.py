@@ -28,6 +28,7 @@ from .._validate import (
     check_name,
     positive,
     rigid_transform,
+    unit_vector,
 )
 from ..errors import InvalidInputError, JointLimitError, ModelError, SingularityError
 from .ik import IKResult, solve
@@ -59,6 +60,10 @@ class Finger:
         Joints locked out of ``model`` and their values [rad] (see :meth:`reduced`).
     urdf_text : str, optional
         The URDF the model came from (placo, which loads URDFs, needs it for the IK).
+    palmar_axis : array_like, shape (3,), optional
+        The pad's palmar direction (the way its skin faces), a unit vector in the
+        ``<name>_distal`` frame (default: exohand's +y for exohand's fingers, none for
+        others; :meth:`from_model` sets it from its ``palmar_axis``).
 
     Notes
     -----
@@ -67,7 +72,8 @@ class Finger:
 
     def __init__(self, model: pin.Model, *, name: str, T_hand_base: np.ndarray | None = None,
                  tip: str | None = None, held: Mapping[str, float] | None = None,
-                 urdf_text: str | None = None, check_names: bool = True):
+                 urdf_text: str | None = None, check_names: bool = True,
+                 palmar_axis: np.ndarray | None = None):
         if not isinstance(model, pin.Model):
             raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
         if not isinstance(name, str) or not name:
@@ -79,6 +85,12 @@ class Finger:
         self._joint_names = tuple(self._model.names[i] for i in range(1, self._model.njoints))
         self._check_names = bool(check_names)
         self._check_model()
+        if palmar_axis is None:
+            self._palmar = np.array([0.0, 1.0, 0.0]) if self._check_names else None
+        else:
+            self._palmar = unit_vector(palmar_axis, 3, "palmar_axis")
+        if self._palmar is not None:
+            self._palmar.setflags(write=False)
         self._tip_name = tip or f"{name}_tip"
         self._tip = self._frame_id(self._tip_name)
         self._held = {k: float(v) for k, v in (held or {}).items()}
@@ -124,7 +136,8 @@ class Finger:
     def from_model(cls, model: pin.Model, *, joints: Sequence[str], base_frame: str,
                    tip_frame: str, pad_frame: str | None = None, name: str | None = None,
                    q_ref: np.ndarray | None = None,
-                   T_hand_base: np.ndarray | None = None) -> Finger:
+                   T_hand_base: np.ndarray | None = None,
+                   palmar_axis: np.ndarray | None = None) -> Finger:
         """A finger from a serial sub-chain of any Pinocchio model (another robot hand).
 
         Every joint of ``model`` not in ``joints`` is locked at ``q_ref`` (default neutral,
@@ -154,6 +167,12 @@ class Finger:
             Configuration of ``model`` the locked joints take [rad] (default neutral).
         T_hand_base : ndarray, shape (4, 4), optional
             Pose of the base frame in the hand frame (default: its pose in ``model``'s world).
+        palmar_axis : array_like, shape (3,), optional
+            The pad's palmar direction — the way its contact surface faces, out of the
+            finger — as a vector in the ``pad_frame`` (the tip frame if no pad frame is
+            given) of ``model`` (normalised). With it the finger's pad can face a contact
+            normal (:meth:`HandIK.touch <exohand.hand.hand_ik.HandIK.touch>`, the grasp
+            planner); without it the finger takes positions and distal directions only.
         """
         if not isinstance(model, pin.Model):
             raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
@@ -225,7 +244,11 @@ class Finger:
         for label, M in (("distal", distal), ("tip", tip), ("pad", pad)):
             chain.addFrame(pin.Frame(f"{name}_{label}", last, 0, M, op))
         T = T_wb.homogeneous if T_hand_base is None else T_hand_base
-        return cls(chain, name=name, T_hand_base=T, check_names=False)
+        palmar = None
+        if palmar_axis is not None:  # pad frame → last joint frame → <name>_distal frame
+            a = unit_vector(palmar_axis, 3, "palmar_axis")
+            palmar = distal.rotation.T @ (pad.rotation @ a)
+        return cls(chain, name=name, T_hand_base=T, check_names=False, palmar_axis=palmar)
 
     def reduced(self, *, held: Mapping[str, float], tip: str | None = None) -> Finger:
         """Lock some joints of this finger (seed §IV.A.2: the testbed holds ab/ad and DIP).
@@ -259,7 +282,8 @@ class Finger:
         model = pin.buildReducedModel(self._model, ids, q_ref)
         return Finger(model, name=self._name, T_hand_base=self._T_hand_base, tip=tip,
                       held={**self._held, **{k: float(v) for k, v in held.items()}},
-                      urdf_text=self._urdf_text)
+                      urdf_text=self._urdf_text, check_names=self._check_names,
+                      palmar_axis=self._palmar)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -301,6 +325,11 @@ class Finger:
     def pad_frame(self) -> str:
         """Name of the finger-pad frame (the tip's when the model has no ``<name>_pad``)."""
         return self._pad_name
+
+    @property
+    def palmar_axis(self) -> np.ndarray | None:
+        """The pad's palmar direction in the ``<name>_distal`` frame (unit), or None."""
+        return self._palmar
 
     @property
     def held(self) -> dict[str, float]:

@@ -33,7 +33,8 @@ class Hand:
     """
 
     def __init__(self, fingers: dict[str, Finger], *, side: str = "right",
-                 urdf_text: str | None = None):
+                 urdf_text: str | None = None,
+                 collision_model: tuple[pin.Model, pin.GeometryModel | None] | None = None):
         if not isinstance(fingers, dict) or not fingers:
             raise ModelError("a Hand needs at least one finger (a dict of name to Finger)")
         for name, finger in fingers.items():
@@ -42,6 +43,7 @@ class Hand:
         self._fingers = dict(fingers)
         self._side = check_name(side, SIDES, "side")
         self._urdf_text = urdf_text
+        self._collision = collision_model
 
     @classmethod
     def default(cls) -> Hand:
@@ -69,7 +71,7 @@ class Hand:
 
     @classmethod
     def from_model(cls, model: pin.Model, *, fingers: dict[str, dict],
-                   side: str = "right") -> Hand:
+                   side: str = "right", geometry: pin.GeometryModel | None = None) -> Hand:
         """A hand from any Pinocchio model (another robot hand), one finger per entry.
 
         Parameters
@@ -78,23 +80,40 @@ class Hand:
             The robot; its world frame is the hand frame.
         fingers : dict of str to dict
             Finger name → the keyword arguments of :meth:`Finger.from_model` (``joints``,
-            ``base_frame``, ``tip_frame``, optionally ``pad_frame`` and ``q_ref``).
+            ``base_frame``, ``tip_frame``, optionally ``pad_frame``, ``palmar_axis`` and
+            ``q_ref``).
         side : str
             ``"right"`` or ``"left"``.
+        geometry : pinocchio.GeometryModel, optional
+            The robot's collision model (e.g. ``pinocchio.buildModelsFromUrdf(path)[1]``), on
+            ``model``: the grasp planner checks its links against the object and each other
+            (fingers told apart by their joints). Without it the planner checks no link
+            collisions for this hand and says so (a ``UserWarning`` on each call).
         """
+        if geometry is not None and not isinstance(geometry, pin.GeometryModel):
+            raise InvalidInputError(f"geometry must be a pinocchio.GeometryModel (the model's "
+                                    f"collision geometry) or None, got {type(geometry).__name__}")
+        if geometry is not None:
+            for g in geometry.geometryObjects:
+                if not 0 <= g.parentJoint < model.njoints:
+                    raise InvalidInputError(f"geometry object '{g.name}' hangs from joint "
+                                            f"{g.parentJoint}, which model does not have")
         if not isinstance(fingers, dict) or not fingers:
             raise InvalidInputError("fingers must be a dict of finger name to its chain")
         built = {}
         for name, spec in fingers.items():
             if not isinstance(spec, dict):
                 raise InvalidInputError(f"fingers[{name!r}] must be a dict of keyword arguments")
-            unknown = set(spec) - {"joints", "base_frame", "tip_frame", "pad_frame", "q_ref"}
+            unknown = set(spec) - {"joints", "base_frame", "tip_frame", "pad_frame",
+                                   "palmar_axis", "q_ref"}
             if unknown:
                 raise InvalidInputError(
                     f"fingers[{name!r}] has unknown keys {sorted(unknown)}; expected joints, "
-                    "base_frame, tip_frame, pad_frame, q_ref")
+                    "base_frame, tip_frame, pad_frame, palmar_axis, q_ref")
             built[name] = Finger.from_model(model, name=name, **spec)
-        return cls(built, side=side)
+        return cls(built, side=side,
+                   collision_model=(pin.Model(model), None if geometry is None
+                                    else geometry.copy()))
 
     @classmethod
     def from_urdf_dir(cls, folder: str | Path, *, side: str | None = None) -> Hand:
@@ -124,6 +143,23 @@ class Hand:
     def urdf_text(self) -> str | None:
         """The URDF of the whole hand (all fingers in the hand frame), if known."""
         return self._urdf_text
+
+    @property
+    def collision_model(self) -> tuple[pin.Model, pin.GeometryModel | None]:
+        """The whole hand's Pinocchio model and collision geometry (None: none known).
+
+        Built from :attr:`urdf_text` for exohand's hands (the ``<collision>`` shapes, on first
+        use); for ``Hand.from_model`` hands the robot and the ``geometry`` given there.
+        Copies: changing them changes nothing here.
+        """
+        if self._collision is None:
+            if self._urdf_text is None:
+                return pin.Model(), None
+            model = pin.buildModelFromXML(self._urdf_text)
+            self._collision = (model, pin.buildGeomFromUrdfString(model, self._urdf_text,
+                                                                  pin.COLLISION))
+        model, geom = self._collision
+        return pin.Model(model), None if geom is None else geom.copy()
 
     @property
     def finger_names(self) -> tuple[str, ...]:

@@ -15,6 +15,12 @@ Two phases, so that the direction never costs position where both cannot hold: b
 first, then the pad tasks alone until they converge (the spare DOF stay where phase one put
 them). :meth:`HandIK.touch` instead lets every pad slide over a surface: each solver step
 re-aims the pad at the surface point nearest it and ``pad_in`` at that point's normal line.
+In its first phase the pad task keeps only the pad's distance along that normal (a placo mask
+in a custom frame), so the pads slide over the surface as the facing pulls them instead of
+being held back by their own last aim point: the phase then reaches a fixed point (no joint
+moving more than :data:`SLIDE_STEP_TOL` in a step) in about a hundred steps, where the full
+pad task drifted for its whole 400-step cap (issue 21). A left hand is solved as its
+mirror image, so that left and right answers mirror each other exactly.
 Deterministic: the same warm start gives the same answer. With ``avoid_collisions`` (or an
 ``obstacle``, the grasped object) a hard placo self-collision constraint on the URDF's
 ``<collision>`` shapes keeps links of different fingers, and the obstacle and every link but
@@ -49,10 +55,17 @@ OBSTACLE = "obstacle"  # the URDF link of HandIK's obstacle
 INWARD = 0.01  # [m] ℓ: the pad_in point's depth behind the pad, along the palmar normal
 _DIRECTION_WEIGHT = 0.3  # the pad_in tasks against the pad tasks (phase one)
 COLLISION_MARGIN = 1e-3  # [m] distance the avoided pairs keep (HandIK(avoid_collisions=True))
-_COLLISION_TRIGGER = 0.01  # [m] pairs farther apart than margin + this are left out of a step
+# [m] pairs farther apart than margin + this are left out of a step (each pair in a step costs
+# a distance and a Jacobian row; 3 mm is more than any step moves a link once the pads are near
+# the surface, and 10 mm cost 2.3× the time per touch at the same plans: issue 21)
+_COLLISION_TRIGGER = 0.003
 # Solver steps per phase: ≈ 1 ms each without collision avoidance, ≈ 5 ms with it (2 cores).
 MAX_ITERATIONS = 5000
 MAX_TARGET = 1e3  # [m]
+# touch's phase 1 ends when no joint moves more than this in a step [rad]: its iteration
+# converges linearly (≈ 0.95 a step), so the posture is then within ≈ 2e-4 rad of its fixed
+# point; phase 2 then lands the pads on the surface to POSITION_TOL (issue 21).
+SLIDE_STEP_TOL = 1e-5  # [rad]
 
 
 class HandIKResult(NamedTuple):
@@ -112,10 +125,10 @@ class HandIK:
 
         _check_hand(hand)
         check_name(point, ("pad", "tip"), "point")
-        # exohand's own hands know their palmar side (+y of the distal link): pads can face
-        # a normal. Any other hand (Hand.from_model) gets a URDF written from its chains, and
-        # takes positions and distal directions, which assume no axes of its own.
-        self._palmar = hand.urdf_text is not None
+        # Pads can face a normal where every finger knows its palmar side: exohand's own
+        # hands (+y of the distal link), and Hand.from_model fingers given a palmar_axis.
+        # A hand without a URDF (Hand.from_model) gets one written from its chains.
+        self._palmar = all(hand.finger(n).palmar_axis is not None for n in hand.finger_names)
         if obstacle is not None and not (hasattr(obstacle, "urdf_geometry")
                                          and hasattr(obstacle, "collision_geometry")):
             raise InvalidInputError(f"obstacle must be a grasp object (Sphere, Cylinder, Box, "
@@ -126,10 +139,25 @@ class HandIK:
             pose = rigid_transform(pose, "obstacle_pose")
         margin = as_float(margin, "margin", "m", lo=0.0, hi=0.01)
         self._hand, self._point = hand, point
-        text = _with_inward_frames(hand, point) if self._palmar else _chains_urdf(hand)
+        shapes = {}  # stand-in collision name → the from_model hand's own coal shape
+        if hand.urdf_text is None:
+            text, shapes = _chains_urdf(hand, point if self._palmar else None, shapes=True)
+        else:
+            text = _with_inward_frames(hand, point)
         self._avoid = bool(avoid_collisions) or obstacle is not None
         if obstacle is not None:
             text = text.replace("</robot>", _obstacle_link(obstacle, pose) + "</robot>")
+        # A left exohand hand is solved as its mirror image (z → −z, a right hand), every
+        # point and normal mirrored on the way in and out: the joint angles are the same
+        # (DESIGN.md: ab/ad axes flip with the mirror), so left and right answers mirror
+        # each other to rounding, where coal's GJK distances on the mirrored shapes differ
+        # by 1e-7 m and move the fixed point by 1e-4 m (issue 21). Not for obstacles that
+        # are not their own mirror image in their frame (a Mesh).
+        self._mirror = (hand.side == "left" and hand.urdf_text is not None
+                        and (obstacle is None or _self_mirror(obstacle)))
+        self._M = np.diag([1.0, 1.0, -1.0]) if self._mirror else np.eye(3)
+        if self._mirror:
+            text = _mirror_urdf(text)
         if self._avoid:
             self._robot = _robot_with_pairs(text, _collision_pairs(hand, text, point))
         else:
@@ -140,6 +168,10 @@ class HandIK:
             for g in self._robot.collision_model.geometryObjects:
                 if g.name.startswith(f"{OBSTACLE}_"):
                     g.geometry = obstacle.collision_geometry()
+        if self._avoid:  # likewise a from_model hand's shapes (Hand.from_model(geometry=...))
+            for g in self._robot.collision_model.geometryObjects:
+                if g.name in shapes:
+                    g.geometry = shapes[g.name]
         s = self._solver = placo.KinematicsSolver(self._robot)
         s.mask_fbase(True)  # placo always adds a floating base (REFERENCE §2)
         s.enable_joint_limits(True)
@@ -226,15 +258,15 @@ class HandIK:
     def _solve(self, p, d, e, cone, q0, held, max_iterations) -> HandIKResult:
         held = self._start(q0, held)
         for n, target in p.items():
-            self._position[n].target_world = target
+            self._position[n].target_world = self._M @ target
         iterations = 0
         try:
             if d or e:  # phase 1: pads and their directions together
                 self._weights(p, d, e)
                 for n in d:
-                    self._inward[n].target_world = p[n] + INWARD * d[n]
+                    self._inward[n].target_world = self._M @ (p[n] + INWARD * d[n])
                 for n in e:
-                    self._distal[n].target_world = p[n] - self._reach(n) * e[n]
+                    self._distal[n].target_world = self._M @ (p[n] - self._reach(n) * e[n])
                 iterations += self._iterate(p, max_iterations, tol=0.0)
             self._weights(p, {})  # phase 2: pads alone
             iterations += self._iterate(p, max_iterations, tol=POSITION_TOL)
@@ -278,8 +310,9 @@ class HandIK:
                                     f"{surface!r}")
         cone, max_iterations = _cone(cone), _iterations(max_iterations)
         if not self._palmar:
-            raise ModelError("touch needs exohand's palmar axis (pads facing the surface); "
-                             "this hand has none of its own")
+            raise ModelError("touch needs exohand's palmar axis (pads facing the surface) on "
+                             "every finger; this hand has none of its own: give each "
+                             "Hand.from_model finger a palmar_axis")
         if not isinstance(fingers, (tuple, list)) or not fingers:
             raise InvalidInputError(f"fingers must name at least one finger, got {fingers!r}")
         for n in fingers:
@@ -292,11 +325,12 @@ class HandIK:
         held = self._start(q0, held)
         frames = {f: getattr(self._hand.finger(f), f"{self._point}_frame") for f in fingers}
         cos_f, sin_f = math.cos(facing), math.sin(facing)
+        M = self._M  # hand frame ↔ placo's world (mirrored for a left hand)
 
         def aim():
             out = {}
             for f in fingers:
-                here = self._robot.get_T_world_frame(frames[f])[:3, 3]
+                here = M @ self._robot.get_T_world_frame(frames[f])[:3, 3]  # hand frame
                 answer = surface(here)
                 if not isinstance(answer, tuple) or len(answer) != 2:
                     raise InvalidInputError(f"surface(p) must return (point, normal), got "
@@ -305,28 +339,39 @@ class HandIK:
                 n = _unit(answer[1], "surface normal")
                 d = n
                 if facing > 0.0:  # the palmar direction now, pulled only onto the cone
-                    u = (self._robot.get_T_world_frame(f"{f}_pad_in")[:3, 3] - here) / INWARD
+                    u = (M @ self._robot.get_T_world_frame(f"{f}_pad_in")[:3, 3] - here) / INWARD
                     w = u - n * float(u @ n)
                     if float(u @ n) < cos_f and np.linalg.norm(w) > 1e-12:
                         d = cos_f * n + sin_f * w / np.linalg.norm(w)
                     elif float(u @ n) >= cos_f:
                         d = u
-                self._position[f].target_world = point
-                self._inward[f].target_world = point + INWARD * d
+                self._position[f].target_world = M @ point
+                self._inward[f].target_world = M @ (point + INWARD * d)
+                if sliding:  # only the pad's distance to the surface: it slides freely
+                    self._position[f].mask.R_custom_world = _normal_rows(M @ n)
                 out[f] = (point, n)
             return out
 
+        sliding = True
+        for f in fingers:
+            self._position[f].mask.set_axises("z", "custom")
         contacts = aim()
         self._weights(contacts, contacts)
         iterations = 0
         try:
-            iterations += self._iterate(contacts, max_iterations, tol=0.0, before=aim)
+            iterations += self._iterate(contacts, max_iterations, tol=0.0, before=aim,
+                                        step=SLIDE_STEP_TOL)
+            sliding = False
+            self._unmask()
             # Phase 2: the pads alone, still re-aimed at the nearest surface point each step,
             # so that a pad a joint limit holds off its phase-1 target lands on the surface.
             self._weights(contacts, {})
             iterations += self._iterate(contacts, max_iterations, tol=POSITION_TOL, before=aim)
         except RuntimeError:  # placo's QP failed: report where the pads got, not converged
             pass
+        finally:
+            sliding = False
+            self._unmask()
         contacts = aim()
         p = {f: c[0] for f, c in contacts.items()}
         d = {f: c[1] for f, c in contacts.items()}
@@ -355,6 +400,7 @@ class HandIK:
             starts[name] = (0.5 * (finger.lower + finger.upper) if q0 is None or name not in q0
                             else np.clip(as_vector(q0[name], finger.nq, f"q0[{name!r}]", "rad"),
                                          finger.lower, finger.upper))
+        self._unmask()
         for joint in self._joints:
             if joint in held:
                 self._solver.mask_dof(joint)
@@ -366,6 +412,11 @@ class HandIK:
                 self._robot.set_joint(joint, float(held.get(joint, value)))
         self._robot.update_kinematics()
         return held
+
+    def _unmask(self) -> None:
+        """Every pad task back on all three axes (touch's phase 1 keeps only the normal)."""
+        for task in self._position.values():
+            task.mask.set_axises("xyz", "task")
 
     def _restoring(self, run):
         """``run()``; if it raises, the solver's posture is put back as it was.
@@ -400,7 +451,8 @@ class HandIK:
         return float(np.linalg.norm(point.placement.translation
                                     - distal.placement.translation))
 
-    def _iterate(self, p: dict, max_iterations: int, *, tol: float, before=None) -> int:
+    def _iterate(self, p: dict, max_iterations: int, *, tol: float, before=None,
+                 step: float = 1e-12) -> int:
         """Solve until every pad is within ``tol`` of its target or the joints stop moving."""
         last = np.array(self._robot.state.q, dtype=float)
         frames = {n: getattr(self._hand.finger(n), f"{self._point}_frame") for n in p}
@@ -413,7 +465,7 @@ class HandIK:
             err = max(float(np.linalg.norm(self._robot.get_T_world_frame(frames[n])[:3, 3]
                                            - np.asarray(self._position[n].target_world)))
                       for n in p)
-            if err <= tol or float(np.max(np.abs(q - last))) < 1e-12:
+            if err <= tol or float(np.max(np.abs(q - last))) < step:
                 return it
             last = q
         return max_iterations
@@ -430,7 +482,7 @@ class HandIK:
             errors[name] = float(np.linalg.norm(here - p[name]))
             if name in d:
                 R = finger.T_hand_base[:3, :3] @ finger.pose(q[name], f"{name}_distal")[:3, :3]
-                palmar = R[:, 1]
+                palmar = R @ finger.palmar_axis
                 angles[name] = math.atan2(float(np.linalg.norm(np.cross(palmar, d[name]))),
                                           float(palmar @ d[name]))
             else:
@@ -451,11 +503,9 @@ def _with_inward_frames(hand, point: str) -> str:
     extra = []
     for name in hand.finger_names:
         finger = hand.finger(name)
-        model = finger.model
-        frame = model.frames[model.getFrameId(getattr(finger, f"{point}_frame"))]
         link = _pad_link(hand, name, text, point)
-        # The pad point in the distal link (= joint) frame, then ℓ along the palmar +y.
-        xyz = [float(v) for v in frame.placement.translation + np.array([0.0, INWARD, 0.0])]
+        # The pad point in the distal link (= joint) frame, then ℓ along the palmar axis.
+        xyz = _pad_in_offset(finger, point)
         extra.append(
             f'  <joint name="{name}_pad_in_joint" type="fixed">\n'
             f'    <parent link="{link}"/>\n    <child link="{name}_pad_in"/>\n'
@@ -464,17 +514,68 @@ def _with_inward_frames(hand, point: str) -> str:
     return text.replace("</robot>", "".join(extra) + "</robot>")
 
 
-def _chains_urdf(hand) -> str:
+def _pad_in_offset(finger, point: str) -> list[float]:
+    """The ``<finger>_pad_in`` point in the last joint's frame [m]: ℓ behind the pad.
+
+    The pad (or tip) point, moved :data:`INWARD` along the finger's palmar axis (given in the
+    ``<finger>_distal`` frame) — into the finger, the way the pad's contact normal points.
+    """
+    model = finger.model
+    frame = model.frames[model.getFrameId(getattr(finger, f"{point}_frame"))]
+    distal = model.frames[model.getFrameId(f"{finger.name}_distal")]
+    axis = distal.placement.rotation @ finger.palmar_axis
+    return [float(v) for v in frame.placement.translation + INWARD * axis]
+
+
+def _chains_urdf(hand, point: str | None = None, *, shapes: bool = False):
     """A URDF of a hand's finger chains (any Pinocchio hand), for placo.
 
     Each finger's chain in its own Pinocchio model (``Finger.from_model``) becomes a link per
     joint with its placement and axis, hung at ``T_hand_base`` from a ``hand`` root, and a
-    fixed link per exohand frame (``<finger>_distal``, ``_tip``, ``_pad``).
+    fixed link per exohand frame (``<finger>_distal``, ``_tip``, ``_pad``); with ``point``
+    (every finger has a palmar axis) a ``<finger>_pad_in`` frame too.
+
+    With ``shapes``, also every collision shape of the hand's ``collision_model`` that hangs
+    from the palm or a finger joint, as a ``<collision>`` stand-in at its placement, and
+    returns ``(text, {collision name: coal shape})`` so that the caller swaps the shapes in
+    (URDF cannot carry them all). The palm's shapes sit where they are in the model's world.
     """
     body = "".join(_chain_lines(hand.finger(name), name, hand.finger(name).T_hand_base)
+                   + ("" if point is None else _pad_in_lines(hand.finger(name), point))
                    for name in hand.finger_names)
-    return f'<?xml version="1.0"?>\n<robot name="hand_from_model">\n  <link name="hand"/>\n' \
+    text = f'<?xml version="1.0"?>\n<robot name="hand_from_model">\n  <link name="hand"/>\n' \
            f"{body}</robot>\n"
+    if not shapes:
+        return text
+    model, geom = hand.collision_model
+    found = {}
+    if geom is not None:
+        links = {j: f"{f}_link_{k + 1}" for f in hand.finger_names
+                 for k, j in enumerate(hand.finger(f).joint_names)}
+        per_link: dict[str, list] = {}
+        for g in geom.geometryObjects:
+            link = "hand" if g.parentJoint == 0 else links.get(model.names[g.parentJoint])
+            if link is not None:
+                per_link.setdefault(link, []).append(g)
+        for link, objects in per_link.items():
+            body = []
+            for k, g in enumerate(objects):
+                body.append(f"    <collision>\n      {_origin(g.placement)}\n"
+                            f'      <geometry><sphere radius="0.001"/></geometry>\n'
+                            f"    </collision>\n")
+                found[f"{link}_{k}"] = g.geometry
+            text = text.replace(f'<link name="{link}"/>',
+                                f'<link name="{link}">\n{"".join(body)}  </link>', 1)
+    return text, found
+
+
+def _origin(M) -> str:
+    """A URDF ``<origin>`` of a pinocchio.SE3."""
+    import pinocchio as pin
+
+    xyz = " ".join(repr(float(v)) for v in M.translation)
+    rpy = " ".join(repr(float(v)) for v in pin.rpy.matrixToRpy(M.rotation))
+    return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
 def chain_urdf(finger) -> str:
@@ -518,6 +619,16 @@ def _chain_lines(finger, name: str, T_root_base: np.ndarray) -> str:
                    f'    {origin(frame.placement)}\n  </joint>\n'
                    f'  <link name="{name}_{label}"/>\n')
     return "".join(out)
+
+
+def _pad_in_lines(finger, point: str) -> str:
+    name = finger.name
+    x, y, z = _pad_in_offset(finger, point)
+    return (f'  <joint name="{name}_pad_in_joint" type="fixed">\n'
+            f'    <parent link="{name}_link_{finger.nq}"/>\n'
+            f'    <child link="{name}_pad_in"/>\n'
+            f'    <origin xyz="{x!r} {y!r} {z!r}" rpy="0 0 0"/>\n  </joint>\n'
+            f'  <link name="{name}_pad_in"/>\n')
 
 
 def _pad_link(hand, name: str, text: str, point: str) -> str:
@@ -597,6 +708,62 @@ def _obstacle_link(obj, T: np.ndarray) -> str:
             f'  </joint>\n  <link name="{OBSTACLE}">\n    <collision>\n'
             f'      <origin xyz="0 0 0" rpy="0 0 0"/>\n      {obj.urdf_geometry()}\n'
             f'    </collision>\n  </link>\n')
+
+
+def _self_mirror(obj) -> bool:
+    """Whether a grasp object is its own mirror image through its frame's xy plane.
+
+    The primitives are (centred, their axes on the frame's); a mesh in general is not.
+    """
+    return type(obj).__name__ in ("Sphere", "Cylinder", "Box", "Ellipsoid", "Capsule")
+
+
+def _mirror_urdf(text: str) -> str:
+    """The mirror image of a URDF through the root frame's xy plane (z → −z).
+
+    Every origin's position mirrors and its rotation R becomes M R M (rpy (r, p, y) → (−r, −p,
+    y)); every joint axis a becomes −M a, so that a joint angle turns the mirrored link as the
+    original one turns, mirrored. Spheres, boxes and cylinders keep their sizes; a collision
+    shape that is its own mirror image in its link (centred on the link's xy plane, each of
+    its axes in that plane or along z) keeps its origin too, so that the mirror of a left
+    hand places its shapes exactly as the right hand does (the same numbers into coal).
+    """
+    def numbers(tag: str, key: str) -> tuple[float, float, float]:
+        m = re.search(rf'{key}="([^"]*)"', tag)
+        return tuple(float(v) for v in m.group(1).split()) if m else (0.0, 0.0, 0.0)
+
+    def origin(tag: str, shape: bool) -> str:
+        (x, y, z), (r, p, w) = numbers(tag, "xyz"), numbers(tag, "rpy")
+        if shape and z == 0.0 and _own_mirror(r, p, w):
+            return tag
+        return f'<origin xyz="{x!r} {y!r} {-z!r}" rpy="{-r!r} {-p!r} {w!r}"/>'
+
+    def axis(m: re.Match) -> str:
+        x, y, z = (float(v) for v in m.group(1).split())
+        return f'<axis xyz="{-x!r} {-y!r} {z!r}"/>'
+
+    parts = re.split(r"(<collision>.*?</collision>)", text, flags=re.S)
+    out = []
+    for k, part in enumerate(parts):
+        out.append(re.sub(r"<origin\b[^>]*/>", lambda m, c=k % 2: origin(m.group(0), bool(c)),
+                          part))
+    return re.sub(r'<axis\s+xyz="([^"]*)"\s*/>', axis, "".join(out))
+
+
+def _own_mirror(r: float, p: float, y: float) -> bool:
+    """Whether every axis of the rotation rpy(r, p, y) lies in the xy plane or along z."""
+    import pinocchio as pin
+
+    R = pin.rpy.rpyToMatrix(r, p, y)
+    return all(abs(R[2, k]) < 1e-12 or abs(abs(R[2, k]) - 1.0) < 1e-12 for k in range(3))
+
+
+def _normal_rows(n: np.ndarray) -> np.ndarray:
+    """A rotation whose third row is the unit vector ``n`` (placo's custom mask frame)."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1)
+    return np.array([t1, np.cross(n, t1), n])
 
 
 def _point(v, name: str) -> np.ndarray:

@@ -406,8 +406,8 @@ class GraspScene:
         import meshcat.geometry as g
         import meshcat.transformations as tf
 
+        from ..grasp.collisions import urdf_configuration
         from ..grasp.contacts import friction_cone_edges
-        from ..grasp.planner import urdf_configuration
 
         plan, task = result.plans[rank], result.task
         self.q = urdf_configuration(viewer.model, result.hand, result.hand.neutral() | plan.q,

@@ -1,0 +1,167 @@
+"""Collision checks of a planned grasp on the collision model of the hand it is planned for.
+
+:class:`HandCollisions` builds a Pinocchio geometry model (hpp-fcl / coal shapes) from the hand
+passed, never from a shipped file:
+
+* an exohand hand (``Hand.default()``, ``Hand.from_dimensions(...)``, either side, any size):
+  its own URDF text (``hand.urdf_text``), and with an exoskeleton that hand wearing the
+  modules of the :class:`~exohand.HandExo` passed (:func:`exohand.exo.urdf.worn_hand_urdf`);
+* a ``Hand.from_model`` hand: the collision model given to ``Hand.from_model(geometry=...)``,
+  on the original robot model; without one, :attr:`HandCollisions.checked` is False, nothing
+  is checked (every posture is clear) and a ``UserWarning`` says that no link collision was
+  checked.
+
+Which finger owns a geometry is read from the kinematic tree (the geometry's parent joint and
+its ancestors against ``hand.finger(f).joint_names``) and, for exo links, from exohand's
+``<finger>_exo_`` names; no finger name is hard-coded.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+__all__ = ["HandCollisions", "urdf_configuration"]
+
+
+class HandCollisions:
+    """The hand's (and exo's) collision geometry with the object, checked by distance.
+
+    Parameters
+    ----------
+    hand : Hand
+        The hand planned for.
+    obj : GraspObject
+        The object (its ``collision_geometry()``).
+    T : ndarray, shape (4, 4)
+        The object's pose in the hand frame.
+    fingers : tuple of str
+        The fingers of the grasp (their distal links may press ``soft_tissue`` into the object).
+    hand_exo : HandExo, optional
+        The exoskeleton worn (its modules' links are checked too).
+    soft_tissue : float
+        How far a contacting distal link may press into the object [m].
+    """
+
+    def __init__(self, hand, obj, T, fingers, hand_exo=None, *, soft_tissue: float = 1e-3):
+        import pinocchio as pin
+
+        self._pin, self._hand = pin, hand
+        self._model, geom = _collision_model(hand, hand_exo)
+        self.checked = geom is not None
+        if geom is None:
+            warnings.warn("this hand has no collision model (Hand.from_model without geometry=): "
+                          "no link was checked against the object or the other fingers",
+                          UserWarning, stacklevel=3)
+            geom = pin.GeometryModel()
+        self._geom = geom
+        self._data = self._model.createData()
+        # The object's one collision geometry (the IK's obstacle is the same coal object);
+        # without a hand geometry there is nothing to check it against.
+        index = -1 if not self.checked else geom.addGeometryObject(pin.GeometryObject(
+            "object", 0, 0, pin.SE3(np.array(T)), obj.collision_geometry()))
+        names = [g.name for g in geom.geometryObjects]
+        owners = [_owner(self._model, hand, g) for g in geom.geometryObjects]
+        last = {self._model.getJointId(hand.finger(f).joint_names[-1]) for f in fingers}
+        self._pairs = []  # (kind, label, allowed distance)
+        for i, g in enumerate(geom.geometryObjects):
+            if i == index:
+                continue
+            soft = g.parentJoint in last and (owners[i] is None or owners[i][1] == "finger")
+            geom.addCollisionPair(pin.CollisionPair(i, index))
+            self._pairs.append(("object", names[i], -soft_tissue if soft else 0.0))
+        for i in range(len(names)):
+            for j in range(i + 1, len(names)):
+                a, b = owners[i], owners[j]
+                if index in (i, j) or a is None or b is None or a[0] == b[0] or a[1] != b[1]:
+                    continue  # the palm, one finger with itself, or a finger with an exo link
+                geom.addCollisionPair(pin.CollisionPair(i, j))
+                self._pairs.append((a[1], f"{names[i]} / {names[j]}", 0.0))
+        self._gdata = pin.GeometryData(geom)
+
+    def __repr__(self) -> str:
+        return (f"HandCollisions(hand={self._hand!r}, pairs={len(self._pairs)}, "
+                f"checked={self.checked})")
+
+    def clearance(self, q: dict, hand_exo=None) -> tuple[float, str]:
+        """Smallest distance beyond what is allowed [m], and a rejection reason ("" if clear)."""
+        pin = self._pin
+        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
+        pin.computeDistances(self._model, self._data, self._geom, self._gdata, qv)
+        worst = math.inf
+        for k, (kind, _label, allowed) in enumerate(self._pairs):
+            d = float(self._gdata.distanceResults[k].min_distance)
+            if d < allowed:
+                if kind == "object":
+                    return d, "a hand link penetrates the object"
+                return d, "exo modules collide" if kind == "exo" else "fingers collide"
+            worst = min(worst, d - allowed)
+        return worst, ""
+
+
+def _collision_model(hand, hand_exo):
+    """(pinocchio.Model, GeometryModel or None) of the hand (wearing ``hand_exo``)."""
+    import pinocchio as pin
+
+    if hand_exo is None or hand.urdf_text is None:
+        return hand.collision_model  # a from_model hand: the geometry its user gave, if any
+    from ..exo.urdf import worn_hand_urdf
+
+    text = worn_hand_urdf(hand_exo)
+    model = pin.buildModelFromXML(text)
+    return model, pin.buildGeomFromUrdfString(model, text, pin.COLLISION)
+
+
+def urdf_configuration(model, hand, q: dict, hand_exo=None) -> np.ndarray:
+    """Pinocchio configuration of the hand's model (with its exo) at finger angles ``q``.
+
+    With ``hand_exo``, every module's exo joints (as built: the full module's passive joints
+    too) take the values that close its loops at ``q``; fingers not in ``q``, and any joint of
+    a ``Hand.from_model`` robot outside the fingers, stay at the model's neutral.
+    """
+    import pinocchio as pin
+
+    values = {}
+    for f, qf in q.items():
+        values.update(zip(hand.finger(f).joint_names, qf, strict=True))
+        module = None if hand_exo is None else hand_exo.modules.get(f)
+        if module is None:
+            continue
+        reduced = getattr(module, "reduced", None)
+        if reduced is not None:
+            values.update(reduced.full.urdf_configuration(
+                reduced.full_exo_angles(module.exo_angles(qf))))
+        else:
+            values.update(module.urdf_configuration(module.exo_angles(qf)))
+    qv = pin.neutral(model)
+    for name, v in values.items():
+        qv[model.idx_qs[model.getJointId(name)]] = v
+    return qv
+
+
+def _owner(model, hand, geometry):
+    """(finger, "finger" | "exo") owning a collision geometry, or None for the palm.
+
+    Exo links by exohand's ``<finger>_exo_`` names; finger links by the joint they hang from
+    (or its nearest ancestor) being one of that finger's joints, or, fixed to the palm, by
+    their link being the finger's base (``<finger>_base``, exohand's base links).
+    """
+    for f in hand.finger_names:
+        if geometry.name.startswith(f"{f}_exo_"):
+            return f, "exo"
+    if geometry.parentJoint == 0 and geometry.parentFrame < len(model.frames):
+        frame = model.frames[geometry.parentFrame].name
+        for f in hand.finger_names:
+            if frame == f"{f}_base":
+                return f, "finger"
+    joints = {j: f for f in hand.finger_names for j in hand.finger(f).joint_names}
+    jid = geometry.parentJoint
+    while jid > 0:
+        f = joints.get(model.names[jid])
+        if f is not None:
+            return f, "finger"
+        jid = model.parents[jid]
+    return None

@@ -1,0 +1,101 @@
+"""The planner's collision model is the hand's own: other sizes, left hands, the hand+exo."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import exohand as eh
+from exohand import assets
+from exohand.exo.urdf import worn_hand_urdf
+from exohand.grasp import Sphere, plan_grasps
+from exohand.grasp.collisions import HandCollisions
+
+M = np.diag([1.0, 1.0, -1.0])  # the left hand is the right one mirrored through z = 0
+FINGERS = ("thumb", "index", "middle")
+
+
+def _mirrored(T):
+    out = np.eye(4)
+    out[:3, :3] = M @ T[:3, :3] @ M
+    out[:3, 3] = M @ T[:3, 3]
+    return out
+
+
+@pytest.mark.parametrize("mode", ["full", "built"])
+def test_the_default_hand_wearing_its_exo_is_the_shipped_hand_exo_urdf(hand, mode):
+    """Written for the HandExo passed, the worn hand's model and collision shapes are those
+    of the shipped hand_exo.urdf for the default hand (names, joints, placements, sizes)."""
+    text = worn_hand_urdf(eh.HandExo.maestro(hand, mode=mode))
+    model = pin.buildModelFromXML(text)
+    geom = pin.buildGeomFromUrdfString(model, text, pin.COLLISION)
+    shipped, shipped_geom, _ = pin.buildModelsFromUrdf(str(assets.urdf_path("hand_exo")))
+    assert list(model.names) == list(shipped.names)
+    for a, b in zip(model.jointPlacements, shipped.jointPlacements, strict=True):
+        np.testing.assert_array_equal(a.homogeneous, b.homogeneous)
+    assert [g.name for g in geom.geometryObjects] == [g.name for g in shipped_geom.geometryObjects]
+    for a, b in zip(geom.geometryObjects, shipped_geom.geometryObjects, strict=True):
+        np.testing.assert_array_equal(a.placement.homogeneous, b.placement.homogeneous)
+        assert a.parentJoint == b.parentJoint
+
+
+def test_a_left_hand_gets_the_mirrored_contacts_of_the_right_hand():
+    """The same sphere mirrored, the same seed, with the exo: the left hand plans the same
+    joint angles and the mirror image of the right hand's contacts (hand frame)."""
+    right, left = eh.Hand.from_dimensions(), eh.Hand.from_dimensions(side="left")
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]
+    sphere = Sphere(radius=0.025, mass=0.05)
+    a = plan_grasps(right, sphere, T_hand_object=T, samples=3, seed=0, keep=1,
+                    hand_exo=eh.HandExo.maestro(right))
+    b = plan_grasps(left, sphere, T_hand_object=_mirrored(T), samples=3, seed=0, keep=1,
+                    hand_exo=eh.HandExo.maestro(left))
+    assert len(a) >= 2 and a.rejected == b.rejected
+    assert len(a) == len(b)
+    for pa in a:  # (ranked by ε, whose linearised cones are not mirror-symmetric: match by q)
+        pb = min(b, key=lambda p: max(np.abs(p.q[f] - pa.q[f]).max() for f in FINGERS))
+        for f in FINGERS:
+            np.testing.assert_allclose(pb.q[f], pa.q[f], atol=1e-9)
+        for ca, cb in zip(pa.contacts, pb.contacts, strict=True):
+            hand_a = T[:3, :3] @ ca.point + T[:3, 3]
+            hand_b = pb.T_hand_object[:3, :3] @ cb.point + pb.T_hand_object[:3, 3]
+            np.testing.assert_allclose(hand_b, M @ hand_a, atol=1e-6)
+            np.testing.assert_allclose(cb.normal, M @ ca.normal, atol=1e-9)
+
+
+def test_a_smaller_hand_plans_on_its_own_collision_model():
+    """A 0.17 m hand, no exo: the checker holds that hand's shapes (not the shipped 0.19 m
+    ones), and every plan is clear on them, checked here with Pinocchio directly."""
+    small = eh.Hand.from_dimensions(hand_length=0.17)
+    T = np.eye(4)
+    T[:3, 3] = [0.085, 0.065, 0.01]
+    sphere = Sphere(radius=0.03, mass=0.04)
+    checker = HandCollisions(small, sphere, T, FINGERS)
+    model = pin.buildModelFromXML(small.urdf_text)
+    own = pin.buildGeomFromUrdfString(model, small.urdf_text, pin.COLLISION)
+    shipped = pin.buildModelsFromUrdf(str(assets.urdf_path("hand")))[1]
+
+    def lengths(geometry):  # [m] the cylinders' half lengths, by shape
+        return {g.name: getattr(g.geometry, "halfLength", None) for g in geometry.geometryObjects
+                if g.name != "object"}
+
+    assert lengths(checker._geom) == lengths(own) != lengths(shipped)
+    plans = plan_grasps(small, sphere, T_hand_object=T, samples=4, seed=0, keep=1)
+    assert len(plans) >= 1, plans.why
+    obj = own.addGeometryObject(pin.GeometryObject("sphere", 0, 0, pin.SE3(T),
+                                                   sphere.collision_geometry()))
+    for i in range(obj):
+        own.addCollisionPair(pin.CollisionPair(i, obj))
+    data, gdata = model.createData(), pin.GeometryData(own)
+    for plan in plans:
+        qv = pin.neutral(model)
+        for f, qf in plan.q.items():
+            for j, v in zip(small.finger(f).joint_names, qf, strict=True):
+                qv[model.idx_qs[model.getJointId(j)]] = v
+        pin.computeDistances(model, data, own, gdata, qv)
+        for k, pair in enumerate(own.collisionPairs):
+            name = own.geometryObjects[pair.first].name
+            allowed = -1e-3 if "_distal" in name else 0.0
+            assert gdata.distanceResults[k].min_distance >= allowed, name
+        for f, qf in plan.q.items():
+            pad = small.fingertip_in_hand(f, qf, point="pad")
+            assert abs(np.linalg.norm(pad - T[:3, 3]) - 0.03) < 1e-6
