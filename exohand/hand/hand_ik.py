@@ -19,7 +19,8 @@ In its first phase the pad task keeps only the pad's distance along that normal 
 in a custom frame), so the pads slide over the surface as the facing pulls them instead of
 being held back by their own last aim point: the phase then reaches a fixed point (no joint
 moving more than :data:`SLIDE_STEP_TOL` in a step) in about a hundred steps, where the full
-pad task drifted for its whole 400-step cap (issue 21). A left hand is solved as its
+pad task drifted for its whole 400-step cap (issue 21); the second phase, on the same
+normal-only task, lands the pads to 1e-10 m in about four. A left hand is solved as its
 mirror image, so that left and right answers mirror each other exactly.
 Deterministic: the same warm start gives the same answer. With ``avoid_collisions`` (or an
 ``obstacle``, the grasped object) a hard placo self-collision constraint on the URDF's
@@ -276,13 +277,16 @@ class HandIK:
 
     def touch(self, surface, fingers: tuple[str, ...], *, cone: float = math.radians(30.0),
               facing: float = 0.0, q0: dict | None = None, held: dict[str, float] | None = None,
-              max_iterations: int = 400) -> tuple[HandIKResult, dict, dict]:
+              max_iterations: int = 200) -> tuple[HandIKResult, dict, dict]:
         """Bring each finger's pad onto a surface, its palmar side facing the surface.
 
         Every solver step re-aims each pad at the surface point nearest it and its
-        ``pad_in`` point at that point's inward normal line, so the pads slide over the
-        surface until they face it or a joint limit stops them (phase 1); then the pads alone
-        converge onto the surface (phase 2), the contacts where they land.
+        ``pad_in`` point at that point's inward normal line, the pad task keeping only the
+        pad's distance along that normal, so the pads slide over the surface until they face
+        it or a joint limit or a collision stops them (phase 1, until no joint moves
+        :data:`SLIDE_STEP_TOL` in a step: its fixed point); then the pads alone land on the
+        surface (phase 2, the distance along the normal only: a few steps to 1e-10 m), the
+        contacts where they land.
 
         Parameters
         ----------
@@ -297,8 +301,12 @@ class HandIK:
             boundary (0: onto the normal). Less than ``cone``; above 0 the posture's spare
             freedom stays with the warm start instead of contorting the finger to face the
             normal exactly.
-        cone, q0, held, max_iterations
+        cone, q0, held
             As for :meth:`solve`.
+        max_iterations : int
+            Cap on solver steps per phase. Phase 1 reaches its fixed point in about a
+            hundred steps on the shipped set (median 95, issue 21); one that has not by 200
+            is cycling (collision constraints taking turns), and more steps do not help.
 
         Returns
         -------
@@ -326,33 +334,31 @@ class HandIK:
         frames = {f: getattr(self._hand.finger(f), f"{self._point}_frame") for f in fingers}
         cos_f, sin_f = math.cos(facing), math.sin(facing)
         M = self._M  # hand frame ↔ placo's world (mirrored for a left hand)
+        inward = {f: f"{f}_pad_in" for f in fingers}
 
         def aim():
             out = {}
             for f in fingers:
                 here = M @ self._robot.get_T_world_frame(frames[f])[:3, 3]  # hand frame
-                answer = surface(here)
-                if not isinstance(answer, tuple) or len(answer) != 2:
-                    raise InvalidInputError(f"surface(p) must return (point, normal), got "
-                                            f"{answer!r}")
-                point = _point(answer[0], "surface point")
-                n = _unit(answer[1], "surface normal")
+                point, n = _surface_answer(surface(here))
                 d = n
                 if facing > 0.0:  # the palmar direction now, pulled only onto the cone
-                    u = (M @ self._robot.get_T_world_frame(f"{f}_pad_in")[:3, 3] - here) / INWARD
-                    w = u - n * float(u @ n)
-                    if float(u @ n) < cos_f and np.linalg.norm(w) > 1e-12:
-                        d = cos_f * n + sin_f * w / np.linalg.norm(w)
-                    elif float(u @ n) >= cos_f:
+                    u = (M @ self._robot.get_T_world_frame(inward[f])[:3, 3] - here) / INWARD
+                    un = float(u @ n)
+                    w = u - n * un
+                    norm_w = math.sqrt(float(w @ w))
+                    if un < cos_f and norm_w > 1e-12:
+                        d = cos_f * n + (sin_f / norm_w) * w
+                    elif un >= cos_f:
                         d = u
                 self._position[f].target_world = M @ point
                 self._inward[f].target_world = M @ (point + INWARD * d)
-                if sliding:  # only the pad's distance to the surface: it slides freely
-                    self._position[f].mask.R_custom_world = _normal_rows(M @ n)
+                # only the pad's distance to the surface: it slides freely (the mask is on
+                # z of this frame while the phases run, off for the final aim)
+                self._position[f].mask.R_custom_world = _normal_rows(M @ n)
                 out[f] = (point, n)
             return out
 
-        sliding = True
         for f in fingers:
             self._position[f].mask.set_axises("z", "custom")
         contacts = aim()
@@ -361,16 +367,14 @@ class HandIK:
         try:
             iterations += self._iterate(contacts, max_iterations, tol=0.0, before=aim,
                                         step=SLIDE_STEP_TOL)
-            sliding = False
-            self._unmask()
-            # Phase 2: the pads alone, still re-aimed at the nearest surface point each step,
+            # Phase 2: the pads alone, still re-aimed at the nearest surface point each step
+            # and still only along its normal (a Newton step on the distance to the surface),
             # so that a pad a joint limit holds off its phase-1 target lands on the surface.
             self._weights(contacts, {})
             iterations += self._iterate(contacts, max_iterations, tol=POSITION_TOL, before=aim)
         except RuntimeError:  # placo's QP failed: report where the pads got, not converged
             pass
         finally:
-            sliding = False
             self._unmask()
         contacts = aim()
         p = {f: c[0] for f, c in contacts.items()}
@@ -462,9 +466,10 @@ class HandIK:
             self._solver.solve(True)
             self._robot.update_kinematics()
             q = np.array(self._robot.state.q, dtype=float)
-            err = max(float(np.linalg.norm(self._robot.get_T_world_frame(frames[n])[:3, 3]
-                                           - np.asarray(self._position[n].target_world)))
-                      for n in p)
+            err = math.inf if tol <= 0.0 else max(  # (tol 0: only the step ends it)
+                float(np.linalg.norm(self._robot.get_T_world_frame(frames[n])[:3, 3]
+                                     - np.asarray(self._position[n].target_world)))
+                for n in p)
             if err <= tol or float(np.max(np.abs(q - last))) < step:
                 return it
             last = q
@@ -759,11 +764,28 @@ def _own_mirror(r: float, p: float, y: float) -> bool:
 
 
 def _normal_rows(n: np.ndarray) -> np.ndarray:
-    """A rotation whose third row is the unit vector ``n`` (placo's custom mask frame)."""
-    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(n, a)
-    t1 /= np.linalg.norm(t1)
-    return np.array([t1, np.cross(n, t1), n])
+    """The custom mask frame (placo) for a mask on z: third row ``n``, the others unused."""
+    R = np.zeros((3, 3))
+    R[2] = n
+    return R
+
+
+def _surface_answer(answer) -> tuple[np.ndarray, np.ndarray]:
+    """A surface callback's (point, unit normal), checked; a fast path for plain answers.
+
+    Called once per finger per solver step: finite float (3,) arrays within range skip the
+    full checks, anything else goes through them (and their error messages).
+    """
+    if not isinstance(answer, tuple) or len(answer) != 2:
+        raise InvalidInputError(f"surface(p) must return (point, normal), got {answer!r}")
+    p, n = answer
+    if (isinstance(p, np.ndarray) and isinstance(n, np.ndarray) and p.shape == n.shape == (3,)
+            and p.dtype == n.dtype == np.float64):
+        length = math.sqrt(float(n @ n))
+        if (math.isfinite(length) and 1e-150 < length < 1e150
+                and float(np.max(np.abs(p))) <= MAX_TARGET):  # NaN fails the comparison
+            return p.copy(), n / length
+    return _point(p, "surface point"), _unit(n, "surface normal")
 
 
 def _point(v, name: str) -> np.ndarray:
