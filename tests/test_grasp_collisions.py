@@ -99,3 +99,33 @@ def test_a_smaller_hand_plans_on_its_own_collision_model():
         for f, qf in plan.q.items():
             pad = small.fingertip_in_hand(f, qf, point="pad")
             assert abs(np.linalg.norm(pad - T[:3, 3]) - 0.03) < 1e-6
+
+
+def test_the_as_built_exo_plans_with_each_dip_on_its_law(hand):
+    """As built, each module couples DIP to PIP (θ_dip = offset + k θ_pip): the IK keeps the
+    DIP on that law, so the planner's postures are inside the modules' ROM."""
+    hx = eh.HandExo.maestro(hand, mode="built")
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]
+    plans = plan_grasps(hand, Sphere(radius=0.025, mass=0.05), T_hand_object=T, hand_exo=hx,
+                        mu=0.8, samples=2, seed=0, keep=1)
+    assert len(plans) >= 1, plans.why
+    for plan in plans:
+        for f in ("index", "middle"):
+            offset, k = hx.modules[f].reduced.dip_law
+            assert abs(plan.q[f][3] - (offset + k * plan.q[f][2])) < 1e-9
+            assert plan.q[f][0] == pytest.approx(hx.modules[f].reduced.abad, abs=1e-12)
+
+
+def test_couplings_are_checked(hand):
+    from exohand.hand.hand_ik import HandIK
+
+    ik = HandIK(hand)
+    surface = Sphere(radius=0.02, mass=0.01).in_hand(np.eye(4))
+    with pytest.raises(eh.InvalidInputError, match="unknown joint 'index_nail'"):
+        ik.touch(surface, ("index",), couplings={"index_nail": ("index_pip", 0.67, 0.0)})
+    with pytest.raises(eh.InvalidInputError, match=r"must be \(leader joint, ratio, offset"):
+        ik.touch(surface, ("index",), couplings={"index_dip": "index_pip"})
+    with pytest.raises(eh.InvalidInputError, match="both held and coupled"):
+        ik.touch(surface, ("index",), couplings={"index_dip": ("index_pip", 0.67, 0.0)},
+                 held={"index_dip": 0.0})

@@ -299,7 +299,7 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
             q0[f] = np.clip(starts[f] + spread * half * rng.uniform(-1.0, 1.0, finger.nq),
                             finger.lower, finger.upper)
         sol, points, normals = ik.touch(surface, fingers, cone=cone, facing=facing, q0=q0,
-                                        held=held)
+                                        held=held, couplings=_dip_laws(hand, fingers, hand_exo))
         if max(sol.position_errors.values()) > _REACH_TOL:
             _count(rejected, "a pad cannot reach the surface")
             continue
@@ -342,6 +342,18 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
 # ---------------------------------------------------------------------- internals
 def _count(d: dict, key: str) -> None:
     d[key] = d.get(key, 0) + 1
+
+
+def _dip_laws(hand, fingers, hand_exo) -> dict | None:
+    """The as-built modules' DIP laws as HandIK couplings (None: no module couples a joint)."""
+    laws = {}
+    for f in fingers:
+        reduced = None if hand_exo is None else getattr(hand_exo.modules.get(f), "reduced", None)
+        if reduced is not None:  # θ_dip = offset + k θ_pip (ab/ad is held)
+            offset, k = reduced.dip_law
+            names = hand.finger(f).joint_names
+            laws[names[3]] = (names[2], k, offset)
+    return laws or None
 
 
 def _exo_margin(hand_exo, q) -> float | None:

@@ -27,7 +27,10 @@ Deterministic: the same warm start gives the same answer. With ``avoid_collision
 ``<collision>`` shapes keeps links of different fingers, and the obstacle and every link but
 the distal phalanges, :data:`COLLISION_MARGIN` apart. The exo modules' ROM and their
 collisions are not constraints here: :func:`exohand.grasp.plan_grasps` checks them on the
-answer.
+answer; an as-built module's DIP law is (``touch(couplings=...)``: a hard linear joint-space
+constraint). ``Hand.from_model`` hands take part where their fingers have a
+``palmar_axis`` (pads facing normals, ``touch``) and a collision model (their own shapes,
+swapped into placo's model as the obstacle's is).
 """
 
 from __future__ import annotations
@@ -277,7 +280,9 @@ class HandIK:
 
     def touch(self, surface, fingers: tuple[str, ...], *, cone: float = math.radians(30.0),
               facing: float = 0.0, q0: dict | None = None, held: dict[str, float] | None = None,
-              max_iterations: int = 200) -> tuple[HandIKResult, dict, dict]:
+              max_iterations: int = 200,
+              couplings: dict[str, tuple[str, float, float]] | None = None,
+              ) -> tuple[HandIKResult, dict, dict]:
         """Bring each finger's pad onto a surface, its palmar side facing the surface.
 
         Every solver step re-aims each pad at the surface point nearest it and its
@@ -307,6 +312,12 @@ class HandIK:
             Cap on solver steps per phase. Phase 1 reaches its fixed point in about a
             hundred steps on the shipped set (median 95, issue 21); one that has not by 200
             is cycling (collision constraints taking turns), and more steps do not help.
+        couplings : dict of str to (str, float, float), optional
+            Joints that follow another on a linear law, ``follower: (leader, ratio,
+            offset)``: θ_follower = offset + ratio · θ_leader [rad] (e.g. the Maestro as
+            built: ``{"index_dip": ("index_pip", 0.67, 0.0)}``). A hard constraint of every
+            step (two joint-space half-spaces: the law is linear, so exact), and the warm
+            start is put on it first.
 
         Returns
         -------
@@ -326,11 +337,52 @@ class HandIK:
         for n in fingers:
             check_name(n, self._hand.finger_names, "finger")
         facing = as_float(facing, "facing", "rad", lo=0.0, hi=float(cone))
+        laws = self._couplings(couplings, held)
         return self._restoring(lambda: self._touch(surface, fingers, cone, facing, q0, held,
-                                                   max_iterations))
+                                                   max_iterations, laws))
 
-    def _touch(self, surface, fingers, cone, facing, q0, held, max_iterations):
-        held = self._start(q0, held)
+    def _couplings(self, couplings, held) -> list[tuple[str, str, float, float]]:
+        """Checked couplings: (follower, leader, ratio, offset) each."""
+        if couplings is None:
+            return []
+        if not isinstance(couplings, dict):
+            raise InvalidInputError(f"couplings must be a dict of joint name to (leader, ratio, "
+                                    f"offset), got {couplings!r}")
+        out = []
+        for follower, law in couplings.items():
+            check_name(follower, self._joints, "joint")
+            if not isinstance(law, (tuple, list)) or len(law) != 3:
+                raise InvalidInputError(f"couplings[{follower!r}] must be (leader joint, ratio, "
+                                        f"offset [rad]), got {law!r}")
+            leader = check_name(law[0], self._joints, "joint")
+            if leader == follower or leader in couplings:
+                raise InvalidInputError(f"couplings[{follower!r}]: its leader '{leader}' must "
+                                        "be another joint, itself no follower")
+            if held and follower in held:
+                raise InvalidInputError(f"joint '{follower}' is both held and coupled")
+            out.append((follower, leader, as_float(law[1], f"couplings[{follower!r}] ratio"),
+                        as_float(law[2], f"couplings[{follower!r}] offset", "rad")))
+        return out
+
+    def _coupled(self, laws):
+        """The hard constraint A q ≤ b, −A q ≤ −b of the couplings (None without any)."""
+        if not laws:
+            return None
+        nq = len(self._robot.state.q)
+        A, b = np.zeros((2 * len(laws), nq)), np.zeros(2 * len(laws))
+        for k, (follower, leader, ratio, offset) in enumerate(laws):
+            row = np.zeros(nq)
+            row[self._robot.get_joint_offset(follower)] = 1.0
+            row[self._robot.get_joint_offset(leader)] = -ratio
+            A[2 * k], b[2 * k] = row, offset
+            A[2 * k + 1], b[2 * k + 1] = -row, -offset
+        constraint = self._solver.add_joint_space_half_spaces_constraint(A, b)
+        constraint.configure("couplings", "hard", 1.0)
+        return constraint
+
+    def _touch(self, surface, fingers, cone, facing, q0, held, max_iterations, laws=()):
+        held = self._start(q0, held, laws)
+        coupled = self._coupled(laws)
         frames = {f: getattr(self._hand.finger(f), f"{self._point}_frame") for f in fingers}
         cos_f, sin_f = math.cos(facing), math.sin(facing)
         M = self._M  # hand frame ↔ placo's world (mirrored for a left hand)
@@ -376,13 +428,15 @@ class HandIK:
             pass
         finally:
             self._unmask()
+            if coupled is not None:
+                self._solver.remove_constraint(coupled)
         contacts = aim()
         p = {f: c[0] for f, c in contacts.items()}
         d = {f: c[1] for f, c in contacts.items()}
         return self._result(p, d, cone, iterations, held), p, d
 
     # ------------------------------------------------------------------ internals
-    def _start(self, q0, held) -> dict:
+    def _start(self, q0, held, laws=()) -> dict:
         hand = self._hand
         if held is not None and not isinstance(held, dict):
             raise InvalidInputError(f"held must be a dict of joint name to angle, got {held!r}")
@@ -410,10 +464,14 @@ class HandIK:
                 self._solver.mask_dof(joint)
             else:
                 self._solver.unmask_dof(joint)
-        for name in hand.finger_names:
-            finger = hand.finger(name)
-            for joint, value in zip(finger.joint_names, starts[name], strict=True):
-                self._robot.set_joint(joint, float(held.get(joint, value)))
+        values = {j: float(held.get(j, v)) for name in hand.finger_names
+                  for j, v in zip(hand.finger(name).joint_names, starts[name], strict=True)}
+        for follower, leader, ratio, offset in laws:  # the warm start on each law
+            f, k = limits[follower]
+            values[follower] = float(np.clip(offset + ratio * values[leader],
+                                             hand.finger(f).lower[k], hand.finger(f).upper[k]))
+        for joint, value in values.items():
+            self._robot.set_joint(joint, value)
         self._robot.update_kinematics()
         return held
 
