@@ -30,6 +30,10 @@ class Hand:
         The fingers by name; each carries its ``T_hand_base``.
     side : str
         ``"right"`` or ``"left"``.
+    urdf_text : str, optional
+        The whole hand's URDF (exohand's hands).
+    collision_model : tuple of (pinocchio.Model, pinocchio.GeometryModel or None), optional
+        The robot and its collision shapes, for hands without a URDF (``from_model``).
     """
 
     def __init__(self, fingers: dict[str, Finger], *, side: str = "right",
