@@ -19,6 +19,7 @@ its ancestors against ``hand.finger(f).joint_names``) and, for exo links, from e
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -43,9 +44,13 @@ class HandCollisions:
         The exoskeleton worn (its modules' links are checked too).
     soft_tissue : float
         How far a contacting distal link may press into the object [m].
+    palm : bool
+        The object rests on the palm (a palm-opposed grasp): the palm, too, may press
+        ``soft_tissue`` into it.
     """
 
-    def __init__(self, hand, obj, T, fingers, hand_exo=None, *, soft_tissue: float = 1e-3):
+    def __init__(self, hand, obj, T, fingers, hand_exo=None, *, soft_tissue: float = 1e-3,
+                 palm: bool = False):
         import pinocchio as pin
 
         self._pin, self._hand = pin, hand
@@ -65,11 +70,15 @@ class HandCollisions:
         names = [g.name for g in geom.geometryObjects]
         owners = [_owner(self._model, hand, g) for g in geom.geometryObjects]
         last = {self._model.getJointId(hand.finger(f).joint_names[-1]) for f in fingers}
+        root = (re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
+                if palm and hand.urdf_text is not None else None)
         self._pairs = []  # (kind, label, allowed distance)
         for i, g in enumerate(geom.geometryObjects):
             if i == index:
                 continue
             soft = g.parentJoint in last and (owners[i] is None or owners[i][1] == "finger")
+            soft = soft or (root is not None and owners[i] is None and g.parentJoint == 0
+                            and names[i].rsplit("_", 1)[0] == root)
             geom.addCollisionPair(pin.CollisionPair(i, index))
             self._pairs.append(("object", names[i], -soft_tissue if soft else 0.0))
         for i in range(len(names)):
@@ -80,6 +89,20 @@ class HandCollisions:
                 geom.addCollisionPair(pin.CollisionPair(i, j))
                 self._pairs.append((a[1], f"{names[i]} / {names[j]}", 0.0))
         self._gdata = pin.GeometryData(geom)
+        self._index = index
+
+    def move_object(self, T) -> None:
+        """Put the object at ``T`` (hand frame) for the next :meth:`clearance`."""
+        if self._index >= 0:
+            self._geom.geometryObjects[self._index].placement = self._pin.SE3(np.array(T))
+
+    def links_clear(self, q: dict, hand_exo=None) -> bool:
+        """Whether no two links that must not touch (the object aside) overlap at ``q``."""
+        pin = self._pin
+        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
+        return not any(kind != "object" and pin.computeCollision(self._geom, self._gdata, k)
+                       for k, (kind, _, _) in enumerate(self._pairs))
 
     def __repr__(self) -> str:
         return (f"HandCollisions(hand={self._hand!r}, pairs={len(self._pairs)}, "

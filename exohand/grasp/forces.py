@@ -652,6 +652,8 @@ class _Limits:
         hand = hand_exo.hand if isinstance(hand_exo, HandExo) else hand_exo
         seen = set()
         for i, c in enumerate(cs):
+            if c.finger == "palm":  # the palm is the hand's own structure: no joint, no limit
+                continue
             if c.finger is None:
                 raise InvalidInputError(f"contact {i} names no finger; with hand_exo each must")
             if c.finger in seen:

@@ -53,6 +53,7 @@ from .collisions import HandCollisions
 from .contacts import MAX_MU, MAX_TORSION, MODELS, Contact
 from .forces import (
     DEFAULT_BUDGET,
+    MAX_MASS,
     Capacity,
     GraspForces,
     _gravity,
@@ -66,7 +67,7 @@ from .quality import ferrari_canny, force_closure, grasp_isotropy, hand_manipula
 __all__ = ["FACING", "MAX_SAMPLES", "PRESHAPE", "SAMPLE_SECONDS", "SOFT_TISSUE", "GraspPlan",
            "GraspPlans", "plan_grasps"]
 
-SOFT_TISSUE = 1e-3  # [m] how far a contacting distal phalanx may press into the object [E]
+SOFT_TISSUE = 1e-3  # [m] how far a touching distal phalanx (or palm) may press into the object [E]
 # Where the warm starts are drawn around, per finger of exohand's hand [rad] (others: mid-range):
 # a precision-grasp preshape [E] — fingers half curled at rest ab/ad with DIP ≈ 2/3 PIP, the
 # thumb palmar-abducted (opposed) and lightly flexed, its brace at 0.
@@ -112,9 +113,14 @@ class GraspPlan(NamedTuple):
     transmission : float or None
         Smallest distance of any exo transmission angle from the 30°/150° limits [rad].
     score : float
-        The ranking value (higher is better).
+        The ranking value (higher is better): ε_L1 + 1 if the forces hold the object at a
+        given pose; the capacity [kg] (+ ε_L1 / 1000 for ties) when the pose was searched.
     gravity : ndarray, shape (3,)
         Gravity in the hand frame [m/s²]: the orientation planned for.
+    grasp : str or None
+        The grasp type's name (:data:`~exohand.grasp.types.GRASP_TYPES`) when one was given.
+    preshape : dict of str to ndarray or None
+        The warm start the IK closed from [rad] (the physics check closes from it).
     """
 
     q: dict
@@ -129,6 +135,8 @@ class GraspPlan(NamedTuple):
     transmission: float | None
     score: float
     gravity: np.ndarray
+    grasp: str | None = None
+    preshape: dict | None = None
 
 
 class GraspPlans(list):
@@ -152,12 +160,12 @@ class GraspPlans(list):
         return f"{len(self)} grasps kept; rejected: {parts or 'none'}"
 
 
-def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb", "index",
-                                                                       "middle"),
+def plan_grasps(hand, obj, *, T_hand_object=None, grasp=None,
+                fingers: tuple[str, ...] = ("thumb", "index", "middle"),
                 hand_exo=None, mu: float = 0.5, gravity=(0.0, -9.81, 0.0), samples: int = 24,
-                seed: int = 0, spread: float = 0.3, cone: float = math.radians(35.0),
+                seed: int = 0, spread: float | None = None, cone: float = math.radians(35.0),
                 facing: float | None = None, preshape: dict | None = None, keep: int = 3,
-                model: str = "point", torsion: float = 0.0,
+                model: str = "point", torsion: float = 0.0, mass: float | None = None,
                 human_budget=DEFAULT_BUDGET) -> GraspPlans:
     """Plan multi-finger grasps of ``obj`` with ``hand`` (and its exoskeleton).
 
@@ -168,8 +176,14 @@ def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb"
     obj : GraspObject
         The object (a primitive or a :class:`~exohand.grasp.objects.Mesh`), in its own frame;
         its ``mass`` and ``com`` are what the forces hold.
-    T_hand_object : ndarray, shape (4, 4)
-        Where the object sits in the hand frame (kept fixed: the planner does not search it).
+    T_hand_object : ndarray, shape (4, 4), optional
+        Where the object sits in the hand frame, kept fixed. ``None``: the pose is searched
+        with the posture (:mod:`exohand.grasp.search`), plans are ranked by capacity and
+        only those that hold ``mass`` are kept.
+    grasp : str or GraspType, optional
+        A grasp type of :data:`~exohand.grasp.types.GRASP_TYPES` (or a custom one): its
+        fingers, contact model and torsion replace ``fingers``, ``model`` and ``torsion``
+        (default with a searched pose: ``"tripod"``).
     fingers : tuple of str
         The fingers of the grasp: ``("thumb", "index")`` a pinch, three a tripod.
     hand_exo : HandExo, optional
@@ -185,9 +199,9 @@ def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb"
         :data:`SAMPLE_SECONDS`).
     seed : int
         Seeds the warm starts (``None`` is refused: a run must be repeatable).
-    spread : float
+    spread : float, optional
         Spread of the warm starts about the preshape, as a fraction of each joint's half
-        range.
+        range (default 0.3 at a given pose, 0.1 about a searched pose's preshape).
     cone : float
         Largest angle between a pad's palmar direction and its contact normal [rad].
     facing : float, optional
@@ -200,6 +214,8 @@ def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb"
         How many of the best plans get their capacity (>= 1).
     model, torsion : str, float
         Contact model (``"point"`` or ``"soft"``) and soft-finger torsion [m].
+    mass : float, optional
+        With a searched pose, the mass every kept plan must hold [kg] (default ``obj.mass``).
     human_budget : float or None
         Torque budget of the human at joints no motor drives [N·m] (default: 0 with an exo,
         :data:`~exohand.grasp.forces.HUMAN_BUDGET` without; None: unbounded).
@@ -212,18 +228,33 @@ def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb"
     hand = instance(hand, Hand, "hand", "an exohand.Hand")
     obj = instance(obj, GraspObject, "obj",
                    "an exohand.grasp object (Sphere, Cylinder, Box, Ellipsoid, Capsule, Mesh)")
-    T = rigid_transform(T_hand_object, "T_hand_object")
-    if float(np.max(np.abs(T[:3, 3]))) > 1.0:
-        raise InvalidInputError(f"T_hand_object must put the object within ±1 m of the hand, "
-                                f"got {T[:3, 3].tolist()}")
+    gtype = None
+    if grasp is not None or T_hand_object is None:
+        from .types import GRASP_TYPES, GraspType
+
+        gtype = grasp if isinstance(grasp, GraspType) else GRASP_TYPES[
+            check_name("tripod" if grasp is None else grasp, GRASP_TYPES, "grasp type")]
+        fingers, model, torsion = gtype.fingers, gtype.model, gtype.torsion
+    if T_hand_object is None:
+        T = None
+    else:
+        T = rigid_transform(T_hand_object, "T_hand_object")
+        if float(np.max(np.abs(T[:3, 3]))) > 1.0:
+            raise InvalidInputError(f"T_hand_object must put the object within ±1 m of the "
+                                    f"hand, got {T[:3, 3].tolist()}")
     if not isinstance(fingers, (tuple, list)) or not all(isinstance(f, str) for f in fingers):
         raise InvalidInputError(f"fingers must be a tuple of finger names, got {fingers!r}")
     for f in fingers:
         check_name(f, hand.finger_names, "finger")
-    if len(set(fingers)) != len(fingers) or len(fingers) < 2:
+    palm = gtype is not None and gtype.palm
+    if len(set(fingers)) != len(fingers) or len(fingers) + int(palm) < 2:
         raise InvalidInputError(f"fingers must be two or more distinct fingers, got {fingers}")
     if hand_exo is not None:
         instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
+        missing = [f for f in fingers if f not in hand_exo.modules]
+        if missing:
+            raise InvalidInputError(f"fingers {', '.join(missing)} wear no exo module; "
+                                    f"modules: {', '.join(hand_exo.modules)}")
     mu = as_float(mu, "mu", lo=0.0, hi=MAX_MU)
     cost = (f"≈ {SAMPLE_SECONDS:g} s each: {MAX_SAMPLES} take ≈ "
             f"{MAX_SAMPLES * SAMPLE_SECONDS / 60:.0f} min")
@@ -234,7 +265,9 @@ def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb"
         raise InvalidInputError("seed must be an integer >= 0, got None: plans are seeded so "
                                 "that a run can be repeated (the default is 0)")
     seed = as_seed(seed)
-    spread = as_float(spread, "spread", lo=0.0, hi=1.0)
+    spread = as_float((0.3 if T is not None else 0.1) if spread is None else spread, "spread",
+                      lo=0.0, hi=1.0)
+    mass = obj.mass if mass is None else as_float(mass, "mass", "kg", lo=0.0, hi=MAX_MASS)
     cone = as_float(cone, "cone", "rad", expect="an angle in (0, π/2]")
     if not 0.0 < cone <= 0.5 * math.pi:
         raise InvalidInputError(f"cone must be an angle in (0, π/2] [rad], got {cone!r}")
@@ -252,8 +285,17 @@ def plan_grasps(hand, obj, *, T_hand_object, fingers: tuple[str, ...] = ("thumb"
     if human_budget is not None and human_budget is not DEFAULT_BUDGET:
         human_budget = _nonnegative(human_budget, "human_budget", "N·m")
     g = _gravity(gravity, "gravity")
-    return _plan_grasps(hand, obj, T, tuple(fingers), hand_exo, mu, g, samples, seed, spread,
-                        cone, facing, preshape, keep, model, torsion, human_budget)
+    if T is None:
+        return _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
+                              spread, cone, facing, human_budget)
+    if palm:
+        raise InvalidInputError(f"grasp '{gtype.name}' rests the object on the palm, which "
+                                "needs the searched pose: give T_hand_object=None")
+    plans = _plan_grasps(hand, obj, T, tuple(fingers), hand_exo, mu, g, samples, seed, spread,
+                         cone, facing, preshape, keep, model, torsion, human_budget)
+    if gtype is not None:
+        plans[:] = [p._replace(grasp=gtype.name) for p in plans]
+    return plans
 
 
 def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, cone,
@@ -339,9 +381,114 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
     return GraspPlans(best + plans[len(best):], rejected)
 
 
+def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep, spread,
+                   cone, facing, human_budget) -> GraspPlans:
+    """:func:`plan_grasps` with the object's pose searched (checked inputs).
+
+    Every candidate: a preshape drawn from the grasp type's (the best-opposed postures), an
+    orientation, the position that lays the surface on the preshape's pads
+    (:mod:`exohand.grasp.search`), then :class:`~exohand.grasp.search.GraspIK` closes the
+    fingers from the opened preshape with the object free; the checks are the given pose's.
+    Plans are ranked by capacity (ties by ε_L1), and only those whose capacity range holds
+    ``mass`` are kept.
+    """
+    from . import search as S
+
+    fingers = gtype.fingers
+    ik = S.GraspIK(hand, obj, point=gtype.point, palm=gtype.palm)
+    checker = HandCollisions(hand, obj, np.eye(4), fingers, hand_exo, soft_tissue=SOFT_TISSUE,
+                             palm=gtype.palm)
+    palm = S._Palm(hand) if gtype.palm else None
+    limits = hand if hand_exo is None else hand_exo  # without an exo, the human's budget
+    com = obj.com
+    rng = np.random.default_rng(seed)
+    held = {}
+    for f in hand.finger_names:  # the fingers not in the grasp stay straight
+        if f not in fingers:
+            finger = hand.finger(f)
+            held.update(zip(finger.joint_names, np.clip(0.0, finger.lower, finger.upper),
+                            strict=True))
+    if hand_exo is not None:
+        for f in fingers:
+            held.update(hand_exo.modules[f].held)
+    facing = min(FACING, cone) if facing is None else facing
+
+    def rom(q) -> bool:
+        return hand_exo is None or _exo_margin(hand_exo, q) is not None
+
+    preshapes = S._Preshapes(hand, gtype, held, hand_exo, rng, checker, rom)
+    axes = S._principal_axes(obj)
+    rejected: dict[str, int] = {}
+    plans = []
+    for k in range(samples):
+        noise = {}
+        for f in fingers:
+            finger = hand.finger(f)
+            noise[f] = spread * 0.5 * (finger.upper - finger.lower) * rng.uniform(
+                -1.0, 1.0, finger.nq)
+            noise[f][[j for j, n in enumerate(finger.joint_names) if n in held]] = 0.0
+        R0 = S._orientation(rng, k, axes, gtype, preshapes.direction)
+        pose, q0 = S._fit(hand, obj, gtype, preshapes, noise, R0, None, palm, rng, checker,
+                          hand_exo)
+        if pose is None:
+            _count(rejected, "no object pose fits the preshape")
+            continue
+        q0 = S._opened(hand, q0, held)
+        pose = S._clear_start(checker, pose, q0, hand_exo)
+        sol = ik.solve(pose, q0, held, fingers, cone=cone, facing=facing)
+        pose, q = sol.T_hand_object, sol.q
+        if max(v for f, v in sol.position_errors.items() if f != "palm") > _REACH_TOL:
+            _count(rejected, "a pad cannot reach the surface")
+            continue
+        if sol.position_errors.get("palm", 0.0) > _REACH_TOL:
+            _count(rejected, "the object does not rest on the palm")
+            continue
+        if max(sol.normal_angles.values()) > cone:
+            _count(rejected, "a pad cannot face the surface within the cone")
+            continue
+        margin = None
+        if hand_exo is not None:
+            margin = _exo_margin(hand_exo, q)
+            if margin is None:
+                _count(rejected, "outside an exo module's ROM")
+                continue
+        checker.move_object(pose)
+        clearance, what = checker.clearance(q, hand_exo)
+        if what:
+            _count(rejected, what)
+            continue
+        contacts = [Contact(sol.points[f], sol.normals[f], mu=mu, model=gtype.model,
+                            torsion=gtype.torsion, finger=f) for f in fingers]
+        if gtype.palm:
+            contacts.append(Contact(sol.points["palm"], sol.normals["palm"], mu=mu,
+                                    model="point", finger="palm"))
+        if not force_closure(contacts, com=com):
+            _count(rejected, "not in force closure")
+            continue
+        options = {"com": com, "gravity": g, "hand_exo": limits, "q": q,
+                   "T_hand_object": pose, "human_budget": human_budget}
+        cap = capacity(contacts, **options)
+        if cap.range is None or not cap.range[0] <= mass <= cap.range[1]:
+            _count(rejected, "needs a heavier object" if cap.range is not None
+                   and mass < cap.range[0] else "holds less than the mass")
+            continue
+        forces = distribute_forces(contacts, mass=mass, **options)
+        eps = ferrari_canny(contacts, com=com)
+        quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts, com=com),
+                   "manipulability": hand_manipulability(hand, q)}
+        plans.append(GraspPlan(q, pose, tuple(contacts), quality, forces, cap,
+                               {f: v for f, v in sol.position_errors.items()},
+                               sol.normal_angles, clearance, margin,
+                               cap.mass + 1e-3 * eps, g, gtype.name, q0))
+    plans.sort(key=lambda p: -p.score)  # stable: ties keep the candidate order
+    if len(plans) > keep:
+        _count(rejected, "ranked below the best kept", len(plans) - keep)
+    return GraspPlans(plans[:keep], rejected)
+
+
 # ---------------------------------------------------------------------- internals
-def _count(d: dict, key: str) -> None:
-    d[key] = d.get(key, 0) + 1
+def _count(d: dict, key: str, n: int = 1) -> None:
+    d[key] = d.get(key, 0) + n
 
 
 def _dip_laws(hand, fingers, hand_exo) -> dict | None:

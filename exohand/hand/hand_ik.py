@@ -209,6 +209,24 @@ class HandIK:
                 f"avoid_collisions={self._avoid})")
 
     # ------------------------------------------------------------------ public
+    def move_obstacle(self, pose) -> None:
+        """Put the obstacle at ``pose`` (hand frame) for the next solves.
+
+        Its collision shape's placement on the root changes (no new solver: building one
+        takes ≈ 25 ms, moving it microseconds), so a pose search reuses one HandIK.
+        """
+        import pinocchio as pin
+
+        pose = rigid_transform(pose, "pose")
+        moved = False
+        for g in self._robot.collision_model.geometryObjects:
+            if g.name.startswith(f"{OBSTACLE}_"):
+                g.placement = pin.SE3(pose)
+                moved = True
+        if not moved:
+            raise InvalidInputError("this HandIK has no obstacle to move (give obstacle= when "
+                                    "building it)")
+
     def solve(self, targets: dict[str, np.ndarray], *, normals: dict | None = None,
               directions: dict | None = None,
               cone: float = math.radians(30.0), q0: dict | None = None,

@@ -1,0 +1,678 @@
+"""The grasp search's IK: fingers and the object's pose in the hand solved together (placo).
+
+:class:`GraspIK` is :class:`~exohand.hand.hand_ik.HandIK`'s surface-touching IK with the object
+on a free joint: the object's pose relative to the hand is a decision variable of the same
+QP, as GraspIt!, DexGraspNet and BODex move the hand about the object. One
+``placo.KinematicsSolver`` on ``hand.urdf`` plus the object as a link on a ``floating`` joint;
+soft tasks only, every one relative to the object's frame (placo's relative position task,
+so that a target stays on the object while it moves):
+
+* each touching finger's pad (or tip) on the object's surface point nearest it, re-aimed every
+  step (the pads slide over the surface);
+* its ``<finger>_pad_in`` point (10 mm behind the pad, palmar side) on that point's inward
+  normal line pulled onto a cone of ``facing`` about it — the pad faces the surface;
+* a palm-opposed grasp also puts a point of the palm's palmar face on the surface the same way.
+
+A hard placo collision constraint keeps links of different fingers, and the object with every
+link but the touching distal phalanges (and the palm, for a palm grasp), ``margin`` apart: a
+start inside the object pushes it out. Two phases, as :meth:`HandIK.touch`: every task until
+the posture stops (joint steps below :data:`STEP_TOL`), then the contacts alone until they are
+on the surface (:data:`POSITION_TOL`). The exoskeleton is not in this IK (its closed loops are
+not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and collisions on the answer.
+Deterministic: the same start gives the same answer.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import AssemblyError, InvalidInputError, ModelError
+
+__all__ = ["POSITION_TOL", "STEP_TOL", "GraspIK", "GraspIKResult"]
+
+POSITION_TOL = 1e-9  # [m] a contact counts as on the surface
+_NEAR, _NEAR_ANGLE = 1e-4, math.radians(1.0)  # phase one ends this near: [m], beyond facing [rad]
+STEP_TOL = 1e-7  # [rad or m] the posture has stopped: no joint (or object coordinate) moves more
+_INWARD_WEIGHT = 0.3  # the pad_in tasks against the pad tasks (phase one)
+_TRIGGER = 0.01  # [m] pairs farther apart than margin + this are left out of a step
+PALM_FRAME = "palm_contact"
+_STALL, _STALL_GAIN = 20, 0.01  # steps, and the fraction the largest gap must shrink over them
+_ANCHOR_WEIGHT = 1e-6  # the object's start pose against the contact tasks (phase one)
+_DRIFT = 0.1  # [m] an object moved this far from its start ends the solve (failed)
+_PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
+
+
+class GraspIKResult(NamedTuple):
+    """Result of :meth:`GraspIK.solve`.
+
+    Attributes
+    ----------
+    q : dict of str to ndarray
+        Joint angles of each touching finger [rad].
+    T_hand_object : ndarray, shape (4, 4)
+        The object's pose in the hand frame.
+    points, normals : dict of str to ndarray
+        Contact points and inward normals by finger (and ``"palm"``), object frame.
+    position_errors : dict of str to float
+        Distance of each contact point of the hand from the surface [m].
+    normal_angles : dict of str to float
+        Angle between each pad's palmar direction and the inward normal [rad].
+    iterations : tuple of int
+        placo steps in phase one and phase two.
+    failed : bool
+        placo's QP failed (a start it could not push out of a collision).
+    """
+
+    q: dict
+    T_hand_object: np.ndarray
+    points: dict
+    normals: dict
+    position_errors: dict
+    normal_angles: dict
+    iterations: tuple
+    failed: bool
+
+
+class GraspIK:
+    """Fingers of a grasp and a free object, brought into contact (built once, reused).
+
+    Parameters
+    ----------
+    hand : Hand
+        An exohand hand (its URDF and palmar axes; ``Hand.from_model`` hands have neither).
+    obj : GraspObject
+        The object (its coal shape is what placo collides).
+    point : str
+        ``"pad"`` or ``"tip"``: which point of each finger touches.
+    palm : bool
+        The palm touches too (a palm-opposed grasp).
+    margin : float
+        Distance the avoided pairs keep [m].
+    """
+
+    def __init__(self, hand, obj, *, point: str = "pad", palm: bool = False,
+                 margin: float = 1e-3):
+        import placo
+
+        from ..hand import hand_ik as H
+
+        if hand.urdf_text is None:
+            raise ModelError("the grasp search needs the hand's URDF (its links' collision "
+                             "geometry and palmar axes); a Hand.from_model hand has none")
+        self._hand, self._obj, self._point, self._palm = hand, obj, point, bool(palm)
+        text = H._with_inward_frames(hand, point)
+        self._root = re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
+        extra = H._obstacle_link(obj, np.eye(4)).replace('type="fixed"', 'type="floating"')
+        if self._palm:
+            face = [float(v) for v in _palm_face(hand)]
+            self._palm_point = np.array(face)
+            extra += (f'  <joint name="{PALM_FRAME}_joint" type="fixed">\n'
+                      f'    <parent link="{self._root}"/>\n    <child link="{PALM_FRAME}"/>\n'
+                      f'    <origin xyz="{face[0]!r} {face[1]!r} {face[2]!r}" rpy="0 0 0"/>\n'
+                      f'  </joint>\n  <link name="{PALM_FRAME}"/>\n'
+                      f'  <joint name="{PALM_FRAME}_in_joint" type="fixed">\n'
+                      f'    <parent link="{self._root}"/>\n'
+                      f'    <child link="{PALM_FRAME}_in"/>\n'
+                      f'    <origin xyz="{face[0]!r} {face[1] + H.INWARD!r} {face[2]!r}" '
+                      f'rpy="0 0 0"/>\n  </joint>\n  <link name="{PALM_FRAME}_in"/>\n')
+        text = text.replace("</robot>", extra + "</robot>")
+        self._robot = H._robot_with_pairs(text, self._pairs(text, H))
+        for g in self._robot.collision_model.geometryObjects:
+            if g.name.startswith(f"{H.OBSTACLE}_"):
+                g.geometry = obj.collision_geometry()
+        s = self._solver = placo.KinematicsSolver(self._robot)
+        s.mask_fbase(True)
+        s.enable_joint_limits(True)
+        avoid = s.add_avoid_self_collisions_constraint()
+        avoid.configure("avoid_collisions", "hard", 1.0)
+        avoid.self_collisions_margin = margin
+        avoid.self_collisions_trigger = margin + _TRIGGER
+        # The object's start pose, held very weakly: a pad pair leaves a cylinder free to slide
+        # along its axis, and nothing else would bound that drift.
+        self._anchor = s.add_frame_task(H.OBSTACLE, np.eye(4))
+        self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
+        self._inward_length = H.INWARD
+        self._obstacle = H.OBSTACLE
+        self._pos, self._inw = {}, {}
+        names = list(hand.finger_names) + ([PALM_FRAME] if self._palm else [])
+        for name in names:
+            frame = PALM_FRAME if name == PALM_FRAME else getattr(hand.finger(name),
+                                                                  f"{point}_frame")
+            inward = f"{PALM_FRAME}_in" if name == PALM_FRAME else f"{name}_pad_in"
+            t = s.add_relative_position_task(H.OBSTACLE, frame, np.zeros(3))
+            t.configure(f"{name}_position", "soft", 0.0)
+            u = s.add_relative_position_task(H.OBSTACLE, inward, np.zeros(3))
+            u.configure(f"{name}_direction", "soft", 0.0)
+            self._pos[name], self._inw[name] = t, u
+        model = self._robot.model
+        j = model.getJointId(f"{H.OBSTACLE}_joint")
+        self._iq = int(model.idx_qs[j])
+        self._joints = [n for f in hand.finger_names for n in hand.finger(f).joint_names]
+
+    def _facing_within(self, angle: float) -> bool:
+        """Every pad's palmar direction within ``angle`` of its pad_in target's [rad]."""
+        robot = self._robot
+        for n, task in self._inw.items():
+            if n == PALM_FRAME or n not in self._active:
+                continue
+            pad = robot.get_T_world_frame(self._frames[n])[:3, 3]
+            u = robot.get_T_world_frame(f"{n}_pad_in")[:3, 3] - pad
+            Tob = robot.get_T_world_frame(self._obstacle)
+            target = Tob[:3, :3] @ np.asarray(task.target) + Tob[:3, 3] - pad
+            if _angle(u, target) > angle:
+                return False
+        return True
+
+    def _pairs(self, text: str, H) -> list[list[str]]:
+        """Finger links of different fingers; the object with every link but the pads'."""
+        hand = self._hand
+        pairs = [p for p in H._collision_pairs(hand, text, self._point)
+                 if H.OBSTACLE not in p]
+        colliding = re.findall(r'<link name="([^"]+)">(?:(?!</link>).)*?<collision>', text,
+                               re.S)
+        pads = {H._pad_link(hand, f, text, self._point) for f in hand.finger_names}
+        for link in colliding:
+            if link == H.OBSTACLE or link in pads:
+                continue
+            if self._palm and link == self._root:
+                continue  # the palm touches the object in a palm grasp
+            pairs.append([H.OBSTACLE, link])
+        return pairs
+
+    def solve(self, T0, q0: dict, held: dict, fingers: tuple[str, ...], *,
+              cone: float, facing: float, max_iterations: int = 200) -> GraspIKResult:
+        """Close ``fingers`` (and the palm) onto the object, which may move.
+
+        Parameters
+        ----------
+        T0 : ndarray, shape (4, 4)
+            The object's starting pose in the hand frame.
+        q0 : dict of str to ndarray
+            Starting angles of the touching fingers [rad] (others start straight).
+        held : dict of str to float
+            Joints held at a value [rad].
+        fingers : tuple of str
+            The touching fingers.
+        cone, facing : float
+            The accepted and the pulled-to angle between pad and normal [rad].
+        max_iterations : int
+            Cap on each phase's steps.
+        """
+        import pinocchio as pin
+
+        hand, robot, s = self._hand, self._robot, self._solver
+        for f in hand.finger_names:
+            finger = hand.finger(f)
+            start = q0.get(f, np.zeros(finger.nq))
+            for name, v in zip(finger.joint_names, start, strict=True):
+                lo, hi = finger.lower[finger.joint_names.index(name)], \
+                    finger.upper[finger.joint_names.index(name)]
+                robot.set_joint(name, float(np.clip(held.get(name, v), lo, hi)))
+        for name in self._joints:
+            (s.mask_dof if name in held or not any(
+                name in hand.finger(f).joint_names for f in fingers) else s.unmask_dof)(name)
+        q = np.array(robot.state.q, dtype=float)
+        T0 = np.asarray(T0, dtype=float)
+        quat = pin.Quaternion(T0[:3, :3])
+        q[self._iq:self._iq + 3] = T0[:3, 3]
+        q[self._iq + 3:self._iq + 7] = [quat.x, quat.y, quat.z, quat.w]
+        robot.state.q = q
+        robot.update_kinematics()
+        self._anchor.T_world_frame = T0
+        self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
+        names = list(fingers) + ([PALM_FRAME] if self._palm else [])
+        frames = {n: PALM_FRAME if n == PALM_FRAME else getattr(hand.finger(n),
+                                                                f"{self._point}_frame")
+                  for n in names}
+        inwards = {n: f"{PALM_FRAME}_in" if n == PALM_FRAME else f"{n}_pad_in" for n in names}
+        self._frames, self._active = frames, set(names)
+        cos_f, sin_f = math.cos(facing), math.sin(facing)
+        L = self._inward_length
+
+        def aim():
+            Tob = robot.get_T_world_frame(self._obstacle)
+            R, t = Tob[:3, :3], Tob[:3, 3]
+            if not np.isfinite(Tob).all() or float(np.linalg.norm(t - T0[:3, 3])) > _DRIFT:
+                raise RuntimeError("the object drifted away")  # reported as a failed solve
+            out = {}
+            for n in names:
+                here = R.T @ (robot.get_T_world_frame(frames[n])[:3, 3] - t)
+                p, nrm = self._obj.closest(here)
+                u = R.T @ (robot.get_T_world_frame(inwards[n])[:3, 3]
+                           - robot.get_T_world_frame(frames[n])[:3, 3]) / L
+                d = nrm
+                if facing > 0.0 and n != PALM_FRAME:
+                    c = float(u @ nrm)
+                    w = u - nrm * c
+                    if c >= cos_f:
+                        d = u
+                    elif np.linalg.norm(w) > 1e-12:
+                        d = cos_f * nrm + sin_f * w / np.linalg.norm(w)
+                self._pos[n].target = p
+                self._inw[n].target = p + L * d
+                out[n] = (p, nrm, here)
+            return out
+
+        for n, task in self._pos.items():
+            task.configure(f"{n}_position", "soft", 1.0 if n in names else 0.0)
+        for n, task in self._inw.items():
+            task.configure(f"{n}_direction", "soft", _INWARD_WEIGHT if n in names else 0.0)
+        failed, its = False, [0, 0]
+        try:
+            its[0] = self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
+            # Phase 2: the object pinned where phase one left it (the anchor, strong), the
+            # contacts alone onto the surface, as HandIK.touch's second phase: a free object
+            # would let the pads roll off their facing.
+            self._anchor.T_world_frame = np.array(robot.get_T_world_frame(self._obstacle))
+            self._anchor.configure("object_anchor", "soft", _PIN_WEIGHT)
+            for n, task in self._inw.items():
+                if n != PALM_FRAME:  # (the palm keeps facing)
+                    task.configure(f"{n}_direction", "soft", 0.0)
+            its[1] = self._iterate(aim, max_iterations, names=names)
+        except RuntimeError:  # placo's QP failed: a start it cannot push out of a collision
+            failed = True
+        if failed:  # where the solve stopped may be far off: report the start's contacts
+            q = np.array(robot.state.q, dtype=float)
+            q[self._iq:self._iq + 3] = T0[:3, 3]
+            q[self._iq + 3:self._iq + 7] = [quat.x, quat.y, quat.z, quat.w]
+            robot.state.q = q
+            robot.update_kinematics()
+        contacts = aim()
+        Tob = np.array(robot.get_T_world_frame(self._obstacle), dtype=float)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = Tob[:3, :3], Tob[:3, 3]
+        qd, errors, angles, points, normals = {}, {}, {}, {}, {}
+        for f in fingers:
+            finger = hand.finger(f)
+            qd[f] = np.clip(np.array([robot.get_joint(j) for j in finger.joint_names]),
+                            finger.lower, finger.upper)
+        for n, (p, nrm, here) in contacts.items():
+            key = "palm" if n == PALM_FRAME else n
+            errors[key] = float(np.linalg.norm(here - p))
+            points[key], normals[key] = p, nrm
+            if n != PALM_FRAME:
+                finger = hand.finger(n)
+                Rd = finger.T_hand_base[:3, :3] @ finger.pose(qd[n], f"{n}_distal")[:3, :3]
+                palmar = T[:3, :3].T @ Rd[:, 1]
+                angles[key] = math.atan2(float(np.linalg.norm(np.cross(palmar, nrm))),
+                                         float(palmar @ nrm))
+        return GraspIKResult(qd, T, points, normals, errors, angles, tuple(its), failed)
+
+    def _iterate(self, aim, max_iterations: int, names=None, near=None) -> int:
+        """Step until the posture stops, or every contact is within ``near`` of the surface.
+
+        ``near``: (distance [m], angle [rad]) for phase one — every contact that near and every
+        pad within that angle of its target direction; with ``names`` (phase two) the
+        contacts within :data:`POSITION_TOL`.
+        """
+        robot = self._robot
+        last = np.array(robot.state.q, dtype=float)
+        gaps = []
+        for it in range(1, max_iterations + 1):
+            contacts = aim()
+            gap = max(float(np.linalg.norm(c[2] - c[0])) for c in contacts.values())
+            if names is not None and gap <= POSITION_TOL:
+                return it - 1
+            if near is not None and gap <= near[0] and self._facing_within(near[1]):
+                return it - 1
+            gaps.append(gap)
+            # Stalled: the contacts got no nearer over the last _STALL steps (a posture where
+            # the tasks, the limits and the collision constraint balance; it only creeps on).
+            if names is not None and len(gaps) > _STALL and gap > (1.0 - _STALL_GAIN) * gaps[
+                    -_STALL - 1]:
+                return it
+            self._solver.solve(True)
+            robot.update_kinematics()
+            q = np.array(robot.state.q, dtype=float)
+            if float(np.max(np.abs(q - last))) < STEP_TOL:
+                return it
+            last = q
+        return max_iterations
+
+
+def _angle(a, b) -> float:
+    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+
+
+def _palm_face(hand) -> np.ndarray:
+    """The palm's contact point on its palmar face (the root link's collision box, +y) [m]."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromXML(hand.urdf_text)
+    geom = pin.buildGeomFromUrdfString(model, hand.urdf_text, pin.GeometryType.COLLISION)
+    for g in geom.geometryObjects:
+        if g.parentJoint == 0 and hasattr(g.geometry, "halfSide"):
+            centre = np.asarray(g.placement.translation, dtype=float)
+            half = np.asarray(g.geometry.halfSide, dtype=float)
+            # half-way between the palm's centre and its distal edge (the knuckles), where
+            # the fingers can wrap an object of a few centimetres [E]
+            return centre + np.array([0.5 * half[0], half[1], 0.0])
+    raise InvalidInputError("the hand's palm has no box collision shape: no palmar face")
+
+
+# ---------------------------------------------------------------------- the pose candidates
+_PALM_CLEARANCE = 2e-3  # [m] how far a pad-opposition fit keeps the object off the palm
+_FIT_ITERATIONS = 12  # Levenberg–Marquardt steps of the pose fit (3-6 on the primitives)
+_FIT_DAMPING = 1e-4  # its damping [-] (unit-normal rows)
+_FIT_STEP = 0.01  # [m] its longest step
+_FIT_CENTRE = 0.1  # weight of the centre-on-the-pads'-normals rows against the surface rows
+_LIFT, _LIFTS = 5e-3, 8  # [m] and count: how a start is lifted out of a collision
+OPENING = 0.25  # [rad] how far each flexion joint opens before the IK closes it
+APERTURES = 24  # preshapes the pose fit tries per candidate (the best clear fit is kept)
+
+
+class _Preshapes:
+    """Warm starts of a grasp type: postures in its preshape box where the pads oppose.
+
+    :data:`LIBRARY` postures drawn uniformly (seeded) between the type's ``open`` and
+    ``closed`` joint values (any other hand's fingers: their middle half range), the held
+    joints at their values; with an exoskeleton only those inside every module's ROM. Each is
+    scored by its opposition: the largest angle between a pad's palmar direction and the
+    direction to the opposing pads (the thumb against the others' centroid, each other pad
+    against the thumb's) — Iberall's opposition space as a filter; the best :data:`KEPT`
+    fraction is kept (a palm grasp, whose opposition is the palm, keeps them all
+    unscored). What the search then draws from.
+    """
+
+    def __init__(self, hand, gtype, held, hand_exo, rng, checker, rom):
+        self.fingers = gtype.fingers
+        try:
+            self.palm = _Palm(hand)  # keeps pad-opposition fits off the palm
+        except ModelError:  # a hand without palm geometry
+            self.palm = None
+        box = {}
+        for f in gtype.fingers:
+            finger = hand.finger(f)
+            lo, hi = finger.lower, finger.upper
+            o, c = gtype.open.get(f), gtype.closed.get(f)
+            if o is None or len(o) != finger.nq or len(c) != finger.nq:
+                o, c = lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)
+            o, c = np.asarray(o, dtype=float), np.asarray(c, dtype=float)
+            box[f] = (np.clip(np.minimum(o, c), lo, hi), np.clip(np.maximum(o, c), lo, hi))
+        postures, scores, pads = [], [], []
+        for _ in range(LIBRARY):
+            q = {}
+            for f, (lo, hi) in box.items():
+                v = rng.uniform(lo, hi)
+                for j, name in enumerate(hand.finger(f).joint_names):
+                    if name in held:
+                        v[j] = held[name]
+                q[f] = v
+            if hand_exo is not None and not rom(q):
+                continue
+            if not checker.links_clear(q, hand_exo):
+                continue
+            p = {f: hand.fingertip_in_hand(f, q[f], point=gtype.point) for f in q}
+            u = {f: _palmar(hand, f, q[f]) for f in q}
+            postures.append(q)
+            scores.append(_opposition(p, u, gtype))
+            pads.append(np.array([p[f] for f in gtype.fingers]))
+        self.apertures = None
+        if not postures:
+            raise AssemblyError(f"no posture of the {gtype.name} preshape is inside the exo's "
+                                f"ROM ({LIBRARY} drawn)")
+        order = np.argsort(scores, kind="stable")[:max(1, int(KEPT * len(scores)))]
+        self.postures = [postures[i] for i in order]
+        self.pads = [pads[i] for i in order]
+        self.direction = _opposition_direction(np.mean(self.pads, axis=0), gtype)
+        # a posture's aperture: its pads' largest distance from their centroid [m]
+        self.apertures = np.array([float(np.max(np.linalg.norm(P - P.mean(axis=0), axis=1)))
+                                   for P in self.pads])
+
+    def draw(self, rng, size: float) -> dict:
+        """A kept posture at random, among those whose aperture suits an object of ``size``.
+
+        ``size``: the object's half width across the grasp [m]; postures whose aperture is
+        within ±40 % of it (all of them if none is).
+        """
+        near = np.flatnonzero(np.abs(self.apertures - size) <= 0.4 * size)
+        pool = near if near.size else np.arange(len(self.postures))
+        return self.postures[int(pool[int(rng.integers(0, pool.size))])]
+
+
+LIBRARY = 1500  # postures drawn per preshape
+KEPT = 0.4  # the best-opposed fraction kept
+
+
+def _opposition(p: dict, u: dict, gtype) -> float:
+    """Largest angle between a pad's palmar direction and where its opposition lies [rad]."""
+    if gtype.palm:  # a wrap's opposition is the palm's, which the pose fit lays on: no filter
+        return 0.0
+    thumb = "thumb" if "thumb" in p else gtype.fingers[0]
+    others = np.mean([p[f] for f in p if f != thumb], axis=0)
+    d = others - p[thumb]
+    d = d / max(float(np.linalg.norm(d)), 1e-12)
+    worst = math.acos(float(np.clip(u[thumb] @ d, -1.0, 1.0)))
+    for f in p:
+        if f != thumb:
+            e = p[thumb] - p[f]
+            e = e / max(float(np.linalg.norm(e)), 1e-12)
+            worst = max(worst, math.acos(float(np.clip(u[f] @ e, -1.0, 1.0))))
+    return worst
+
+
+def _opposition_direction(pads: np.ndarray, gtype) -> np.ndarray:
+    """The grasp's natural direction in the hand frame: thumb to the others (z for a wrap)."""
+    if gtype.palm:
+        return np.array([0.0, 0.0, 1.0])
+    k = gtype.fingers.index("thumb") if "thumb" in gtype.fingers else 0
+    d = np.mean(np.delete(pads, k, axis=0), axis=0) - pads[k]
+    return d / max(float(np.linalg.norm(d)), 1e-12)
+
+
+def _principal_axes(obj) -> np.ndarray:
+    """The object's principal axes of inertia (columns), largest moment first."""
+    w, V = np.linalg.eigh(np.asarray(obj.inertia, dtype=float))
+    return V[:, ::-1]
+
+
+def _orientation(rng, k, axes, gtype, direction) -> np.ndarray:
+    """The candidate's object orientation in the hand frame (see the module docstring)."""
+    if k % 2 == 1:  # uniform on SO(3): a normalised Gaussian quaternion (Shoemake)
+        qv = rng.standard_normal(4)
+        return _quat_matrix(qv / np.linalg.norm(qv))
+    # a wrap: the object's long axis (least moment) across the palm; a pinch or tripod: its
+    # thinnest direction (largest or middle moment) along the opposition
+    a = axes[:, 2] if gtype.palm else axes[:, int(rng.integers(0, 2))]
+    a = a * (1.0 if rng.uniform() < 0.5 else -1.0)
+    R_align = _rotation_between(a, direction)
+    return _axis_angle(direction, rng.uniform(-math.pi, math.pi)) @ R_align
+
+
+def _fit(hand, obj, gtype, preshapes, noise, R, T, palm, rng, checker, hand_exo):
+    """Of :data:`APERTURES` drawn preshapes, the one the object fits best, and that fit.
+
+    A fit where the object enters a link it must not touch (the checker's rules: any but the
+    touching distal phalanges, and a palm it rests on) counts behind every clear one: the
+    IK's collision constraint cannot start from inside an object.
+    Returns (T_hand_object, q0), or (None, None) when no fit converges.
+    """
+    best = None
+    size = _half_width(obj, R if T is None else T[:3, :3], preshapes.direction)
+    for _ in range(APERTURES):
+        q0 = {}
+        for f, v in preshapes.draw(rng, size).items():
+            finger = hand.finger(f)
+            q0[f] = np.clip(v + noise[f], finger.lower, finger.upper)
+        pads = np.array([hand.fingertip_in_hand(f, q0[f], point=gtype.point)
+                         for f in gtype.fingers])
+        inward = np.array([_palmar(hand, f, q0[f]) for f in gtype.fingers])
+        if T is not None:
+            pose, residual = T, _residual(obj, T, pads)
+        else:
+            pose, residual = _fit_position(obj, R, pads, inward, palm, preshapes.palm)
+        if pose is None:
+            continue
+        checker.move_object(pose)
+        score = (bool(checker.clearance(q0, hand_exo)[1]), residual)
+        if best is None or score < best[0]:
+            best = (score, pose, q0)
+    return (None, None) if best is None else (best[1], best[2])
+
+
+def _clear_start(checker, pose, q0, hand_exo) -> np.ndarray:
+    """``pose`` moved out along the hand's palmar side (+y) until no link enters the object.
+
+    The IK's hard collision constraint cannot start from deep inside an object (placo's QP is
+    then infeasible); steps of :data:`_LIFT` [m], at most :data:`_LIFTS` of them.
+    """
+    out = np.array(pose, dtype=float)
+    for _ in range(_LIFTS):
+        checker.move_object(out)
+        if checker.clearance(q0, hand_exo)[1] != "a hand link penetrates the object":
+            break
+        out[1, 3] += _LIFT
+    return out
+
+
+def _opened(hand, q0: dict, held: dict) -> dict:
+    """``q0`` with every flexion joint opened by :data:`OPENING` (ab/ad and held joints kept).
+
+    The pose fit puts the pads on the surface; the IK closes onto it from this opened
+    posture, which keeps the start clear of the object as a hand approaches it open.
+    """
+    out = {}
+    for f, v in q0.items():
+        finger = hand.finger(f)
+        w = v.copy()
+        for j, name in enumerate(finger.joint_names):
+            if name not in held and not name.endswith("_abad"):
+                w[j] = max(float(finger.lower[j]), w[j] - OPENING)
+        out[f] = w
+    return out
+
+
+def _half_width(obj, R, direction) -> float:
+    """Half the object's width along ``direction`` (hand frame) at orientation ``R`` [m]."""
+    V = obj.surface_mesh()[0]
+    x = V @ (R.T @ direction)
+    return 0.5 * float(x.max() - x.min())
+
+
+def _residual(obj, T, pads) -> float:
+    R, t = T[:3, :3], T[:3, 3]
+    return float(np.sqrt(np.mean([obj.signed_distance(R.T @ (p - t)) ** 2 for p in pads])))
+
+
+def _fit_position(obj, R, pads, inward, palm, clear=None):
+    """The object's position: its surface through the pads, its centre in front of them.
+
+    Least squares in the object's position c (Levenberg–Marquardt): every pad's signed
+    distance from the surface, and, weighted by :data:`_FIT_CENTRE`, the distance of the centre
+    of mass from every pad's palmar normal line — two pads leave the surface fit a circle of
+    positions, and a pinch holds where the pads face the centre; a palm-opposed grasp also
+    lays the object on the palm's face exactly. Returns (pose or None, the surface residual
+    RMS [m] plus the centre term's).
+    """
+    c = pads.mean(axis=0) - R @ obj.com
+    P = [np.eye(3) - np.outer(u, u) for u in inward]  # projections off each normal line
+    w = math.sqrt(_FIT_CENTRE)
+    for _ in range(_FIT_ITERATIONS):
+        rows, res = [], []
+        for p, Pk in zip(pads, P, strict=True):
+            local = R.T @ (p - c)
+            point, n_in = obj.closest(local)
+            # d sd(p − c)/dc = −(outward normal) = +n_in (inward), in the hand frame
+            rows.append(R @ n_in)
+            res.append(obj.signed_distance(local))
+            rows.extend(w * Pk)  # (centre − p) off the normal line, centre = c + R com
+            res.extend(w * Pk @ (c + R @ obj.com - p))
+        if palm is not None:  # the object on the palm's face, weighted to hold exactly
+            d, n = palm.distance(obj, c, R)
+            rows.append(10.0 * n)
+            res.append(10.0 * d)
+        A, r = np.array(rows), np.array(res)
+        # Levenberg–Marquardt: two pads leave the position along their line free, and
+        # nearly collinear normals make Gauss–Newton's step long; a damped step, at most
+        # _FIT_STEP long, stays where the linearisation holds.
+        step = np.linalg.solve(A.T @ A + _FIT_DAMPING * np.eye(3), -A.T @ r)
+        length = float(np.linalg.norm(step))
+        if length > _FIT_STEP:
+            step *= _FIT_STEP / length
+        c = c + step
+        if length < 1e-9:
+            break
+    if not np.isfinite(c).all():
+        return None, math.inf
+    if palm is not None:
+        for _ in range(4):  # the palm residual to zero exactly, along its normal
+            d, n = palm.distance(obj, c, R)
+            c = c - d * n
+    elif clear is not None:  # off the palm if the fit put the object into it
+        d, n = clear.distance(obj, c, R)
+        if d < _PALM_CLEARANCE:
+            c = c + (_PALM_CLEARANCE - d) * n
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = R, c
+    if not np.isfinite(pose).all() or float(np.max(np.abs(c))) > 1.0:
+        return None, math.inf
+    off = [float(np.linalg.norm(Pk @ (c + R @ obj.com - p))) for p, Pk in zip(pads, P,
+                                                                             strict=True)]
+    return pose, math.hypot(_residual(obj, pose, pads), w * math.sqrt(np.mean(np.square(off))))
+
+
+def _palmar(hand, f, q) -> np.ndarray:
+    """The palmar direction of finger ``f``'s distal phalanx in the hand frame (+y of its link)."""
+    finger = hand.finger(f)
+    return finger.T_hand_base[:3, :3] @ finger.pose(q, f"{f}_distal")[:3, 1]
+
+
+def _quat_matrix(q) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _axis_angle(axis, angle) -> np.ndarray:
+    a = np.asarray(axis, dtype=float)
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * K @ K
+
+
+def _rotation_between(a, b) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` to unit vector ``b``."""
+    v, c = np.cross(a, b), float(a @ b)
+    s = float(np.linalg.norm(v))
+    if s < 1e-12:
+        if c > 0.0:
+            return np.eye(3)
+        perp = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        return _axis_angle(perp / np.linalg.norm(perp), math.pi)
+    return _axis_angle(v / s, math.atan2(s, c))
+
+
+class _Palm:
+    """The palm's collision shape (the hand URDF's root link) and its contacts with objects."""
+
+    def __init__(self, hand):
+        import coal
+        import pinocchio as pin
+
+        if hand.urdf_text is None:
+            raise ModelError("a palm-opposed grasp needs the hand's palm geometry; a "
+                             "Hand.from_model hand has none: choose a pad-opposition grasp")
+        model = pin.buildModelFromXML(hand.urdf_text)
+        geom = pin.buildGeomFromUrdfString(model, hand.urdf_text, pin.GeometryType.COLLISION)
+        root = model.frames[1].name if model.nframes > 1 else ""
+        shapes = [g for g in geom.geometryObjects if g.parentJoint == 0
+                  and g.name.rsplit("_", 1)[0] == root]
+        if not shapes:
+            raise ModelError(f"the hand URDF's root link '{root}' has no collision shape: no palm")
+        self._coal = coal
+        self.shape = shapes[0].geometry
+        self.placement = coal.Transform3s(shapes[0].placement.rotation,
+                                          shapes[0].placement.translation)
+
+    def distance(self, obj, c, R) -> tuple[float, np.ndarray]:
+        """Signed distance palm → object at pose (R, c) [m], and its normal (palm to object)."""
+        coal = self._coal
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        req.enable_signed_distance = True
+        coal.distance(self.shape, self.placement, obj.collision_geometry(),
+                      coal.Transform3s(R, c), req, res)
+        return float(res.min_distance), np.asarray(res.normal, dtype=float)
