@@ -67,7 +67,10 @@ from .quality import ferrari_canny, force_closure, grasp_isotropy, hand_manipula
 __all__ = ["FACING", "MAX_SAMPLES", "PRESHAPE", "SAMPLE_SECONDS", "SOFT_TISSUE", "GraspPlan",
            "GraspPlans", "plan_grasps"]
 
-SOFT_TISSUE = 1e-3  # [m] how far a touching distal phalanx (or palm) may press into the object [E]
+# [m] how far a touching distal phalanx (or a palm the object rests on) may press into the
+# object: the fingertip pulp compresses ≈ 1.5-2 mm under 1 N (Serina, Mote & Rempel,
+# J. Biomech. 30, 1997) [E]
+SOFT_TISSUE = 2e-3
 # Where the warm starts are drawn around, per finger of exohand's hand [rad] (others: mid-range):
 # a precision-grasp preshape [E] — fingers half curled at rest ab/ad with DIP ≈ 2/3 PIP, the
 # thumb palmar-abducted (opposed) and lightly flexed, its brace at 0.
