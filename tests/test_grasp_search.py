@@ -107,7 +107,7 @@ def test_the_search_through_the_exo_keeps_every_module_in_its_rom(hand, golf):
     kept = len(plans) + plans.rejected.get("ranked below the best kept", 0)
     heavy = grasp.plan_grasps(hand, golf, grasp="palmar_pinch", hand_exo=hx, mu=0.8,
                               mass=1.01 * plans[0].capacity.mass, samples=48, seed=0)
-    assert len(heavy) == 0 and heavy.rejected["holds less than the mass"] >= kept and "holds less than the mass" in heavy.rejected
+    assert len(heavy) == 0 and heavy.rejected["holds less than the mass"] >= kept
 
 
 def test_a_palm_contact_takes_no_joint_torque(hand):

@@ -4,7 +4,8 @@ Objects of any shape in their own frame (:mod:`.objects`: primitives, watertight
 the shipped everyday set), contacts and the grasp map (:mod:`.contacts`), grasp quality
 (:mod:`.quality`), the contact forces a hand wearing the exoskeleton can apply within its
 actuator limits and the grasp's capacity under disturbances (:mod:`.forces`, exact friction
-cones), the planner (:mod:`.planner`) and a MuJoCo check (:mod:`.physics`). Conventions
+cones), grasp types of the human taxonomy (:mod:`.types`), the planner (:mod:`.planner`, its
+pose search's IK in :mod:`.search`) and a MuJoCo check (:mod:`.physics`). Conventions
 (Prattichizzo & Trinkle, *Springer Handbook of Robotics*, "Grasping"): a contact's force is
 the force the finger applies **to the object**, written in the object frame as
 (f_x, f_y, f_z), followed for a soft finger by its moment about the contact normal; the normal
@@ -45,8 +46,10 @@ from .quality import (
     hand_manipulability,
     min_singular_value,
 )
+from .types import GRASP_TYPES, GraspType
 
 __all__ = [
+    "GRASP_TYPES",
     "HUMAN_BUDGET",
     "Box",
     "Capacity",
@@ -63,6 +66,7 @@ __all__ = [
     "GraspObject",
     "GraspPlan",
     "GraspPlans",
+    "GraspType",
     "Mesh",
     "Sphere",
     "capacity",
