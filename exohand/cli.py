@@ -38,6 +38,10 @@ DEMO_Q_DEG = (5.0, 30.0, 40.0, 20.0)  # MCP ab/ad, MCP f/e, PIP, DIP [deg]
 DEMO_TAU = (0.0, 0.10, 0.05, 0.02)  # [N·m]
 
 
+class NoPlanError(ExohandError):
+    """A planning run that kept no plan: exits 1, with what rejected the candidates."""
+
+
 class CommandLineError(ExohandError):
     """A command-line value or output location that cannot be used (exit status 2)."""
 
@@ -50,7 +54,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 done, 2 error, 130 interrupted)."""
+    """Run the command line; returns the exit status (0 done, 1 no plan, 2 error, 130 stop)."""
     parser = _parser()
     args = parser.parse_args(argv)  # --help, --version and usage errors exit here (0 or 2)
     if not hasattr(args, "func"):
@@ -58,6 +62,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     try:
         return args.func(args)
+    except NoPlanError as exc:  # the run worked and found nothing: not a usage error
+        print(f"exohand: no plan: {' '.join(str(exc).split())}", file=sys.stderr, flush=True)
+        return 1
     except ExohandError as exc:
         return _report(str(exc))
     except OSError as exc:  # a folder that became unwritable mid-run, a full disk
@@ -299,15 +306,28 @@ def _parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
 
     grasp = sub.add_parser(
-        "grasp", help="plan a grasp task (kind = \"grasp\" in tasks/ or a .toml path): "
-                      "grasps.json, grasps.csv, figures", formatter_class=fmt)
+        "grasp", help="plan grasps: a grasp task (kind = \"grasp\" in tasks/ or a .toml "
+                      "path: grasps.json, grasps.csv, figures), or an object — a shipped "
+                      "one's name or a mesh file — its pose in the hand searched",
+        formatter_class=fmt)
     grasp.add_argument("task", help="grasp task name (" + ", ".join(_task_names("grasp"))
-                                    + ") or a path")
+                                    + ") or a .toml path; or an object name (see `exohand "
+                                      "grasp --objects`) or a mesh path (.obj, .stl, .ply)")
     grasp.add_argument("--out", type=_folder, default=None,
                        help="output folder (default: exohand-results/<task>)")
     grasp.add_argument("--samples", type=_int_at_least(1, MAX_GRASP_SAMPLES, "≈ 0.5 s each"),
                        default=None,
-                       help="override the planner's warm starts per object pose")
+                       help="override the planner's warm starts per object pose (an object: "
+                            "candidates, default 48)")
+    grasp.add_argument("--grasp", dest="grasp_type", default="tripod",
+                       help="an object's grasp type (one of exohand.grasp.GRASP_TYPES: "
+                            "tip_pinch, palmar_pinch, tripod, medium_wrap; default tripod)")
+    grasp.add_argument("--exo", default="full", choices=("full", "built", "none"),
+                       help="an object's planning: the exo worn in that mode, or none")
+    grasp.add_argument("--mass", type=_at_most(1e4, "[kg]"), default=None,
+                       help="an object's mass to hold [kg] (default: its own)")
+    grasp.add_argument("--mu", type=_at_most(10.0, "a friction coefficient"), default=0.8,
+                       help="an object's friction coefficient (default %(default)s)")
     _output_options(grasp, "show the best grasp in meshcat (hand, exo, object, contacts, "
                            "friction cones, forces)")
     grasp.set_defaults(func=_grasp)
@@ -461,13 +481,59 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _grasp(args: argparse.Namespace) -> int:
+    from .models.objects import OBJECTS
     from .tasks import load
 
+    mesh = Path(args.task).suffix.lower() in (".obj", ".stl", ".ply", ".off")
+    if args.task in OBJECTS or mesh:
+        return _grasp_object(args, mesh)
     task = load(args.task)
     if type(task).__name__ != "GraspTask":
         raise CommandLineError(f"'{task.name}' is not a grasp task (kind = \"grasp\"); "
                                f"grasp tasks: {', '.join(_task_names('grasp'))}")
     return _grasp_task(task, args)
+
+
+def _grasp_object(args: argparse.Namespace, mesh: bool) -> int:
+    """``exohand grasp OBJECT``: plan a grasp type on an object, its pose in the hand searched.
+
+    Exits 1 (with the rejections by cause and a hint) when no plan holds the mass.
+    """
+    from .exo.hand_exo import HandExo
+    from .grasp import Mesh, plan_grasps
+    from .grasp.objects import load as load_object
+    from .hand.hand import Hand
+
+    if args.view:
+        raise CommandLineError("--view shows a grasp task's best grasp; plan the object from a "
+                               "grasp task to view it")
+    obj = Mesh.from_file(args.task) if mesh else load_object(args.task)
+    if args.mass is not None:
+        obj = Mesh.from_file(args.task, mass=args.mass) if mesh else load_object(
+            args.task, mass=args.mass)
+    hand = Hand.default()
+    hx = None if args.exo == "none" else HandExo.maestro(hand, mode=args.exo)
+    samples = 48 if args.samples is None else args.samples
+    name = Path(args.task).name if mesh else args.task
+    print(f"planning {args.grasp_type} on {name} ({1e3 * obj.mass:g} g, μ = {args.mu:g}), "
+          f"exo: {args.exo}; {samples} candidates, the object's pose searched")
+    plans = plan_grasps(hand, obj, grasp=args.grasp_type, hand_exo=hx, mu=args.mu,
+                        samples=samples, seed=0)
+    print(plans.why)
+    if not plans:
+        raise NoPlanError(
+            f"no {args.grasp_type} plan holds {1e3 * obj.mass:g} g on {name}; try another "
+            "--grasp, a lighter --mass, more --samples, --exo none (the exo's ROM and SEA "
+            "ranges bind), or a larger --mu")
+    rows = []
+    for rank, plan in enumerate(plans):
+        x, y, z = 1e3 * plan.T_hand_object[:3, 3]
+        rows.append([str(rank + 1), f"({x:.0f}, {y:.0f}, {z:.0f})",
+                     f"{plan.quality['epsilon_l1']:.3f}", f"{1e3 * plan.capacity.mass:.0f}",
+                     plan.capacity.direction, (plan.capacity.binding or ("—",))[0]])
+    print(_table(["rank", "object at [mm]", "ε_L1", "capacity [g]", "under", "limited by"],
+                 rows))
+    return 0
 
 
 def _grasp_task(task, args: argparse.Namespace) -> int:
@@ -501,9 +567,10 @@ def _grasp_task(task, args: argparse.Namespace) -> int:
         print(_table(["rank", "ε_L1", "orientation", f"holds {1e3 * task.mass:g} g",
                       "capacity [g]", "under", "limited by"], rows))
     print(f"wrote {', '.join(f.name for f in files)} in {out.resolve()}")
+    if not result.plans:
+        raise NoPlanError(f"no grasp of {task.name} was kept ({result.plans.why}); try more "
+                          "--samples, a wider [search] box or another [pose] in the task file")
     if args.view:
-        if not result.plans:
-            raise CommandLineError(f"--view: no grasp to show ({result.plans.why})")
         from .viz.viewer import view_grasp
 
         view_grasp(result, seconds=args.seconds, host=args.host)
