@@ -11,10 +11,13 @@ palm is a contact surface, and its preshape.
 A preshape is a box of postures per finger, between ``open`` and ``closed`` [rad] joint by
 joint, in exohand's joint order (index/middle: MCP ab/ad, MCP, PIP, DIP; thumb: CMC ab/ad, CMC,
 MCP ab/ad, MCP, IP); the planner draws its warm starts in it and keeps the best-opposed
-(:class:`exohand.grasp.planner._Preshapes`). The boxes are estimates [E] for exohand's default
-hand, from a search for opposition (below); any other hand
-(``Hand.from_model``) starts about mid-range instead. Users add their own types by building a
-:class:`GraspType`.
+(``exohand.grasp.search._Preshapes``). The boxes are estimates [E] for exohand's default hand,
+from a search for opposition (below); a finger they do not fit (another hand) draws from the
+middle half of its range. Users add their own types by building a :class:`GraspType`.
+
+The fingertip's own end is not a contact site here: exohand's ``tip`` frame is the centre of
+the fingertip's end sphere, inside the finger, so ``tip_pinch`` touches with the pad too, its
+fingers curled so that the pads meet near the tips.
 
 The side-opposition grasps (lateral / key pinch: the thumb pad on the index finger's radial
 side) need a contact on a phalanx's side, which exohand's fingers do not model (their contact
@@ -33,9 +36,9 @@ from .contacts import MAX_TORSION, MODELS
 __all__ = ["GRASP_TYPES", "PALM", "GraspType"]
 
 PALM = "palm"  # the contact "finger" of a palm-opposed grasp: the hand link itself
-# Soft-finger torsional friction length γ [m]: |τ_n| ≤ γ f_n. A fingertip pad's contact patch
-# is 8-12 mm across at 1-2 N; for a uniform-pressure disc of radius a, γ = (2/3) a μ-free
-# part of the moment arm, ≈ 3-4 mm [E].
+# Soft-finger torsional friction length γ [m]: |τ_n| ≤ γ f_n. A uniform-pressure contact disc
+# of radius a twists at (2/3) μ a f_n; a fingertip pad's patch is 8-12 mm across at 1-2 N, so
+# with μ ≈ 1, γ ≈ 3-4 mm [E].
 PAD_TORSION = 0.0035
 
 
@@ -121,8 +124,8 @@ GRASP_TYPES: dict[str, GraspType] = {
         "tip_pinch", ("thumb", "index"), point="pad", model="point", feix=24,
         open={"index": (-0.3, 0.9, 1.2, 0.8), "thumb": _THUMB_OPEN},
         closed={"index": (0.6, 1.57, 1.92, 1.22), "thumb": _THUMB_CLOSED},
-        description="thumb and index fingertips (the nail ends) meet, both fingers curled; "
-                    "point contacts"),
+        description="thumb and index meet at their fingertips, both fingers curled (the pads "
+                    "near the tips touch); point contacts"),
     "palmar_pinch": GraspType(
         "palmar_pinch", ("thumb", "index"), point="pad", model="soft", torsion=PAD_TORSION,
         feix=9,
