@@ -7,7 +7,7 @@ exoskeleton (full mode) and without it, and print a markdown table: the plans ke
 capacity [g], then how many objects got plans for two types or more. Seeded (seed 0), on a
 process pool of ``--workers`` processes.
 
-    python benchmarks/grasp_sweep.py [--samples 32] [--mass 0.03] [--workers 2]
+    python benchmarks/grasp_sweep.py [--samples 32] [--mass 0.03] [--workers 2] [--types ...]
 """
 
 from __future__ import annotations
@@ -53,8 +53,10 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=32)
     parser.add_argument("--mass", type=float, default=0.03, help="[kg]")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--types", default=",".join(GRASP_TYPES),
+                        help="comma-separated grasp types (default: all)")
     args = parser.parse_args()
-    names, kinds = list(objects()), list(GRASP_TYPES)
+    names, kinds = list(objects()), args.types.split(",")
     jobs = [(n, k, exo, args.samples, args.mass) for exo in (True, False) for n in names
             for k in kinds]
     results = {}

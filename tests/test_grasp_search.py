@@ -58,6 +58,8 @@ def test_grasp_types_follow_the_taxonomy():
     assert wrap.palm and wrap.opposition == "palm" and wrap.contacts[-1] == "palm"
     for name, t in GRASP_TYPES.items():
         assert t.name == name and t.feix > 0 and t.description
+        if len(t.contacts) == 2:  # two point contacts never resist a moment about their line
+            assert t.model == "soft" and t.torsion > 0.0, name
     with pytest.raises(eh.InvalidInputError, match="two or more with the palm"):
         GraspType("one", ("index",))
     with pytest.raises(eh.InvalidInputError, match="contact model"):

@@ -40,6 +40,7 @@ PALM = "palm"  # the contact "finger" of a palm-opposed grasp: the hand link its
 # of radius a twists at (2/3) μ a f_n; a fingertip pad's patch is 8-12 mm across at 1-2 N, so
 # with μ ≈ 1, γ ≈ 3-4 mm [E].
 PAD_TORSION = 0.0035
+TIP_TORSION = 0.002  # [m] the same for the smaller patch near the fingertip (≈ 6 mm across) [E]
 
 
 @dataclass(frozen=True)
@@ -121,11 +122,14 @@ _THUMB_OPEN = (-0.5, -0.3, 0.0, -0.15, 0.6)
 _THUMB_CLOSED = (0.5, 0.6, 0.0, 0.6, 1.4)
 GRASP_TYPES: dict[str, GraspType] = {
     "tip_pinch": GraspType(
-        "tip_pinch", ("thumb", "index"), point="pad", model="point", feix=24,
+        # soft: two point contacts are never in force closure (nothing resists a moment
+        # about the line between them); the tips' patch is smaller than the pads'
+        "tip_pinch", ("thumb", "index"), point="pad", model="soft", torsion=TIP_TORSION,
+        feix=24,
         open={"index": (-0.3, 0.9, 1.2, 0.8), "thumb": _THUMB_OPEN},
         closed={"index": (0.6, 1.57, 1.92, 1.22), "thumb": _THUMB_CLOSED},
         description="thumb and index meet at their fingertips, both fingers curled (the pads "
-                    "near the tips touch); point contacts"),
+                    "near the tips touch); soft fingers"),
     "palmar_pinch": GraspType(
         "palmar_pinch", ("thumb", "index"), point="pad", model="soft", torsion=PAD_TORSION,
         feix=9,
