@@ -1,25 +1,30 @@
-"""The grasp search's IK: fingers and the object's pose in the hand solved together (placo).
+"""The grasp search: the object's pose in the hand found with the fingers' posture.
 
-:class:`GraspIK` is :class:`~exohand.hand.hand_ik.HandIK`'s surface-touching IK with the object
-on a free joint: the object's pose relative to the hand is a decision variable of the same
-QP, as GraspIt!, DexGraspNet and BODex move the hand about the object. One
-``placo.KinematicsSolver`` on ``hand.urdf`` plus the object as a link on a ``floating`` joint;
-soft tasks only, every one relative to the object's frame (placo's relative position task,
-so that a target stays on the object while it moves):
+Two parts. The candidates (:class:`_Preshapes`, :func:`_orientation`, :func:`_fit_position`):
+a preshape drawn from a grasp type's best-opposed postures, an orientation, and the position
+that lays the object's surface on the preshape's pads. Then :class:`GraspIK`, HandIK's
+surface-touching IK with the object on a free joint: its pose relative to the hand is a
+decision variable of the same QP, as GraspIt!, DexGraspNet and BODex move the hand about the
+object. One ``placo.KinematicsSolver`` on the hand's URDF plus the object as a link on a
+``floating`` joint; soft tasks, every one relative to the object's frame (placo's relative
+position task, so that a target stays on the object while it moves):
 
-* each touching finger's pad (or tip) on the object's surface point nearest it, re-aimed every
-  step (the pads slide over the surface);
-* its ``<finger>_pad_in`` point (10 mm behind the pad, palmar side) on that point's inward
-  normal line pulled onto a cone of ``facing`` about it — the pad faces the surface;
-* a palm-opposed grasp also puts a point of the palm's palmar face on the surface the same way.
+* each touching finger's pad on the object's surface point nearest it, re-aimed every step
+  (the pads slide over the surface);
+* its ``<finger>_pad_in`` point (10 mm off the pad on its palmar side) on that point's inward
+  normal line, pulled onto a cone of ``facing`` about it — the pad faces the surface;
+* a palm-opposed grasp also puts a point of the palm's palmar face on the surface that way;
+* the object's start pose, held very weakly (a cylinder between two pads could slide off
+  along its axis).
 
 A hard placo collision constraint keeps links of different fingers, and the object with every
 link but the touching distal phalanges (and the palm, for a palm grasp), ``margin`` apart: a
-start inside the object pushes it out. Two phases, as :meth:`HandIK.touch`: every task until
-the posture stops (joint steps below :data:`STEP_TOL`), then the contacts alone until they are
-on the surface (:data:`POSITION_TOL`). The exoskeleton is not in this IK (its closed loops are
-not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and collisions on the answer.
-Deterministic: the same start gives the same answer.
+start inside the object pushes it out. Two phases: every task until the contacts are within
+0.1 mm and the pads within 1° of their facing targets (or the posture stops moving, or the
+step cap); then, the object pinned where phase one left it, the contacts alone until they are
+on the surface (:data:`POSITION_TOL`) or stop getting nearer. The exoskeleton is not in this IK
+(its closed loops are not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and
+collisions on the answer. Deterministic: the same start gives the same answer.
 """
 
 from __future__ import annotations
