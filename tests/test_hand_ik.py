@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand.hand.hand_ik import HandIK
+from exohand.hand.hand_ik import SLIDE_STEP_TOL, HandIK
 
 
 @pytest.fixture(scope="module")
@@ -100,5 +100,7 @@ def test_touch_stops_at_its_fixed_point_not_at_its_cap(hand):
         again, _, _ = ik.touch(surface, fingers, q0=sol.q, facing=math.radians(10.0),
                                held={"thumb_mcp_abad": 0.0})
         assert again.iterations < 20
+        # a fixed point: the restart moves less than two of the slide's stopping steps
+        # (measured: ≤ 5e-6 rad)
         for f in fingers:
-            np.testing.assert_allclose(again.q[f], sol.q[f], atol=1e-3)
+            np.testing.assert_allclose(again.q[f], sol.q[f], atol=2 * SLIDE_STEP_TOL)

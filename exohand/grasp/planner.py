@@ -316,16 +316,7 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
     limits = hand if hand_exo is None else hand_exo  # without an exo, the human's budget
     com = obj.com
     rng = np.random.default_rng(seed)
-    held = {}
-    for f in hand.finger_names:  # the fingers not in the grasp stay straight
-        if f not in fingers:
-            finger = hand.finger(f)
-            held.update(zip(finger.joint_names, np.clip(0.0, finger.lower, finger.upper),
-                            strict=True))
-    if hand_exo is not None:
-        for f in fingers:
-            if f in hand_exo.modules:
-                held.update(hand_exo.modules[f].held)
+    held = _held(hand, fingers, hand_exo)
     facing = min(FACING, cone) if facing is None else facing
     shapes = PRESHAPE if preshape is None else preshape
     starts = {}
@@ -405,15 +396,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
     limits = hand if hand_exo is None else hand_exo  # without an exo, the human's budget
     com = obj.com
     rng = np.random.default_rng(seed)
-    held = {}
-    for f in hand.finger_names:  # the fingers not in the grasp stay straight
-        if f not in fingers:
-            finger = hand.finger(f)
-            held.update(zip(finger.joint_names, np.clip(0.0, finger.lower, finger.upper),
-                            strict=True))
-    if hand_exo is not None:
-        for f in fingers:
-            held.update(hand_exo.modules[f].held)
+    held = _held(hand, fingers, hand_exo)
     facing = min(FACING, cone) if facing is None else facing
 
     def rom(q) -> bool:
@@ -490,6 +473,21 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
 
 
 # ---------------------------------------------------------------------- internals
+def _held(hand, fingers, hand_exo) -> dict[str, float]:
+    """Joints the IK holds [rad]: the fingers not in the grasp straight, the modules' held."""
+    held = {}
+    for f in hand.finger_names:
+        if f not in fingers:
+            finger = hand.finger(f)
+            held.update(zip(finger.joint_names, np.clip(0.0, finger.lower, finger.upper),
+                            strict=True))
+    if hand_exo is not None:
+        for f in fingers:
+            if f in hand_exo.modules:
+                held.update(hand_exo.modules[f].held)
+    return held
+
+
 def _count(d: dict, key: str, n: int = 1) -> None:
     d[key] = d.get(key, 0) + n
 
