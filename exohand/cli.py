@@ -244,6 +244,9 @@ def _parser() -> argparse.ArgumentParser:
     gen.add_argument("--hand-length", type=_positive, default=0.19, help="hand length [m]")
     gen.add_argument("--hand-breadth", type=_positive, default=0.085, help="hand breadth [m]")
     gen.add_argument("--side", choices=("right", "left"), default="right", help="which hand")
+    gen.add_argument("--brace-deg", type=_finite, default=0.0, metavar="DEG",
+                     help="the thumb module's braced MCP ab/ad [deg], inside that joint's range: "
+                          "a fixed joint at this angle in the exo URDFs (default: %(default)s)")
     gen.set_defaults(func=_urdf)
 
     exo = sub.add_parser("exo", help="exoskeleton module tools (rom, fit)", formatter_class=fmt)
@@ -895,9 +898,18 @@ def _rom_figure(report, path: Path, name: str) -> None:
 def _urdf(args: argparse.Namespace) -> int:
     from .models.urdfs import write_urdfs
 
+    from .hand.anthropometry import hand_geometry
+
+    abad = hand_geometry(hand_length=args.hand_length, hand_breadth=args.hand_breadth,
+                         side=args.side)["thumb"].joints[2]  # the braced joint
+    lo, hi = math.degrees(abad.lower), math.degrees(abad.upper)
+    if not lo <= args.brace_deg <= hi:
+        raise CommandLineError(f"--brace-deg: {args.brace_deg:g}° is outside {abad.name}'s "
+                               f"range [{lo:g}, {hi:g}]°")
     _out_dir(args.out)
     written = write_urdfs(args.out, hand_length=args.hand_length,
-                          hand_breadth=args.hand_breadth, side=args.side)
+                          hand_breadth=args.hand_breadth, side=args.side,
+                          brace=math.radians(args.brace_deg))
     for path in written:
         print(f"wrote {path}")
     print(f"URDFs in {args.out.resolve()}")

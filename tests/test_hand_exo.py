@@ -64,7 +64,11 @@ def test_modules_and_names(hx, built):
     assert built.modules["thumb"].joint_names == hx.modules["thumb"].joint_names  # 4 actuated
     model = pin.buildModelFromUrdf(str(assets.urdf_path("hand_exo")))
     names = {model.names[i] for i in range(1, model.njoints)}
-    assert set(hx.exo_joint_names) <= names and set(hx.finger_joint_names) <= names
+    assert set(hx.exo_joint_names) <= names
+    # Every finger joint is a URDF joint but the thumb's brace, which is a fixed joint there.
+    assert set(hx.finger_joint_names) - names == {"thumb_mcp_abad"}
+    brace = model.frames[model.getFrameId("thumb_mcp_abad")]
+    assert brace.type == pin.FrameType.FIXED_JOINT
     hand_model = pin.buildModelFromUrdf(str(assets.urdf_path("hand")))
     assert list(hx.finger_joint_names) == [hand_model.names[i]
                                            for i in range(1, hand_model.njoints)]
@@ -87,7 +91,7 @@ def test_hand_exo_urdf_closes_all_loops_at_once_on_the_closed_forms(hx, clm, rng
     """Gauss–Newton on all nine loops, exo joints held, lands on every module's closed form,
     and the fingertips of the closed URDF are the Hand's, in the hand frame."""
     assert len(clm.loops) == 9
-    held = [*hx.exo_joint_names, *(j for m in hx.modules.values() for j in m.held)]
+    held = list(hx.exo_joint_names)  # the thumb's brace is a fixed joint of the URDF
     model, data = clm.model, clm.model.createData()
     worst_angle = worst_tip = 0.0
     for qf, qe in _postures(hx, rng, 40, max_cond=np.inf):
@@ -101,21 +105,20 @@ def test_hand_exo_urdf_closes_all_loops_at_once_on_the_closed_forms(hx, clm, rng
         res = clm.close(q0, fixed=held)
         assert res.converged, res
         closed = clm.values(res.q)
+        got = {name: hx.modules[name].finger_angles_from_urdf(closed) for name in qf}
         for name, q in qf.items():
-            got = [closed[j] for j in hx.modules[name].finger_joint_names]
-            worst_angle = max(worst_angle, float(np.max(np.abs(np.array(got) - q))))
+            worst_angle = max(worst_angle, float(np.max(np.abs(got[name] - q))))
         pin.framesForwardKinematics(model, data, res.q)
         for name in qf:
             tip = data.oMf[model.getFrameId(f"{name}_tip")].translation
             worst_tip = max(worst_tip, float(np.max(np.abs(
-                tip - hx.hand.fingertip_in_hand(name, np.array(
-                    [closed[j] for j in hx.modules[name].finger_joint_names]))))))
+                tip - hx.hand.fingertip_in_hand(name, got[name])))))
     assert worst_angle < 1e-9
     assert worst_tip < 1e-12
 
 
 def test_placo_closes_the_hand_exo_urdf(hx, clm, rng):
-    held = [*hx.exo_joint_names, *(j for m in hx.modules.values() for j in m.held)]
+    held = list(hx.exo_joint_names)
     closure = PlacoClosure(assets.urdf_path("hand_exo"), fixed=held)
     worst = 0.0
     for qf, qe in _postures(hx, rng, 10, max_cond=np.inf):
@@ -128,7 +131,7 @@ def test_placo_closes_the_hand_exo_urdf(hx, clm, rng):
         assert res.converged
         closed = clm.values(res.q)
         for name, q in qf.items():
-            got = np.array([closed[j] for j in hx.modules[name].finger_joint_names])
+            got = hx.modules[name].finger_angles_from_urdf(closed)
             worst = max(worst, float(np.max(np.abs(got - q))))
     assert worst < 1e-8
 

@@ -45,7 +45,7 @@ def _perturbed_start(exo, clm, values, rng):
     """The closed-form solution with every passive joint moved (±0.05 rad, ±2 mm)."""
     q0 = clm.configuration(values)
     for name in clm.joint_names:
-        if name in exo.joint_names or name in exo.held:
+        if name in exo.joint_names:
             continue
         scale = 0.002 if name.endswith("_slide") else 0.05
         q0[clm.joint_names.index(name)] += rng.uniform(-scale, scale)
@@ -81,10 +81,10 @@ def test_pinocchio_closure_equals_closed_form(setup, rng):
     for i in range(qe.shape[0]):
         vi = {k: v[i] for k, v in values.items()}
         q0 = _perturbed_start(exo, clm, vi, rng)
-        res = clm.close(q0, fixed=(*exo.joint_names, *exo.held))
+        res = clm.close(q0, fixed=exo.joint_names)  # the brace is a fixed joint of the URDF
         assert res.converged, (i, res)
-        closed = clm.values(res.q)
-        worst = max(worst, max(abs(closed[j] - vi[j]) for j in exo.finger.joint_names))
+        back = exo.finger_angles_from_urdf(clm.values(res.q))
+        worst = max(worst, float(np.max(np.abs(back - exo.finger_angles(qe[i])))))
         iterations.append(res.iterations)
     assert worst < 1e-9
     assert max(iterations) <= 10
@@ -92,8 +92,7 @@ def test_pinocchio_closure_equals_closed_form(setup, rng):
 
 def test_placo_closure_equals_closed_form(setup, rng):
     _, exo, clm = setup
-    closure = PlacoClosure(assets.urdf_path(f"{setup[0]}_exo"),
-                           fixed=(*exo.joint_names, *exo.held))
+    closure = PlacoClosure(assets.urdf_path(f"{setup[0]}_exo"), fixed=exo.joint_names)
     qe = _random_exo_configurations(exo, clm, rng, 1000)
     values = exo.urdf_configuration(qe)
     worst = 0.0
@@ -104,7 +103,8 @@ def test_placo_closure_equals_closed_form(setup, rng):
         closed = clm.values(res.q)
         for j in exo.joint_names:
             assert closed[j] == vi[j]  # the actuated joints were held exactly
-        worst = max(worst, max(abs(closed[j] - vi[j]) for j in exo.finger.joint_names))
+        back = exo.finger_angles_from_urdf(closed)
+        worst = max(worst, float(np.max(np.abs(back - exo.finger_angles(qe[i])))))
     assert worst < 1e-8
 
 

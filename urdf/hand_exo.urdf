@@ -355,12 +355,11 @@
       <geometry><sphere radius="0.012750000000000001"/></geometry>
     </collision>
   </link>
-  <joint name="thumb_mcp_abad" type="revolute">
+  <!-- thumb_mcp_abad: braced at 0 rad by the exo module (a revolute joint about 0 -1.0 0 frozen there) -->
+  <joint name="thumb_mcp_abad" type="fixed">
     <parent link="thumb_metacarpal"/>
     <child link="thumb_mcp_link"/>
     <origin xyz="0.04769 0 0" rpy="0 0 0"/>
-    <axis xyz="0 -1.0 0"/>
-    <limit lower="-0.3490658503988659" upper="0.3490658503988659" effort="5.0" velocity="20.0"/>
   </joint>
   <link name="thumb_mcp_link">
     <inertial>

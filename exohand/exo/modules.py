@@ -31,6 +31,7 @@ the brace). A mirrored (left) hand has the same angle maps; only positions mirro
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import NamedTuple
@@ -372,7 +373,8 @@ class ExoModule:
     geometry : ExoGeometry or ThumbExoGeometry
         Module dimensions.
     held : dict of int to float, optional
-        Values of finger joints the module holds (the thumb's brace) [rad].
+        Values of finger joints the module holds (the thumb's brace) [rad]; in the module's
+        URDF (:mod:`exohand.exo.urdf`) each is a ``fixed`` joint at that value.
     name : str, optional
         Name used in messages (default the finger's).
     """
@@ -556,14 +558,53 @@ class ExoModule:
 
         Finger joints, the exo joints, the slide [m, from its zero at the straight finger]
         and the couplers: the closed-form solution, at which the URDF's closing frames meet.
+        A joint the module holds (:attr:`held`: the thumb's brace) is a ``fixed`` joint of the
+        URDF, so it is not among them; :meth:`finger_angles_from_urdf` maps back.
         """
         st = self.state(qe)
-        values = dict(zip(self.finger_joint_names, np.moveaxis(st.qf, -1, 0), strict=True))
+        values = {name: v for name, v in zip(self.finger_joint_names,
+                                             np.moveaxis(st.qf, -1, 0), strict=True)
+                  if name not in self.held}
         values.update(zip(self.joint_names, np.moveaxis(st.qe, -1, 0), strict=True))
         slide, *couplers = self.passive_joint_names
         values[slide] = st.slide - self._k.slide0
         values.update(zip(couplers, np.moveaxis(st.couplers, -1, 0), strict=True))
         return {k: (float(v) if np.ndim(v) == 0 else v) for k, v in values.items()}
+
+    def finger_angles_from_urdf(self, values) -> np.ndarray:
+        """The finger vector from the module's URDF joint values by name [rad].
+
+        The way back from a URDF configuration (e.g. :meth:`ClosedLoopModel.values
+        <exohand.exo.loops.ClosedLoopModel.values>` after a closure): every finger joint in
+        ``hand.urdf`` order, a held joint — ``fixed`` in the exo URDF, so absent from
+        ``values`` — at its held value (the thumb's brace).
+
+        Parameters
+        ----------
+        values : mapping of str to float or ndarray
+            Joint values by name (other joints of the URDF are ignored).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,) or (N, n)
+            Finger angles [rad].
+
+        Raises
+        ------
+        InvalidInputError
+            If a finger joint the module does not hold is missing from ``values``.
+        """
+        if not isinstance(values, Mapping):
+            raise InvalidInputError(f"values must be a mapping of joint name to value, got "
+                                    f"{type(values).__name__}")
+        missing = [n for n in self.finger_joint_names if n not in values and n not in self.held]
+        if missing:
+            raise InvalidInputError(f"values lacks finger joints {missing} of '{self._name}'")
+        held = self.held
+        cols = [np.asarray(held[n] if n in held else values[n], dtype=float)
+                for n in self.finger_joint_names]
+        shape = np.broadcast_shapes(*(c.shape for c in cols))
+        return np.stack([np.broadcast_to(c, shape) for c in cols], axis=-1).copy()
 
     def slide(self, qe: np.ndarray) -> float | np.ndarray:
         """Slider position along the rail [m] for exo angles ``qe``."""

@@ -2,7 +2,10 @@
 
 The finger bodies come from :mod:`exohand.hand.urdf`; this module adds the exo links and
 joints of :class:`exohand.exo.modules.ExoModule` and the closing frames
-``closing_<finger>_<loop>_1`` / ``_2`` of each cut loop.
+``closing_<finger>_<loop>_1`` / ``_2`` of each cut loop. A finger joint the module holds (its
+``held``: the thumb's braced MCP ab/ad) is a ``fixed`` joint at the held angle, its origin
+rotated by that angle about the joint's axis: no loop constrains that joint, so as a revolute
+joint it would leave the closure with the exo joints held one DOF short of unique.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from ..hand.urdf import (  # the URDF writing helpers the finger and exo files s
     _document,
     _f,
     _finger_body,
+    _fixed_joint,
     _hand_body,
     _inertial,
     _inertial_box,
@@ -44,7 +48,8 @@ def exo_urdf(geometry: FingerGeometry, exo) -> str:
     finger side), which must coincide: in 3D for the spherical cut of the rail loop, in the
     plane of the loop (the closing frame's xy) for the four-bars. Exo joint zeros and signs are
     those of :class:`exohand.exo.ExoModule`, so URDF positions are exo angles, and the zero
-    configuration is assembled.
+    configuration is assembled. The joints the module holds (``exo.held``: the thumb's brace)
+    are ``fixed`` at their held angles.
 
     Parameters
     ----------
@@ -53,7 +58,7 @@ def exo_urdf(geometry: FingerGeometry, exo) -> str:
     exo : ExoModule
         The module on that finger (same dimensions).
     """
-    lines = _finger_body(geometry) + _module_body(geometry, exo)
+    lines = _finger_body(geometry, fixed=exo.held) + _module_body(geometry, exo)
     return _document(f"{geometry.name}_exo", _provenance([geometry]) + " Exo module: exohand.exo.",
                      "\n".join(lines))
 
@@ -62,10 +67,10 @@ def hand_exo_urdf(geometries: dict[str, FingerGeometry], exos: dict) -> str:
     """Return the URDF text of the hand with a module on each finger of ``exos``, as one tree.
 
     Every loop is cut at ``closing_<finger>_<loop>_1/_2``; finger joints keep their
-    ``hand.urdf`` names.
+    ``hand.urdf`` names, and the ones a module holds (the thumb's brace) are ``fixed``.
     """
     geos = list(geometries.values())
-    lines = _hand_body(geometries)
+    lines = _hand_body(geometries, fixed={k: v for e in exos.values() for k, v in e.held.items()})
     for name, exo in exos.items():
         lines += _module_body(geometries[name], exo)
     return _document(f"hand_exo_{geos[0].side}", _provenance(geos) + " Exo modules: exohand.exo.",
@@ -79,6 +84,8 @@ def worn_hand_urdf(hand_exo) -> str:
     joints and closing frames hung from that hand's finger links, as :func:`hand_exo_urdf`
     hangs them: for the default hand the two agree. As-built modules contribute the full
     module they reduce (its exo joints all present, the passive ones following the loops).
+    A joint a module holds (the thumb's brace, at ``hand_exo``'s brace) becomes ``fixed`` at
+    its held angle; the as-built finger ab/ad, held by the wearer, stays revolute.
 
     Parameters
     ----------
@@ -108,7 +115,33 @@ def worn_hand_urdf(hand_exo) -> str:
             links.append(SimpleNamespace(name=m.group(1)))
         geometry = SimpleNamespace(name=name, side=hand.side, links=tuple(links))
         lines += _module_body(geometry, module)
+        for joint, angle in module.held.items():
+            text = _freeze(text, joint, angle)
     return text.replace("</robot>", "\n".join(lines) + "\n</robot>")
+
+
+def _freeze(text: str, joint: str, angle: float) -> str:
+    """``text`` with the revolute ``joint`` replaced by a fixed joint at ``angle`` [rad]."""
+    block = re.compile(rf'  <joint name="{re.escape(joint)}" type="revolute">\n(.*?)</joint>',
+                       re.S)
+    m = block.search(text)
+    if m is None:
+        raise ModelError(f"hand URDF: no revolute joint '{joint}' to brace")
+    body = m.group(1)
+
+    def attr(pattern: str) -> str:
+        found = re.search(pattern, body)
+        if found is None:
+            raise ModelError(f"hand URDF: joint '{joint}' lacks {pattern!r}")
+        return found.group(1)
+
+    def floats(pattern: str) -> tuple[float, ...]:
+        return tuple(float(x) for x in attr(pattern).split())
+
+    lines = _fixed_joint(joint, attr(r'<parent link="([^"]+)"'), attr(r'<child link="([^"]+)"'),
+                         floats(r'<origin xyz="([^"]+)"'), floats(r'<origin [^>]*rpy="([^"]+)"'),
+                         floats(r'<axis xyz="([^"]+)"'), angle)
+    return text[:m.start()] + "\n".join(lines) + text[m.end():]
 
 
 def _module_body(geometry: FingerGeometry, exo) -> list[str]:

@@ -142,19 +142,21 @@ def urdf_configuration(model, hand, q: dict, hand_exo=None) -> np.ndarray:
     """Pinocchio configuration of the hand's model (with its exo) at finger angles ``q``.
 
     With ``hand_exo``, every module's exo joints (as built: the full module's passive joints
-    too) take the values that close its loops at ``q``; fingers not in ``q``, and any joint of
-    a ``Hand.from_model`` robot outside the fingers, stay at the model's neutral.
+    too) take the values that close its loops at ``q``; a finger joint the module braces (the
+    thumb's MCP ab/ad) is fixed in the worn model, so ``q`` must carry the brace there (the
+    module's ``exo_angles`` checks it). Fingers not in ``q``, and any joint of a
+    ``Hand.from_model`` robot outside the fingers, stay at the model's neutral.
     """
     import pinocchio as pin
 
     values = {}
     for f, qf in q.items():
-        values.update(zip(hand.finger(f).joint_names, qf, strict=True))
         module = None if hand_exo is None else hand_exo.modules.get(f)
         if module is None:
+            values.update(zip(hand.finger(f).joint_names, qf, strict=True))
             continue
         reduced = getattr(module, "reduced", None)
-        if reduced is not None:
+        if reduced is not None:  # the full module's own urdf_configuration has the finger's
             values.update(reduced.full.urdf_configuration(
                 reduced.full_exo_angles(module.exo_angles(qf))))
         else:

@@ -178,6 +178,13 @@ class Finger:
             raise InvalidInputError(f"model must be a pinocchio.Model, got {type(model).__name__}")
         if isinstance(joints, (str, bytes)) or not isinstance(joints, Sequence):
             raise InvalidInputError(f"joints must be a sequence of joint names, got {joints!r}")
+        for j in joints:  # a braced joint is a fixed joint of an exo URDF: say so
+            if (isinstance(j, str) and not model.existJointName(j) and model.existFrame(j)
+                    and model.frames[model.getFrameId(j)].type == pin.FrameType.FIXED_JOINT):
+                raise InvalidInputError(
+                    f"joint '{j}' is a fixed joint of this model (an exo URDF's braced joint, "
+                    "such as thumb_mcp_abad): a finger needs every joint it has, so build it "
+                    "from the bare hand's URDF (hand.urdf), where that joint is revolute")
         joints = [check_name(j, [model.names[i] for i in range(1, model.njoints)], "joint")
                   for j in joints]
         if not joints:

@@ -3,16 +3,19 @@
 The committed files in ``urdf/`` are exactly what :func:`write_urdfs` produces for the default
 hand (a test regenerates and compares them), so a number lives in one place only: the geometry.
 URDF has no capsule geometry, so segments are cylinders with spheres at the joints; only
-``revolute`` (with limits) and ``fixed`` joints are written.
+``revolute`` (with limits) and ``fixed`` joints are written; a finger joint an exo module braces
+(the thumb's MCP ab/ad) is ``fixed`` at the brace in the exo URDFs and revolute in the bare hand's.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from .anthropometry import (
     FingerGeometry,
     LinkSpec,
@@ -57,9 +60,14 @@ def hand_urdf(geometries: dict[str, FingerGeometry]) -> str:
                      "\n".join(_hand_body(geometries)))
 
 
-def _hand_body(geometries: dict[str, FingerGeometry]) -> list[str]:
-    """The palm and every finger at its base pose."""
+def _hand_body(geometries: dict[str, FingerGeometry], *,
+               fixed: Mapping[str, float] | None = None) -> list[str]:
+    """The palm and every finger at its base pose (``fixed``: as in :func:`_finger_body`)."""
     geos = list(geometries.values())
+    fixed = dict(fixed or {})
+    unknown = set(fixed) - {j.name for g in geos for j in g.joints}
+    if unknown:
+        raise InvalidInputError(f"fixed joints {sorted(unknown)} are not joints of the hand")
     length = max(g.base_position[0] for g in geos if g.name != "thumb")
     breadth = 2.0 * max(abs(g.base_position[2]) for g in geos if g.name != "thumb") + 0.02
     thickness = 0.3 * breadth
@@ -80,35 +88,22 @@ def _hand_body(geometries: dict[str, FingerGeometry]) -> list[str]:
             f'    <origin xyz="{_v(g.base_position)}" rpy="{_v(rpy)}"/>',
             "  </joint>",
         ]
-        lines += _finger_body(g)
+        names = {j.name for j in g.joints}
+        lines += _finger_body(g, fixed={k: v for k, v in fixed.items() if k in names})
     return lines
 
 
+def _finger_body(g: FingerGeometry, *, fixed: Mapping[str, float] | None = None) -> list[str]:
+    """The finger's links and joints; joints named in ``fixed`` become ``fixed`` at that angle.
 
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-def _finger_body(g: FingerGeometry) -> list[str]:
+    ``fixed`` maps a joint name to the angle [rad] an exo module braces it at (the thumb's MCP
+    ab/ad): the exo URDFs write that joint as ``_fixed_joint``, the bare-hand URDFs keep it
+    revolute.
+    """
+    fixed = dict(fixed or {})
+    unknown = set(fixed) - {j.name for j in g.joints}
+    if unknown:
+        raise InvalidInputError(f"fixed joints {sorted(unknown)} are not joints of '{g.name}'")
     first = g.links[0]
     lines = [
         f'  <link name="{g.name}_base">',
@@ -117,16 +112,20 @@ def _finger_body(g: FingerGeometry) -> list[str]:
     ]
     parent = f"{g.name}_base"
     for joint, link in zip(g.joints, g.links, strict=True):
-        lines += [
-            f'  <joint name="{joint.name}" type="revolute">',
-            f'    <parent link="{parent}"/>',
-            f'    <child link="{link.name}"/>',
-            f'    <origin xyz="{_v(joint.origin)}" rpy="0 0 0"/>',
-            f'    <axis xyz="{_v(joint.axis)}"/>',
-            f'    <limit lower="{_f(joint.lower)}" upper="{_f(joint.upper)}" '
-            f'effort="{_f(_EFFORT)}" velocity="{_f(_VELOCITY)}"/>',
-            "  </joint>",
-        ]
+        if joint.name in fixed:  # braced by an exo module: frozen at that angle
+            lines += _fixed_joint(joint.name, parent, link.name, joint.origin, (0.0, 0.0, 0.0),
+                                  joint.axis, fixed[joint.name])
+        else:
+            lines += [
+                f'  <joint name="{joint.name}" type="revolute">',
+                f'    <parent link="{parent}"/>',
+                f'    <child link="{link.name}"/>',
+                f'    <origin xyz="{_v(joint.origin)}" rpy="0 0 0"/>',
+                f'    <axis xyz="{_v(joint.axis)}"/>',
+                f'    <limit lower="{_f(joint.lower)}" upper="{_f(joint.upper)}" '
+                f'effort="{_f(_EFFORT)}" velocity="{_f(_VELOCITY)}"/>',
+                "  </joint>",
+            ]
         lines += _segment(link, nail=link is g.links[-1])
         parent = link.name
     lines += [
@@ -144,6 +143,48 @@ def _finger_body(g: FingerGeometry) -> list[str]:
         f'  <link name="{g.name}_pad"/>',
     ]
     return lines
+
+
+def _fixed_joint(name: str, parent: str, child: str, xyz, rpy, axis, angle: float) -> list[str]:
+    """A revolute joint frozen at ``angle``: a ``fixed`` joint whose origin carries the rotation.
+
+    The fixed joint's origin is the revolute joint's origin (``xyz``, ``rpy``) followed by the
+    rotation of ``angle`` [rad] about its ``axis`` (in the joint frame), so the child link sits
+    where the revolute joint put it at that angle. For an origin without rotation and an axis
+    along a coordinate axis (every exohand finger joint) the rotation is written exactly
+    (roll, pitch or yaw = ±angle); otherwise as the roll-pitch-yaw of the composed rotation.
+    """
+    angle = float(angle)
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    hits = np.flatnonzero(a != 0.0)
+    if not any(rpy) and hits.size == 1:
+        out = [0.0, 0.0, 0.0]
+        out[int(hits[0])] = angle * float(np.sign(a[hits[0]]))
+        out_rpy = tuple(out)
+    else:
+        k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        rot = np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+        out_rpy = _rpy(_rotation(rpy) @ rot)
+    return [
+        f"  <!-- {name}: braced at {_f(angle)} rad by the exo module (a revolute joint about "
+        f"{_v(axis)} frozen there) -->",
+        f'  <joint name="{name}" type="fixed">',
+        f'    <parent link="{parent}"/>',
+        f'    <child link="{child}"/>',
+        f'    <origin xyz="{_v(xyz)}" rpy="{_v(out_rpy)}"/>',
+        "  </joint>",
+    ]
+
+
+def _rotation(rpy) -> np.ndarray:
+    """URDF's R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y),
+                              math.sin(y))
+    return (np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+            @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+            @ np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]]))
 
 
 def _segment(link: LinkSpec, *, nail: bool) -> list[str]:
