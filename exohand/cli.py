@@ -896,9 +896,8 @@ def _rom_figure(report, path: Path, name: str) -> None:
 
 
 def _urdf(args: argparse.Namespace) -> int:
-    from .models.urdfs import write_urdfs
-
     from .hand.anthropometry import hand_geometry
+    from .models.urdfs import write_urdfs
 
     abad = hand_geometry(hand_length=args.hand_length, hand_breadth=args.hand_breadth,
                          side=args.side)["thumb"].joints[2]  # the braced joint

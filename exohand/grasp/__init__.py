@@ -36,7 +36,7 @@ from .forces import (
     gravity_wrench,
     world_axes,
 )
-from .objects import Box, Capsule, Cylinder, Ellipsoid, GraspObject, Mesh, Sphere
+from .objects import Box, Capsule, Cylinder, Ellipsoid, GraspObject, Mesh, Sphere, from_spec
 from .physics import CapacityAgreement, DirectionCheck, GraspCheck, capacity_agreement, check_grasp
 from .planner import GraspPlan, GraspPlans, plan_grasps
 from .quality import (
@@ -77,6 +77,7 @@ __all__ = [
     "distribute_forces",
     "ferrari_canny",
     "force_closure",
+    "from_spec",
     "friction_cone_edges",
     "friction_margin",
     "grasp_isotropy",

@@ -10,7 +10,10 @@ Every object — :class:`Sphere`, :class:`Cylinder`, :class:`Box`, :class:`Ellip
 * ``collision_geometry()``: its one coal shape (a primitive, or the mesh as a BVH of its
   triangles), built once and shared by everything that collides with it — the planner's
   Pinocchio collision checks and the IK's placo obstacle (:class:`exohand.hand.hand_ik.HandIK`);
-* ``surface_mesh()`` → (vertices, faces) for drawing and for MuJoCo.
+* ``surface_mesh()`` → (vertices, faces) for drawing and for MuJoCo;
+* ``spec(friction=...)`` → an :class:`exohand.types.ObjectSpec`, the object as plain data for
+  a physics plant (MuJoCo's sizes: radii and half lengths); :func:`from_spec` builds the
+  object back.
 
 An object never carries a pose in the hand: where it sits is ``T_hand_object``, given to
 :func:`~exohand.grasp.plan_grasps` and the force and capacity functions. The shipped set of
@@ -33,11 +36,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import as_array, as_float, as_vector, check_name, rigid_transform
-from ..errors import InvalidInputError
+from .._validate import as_array, as_float, as_vector, check_name, instance, rigid_transform
+from ..errors import InvalidInputError, ModelError
+from ..types import ObjectSpec
 
 __all__ = ["MAX_DENSITY", "MAX_FACES", "MAX_MASS", "MAX_SIZE", "Box", "Capsule", "Cylinder",
-           "Ellipsoid", "GraspObject", "Mesh", "Sphere", "load", "names"]
+           "Ellipsoid", "GraspObject", "Mesh", "Sphere", "from_spec", "load", "names"]
 
 MAX_SIZE = 10.0  # [m] largest radius, length or edge: a grasped object, not a building
 MAX_DENSITY = 1e5  # [kg/m³] above osmium's 22 600 with room to spare
@@ -153,6 +157,25 @@ class GraspObject(abc.ABC):
         """
         return '<geometry><sphere radius="0.001"/></geometry>'
 
+    def spec(self, *, friction: float) -> ObjectSpec:
+        """The object as plain data for a physics plant (:class:`exohand.types.ObjectSpec`).
+
+        Shape and MuJoCo-style size (radii and half lengths [m]), mass [kg], centre of mass
+        [m] and inertia about it [kg m²], object frame; :func:`from_spec` inverts it.
+
+        Parameters
+        ----------
+        friction : float
+            Coulomb friction coefficient μ [-] of the object's surface.
+        """
+        shape, size, path = self._spec_shape()
+        return ObjectSpec(shape, size, path, mass=self.mass, com=self.com, inertia=self.inertia,
+                          friction=friction)
+
+    def _spec_shape(self) -> tuple[str, tuple[float, ...], str | None]:
+        """(shape, size, mesh_path) of :class:`~exohand.types.ObjectSpec` (each primitive's)."""
+        raise ModelError(f"{type(self).__name__} has no ObjectSpec shape: override spec()")
+
     def in_hand(self, T_hand_object):
         """``surface(p)`` in the hand frame: a callable hand point → (point, inward normal).
 
@@ -213,6 +236,9 @@ class Sphere(_Primitive):
         """[m³]."""
         return 4.0 / 3.0 * math.pi * self.radius ** 3
 
+    def _spec_shape(self):
+        return "sphere", (self.radius,), None
+
     @property
     def inertia(self) -> np.ndarray:
         """2/5 m r² on every axis [kg m²]."""
@@ -260,6 +286,9 @@ class Cylinder(_Primitive):
     def volume(self) -> float:
         """[m³]."""
         return math.pi * self.radius ** 2 * self.length
+
+    def _spec_shape(self):
+        return "cylinder", (self.radius, 0.5 * self.length), None  # MuJoCo: half length
 
     @property
     def inertia(self) -> np.ndarray:
@@ -319,6 +348,9 @@ class Box(_Primitive):
         """[m³]."""
         return float(np.prod(self.size))
 
+    def _spec_shape(self):
+        return "box", tuple(0.5 * v for v in self.size), None  # MuJoCo: half edges
+
     @property
     def inertia(self) -> np.ndarray:
         """Inertia m (b² + c²)/12 about x, and so on [kg m²]."""
@@ -377,6 +409,9 @@ class Ellipsoid(_Primitive):
         """4/3 π a b c [m³]."""
         return 4.0 / 3.0 * math.pi * float(np.prod(self.radii))
 
+    def _spec_shape(self):
+        return "ellipsoid", self.radii, None
+
     @property
     def inertia(self) -> np.ndarray:
         """Inertia m (b² + c²)/5 about x, and so on [kg m²]."""
@@ -428,6 +463,9 @@ class Capsule(_Primitive):
     def volume(self) -> float:
         """π r² L + 4/3 π r³ [m³]."""
         return math.pi * self.radius ** 2 * self.length + 4.0 / 3.0 * math.pi * self.radius ** 3
+
+    def _spec_shape(self):
+        return "capsule", (self.radius, 0.5 * self.length), None  # of the cylindrical part
 
     @property
     def inertia(self) -> np.ndarray:
@@ -591,9 +629,54 @@ class Mesh(GraspObject):
         v = np.asarray(loaded.vertices, dtype=float) * s @ T[:3, :3].T + T[:3, 3]
         out = cls(v, np.asarray(loaded.faces), mass=mass, density=density, name=p.stem)
         out.source = str(p)
+        # The file holds the object frame's vertices in metres only without scale or pose.
+        out._source_is_object = s == 1.0 and np.array_equal(T, np.eye(4))
         return out
 
     source: str | None = None
+    _source_is_object = False
+
+    def spec(self, *, friction: float, mesh_path: str | os.PathLike | None = None
+             ) -> ObjectSpec:
+        """The mesh as plain data for a physics plant (:class:`exohand.types.ObjectSpec`).
+
+        The spec's ``mesh_path`` must hold the object frame's vertices in metres: the file the
+        mesh was read from when it was read without ``scale`` or ``pose``; otherwise give
+        ``mesh_path``, and the mesh is written there (OBJ, STL or PLY by its suffix; OBJ keeps
+        the vertices to 1e-17 m, STL and PLY round them to float32, ≈ 1e-8 relative).
+
+        Parameters
+        ----------
+        friction : float
+            Coulomb friction coefficient μ [-].
+        mesh_path : str or Path, optional
+            Where to write the object-frame mesh.
+
+        Raises
+        ------
+        InvalidInputError
+            If there is no such file and no ``mesh_path`` is given, or its suffix is not one
+            of ``.obj``, ``.stl``, ``.ply``.
+        """
+        if mesh_path is None:
+            if self.source is None or not self._source_is_object:
+                why = ("was built from arrays" if self.source is None else
+                       f"was read from {self.source} with a scale or pose")
+                raise InvalidInputError(
+                    f"{self.name} {why}: no file holds its object-frame vertices; pass "
+                    "mesh_path= to write one")
+            path = self.source
+        else:
+            if not isinstance(mesh_path, (str, os.PathLike)):
+                raise InvalidInputError(f"mesh_path must be a file path, got {mesh_path!r}")
+            path = str(mesh_path)
+            if Path(path).suffix.lower() not in _FORMATS:
+                raise InvalidInputError(f"{path}: mesh files must be one of "
+                                        f"{', '.join(_FORMATS)}")
+            # OBJ's default 8 decimals would move the vertices by up to 5e-9 m: write 17.
+            self._mesh.export(path, **({"digits": 17} if path.lower().endswith(".obj") else {}))
+        return ObjectSpec("mesh", (), path, mass=self.mass, com=self.com, inertia=self.inertia,
+                          friction=friction)
 
     def __repr__(self) -> str:
         return (f"Mesh(name={self.name!r}, faces={len(self.faces)}, mass={self.mass:.6g} kg, "
@@ -799,6 +882,43 @@ def _ellipsoid_sorted(e: np.ndarray, y: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------- the shipped set
 _SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "box": Box, "ellipsoid": Ellipsoid,
            "capsule": Capsule}
+
+
+def from_spec(spec: ObjectSpec) -> GraspObject:
+    """The grasp object an :class:`~exohand.types.ObjectSpec` describes (inverse of ``spec``).
+
+    A primitive from the spec's size (MuJoCo's half lengths doubled back) or the mesh read
+    from ``mesh_path``, with the spec's mass at uniform density.
+
+    Raises
+    ------
+    InvalidInputError
+        If the spec's centre of mass or inertia is not that uniform-density shape's (a grasp
+        object has uniform density: it cannot carry them), or the mesh file is unreadable.
+    """
+    instance(spec, ObjectSpec, "spec", "an exohand.types.ObjectSpec")
+    size, m = spec.size, spec.mass
+    if spec.shape == "sphere":
+        obj = Sphere(radius=size[0], mass=m)
+    elif spec.shape == "cylinder":
+        obj = Cylinder(radius=size[0], length=2.0 * size[1], mass=m)
+    elif spec.shape == "capsule":
+        obj = Capsule(radius=size[0], length=2.0 * size[1], mass=m)
+    elif spec.shape == "box":
+        obj = Box(size=tuple(2.0 * v for v in size), mass=m)
+    elif spec.shape == "ellipsoid":
+        obj = Ellipsoid(radii=size, mass=m)
+    else:
+        obj = Mesh.from_file(spec.mesh_path, mass=m)
+    # Rounding only (a re-read mesh file): far below any physical difference.
+    scale = float(np.max(np.abs(obj.inertia)))
+    if (not np.allclose(obj.com, spec.com, rtol=0.0, atol=1e-9)
+            or not np.allclose(obj.inertia, spec.inertia, rtol=0.0, atol=1e-6 * scale)):
+        raise InvalidInputError(
+            f"the spec's com {spec.com.tolist()} m and inertia {spec.inertia.tolist()} kg m² "
+            f"are not those of a uniform {spec.shape} of its size and mass ({obj.com.tolist()} "
+            f"m, {obj.inertia.tolist()} kg m²): a grasp object has uniform density")
+    return obj
 
 
 def names() -> tuple[str, ...]:
