@@ -405,8 +405,7 @@ def test_plan_grasps_finds_collision_free_force_closure_tripods(hand, planned_tr
     for plan in plans:
         assert grasp.force_closure(plan.contacts) and plan.quality["epsilon_l1"] > 0.0
         values = {}
-        for f, qf in plan.q.items():
-            values.update(zip(hand.finger(f).joint_names, qf, strict=True))
+        for f, qf in plan.q.items():  # finger joints too, but the brace (fixed in the URDF)
             module = hx.modules[f]
             full = getattr(module, "reduced", None)
             values.update(module.urdf_configuration(module.exo_angles(qf)) if full is None
