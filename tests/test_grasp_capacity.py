@@ -157,6 +157,11 @@ def test_capacity_of_the_tripod_matches_an_independent_lp_under_every_disturbanc
     assert cap.direction == name
     check_between(cap.mass, *his[name])
     assert cap.range == (0.0, cap.mass)
+    # what lets capacity() skip programs, checked on the LP: gravity alone holds at least
+    # what ±x both hold (its load is their mean), and a massless object is held under each
+    assert his["gravity"][1] >= min(his["+x"][0], his["-x"][0])
+    assert all(lp_interval(cs, R.T @ a, rows=rows)[0] < 1e-9
+               for a in grasp.disturbance_set(g).values())
     assert 0.01 < cap.mass < 1.0
     # the binding constraints: an exo torque limit and friction, as named by the duals
     assert any(b.startswith("torque limit of ") for b in cap.binding)
@@ -221,14 +226,24 @@ def test_binding_does_not_change_with_the_units_of_the_torque_rows(tripod):
     assert answers[0].mass == pytest.approx(answers[1].mass, rel=1e-6)
 
 
-def test_capacity_is_fast(tripod):
+def test_the_programs_capacity_skips_are_implied(hand, tripod):
+    """Six programs under Earth's gravity (gravity alone implied by ±x, a massless object
+    held because +z and −z are opposite); under 12 m/s² ±z both point down, so one min-m
+    program decides the lower ends — and both answers match the independent LP."""
     q, T, cs, hx = tripod
-    g = [0.0, -G0, 0.0]
-    grasp.capacity(cs, gravity=g, hand_exo=hx, q=q, T_hand_object=T)
-    t0 = time.perf_counter()
-    for _ in range(5):
-        grasp.capacity(cs, gravity=g, hand_exo=hx, q=q, T_hand_object=T)
-    assert (time.perf_counter() - t0) / 5 < 0.05  # ms here (see benchmarks/bench_grasp.py)
+    for g0, programs in ((G0, 6), (12.0, 7)):
+        g = np.array([0.0, -g0, 0.0])
+        prog = F._CapacityProgram(cs, com=(0, 0, 0), hand_exo=hx,
+                                  human_budget=F.DEFAULT_BUDGET, min_normal=0.1, point="pad",
+                                  branch="up")
+        cap = prog.capacity(gravity=g, q=q, T_hand_object=T, disturbances=True)
+        assert prog.solved == programs
+        rows = torque_rows(hand, hx, cs, q, T, g)
+        his = {name: lp_interval(cs, a, rows=rows)[1]
+               for name, a in grasp.disturbance_set(g).items()}
+        assert cap.direction == min(his, key=his.get)
+        assert cap.mass == pytest.approx(his[cap.direction], rel=1e-3)
+        assert cap.range == (0.0, cap.mass)
 
 
 # ---------------------------------------------------------------- point 4: correctness

@@ -140,6 +140,18 @@ class FourBar:
             self._unreachable(float(np.broadcast_to(theta4, np.shape(err)).flat[i]))
         return fwd
 
+    def _input_float(self, theta4: float, d: float, gamma: float) -> FourBarPose:
+        """:meth:`input` on plain floats already checked (the exo's closed forms, one posture).
+
+        The same two closures and the same reachability test, without the entry checks.
+        """
+        rev = _solve(self.c, self.b, self.a, -self._sigma_in, theta4, d, gamma + math.pi,
+                     self.name)
+        fwd = _solve(self.a, self.b, self.c, self._sigma, rev.output, d, gamma, self.name)
+        if abs(_wrap(fwd.output - theta4)) > 1e-9:
+            self._unreachable(theta4)
+        return fwd
+
     def _output_masked(self, theta2, *, d, gamma=0.0) -> FourBarPose:
         """:meth:`output` on arrays, NaN where the loop cannot close (ROM scans, no raising)."""
         return _solve_arrays(self.a, self.b, self.c, self._sigma, theta2, d, gamma)[0]

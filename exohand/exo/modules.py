@@ -720,8 +720,12 @@ class ExoModule:
         poses = []
         for quad, kq in zip(self._quads, k.quads, strict=True):
             d, gam = self._ground(kq, s, ops)
-            solve = kq.fourbar._input_masked if masked else kq.fourbar.input
-            pose = solve(quad.attachment + qf[quad.joint], d=d, gamma=gam)
+            theta = quad.attachment + qf[quad.joint]
+            if ops is _MATH:  # floats from checked angles: no entry checks per loop
+                pose = kq.fourbar._input_float(theta, d, gam)
+            else:
+                solve = kq.fourbar._input_masked if masked else kq.fourbar.input
+                pose = solve(theta, d=d, gamma=gam)
             qe[quad.exo] = kq.sign * wrap_angle(pose.input - kq.zero)
             poses.append(pose)
         bx, by = rail.pivot
@@ -802,11 +806,12 @@ class ExoModule:
         return out
 
     def _jacobian_matrix(self, entries: dict, n: int | None = None) -> np.ndarray:
-        if n is None:
-            J = np.zeros((self._nf, self._ne))
+        if n is None:  # floats: fill a flat list (no numpy item writes), then one array
+            ne = self._ne
+            flat = [0.0] * (self._nf * ne)
             for (i, j), v in entries.items():
-                J[i, j] = v
-            return J
+                flat[i * ne + j] = v
+            return np.array(flat).reshape(self._nf, ne)
         J = np.zeros((n, self._nf, self._ne))
         for (i, j), v in entries.items():
             J[:, i, j] = v

@@ -25,10 +25,12 @@ absolute motor-angle limits (:meth:`exohand.exo.drives.JointDrive.torque_range`)
 the set — gravity in the evaluated hand orientation, alone and plus :data:`DISTURBANCE` × m
 along each of ±x, ±y, ±z of the world (DexGraspBench's six directions, used by BODex) — forces
 exist (each disturbance its own) within all of the above. The load is m·a_d, so the program is
-jointly convex in (f, m): one program per disturbance gives both ends of its feasible interval
-of masses (max m and min m, two independent copies in one solve); the capacity's interval is
-their intersection. ``binding`` lists the constraints active at the binding disturbance's upper
-end, read from the program's duals (each constraint's ‖Aᵀz‖: unchanged by scaling its rows).
+jointly convex in (f, m): max m and min m per disturbance give the ends of its feasible
+interval of masses (never a bisection), and the capacity's interval is their intersection.
+Convexity also says which of those programs are implied (:class:`_CapacityProgram`): under
+Earth's gravity with the six directions, six programs in all. ``binding`` lists the
+constraints active at the binding disturbance's upper end, read from the program's duals
+(each constraint's ‖Aᵀz‖: unchanged by scaling its rows).
 
 **Forces** (:func:`distribute_forces`, :class:`ForceQP`): the least-force answer that keeps a
 stated margin from every cone and range — each contact's friction margin μ f_n − ‖f_t‖ at
@@ -431,6 +433,7 @@ class ForceQP:
         self._max_t = None  # the largest fraction of the margins (built when first needed)
         self._scale = None  # the largest fraction of the load (why an infeasible one fails)
         self._maps_key, self._maps = None, None
+        self._force_terms = None  # least force's P and q: one per problem
 
     def __repr__(self) -> str:
         b = self._base
@@ -457,24 +460,25 @@ class ForceQP:
         ForceDistribution
         """
         w = as_vector(wrench, 6, "wrench", "N, N·m")
-        if float(np.max(np.abs(w))) > MAX_EFFORT:
+        if max(map(abs, w.tolist())) > MAX_EFFORT:
             raise InvalidInputError(f"wrench must lie within ±{MAX_EFFORT:g} [N, N·m], got "
                                     f"{w.tolist()}")
         b = self._base
         key = _maps_key(q, T_hand_object, gravity)
         if key is None or key != self._maps_key:  # the same posture: all of this is kept
-            M, c, lo, hi, maps = b.limits.affine(q, T_hand_object, gravity)
-            torque = b.torque_values(M, c, lo, hi)
-            # The stated margins: friction in N on each cone's first row, a fraction of each
-            # torque range (its rows normalised, their margins with them).
-            d_rows = self._tmargin * np.concatenate([hi - lo, hi - lo]) * torque[2]
-            self._maps = (M, c, lo, hi, maps, torque, d_rows,
-                          self._objective_terms(M, c, hi - lo))
+            self._maps = self._posture(q, T_hand_object, gravity)
             self._maps_key = key
-        M, c, lo, hi, maps, torque, d_rows, (P, qv) = self._maps
+        M, c, lo, hi, post = self._maps
+        torque, d_rows, (P, qv) = post.torque, post.d_rows, post.objective
         n = b.n
-        d_cone = np.full(len(b.socs), self._fmargin)
-        sol = self._least.solve(P, qv, w, torque, cone_shift=d_cone, row_shift=d_rows)
+        d_cone = post.d_cone
+        # The least-force program at this posture: only the load changes its values.
+        rhs = post.b_margins.copy()
+        rhs[:6] = -w
+        first = sol = self._least.run(post.data, rhs, post.pdata, qv, check=False)
+        if sol.ok:  # checked on the answer returned: the balance exact, then every row
+            answer = post.answer(sol.x[:n], w)
+            sol.ok = b.within(answer, post.shift)
         kept = (1.0, 1.0)
         if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0):
             # The margins do not fit. Friction first (a slip drops the object; a torque at
@@ -500,24 +504,52 @@ class ForceQP:
                     sol = sol_t
                 break
         if sol.ok:
-            x = sol.x[:n]
-            # the balance (and f_t = 0 where μ = 0) to machine precision
-            x = x - b.eq_pinv @ (b.eq_matrix @ x - np.concatenate([-w, b.eq_zeros]))
-            binding = b.active_at(x, M @ x + c, lo, hi)
-            return b.result(x, w, maps, True, binding, sol.status, kept)
+            if sol is not first:
+                answer = post.answer(sol.x[:n], w)
+            return b.result(answer, post, True, b.active_at(answer, lo, hi), sol.status, kept)
         # Infeasible: what binds is what stops the largest fraction s of this load (the
         # duals there), or, if not even s = 0 holds, what the certificate involves — unless
         # no forces at all make this load (w outside G's range: the contacts' geometry).
         if float(np.linalg.norm(b.G @ (b.G_pinv @ w) - w)) > 1e-9 * max(
                 float(np.linalg.norm(w)), 1e-12):
-            return b.result(-b.G_pinv @ w, w, maps, False, (_BALANCE,), sol.status,
-                            (0.0, 0.0))
+            return b.result(post.answer(-b.G_pinv @ w, w, project=False), post, False,
+                            (_BALANCE,), sol.status, (0.0, 0.0))
         if self._scale is None:
             self._scale = _Program(b, "m")
         sol_s = self._scale.solve(None, None, w, torque, mass_column=w, bounds=(0.0, 1.0))
         binding = ((b.dual_groups(sol_s) or (_BALANCE,)) if sol_s.ok
                    else b.certificate_groups(sol_s))
-        return b.result(-b.G_pinv @ w, w, maps, False, binding, sol.status, (0.0, 0.0))
+        return b.result(post.answer(-b.G_pinv @ w, w, project=False), post, False, binding,
+                        sol.status, (0.0, 0.0))
+
+    def _posture(self, q, T_hand_object, gravity) -> tuple:
+        """(M, c, lo, hi, what the solves at this posture reuse): built once per posture."""
+        b = self._base
+        M, c, lo, hi, maps = b.limits.affine(q, T_hand_object, gravity)
+        torque = b.torque_values(M, c, lo, hi)
+        prog = self._least
+        post = _Posture()
+        post.maps, post.torque = maps, torque
+        # The stated margins: friction in N on each cone's first row, a fraction of each
+        # torque range (its rows normalised, their margins with them).
+        post.d_rows = self._tmargin * np.concatenate([hi - lo, hi - lo]) * torque[2]
+        post.d_cone = np.full(len(b.socs), self._fmargin)
+        if self._objective == "force":  # the same at every posture (and the same arrays)
+            if self._force_terms is None:
+                P, qv = self._objective_terms(M, c, hi - lo)
+                self._force_terms = (P, qv), P[prog.prow, prog.pcol]
+            post.objective, post.pdata = self._force_terms
+        else:
+            post.objective = P, _ = self._objective_terms(M, c, hi - lo)
+            post.pdata = P[prog.prow, prog.pcol]
+        post.data = prog.values(torque)
+        post.A = prog.dense(post.data)
+        post.b_nominal = prog.rhs(np.zeros(6), torque)
+        post.b_margins = prog.rhs(np.zeros(6), torque, cone_shift=post.d_cone,
+                                  row_shift=post.d_rows)
+        post.shift = post.b_nominal - post.b_margins  # the margins, row by row
+        b.prepare(post, M, c, maps)
+        return M, c, lo, hi, post
 
     def _objective_terms(self, M, c, width):
         n = self._base.n
@@ -531,10 +563,17 @@ class ForceQP:
 class _CapacityProgram:
     """The capacity's programs of one grasp, on the mass: no bisection anywhere.
 
-    Per disturbance one program for the upper end of its interval of masses (max m); the lower
-    ends need one program in all when a massless object is held — the load then vanishes, so
-    m = 0 is held under every disturbance as soon as it is under one: min m for gravity alone
-    says which — and else one per disturbance (min m).
+    Per disturbance one program for the upper end of its interval of masses (max m). Two
+    facts of convexity (the forces that hold a load form a convex set, jointly in (f, m))
+    save programs:
+
+    * gravity alone is implied where the set holds an opposite pair (g ± d: DexGraspBench's
+      ±x, ±y, ±z): its load per kg is their mean, so a mass both hold, it holds too — its
+      interval contains theirs, and it never binds alone (not solved);
+    * a massless object (every lower end 0) is held as soon as two upper ends lie on opposite
+      loads (g ± 10 ẑ with |g| < 10: +z and −z): a mix of their forces holds no load at all.
+      Otherwise min m along one disturbance says it (m = 0 is held under all or none), and if
+      it is not, min m along every one gives the lower ends.
     """
 
     def __init__(self, contacts, *, com, hand_exo, human_budget, min_normal, point, branch):
@@ -542,6 +581,7 @@ class _CapacityProgram:
                                 min_normal=min_normal, point=point, branch=branch)
         self._prog = _Program(self._base, "m")
         self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
+        self.solved = 0  # programs solved by the last capacity() (the benchmark reports it)
 
     def capacity(self, *, gravity, q, T_hand_object, disturbances) -> Capacity:
         b = self._base
@@ -553,26 +593,32 @@ class _CapacityProgram:
                                  hi * self.row_scale)
         loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
                  for name, a in accelerations.items()}
-        first = self._end(loads["gravity"], torque, "min")
-        shared = first.ok and float(first.x[b.n]) <= 1e-9  # m = 0 is held: every lo is 0
+        if len(loads) > 1 and _has_opposite_pair([a - g for a in accelerations.values()]):
+            del loads["gravity"]
+        self.solved = 0
+        highs = {name: self._end(w, torque, "max") for name, w in loads.items()}
+        feasible = {name: float(h.x[b.n]) for name, h in highs.items() if h.ok}
+        shared = _opposite_held(loads, feasible)
+        lows = {}
+        if not shared and feasible:
+            name = next(iter(feasible))
+            lows[name] = low = self._end(loads[name], torque, "min")
+            shared = low.ok and float(low.x[b.n]) <= 1e-9  # m = 0 held: every lo is 0
         intervals, bindings = {}, {}
         for name, w in loads.items():
-            if name == "gravity" and not first.ok:
-                intervals[name], bindings[name] = None, b.certificate_groups(first)
+            high = highs[name]
+            if not high.ok:  # no mass at all is held under this disturbance
+                intervals[name], bindings[name] = None, b.certificate_groups(high)
                 continue
             if shared:
                 m_lo = 0.0
             else:
-                low = first if name == "gravity" else self._end(w, torque, "min")
-                if not low.ok:
+                low = lows.get(name) or self._end(w, torque, "min")
+                if not low.ok:  # (not expected: the upper end was feasible)
                     intervals[name], bindings[name] = None, b.certificate_groups(low)
                     continue
                 m_lo = max(float(low.x[b.n]), 0.0)
-            high = self._end(w, torque, "max")
-            if not high.ok:  # (not expected: the lower end was feasible)
-                intervals[name], bindings[name] = None, b.certificate_groups(high)
-                continue
-            m_hi = float(high.x[b.n])
+            m_hi = feasible[name]
             if m_hi >= MAX_MASS * (1.0 - 1e-6):  # nothing bounds it
                 intervals[name], bindings[name] = (_clean(m_lo, 1.0), math.inf), ()
             else:
@@ -584,8 +630,40 @@ class _CapacityProgram:
         return out
 
     def _end(self, w, torque, objective):
+        self.solved += 1
         return self._prog.solve(None, None, np.zeros(6), torque, mass_column=w,
                                 bounds=(0.0, MAX_MASS), objective=objective)
+
+
+def _has_opposite_pair(vectors) -> bool:
+    """Whether two of the (non-zero) vectors are opposite: d and −d (to 1e-12)."""
+    for i, u in enumerate(vectors):
+        nu = float(np.linalg.norm(u))
+        if nu == 0.0:
+            continue
+        for v in vectors[i + 1:]:
+            if float(np.linalg.norm(u + v)) <= 1e-12 * nu:
+                return True
+    return False
+
+
+def _opposite_held(loads: dict, held: dict) -> bool:
+    """Whether two held upper ends lie on opposite loads (then a massless object is held).
+
+    m₁ w₁ and m₂ w₂ held with w₂ = −k w₁ (k > 0, both forces only): the mix λ m₁ w₁ +
+    (1 − λ) m₂ w₂ = 0 at λ = k m₂ / (m₁ + k m₂) is held too (the set is convex).
+    """
+    units = []
+    for name, m in held.items():
+        u = loads[name][:3].tolist()
+        n = math.hypot(*u)
+        if m > 0.0 and n > 0.0:
+            units.append([x / n for x in u])
+    for i, u in enumerate(units):
+        for v in units[i + 1:]:
+            if math.hypot(u[0] + v[0], u[1] + v[1], u[2] + v[2]) <= 1e-12:
+                return True
+    return False
 
 
 def _clean(m_lo: float, scale: float) -> float:
@@ -610,6 +688,8 @@ def _combine(intervals: dict, bindings: dict) -> Capacity:
 def _maps_key(q, T, g):
     """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
     def real(x) -> bytes:
+        if type(x) is np.ndarray and x.dtype == np.float64:  # the usual case: no copy
+            return x.tobytes()
         a = np.asarray(x)
         if a.dtype.kind not in "fiu":  # complex, strings, objects: no key (the checks refuse)
             raise TypeError
@@ -637,6 +717,7 @@ class _Limits:
 
     def __init__(self, cs, offsets, hand_exo, human_budget, point, branch):
         self.point, self.branch = point, branch
+        self._memo = {}  # the last checked pose and gravity, by their bytes
         self.fingers, self.rows = [], []  # rows: (name, finger index, kind)
         self.n = int(offsets[-1])
         if hand_exo is None:
@@ -685,6 +766,9 @@ class _Limits:
                                           for d in drives]),
                          m_lo=np.array([d.motor_limits[0] for d in drives]),
                          m_hi=np.array([d.motor_limits[1] for d in drives]))
+                # the SEA range's ends at θ_exo = θ₀: kk (r_m (m − offset)) [N·m]
+                f["t_lo0"] = f["kk"] * (f["r_m"] * (f["m_lo"] - f["offset"]))
+                f["t_hi0"] = f["kk"] * (f["r_m"] * (f["m_hi"] - f["offset"]))
             else:
                 human = list(finger.joint_names)
                 f.update(joints=())
@@ -695,6 +779,38 @@ class _Limits:
             for j in f["human_joints"]:
                 self.rows.append((f"human torque budget at {j}", len(self.fingers), "human"))
             self.fingers.append(f)
+
+    def _checked(self, slot: str, x, check):
+        """``check(x)``, kept for the same values (the pose's orthonormality check is 35 µs)."""
+        if type(x) is np.ndarray and x.dtype == np.float64:
+            key = (x.shape, x.tobytes())
+        elif type(x) in (list, tuple) and all(type(v) in (float, int) for v in x):
+            # plain numbers (a list of them: how gravity is usually given); the types are
+            # part of the key
+            key = tuple((type(v), v) for v in x)
+        else:
+            key = None
+        kept = self._memo.get(slot)
+        if key is not None and kept is not None and kept[0] == key:
+            return kept[1]
+        value = check(x)
+        if key is not None:
+            self._memo[slot] = (key, value)
+        return value
+
+    def _rotations(self, T_hand_object) -> list[np.ndarray]:
+        """Check the pose and give the object frame's rotation in each finger's base frame."""
+        R = _rotation(T_hand_object)
+        return [f["R_bh"].T @ R for f in self.fingers]
+
+    def _set_gravity(self, gravity) -> bool:
+        """Check gravity [m/s², hand frame] and set it in every finger's own model copy."""
+        import pinocchio as pin
+
+        g_hand = _gravity(gravity, "gravity")
+        for f in self.fingers:
+            f["model"].gravity = pin.Motion(f["R_bh"].T @ g_hand, np.zeros(3))
+        return True
 
     def affine(self, q, T_hand_object, gravity):
         """(M, c, lo, hi, per-finger maps): every torque row's τ = M f + c ∈ [lo, hi]."""
@@ -710,44 +826,43 @@ class _Limits:
         if not isinstance(q, dict):
             raise InvalidInputError(
                 f"q must be a dict of finger name to joint angles, got {type(q).__name__}")
-        R_ho = _rotation(T_hand_object)
-        g_hand = None if gravity is None else _gravity(gravity, "gravity")
+        # per finger: the object frame's rotation into its base frame; gravity set in its
+        # own model copy (both kept while the pose and gravity stay the same)
+        R_fo = self._checked("T", T_hand_object, self._rotations)
+        has_g = gravity is not None and self._checked("g", gravity, self._set_gravity)
         M = np.zeros((k, self.n))
         c, lo, hi = np.zeros(k), np.zeros(k), np.zeros(k)
         maps, row = [], 0
-        for f in self.fingers:
+        for f, R in zip(self.fingers, R_fo, strict=True):
             name, finger = f["name"], f["finger"]
             if name not in q:
                 raise InvalidInputError(f"q has no angles for finger '{name}'")
             qf = as_vector(q[name], finger.nq, f"q[{name!r}]", "rad")
             J = finger.jacobian(qf, point=self.point)  # (3, n) in the base frame
-            Mf = J.T @ (f["R_bh"].T @ R_ho)  # τ_f = Jᵀ R_bhᵀ R_ho f_i + bias
+            Mf = J.T @ R  # τ_f = Jᵀ R_bhᵀ R_ho f_i + bias
             bias = PASSIVE_STIFFNESS * (qf - f["rest"])  # passive_torques
-            if g_hand is not None:
-                bias = bias + _link_gravity_into(f["model"], f["data"], qf, f["R_bh"].T @ g_hand)
+            if has_g:  # the links' weight (the model's gravity set by _set_gravity)
+                bias += _link_gravity(f["model"], f["data"], qf)
             m = {"Mf": Mf, "cf": bias}
             col = f["col"]
+            idx = f["human_idx"]
             if f["module"] is not None:
                 qe, Jfe = f["module"].exo_angles_and_jacobian(qf)
                 Me, ce = Jfe.T @ Mf, Jfe.T @ bias
-                spring = f["r_j"] * (qe - f["theta0"])
-                t_lo = f["kk"] * (f["r_m"] * (f["m_lo"] - f["offset"]) - spring)
-                t_hi = f["kk"] * (f["r_m"] * (f["m_hi"] - f["offset"]) - spring)
+                spring = f["kk"] * f["r_j"] * (qe - f["theta0"])
+                t_lo, t_hi = f["t_lo0"] - spring, f["t_hi0"] - spring
                 r = len(f["joints"])
                 M[row:row + r, col:col + 3] = Me
                 c[row:row + r], lo[row:row + r], hi[row:row + r] = ce, t_lo, t_hi
                 row += r
                 m.update(M=Me, c=ce, qe=qe, lo=t_lo, hi=t_hi)
-                idx = f["human_idx"]
-                Mh, ch = Mf[idx], bias[idx]
                 if idx:
                     A = f["module"].applied_map(qe)[idx]
-                    Mh, ch = Mh - A @ Me, ch - A @ ce
-            else:
-                idx = f["human_idx"]
+                    Mh, ch = Mf[idx] - A @ Me, bias[idx] - A @ ce
+            elif idx:
                 Mh, ch = Mf[idx], bias[idx]
-            r = len(idx)
-            if r:
+            if idx:
+                r = len(idx)
                 M[row:row + r, col:col + 3] = Mh
                 c[row:row + r] = ch
                 lo[row:row + r], hi[row:row + r] = -self.budget, self.budget
@@ -797,7 +912,8 @@ class _Structure:
         for r, (i, vec) in enumerate(eq):
             E[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
         self.eq_matrix = np.vstack([self.G, E])
-        self.eq_pinv = np.linalg.pinv(self.eq_matrix)
+        # (no zero rows beyond the balance: the same pseudo-inverse)
+        self.eq_pinv = np.linalg.pinv(self.eq_matrix) if eq else self.G_pinv
         self.eq_zeros = np.zeros(len(eq))
         self.n_zero = 6 + len(eq)
         self.k = len(self.limits.rows)
@@ -815,6 +931,22 @@ class _Structure:
         self._soc_contacts = np.array([i for i, _ in self.socs], dtype=int)
         self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
         self._uniform = len({c.size for c in cs}) == 1
+        self._mu = np.array([c.mu for c in cs])
+        self._soft = np.array([i for i, c in enumerate(cs) if c.model == "soft"], dtype=int)
+        self._torsion = np.array([cs[i].torsion for i in self._soft])
+        self._frictionless = np.array([i for i, c in enumerate(cs) if c.mu == 0.0], dtype=int)
+        self._spin_in_cone = any(d == 4 for _, d in self.socs)
+        self._exo = _ExoRows(self.limits)
+        # x ↦ the point of the balance (and the zero rows) nearest x: x − E⁺(E x − (−w, 0))
+        self.eq_project = np.eye(self.n) - self.eq_pinv @ self.eq_matrix
+        self.eq_load = self.eq_pinv[:, :6]
+        # rows of the least-force program (no extra variable): the minimum normal forces,
+        # each cone's head and its tail (index `rows`: a padded zero)
+        self._normal_rows = slice(self.n_zero, self.n_zero + len(cs))
+        m, self._heads, _ = self.layout(False)
+        self._tails = np.full((len(self.socs), 3), m, dtype=np.int64)
+        for j, ((_, dim), row) in enumerate(zip(self.socs, self._heads, strict=True)):
+            self._tails[j, :dim - 1] = np.arange(row + 1, row + dim)
         self._fidx = np.array([np.arange(o, o + 3) for o in self.offsets[:-1]])
         # a soft finger's moment (index n: a padded zero for point contacts) and its scale
         self._spin_idx = np.array([self.offsets[i] + 3 if d == 4 else self.n
@@ -866,9 +998,10 @@ class _Structure:
                 A[row + 3, o + 3] = -ct.mu / ct.torsion
         return A, b
 
-    def pattern(self, extra: bool) -> np.ndarray:
+    def pattern(self, extra: bool, A=None) -> np.ndarray:
         """Where a copy's A can be non-zero (fixed: the solver's values are updated in it)."""
-        A, _ = self.constant_rows(extra)
+        if A is None:
+            A, _ = self.constant_rows(extra)
         P = A != 0.0
         P[:6, :self.n] = True  # G (its zeros depend on the contact points)
         for j, (_, fi, _) in enumerate(self.limits.rows):
@@ -890,9 +1023,10 @@ class _Structure:
         """
         if not self.k:
             return np.zeros((0, self.n)), np.zeros(0), np.zeros(0)
-        norm = np.linalg.norm(M, axis=1)
-        s = np.where(norm > 0.0, 1.0 / np.where(norm > 0.0, norm, 1.0), 1.0)
-        rows = np.vstack([M * s[:, None], -M * s[:, None]])
+        norm = np.sqrt((M * M).sum(axis=1))
+        s = np.divide(1.0, norm, out=np.ones_like(norm), where=norm > 0.0)
+        Ms = M * s[:, None]
+        rows = np.concatenate([Ms, -Ms])
         rhs = np.concatenate([(hi - c) * s, (c - lo) * s])
         return rows, rhs, np.concatenate([s, s])
 
@@ -908,19 +1042,18 @@ class _Structure:
                 "soc": clarabel.SecondOrderConeT}
         return [make[k](d) for k, d in layout if d > 0], layout
 
-    def active_at(self, x, tau, lo, hi) -> tuple[str, ...]:
-        """Inequality groups active at a feasible x (within 1e-7), in row order."""
-        F = x[self._fidx]
-        N = self._normals
-        fn = np.einsum("ij,ij->i", F, N)
-        act = [fn - self.fmin <= _TOL, hi - tau <= _TOL, tau - lo <= _TOL]
-        if self.socs:
-            idx = self._soc_contacts
-            ft = F[idx] - fn[idx, None] * N[idx]
-            spin = np.append(x, 0.0)[self._spin_idx] * self._spin_scale
-            act.append(self._soc_mu * fn[idx]
-                       - np.sqrt(np.einsum("ij,ij->i", ft, ft) + spin ** 2) <= _TOL)
-        return tuple(self.names[i] for i in np.flatnonzero(np.concatenate(act)))
+    def within(self, answer, shift) -> bool:
+        """Whether an answer meets every inequality row with the margins ``shift``."""
+        a, z = self.n_zero, self.n_zero + self.n_nonneg
+        if float((answer.s[a:z] - shift[a:z]).min()) < -_TOL:
+            return False
+        return not self.socs or float((answer.room - shift[self._heads]).min()) >= -_TOL
+
+    def active_at(self, answer, lo, hi) -> tuple[str, ...]:
+        """Inequality groups active at a feasible answer (within 1e-7), in row order."""
+        s, tau = answer.s, answer.tau
+        act = np.concatenate([s[self._normal_rows], hi - tau, tau - lo, answer.room]) <= _TOL
+        return tuple(self.names[i] for i in np.flatnonzero(act))
 
     def _group_activity(self, sol):
         """‖A_gᵀ z_g‖ of every inequality group (unchanged by scaling its rows)."""
@@ -955,39 +1088,192 @@ class _Structure:
         keep = keep[np.argsort(-act[keep], kind="stable")]
         return tuple(self.names[i] for i in keep)
 
-    def result(self, x, w, maps, feasible, binding, status, margin) -> ForceDistribution:
-        cs = self.cs
+    def prepare(self, post, M, c, maps) -> None:
+        """Store in ``post`` the maps that turn one solver answer into a result at once.
+
+        One stacked affine map of the forces gives every row's slack without the margins,
+        the torque rows' τ and every finger's joint torques; the motor commands of every exo
+        joint come out in one pass (drives.JointDrive.command, vectorised).
+        """
+        fingers = self.limits.fingers
+        rows = [len(m["cf"]) for m in maps]
+        Mf = np.zeros((sum(rows), self.n))
+        r = 0
+        for f, m, k in zip(fingers, maps, rows, strict=True):
+            Mf[r:r + k, f["col"]:f["col"] + 3] = m["Mf"]
+            r += k
+        cf = np.concatenate([m["cf"] for m in maps]) if maps else np.zeros(0)
+        # y = Y x + y₀, rows: the slacks b − A x (and a padded 0) | τ | the finger torques
+        Y = np.vstack([-post.A, np.zeros((1, self.n)), M, Mf])
+        y0 = np.concatenate([post.b_nominal, [0.0], c, cf])
+        cuts = np.cumsum([len(post.b_nominal) + 1, len(c), len(cf)])
+        post.answer = _AnswerMap(self, Y, y0, cuts, np.cumsum([0] + rows))
+        exo = [m for f, m in zip(fingers, maps, strict=True) if f["module"] is not None]
+        if exo:
+            e = self._exo
+            post.spring = e.r_j * (np.concatenate([m["qe"] for m in exo]) - e.theta0)
+            post.t_lo = np.concatenate([m["lo"] for m in exo])
+            post.t_hi = np.concatenate([m["hi"] for m in exo])
+
+    def result(self, answer, post, feasible, binding, status, margin) -> ForceDistribution:
+        cs, x = self.cs, answer.x
         if self._uniform:  # every contact the same size: one reshape
             F = x.reshape(len(cs), -1).copy()
         else:
             F = np.zeros((len(cs), max(c.size for c in cs)))
             for i, c in enumerate(cs):
                 F[i, :c.size] = x[self.offsets[i]:self.offsets[i + 1]]
-        tau_f, tau_e, margins, commands = {}, {}, {}, {}
-        for f, m in zip(self.limits.fingers, maps, strict=True):
-            fi = x[f["col"]:f["col"] + 3]
-            tau_f[f["name"]] = m["Mf"] @ fi + m["cf"]
-            if f["module"] is None:
-                continue
-            te = m["M"] @ fi + m["c"]
-            tau_e[f["name"]] = te
-            # Each drive's MotorCommand (drives.JointDrive.command, vectorised).
-            motor = (te / f["kk"] + f["r_j"] * (m["qe"] - f["theta0"])) / f["r_m"] + f["offset"]
-            margin_j = np.minimum(te - m["lo"], m["hi"] - te).tolist()
-            saturated = ((motor < f["m_lo"]) | (motor > f["m_hi"])).tolist()
-            commands[f["name"]] = tuple(map(MotorCommand, te.tolist(), (te / f["kk"]).tolist(),
-                                            motor.tolist(), saturated, margin_j))
-            margins.update(zip(f["joints"], margin_j, strict=True))
+        tf, cut = answer.tau_finger, answer.finger_cuts
+        tau_f = {f["name"]: tf[cut[i]:cut[i + 1]] for i, f in enumerate(self.limits.fingers)}
+        tau_e, margins, commands = {}, {}, {}
+        e = self._exo
+        if e is not None:
+            te = answer.tau[e.rows]
+            deflection = te / e.kk
+            motor = (deflection + post.spring) / e.r_m + e.offset
+            margin_j = np.minimum(te - post.t_lo, post.t_hi - te).tolist()
+            saturated = ((motor < e.m_lo) | (motor > e.m_hi)).tolist()
+            te_l, defl_l, motor_l = te.tolist(), deflection.tolist(), motor.tolist()
+            cut = e.split
+            for i, name in enumerate(e.fingers):
+                a, z = cut[i], cut[i + 1]
+                tau_e[name] = te[a:z]
+                commands[name] = tuple(map(MotorCommand, te_l[a:z], defl_l[a:z], motor_l[a:z],
+                                           saturated[a:z], margin_j[a:z]))
+            margins = dict(zip(e.joints, margin_j, strict=True))
         return ForceDistribution(
-            bool(feasible), tuple(binding), F, float(np.linalg.norm(self.G @ x + w)),
-            _friction_margins(cs, F), tau_f, tau_e, margins, commands, status,
+            bool(feasible), tuple(binding), F, float(np.sqrt(answer.residual @ answer.residual)),
+            self.friction_margins(F, answer), tau_f, tau_e, margins, commands, status,
             (float(margin[0]), float(margin[1])))
+
+    def friction_margins(self, F, s=None) -> np.ndarray:
+        """:func:`~exohand.grasp.friction_margin` of every contact, without re-validating.
+
+        With ``s`` (an :class:`_Answer` of these forces) the cones' heads and tails are read
+        from its slacks; only frictionless contacts are computed from the forces.
+        """
+        N = self._normals
+        if s is None:
+            fn = np.einsum("ij,ij->i", F[:, :3], N)
+            ft = F[:, :3] - fn[:, None] * N
+            out = self._mu * fn - np.sqrt(np.einsum("ij,ij->i", ft, ft))
+        else:
+            s, room = s.s, s.room
+            fn = s[self._normal_rows] + self.fmin
+            out = np.empty(len(fn))
+            if self._spin_in_cone:  # the room counts μ τ_n / γ: the tangential force alone
+                t = s[self._tails[:, :2]]
+                out[self._soc_contacts] = s[self._heads] - np.sqrt((t * t).sum(axis=1))
+            elif self.socs:
+                out[self._soc_contacts] = room
+            if self._frictionless.size:
+                i = self._frictionless
+                ft = F[i, :3] - fn[i, None] * N[i]
+                out[i] = -np.sqrt(np.einsum("ij,ij->i", ft, ft))
+        out = np.where(fn < 0.0, np.minimum(out, fn), out)
+        if self._soft.size:  # the separate |τ_n| ≤ γ f_n bound (γ = 0: no moment at all)
+            i = self._soft
+            spin = np.abs(F[i, 3])
+            bound = np.where(self._torsion > 0.0,
+                             fn[i] - spin / np.where(self._torsion > 0.0, self._torsion, 1.0),
+                             -spin)
+            out[i] = np.minimum(out[i], bound)
+        return out
+
+
+class _ExoRows:
+    """The exo joints of a grasp's torque rows, stacked (None when no finger wears a module).
+
+    Their rows in M (each finger's exo rows, then its human rows: :meth:`_Limits.affine`),
+    and each drive's constants, for every motor command at once.
+    """
+
+    def __new__(cls, limits):
+        if not any(f["module"] is not None for f in limits.fingers):
+            return None
+        return super().__new__(cls)
+
+    def __init__(self, limits):
+        exo = [f for f in limits.fingers if f["module"] is not None]
+        rows, row = [], 0
+        for f in limits.fingers:
+            r = len(f["joints"]) if f["module"] is not None else 0
+            rows += range(row, row + r)
+            row += r + len(f["human_idx"])
+        self.rows = np.array(rows, dtype=int)
+        self.fingers = [f["name"] for f in exo]
+        self.joints = [j for f in exo for j in f["joints"]]
+        self.split = np.cumsum([0] + [len(f["joints"]) for f in exo]).tolist()
+        for key in ("kk", "r_m", "r_j", "theta0", "offset", "m_lo", "m_hi"):
+            setattr(self, key, np.concatenate([f[key] for f in exo]))
+
+
+class _Answer(NamedTuple):
+    """One answer at a posture: forces, slacks, torques (from :class:`_AnswerMap`)."""
+
+    x: np.ndarray  # the forces [N, N·m]
+    s: np.ndarray  # each row's slack b − A x without the margins, a padded 0 last
+    room: np.ndarray  # each cone's head less its tail's norm (≥ 0 inside) [N]
+    tau: np.ndarray  # the torque rows' τ = M f + c [N·m]
+    tau_finger: np.ndarray  # every finger's joint torques, stacked [N·m]
+    finger_cuts: np.ndarray  # where each finger's torques start and end in tau_finger
+    residual: np.ndarray  # G f + w [N, N·m]
+
+
+class _AnswerMap:
+    """x_raw, w ↦ :class:`_Answer` at one posture: the projection, then one stacked product.
+
+    The projection x − E⁺(E x − (−w, 0)) puts the balance (and the zero rows) exact; the
+    stacked rows (:meth:`_Structure.prepare`) give the slacks, τ and the finger torques.
+    """
+
+    def __init__(self, base, Y, y0, cuts, finger_cuts):
+        self._base, self._Y, self._y0 = base, Y, y0
+        self._cuts, self._finger_cuts = cuts.tolist(), finger_cuts
+        self._blocks = None
+        dims = {d for _, d in base.socs}
+        if len(dims) == 1:  # every cone the same size: its rows are one (k, d) block
+            d, h = dims.pop(), int(base._heads[0])
+            self._blocks = (h, h + d * len(base.socs), d)
+
+    def __call__(self, x, w, *, project: bool = True) -> _Answer:
+        b = self._base
+        if project:
+            x = b.eq_project @ x - b.eq_load @ w
+        y = self._Y @ x + self._y0
+        a, c, d = self._cuts
+        s = y[:a]
+        if self._blocks is not None:
+            lo, hi, dim = self._blocks
+            block = s[lo:hi].reshape(-1, dim)
+            tail = block[:, 1:]
+            room = block[:, 0] - np.sqrt((tail * tail).sum(axis=1))
+        elif b.socs:
+            tail = s[b._tails]
+            room = s[b._heads] - np.sqrt((tail * tail).sum(axis=1))
+        else:
+            room = s[:0]
+        return _Answer(x, s, room, y[a:c], y[c:d], self._finger_cuts, b.G @ x + w)
+
+
+class _Posture:
+    """What the least-force solves at one (q, T_hand_object, gravity) reuse (set by ForceQP).
+
+    The torque rows' maps and their program values (``data``, its dense ``A``, the right-hand
+    sides with and without the margins), the objective, and the stacked maps that turn one
+    answer into finger and exo torques and motor commands (:meth:`_Structure.outputs_into`).
+    """
 
 
 class _Solution:
     def __init__(self, ok, x, z, status, program, data):
-        self.ok, self.x, self.z, self.status = ok, x, z, status
+        self.ok, self.x, self._z, self.status = ok, x, z, status
         self._program, self._data = program, data
+
+    @property
+    def z(self) -> np.ndarray | None:
+        """The duals (read only for what binds: converted when asked)."""
+        return None if self._z is None else np.array(self._z, dtype=float)
 
     @property
     def A(self) -> np.ndarray:
@@ -1015,7 +1301,7 @@ class _Program:
         self.base, self.extra = base, extra
         ext = extra is not None
         A, b = base.constant_rows(ext)
-        pattern = base.pattern(ext)
+        pattern = base.pattern(ext, A)
         self.shape = A.shape
         cols, rows = np.nonzero(pattern.T)  # column-major: CSC order
         self.rows, self.cols = rows, cols
@@ -1042,6 +1328,9 @@ class _Program:
         for j, ((_, dim), row) in enumerate(zip(base.socs, self.first, strict=True)):
             tails[j, :dim - 1] = np.arange(row + 1, row + dim)
         self.tails = tails
+        self._zero_end, self._nonneg_end = base.n_zero, int(self.nonneg[-1]) + 1 if len(
+            self.nonneg) else base.n_zero
+        self._slack = np.zeros(m + 1)  # the slacks, and a padded zero for the tails
         n, t = base.n, base.t_rows
         force_cols = np.zeros((2 * base.k, 3), dtype=np.int64)
         for j, (_, fi, _) in enumerate(base.limits.rows):
@@ -1053,6 +1342,43 @@ class _Program:
             self.load_pos = pos[np.arange(6), n]
             self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
         self.solver, self.P_last, self.q_last, self._lp = None, None, None, {}
+        self._data_last = None
+
+    def values(self, torque, *, mass_column=None, extra_column=None) -> np.ndarray:
+        """A's values (CSC order) with the torque rows and the extra column filled in."""
+        base = self.base
+        data = self.data0.copy()
+        if base.k:
+            data[self.t_pos] = torque[0][self.trow_index, self.force_cols]
+        if mass_column is not None:
+            data[self.load_pos] = mass_column
+        if extra_column is not None:
+            d_cone, d_rows = extra_column
+            data[self.cone_pos] = d_cone
+            if base.k:
+                data[self.trow_pos] = d_rows
+        return data
+
+    def rhs(self, w, torque, *, cone_shift=None, row_shift=None, bounds=None) -> np.ndarray:
+        """b: the balance's −w, the torque rows' bounds, the margins and e's bounds."""
+        base = self.base
+        b = self.b0.copy()
+        b[:6] = -w
+        if base.k:
+            b[base.t_rows] = torque[1]
+            if row_shift is not None:
+                b[base.t_rows] -= row_shift
+        if cone_shift is not None and len(self.first):
+            b[self.first] -= cone_shift
+        if bounds is not None:
+            b[self.bounds[0]], b[self.bounds[1]] = -bounds[0], bounds[1]
+        return b
+
+    def dense(self, data) -> np.ndarray:
+        """A as a dense array (small: for the residual and the slacks of one posture)."""
+        A = np.zeros(self.shape)
+        A[self.rows, self.cols] = data
+        return A
 
     def solve(self, P, q, w, torque, *, cone_shift=None, row_shift=None, mass_column=None,
               extra_column=None, bounds=None, objective="max") -> _Solution:
@@ -1061,39 +1387,28 @@ class _Program:
         ``P``, ``q``: the objective ½ xᵀP x + qᵀx; None with an extra variable: ``objective``
         "max" (max e) or "min" (min e).
         """
-        import clarabel
-        import scipy.sparse as sp
-
-        base = self.base
-        rows, rhs, _ = torque
-        data = self.data0.copy()
-        b = self.b0.copy()
-        b[:6] = -w
-        if base.k:
-            data[self.t_pos] = rows[self.trow_index, self.force_cols]
-            b[base.t_rows] = rhs
-        if mass_column is not None:
-            data[self.load_pos] = mass_column
-        if extra_column is not None:
-            d_cone, d_rows = extra_column
-            data[self.cone_pos] = d_cone
-            if base.k:
-                data[self.trow_pos] = d_rows
-        if cone_shift is not None and len(self.first):
-            b[self.first] -= cone_shift
-        if row_shift is not None and base.k:
-            b[base.t_rows] -= row_shift
-        if bounds is not None:
-            b[self.bounds[0]], b[self.bounds[1]] = -bounds[0], bounds[1]
-        N = self.shape[1]
+        data = self.values(torque, mass_column=mass_column, extra_column=extra_column)
+        b = self.rhs(w, torque, cone_shift=cone_shift, row_shift=row_shift, bounds=bounds)
         if P is None:  # an LP on the extra variable: max e or min e (the same arrays reused)
             pdata, q = self._lp.get(objective, (None, None))
             if pdata is None:
-                pdata, q = np.zeros(len(self.prow)), np.zeros(N)
-                q[base.n] = -1.0 if objective == "max" else 1.0
+                pdata, q = np.zeros(len(self.prow)), np.zeros(self.shape[1])
+                q[self.base.n] = -1.0 if objective == "max" else 1.0
                 self._lp[objective] = (pdata, q)
         else:
             pdata = P[self.prow, self.pcol]
+        return self.run(data, b, pdata, q)
+
+    def run(self, data, b, pdata, q, A=None, *, check: bool = True) -> _Solution:
+        """Solve with these values (A's ``data``, ``b``, P's ``pdata``, ``q``), kept solver.
+
+        Only what changed since the last solve is passed to the solver. ``A``: ``data`` as
+        a dense array, for a faster check of the answer; ``check=False``: ``ok`` is the
+        solver's status and a finite x only (the caller checks the answer it returns).
+        """
+        import clarabel
+        import scipy.sparse as sp
+
         if self.solver is None:
             s = clarabel.DefaultSettings()
             s.verbose = False
@@ -1104,36 +1419,45 @@ class _Program:
                 # fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2 iterations
                 # more. The programs on a mass or a margin keep 1e-8 (a capacity to 1e-8).
                 s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+            N = self.shape[1]
             self.solver = clarabel.DefaultSolver(
                 sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)), q,
                 sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape), b,
                 self.cones, s)
-        else:  # only what changed (P and q stay for least force and for the LPs)
-            same = (pdata is self.P_last and q is self.q_last) or (
+        else:  # only what changed
+            same_p = (pdata is self.P_last and q is self.q_last) or (
                 self.P_last is not None and np.array_equal(pdata, self.P_last)
                 and np.array_equal(q, self.q_last))
-            if same:
+            same_a = data is self._data_last
+            if same_p and same_a:
+                self.solver.update(b=b)
+            elif same_p:
                 self.solver.update(A=data, b=b)
             else:
                 self.solver.update(P=pdata, q=q, A=data, b=b)
-        self.P_last, self.q_last = pdata, q
+        self.P_last, self.q_last, self._data_last = pdata, q, data
         sol = self.solver.solve()
         status = str(sol.status)
-        x = np.array(sol.x)
-        ok = status in ("Solved", "AlmostSolved") and np.isfinite(x).all() and self._met(
-            data, b, x)
-        return _Solution(ok, x, np.array(sol.z), status.lower(), self, data)
+        xs = sol.x
+        x = np.array(xs)
+        # a NaN or inf anywhere makes the sum non-finite (so does an overflow: refused too)
+        ok = status in ("Solved", "AlmostSolved") and math.isfinite(sum(xs)) and (
+            not check or self._met(data, b, x, A))
+        return _Solution(ok, x, sol.z, status.lower(), self, data)
 
-    def _met(self, data, b, x) -> bool:
+    def _met(self, data, b, x, A=None) -> bool:
         """Whether A x + s = b with s in the cones, within _TOL (the answer is trusted)."""
-        s = b - np.bincount(self.rows, weights=data * x[self.cols], minlength=self.shape[0])
-        if self.zero.size and float(np.max(np.abs(s[self.zero]))) > 1e-6:
+        s = self._slack
+        s[:-1] = b - (A @ x if A is not None else np.bincount(
+            self.rows, weights=data * x[self.cols], minlength=self.shape[0]))
+        nz, nn = self._zero_end, self._nonneg_end  # the zero rows, then the nonnegative ones
+        if nz and float(np.abs(s[:nz]).max()) > 1e-6:
             return False
-        if self.nonneg.size and float(np.min(s[self.nonneg])) < -_TOL:
+        if nn > nz and float(s[nz:nn].min()) < -_TOL:
             return False
         if self.first.size:
-            tails = np.append(s, 0.0)[self.tails]
-            if float(np.max(np.sqrt(np.sum(tails ** 2, axis=1)) - s[self.first])) > _TOL:
+            tails = s[self.tails]
+            if float((np.sqrt((tails * tails).sum(axis=1)) - s[self.first]).max()) > _TOL:
                 return False
         return True
 
@@ -1188,27 +1512,12 @@ def passive_torques(finger, q: np.ndarray) -> np.ndarray:
     return PASSIVE_STIFFNESS * (np.asarray(q, dtype=float) - rest)
 
 
-def _link_gravity_into(model, data, q, g_base) -> np.ndarray:
-    """Joint torques that hold the finger's links against gravity ``g_base`` [N·m].
+def _link_gravity(model, data, q) -> np.ndarray:
+    """Joint torques that hold the finger's links against the model's gravity [N·m].
 
-    ``model`` is the solver's own copy of the finger's model: setting its gravity touches
-    nothing shared.
+    ``model`` is the solver's own copy of the finger's model (its gravity set by
+    :meth:`_Limits._set_gravity`): nothing shared changes.
     """
     import pinocchio as pin
 
-    model.gravity = pin.Motion(np.asarray(g_base, dtype=float), np.zeros(3))
-    return np.array(pin.computeGeneralizedGravity(model, data, q))
-
-
-def _friction_margins(cs, F) -> np.ndarray:
-    """:func:`~exohand.grasp.friction_margin` of every contact, without re-validating."""
-    N = np.array([c.normal for c in cs])
-    fn = np.einsum("ij,ij->i", F[:, :3], N)
-    ft = F[:, :3] - fn[:, None] * N
-    out = np.array([c.mu for c in cs]) * fn - np.sqrt(np.einsum("ij,ij->i", ft, ft))
-    out = np.where(fn < 0.0, np.minimum(out, fn), out)
-    for i, c in enumerate(cs):
-        if c.model == "soft":
-            out[i] = min(out[i], fn[i] - abs(float(F[i, 3])) / c.torsion if c.torsion > 0.0
-                         else -abs(float(F[i, 3])))
-    return out
+    return pin.computeGeneralizedGravity(model, data, q).copy()
