@@ -441,6 +441,47 @@ def t_mesh(rng):
     return Call(pick(rng, mesh.closest, mesh.signed_distance), (p,))
 
 
+def t_object_spec(rng):
+    """Objects as plain data for a plant: ObjectSpec's checks, spec() and from_spec()."""
+    from exohand.types import ObjectSpec
+
+    which = int(rng.integers(3))
+    if which == 0:  # a primitive's spec, back to a grasp object
+        kind = pick(rng, *_PRIMITIVES)
+        try:
+            obj = getattr(grasp, kind)(*_primitive_args(rng, kind), mass=0.05)
+        except Exception:  # noqa: BLE001 - a refused primitive: try the spec of a good one
+            obj = grasp.Sphere(0.02, mass=0.05)
+        mu = pick(rng, 0.5, float(rng.uniform(0.0, 2.0)), NAN, -1.0, 11.0, "mu")
+        if rng.random() < 0.5:
+            return Call(obj.spec, (), {"friction": mu})
+        return Call(_spec_round_trip, (obj, mu))
+    if which == 1:  # a mesh: from arrays (no file: refused unless mesh_path=) or from a file
+        mesh = cube_mesh() if rng.random() < 0.3 else grasp.Mesh.from_file(
+            mesh_files()["cube.obj"], mass=0.05)
+        return Call(_spec_round_trip, (mesh, 0.5))
+    good = {"shape": "box", "size": (0.01, 0.02, 0.03), "mesh_path": None, "mass": 0.05,
+            "com": np.zeros(3), "inertia": 1e-6 * np.eye(3), "friction": 0.5}
+    bad = {"shape": ["cube", 3, None, "mesh"], "size": [(0.01,), (-0.01, 0.02, 0.03),
+                                                        (NAN, 0.1, 0.1), "s", (1e6, 1, 1)],
+           "mesh_path": [3, mesh_files()["open.obj"], mesh_files()["missing.obj"]],
+           "mass": [0.0, -1.0, NAN, INF, "m"], "com": [np.full(3, NAN), np.zeros(2), "c"],
+           "inertia": [np.diag([1e-6, 1e-6, 1e-5]), -np.eye(3), np.ones((3, 3)), np.eye(2),
+                       np.full((3, 3), NAN)],
+           "friction": [-0.1, NAN, 1e3, "mu"]}
+    kw = variant(rng, good, bad, 0.3)
+    spec = Call(ObjectSpec, (kw.pop("shape"), kw.pop("size"), kw.pop("mesh_path")), kw)
+    return spec if rng.random() < 0.5 else Call(_from_spec_of, (spec,))
+
+
+def _spec_round_trip(obj, mu):
+    return grasp.from_spec(obj.spec(friction=mu))
+
+
+def _from_spec_of(spec: Call):
+    return grasp.from_spec(spec.fn(*spec.args, **spec.kwargs))
+
+
 def t_load(rng):
     names = grasp.objects.names()
     return Call(grasp.objects.load, (pick(rng, *names, *names, "nope", "", 3, None, "mug.stl"),),
@@ -1020,6 +1061,7 @@ TARGETS: dict[str, dict[str, Callable]] = {
     "grasp": {"Contact": t_contact, "Contact.moved": t_contact_moved,
               "grasp_matrix": t_grasp_matrix, "cones": t_cone, "friction_margin": t_margin,
               "objects": t_objects, "Mesh": t_mesh, "objects.load": t_load,
+              "ObjectSpec": t_object_spec,
               "gravity_wrench": t_gravity_wrench,
               "distribute_forces": t_distribute, "distribute_forces (exo)": t_distribute_exo,
               "ForceQP.solve": t_force_qp, "capacity": t_capacity,
