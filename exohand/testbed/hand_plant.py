@@ -1,0 +1,1036 @@
+"""The hand plant: index, middle and thumb wearing the Maestro-style exo, in MuJoCo.
+
+The whole-hand sibling of :mod:`exohand.testbed.plant`, under the same rules: it stands in for
+hardware, imports no model code (``hand``, ``exo``, ``control``, ``models``, ``grasp``, …;
+the import contract in ``pyproject.toml`` checks it), and is built from the shipped
+``urdf/hand_exo.urdf`` (through :func:`exohand.assets.urdf_path`) and its own parameter table
+(:func:`parameter_table`, every number [R] sourced or [E] estimated, with a range sampled per
+seed). What it builds from the URDF:
+
+* the **loops**, all nine (three per finger) in ``mode="full"``, closed by MuJoCo ``connect``
+  equalities at the ``closing_<finger>_<loop>_1/_2`` frames: rigid pins on the mechanical
+  testbed fingers, softened to a strap's measured stiffness on a human hand. In
+  ``mode="built"`` (the Maestro as built) the index and middle modules lose their DIP four-bar:
+  the finger's ab/ad is held (its joint removed, at ``built_abad``), the exo ab/ad follows
+  passively and the DIP follows θ_dip = k θ_pip (a joint equality, k = ``dip_coupling``), so
+  seven loops remain;
+* the thumb's braced MCP ab/ad (``thumb_mcp_abad``) held at ``thumb_brace`` by a joint
+  equality when the URDF has it as a revolute joint; if the URDF makes it ``fixed`` (the brace
+  in the model itself) there is nothing to hold;
+* per actuated exo joint (:data:`ACTUATED`): a **motor** hinge with its reflected inertia and a
+  position servo whose command is clamped to the motor limits, the **SEA** as a fixed tendon
+  ``r_m θ_m − r_j θ_j`` (two springs, a two-value ``springlength`` for the cable's dead band)
+  and the **sheath friction** as a tendon ``r_j θ_j`` with a capstan-law ``frictionloss``;
+* the finger joints' passive stiffness (relaxed at a resting posture), damping and dry friction
+  per subject, and their range stops;
+* a **free object** (:class:`ObjectSpec`-like plain data: shape, size, mass, centre of mass,
+  inertia, friction), held where ``obj_pose`` puts it until :meth:`HandPlant.release_object`,
+  touching the palm and the finger links (not the exo links) with the object's friction;
+* **sensors** as MuJoCo sensors: ``jointpos`` of the motors, the exo joints and the finger
+  joints (quantised, noise and zero offsets applied here), ``framepos`` of the pads and
+  ``framepos``/``framequat`` of the object (motion capture, marker noise); the pads' contact
+  forces are MuJoCo's own (:func:`mujoco.mj_contactForce`), not a map of exohand's.
+
+The object arrives as plain data so that the plant imports nothing from ``grasp``: any object
+with the attributes of ``exohand.types.ObjectSpec`` will do (:func:`object_spec_fields`).
+
+Frames: the world is the hand frame (the ``hand`` link is fixed at the world origin), x
+distal, y palmar, z radial; ``gravity_hand`` is gravity in it [m/s²].
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import mujoco
+import numpy as np
+
+from .. import assets
+from .._validate import as_float, as_seed, as_vector, check_name, rigid_transform
+from ..errors import AssemblyError, InvalidInputError, ModelError
+from .plant import Parameter
+
+__all__ = ["ACTUATED", "FINGERS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
+           "SUBJECTS", "hand_parameter_table", "object_spec_fields", "sample_hand_parameters"]
+
+FINGERS = ("index", "middle", "thumb")
+MODES = ("full", "built")
+SUBJECTS = ("human", "testbed")
+SHAPES = ("sphere", "cylinder", "box", "ellipsoid", "capsule", "mesh")
+# The exo joints of each module, in exo order (qe[i] mainly drives finger joint i).
+EXO_KINDS = {"index": ("mcp_abad", "mcp", "pip", "dip"), "middle": ("mcp_abad", "mcp", "pip", "dip"),
+             "thumb": ("cmc_abad", "cmc", "mcp", "ip")}
+FINGER_KINDS = {"index": ("mcp_abad", "mcp", "pip", "dip"),
+                "middle": ("mcp_abad", "mcp", "pip", "dip"),
+                "thumb": ("cmc_abad", "cmc", "mcp_abad", "mcp", "ip")}
+LOOP_KINDS = {"index": ("mcp", "pip", "dip"), "middle": ("mcp", "pip", "dip"),
+              "thumb": ("cmc", "mcp", "ip")}
+PASSIVE_KINDS = {"index": ("mcp_slide", "pip_coupler", "dip_coupler"),
+                 "middle": ("mcp_slide", "pip_coupler", "dip_coupler"),
+                 "thumb": ("cmc_slide", "mcp_coupler", "ip_coupler")}
+# Actuated exo joints by mode: every exo joint (the seed's general design), or the Maestro as
+# built (index and middle: MCP and PIP; the thumb's four) — as HandExo.maestro(mode=...).
+ACTUATED = {"full": EXO_KINDS,
+            "built": {"index": ("mcp", "pip"), "middle": ("mcp", "pip"),
+                      "thumb": EXO_KINDS["thumb"]}}
+LOOPS = {"full": LOOP_KINDS,
+         "built": {"index": ("mcp", "pip"), "middle": ("mcp", "pip"), "thumb": LOOP_KINDS["thumb"]}}
+BRACED = "thumb_mcp_abad"  # the thumb module's braced joint (a revolute joint, or fixed)
+
+CONTROL_DT = 1e-3  # [s] one step(): the 1 kHz control loop
+MIN_TIMESTEP = 1e-5  # [s]
+MAX_GRAVITY = 100.0  # [m/s²] a hand on a centrifuge at most
+MAX_SETTLE = 10.0  # [s]
+PALM_DOWN = (0.0, 9.81, 0.0)  # [m/s²] gravity in the hand frame, y palmar pointing down
+ASSEMBLY_STEP = 0.05  # [rad] continuation step of the start-posture closure
+CONTACT_TORSION = 0.005  # [m] torsional friction length of the object geom (condim 3: unused)
+
+_MAESTRO = "REFERENCE §3 (Maestro group's code)"
+_EXOSEA = ("cMaestroHand exosea.cpp: the desired motor angle is clamped to [−π/6, π/5] "
+           "(finger.cpp 'Full ROM Limits')")
+_PMC = "PMC7775510 Table 2 (healthy index MCP passive stiffness)"
+_SCHIEBL = ("Schiebl et al. 2025, Sensors 25(15):4605: human-exoskeleton interface, median "
+            "translational stiffness 2.1-4.5 N/mm")
+_LEE_JUNG = ("Lee & Jung 2014, Int J Occup Saf Ergon 20(1):91-101 (resting finger angles); "
+             "the range is our reading")
+_SEED_FINGER = "seed §IV.A.2: a mechanical testbed finger rigidly attached to the exo"
+
+# Drive data per exo joint kind: (spring k [N/m], joint pulley r_j [m], half dead band at the
+# motor [rad], SEA rest angle [deg], source). Index MCP/PIP and the backlash offsets are the
+# Maestro group's [R]; the joints it gives no numbers for take the nearest drive [E].
+_DRIVES = {
+    ("index", "mcp_abad"): (1689.0, 12.5e-3, 0.005, 0.0, "[E] the index MCP drive"),
+    ("index", "mcp"): (1689.0, 12.5e-3, 0.005, 15.0, f"[R] index MCP, {_MAESTRO}"),
+    ("index", "pip"): (1407.5, 11.7e-3, 0.035, 25.0, f"[R] index PIP, {_MAESTRO}"),
+    ("index", "dip"): (1407.5, 10.0e-3, 0.035, 10.0, "[E] the PIP drive, 10 mm pulley"),
+    ("middle", "mcp_abad"): (1689.0, 12.5e-3, 0.010, 0.0, "[E] the index MCP drive"),
+    ("middle", "mcp"): (1689.0, 12.5e-3, 0.010, 15.0,
+                        f"[R] springs and pulley of the index MCP, backlash middle MCP, {_MAESTRO}"),
+    ("middle", "pip"): (1407.5, 11.7e-3, 0.020, 25.0,
+                        f"[R] springs and pulley of the index PIP, backlash middle PIP, {_MAESTRO}"),
+    ("middle", "dip"): (1407.5, 10.0e-3, 0.020, 10.0, "[E] the PIP drive, 10 mm pulley"),
+    ("thumb", "cmc_abad"): (1689.0, 12.5e-3, 0.015, 10.0,
+                            f"[E] the MCP drive; [R] backlash thumb 0.015-0.045, {_MAESTRO}"),
+    ("thumb", "cmc"): (1689.0, 12.5e-3, 0.015, 5.0, "[E] as thumb cmc_abad"),
+    ("thumb", "mcp"): (1689.0, 12.5e-3, 0.030, 15.0, "[E] as thumb cmc_abad"),
+    ("thumb", "ip"): (1407.5, 10.0e-3, 0.045, 0.0, "[E] the PIP drive, 10 mm pulley"),
+}
+# Resting posture of a relaxed human finger joint [deg] (low, high), and its source.
+_REST = {
+    "mcp_abad": (-5.0, 5.0, "[E] near neutral"),
+    "mcp": (20.0, 35.0, f"[R] {_LEE_JUNG}"),
+    "pip": (30.0, 50.0, f"[R] {_LEE_JUNG}"),
+    "dip": (10.0, 25.0, "[E] less flexed than the PIP at rest"),
+    "cmc_abad": (10.0, 30.0, "[E] thumb relaxed in slight abduction"),
+    "cmc": (0.0, 15.0, "[E]"),
+    "ip": (5.0, 20.0, "[E]"),
+}
+
+
+# ---------------------------------------------------------------------- parameter table
+def _global_table() -> dict[str, Parameter]:
+    P = Parameter
+    # fmt: off
+    return {
+        "timestep": P(2.5e-4, 2.5e-4, "s", "[E] 4 physics steps per 1 kHz control step"),
+        "motor_bandwidth_hz": P(10.0, 20.0, "Hz", "[E] position loop of a small geared DC motor"),
+        "motor_inertia": P(2.2e-4, 4.8e-4, "kg m^2",
+                           "[E] rotor 0.5-1.1 g cm^2 reflected through the 66:1 gearbox"),
+        "motor_drive_integral": P(0.2, 0.2, "1",
+                                  "[E] the drive's integral rate as a share of its bandwidth"),
+        "motor_torque_limit": P(0.5, 0.5, "N m", "[E] gearbox output, continuous"),
+        "motor_lower": P(-math.pi / 6, -math.pi / 6, "rad", f"[R] {_EXOSEA}"),
+        "motor_upper": P(math.pi / 5, math.pi / 5, "rad", f"[R] {_EXOSEA}"),
+        "pulley_motor": P(13.73e-3, 13.93e-3, "m",
+                          f"[R] r_m 13.83 mm, {_MAESTRO}; ±0.1 mm where the cable seats [E]"),
+        "exo_armature": P(1e-6, 1e-6, "kg m^2", "[E] keeps the stiff chain stable"),
+        "finger_armature": P(1e-6, 1e-6, "kg m^2", "[E] as exo_armature, finger joints"),
+        "stop_timeconst": P(4e-3, 4e-3, "s", "[E] joint-range stops: firm, not rigid"),
+        "dip_coupling": P(0.6, 0.74, "1",
+                          f"[R] θ_dip = 0.67 θ_pip, {_MAESTRO} (as built); ±10 % [E]"),
+        "built_abad": P(0.0, 0.0, "rad", "[R] as built the finger ab/ad is held at 0 "
+                        "(seed §IV.A: MCP ab/ad limited by the testbed finger's design)"),
+        "thumb_brace": P(0.0, 0.0, "rad", "[E] the thumb module braces the MCP ab/ad straight"),
+        "strap_damping_ratio": P(0.5, 1.0, "1", "[E] damping of a soft loop (human subject)"),
+        # Sensors
+        "joint_sensor_step": P(2 * math.pi / 4096, 2 * math.pi / 4096, "rad",
+                               "[E] 12-bit magneto-resistive joint sensors"),
+        "joint_sensor_noise": P(math.radians(0.05), math.radians(0.05), "rad", "[E] sigma"),
+        "motor_encoder_step": P(2 * math.pi / (4 * 256 * 66), 2 * math.pi / (4 * 256 * 66), "rad",
+                                f"[R] 256 counts x4, 66:1 gearbox, {_MAESTRO}"),
+        "mocap_noise": P(0.2e-3, 0.2e-3, "m", "[E] sigma of an OptiTrack marker position"),
+    }
+    # fmt: on
+
+
+def _finger_table(subject: str) -> dict[str, Parameter]:
+    P, out = Parameter, {}
+    human = subject == "human"
+    for f in FINGERS:
+        for kind in EXO_KINDS[f]:
+            k, rj, c, rest, src = _DRIVES[(f, kind)]
+            j = f"{f}_{kind}"
+            out[f"pulley_{j}"] = P(rj - 0.1e-3, rj + 0.1e-3, "m", f"{src}; ±0.1 mm [E]")
+            out[f"spring_{j}"] = P(0.9 * k, 1.1 * k, "N/m", f"{src}; ±10 % rate tolerance [E]")
+            out[f"backlash_{j}"] = P(0.5 * c, 1.5 * c, "rad", f"{src}; ±50 % [E]")
+            out[f"backlash_asymmetry_{j}"] = P(-0.2, 0.2, "1", "[E] c_r = c(1 + a), c_l = -c(1 - a)")
+            out[f"sea_rest_{j}"] = P(math.radians(rest - 3.0), math.radians(rest + 3.0), "rad",
+                                     f"[E] exo angle where the springs relax, motor at zero: "
+                                     f"{rest:g}° ± 3° as the cable clamps are set")
+            out[f"motor_offset_{j}"] = P(-0.06, 0.06, "rad", "[E] motor zero without homing")
+            out[f"sheath_mu_{j}"] = P(0.1, 0.2, "1", "[E] steel cable on a polymer liner "
+                                      "(REFERENCE §8), capstan T_out = T_in exp(-mu phi)")
+            out[f"sheath_wrap_{j}"] = P(math.pi / 2, math.pi, "rad",
+                                        "[E] total bend of the sheath, forearm to hand dorsum")
+            out[f"cable_pretension_{j}"] = P(1.0, 3.0, "N", "[E] cable tension at rest")
+            out[f"exo_sensor_offset_{j}"] = P(-0.0076, 0.0076, "rad", "[E] zero offset, ±0.43°")
+        for kind in FINGER_KINDS[f]:
+            j = f"{f}_{kind}"
+            out[f"finger_sensor_offset_{j}"] = P(-0.0076, 0.0076, "rad", "[E] zero offset")
+            if human:
+                out[f"finger_stiffness_{j}"] = P(0.03, 0.05, "N m/rad", f"[R] {_PMC}" if kind == "mcp"
+                                                 and f != "thumb" else "[E] taken as the MCP's")
+                lo, hi, src = _REST["mcp" if (f, kind) == ("thumb", "mcp") else kind]
+                out[f"finger_rest_{j}"] = P(math.radians(lo), math.radians(hi), "rad", src)
+                out[f"finger_damping_{j}"] = P(1e-3, 5e-3, "N m s/rad", "[E] passive damping")
+                out[f"finger_friction_{j}"] = P(0.0, 0.0, "N m", "[E] synovial: no dry friction")
+            else:
+                out[f"finger_stiffness_{j}"] = P(0.0, 0.0, "N m/rad", f"[R] no tissue: {_SEED_FINGER}")
+                out[f"finger_rest_{j}"] = P(0.0, 0.0, "rad", "[R] no passive spring, so no rest")
+                out[f"finger_damping_{j}"] = P(1e-4, 5e-4, "N m s/rad", "[E] bearing damping")
+                out[f"finger_friction_{j}"] = P(2e-4, 1e-3, "N m",
+                                                "[E] ball bearings and the sensor magnet's shaft")
+        sigma = 0.5e-3 if human else 0.2e-3
+        spread = math.sqrt(3.0) * sigma
+        what = "a phalanx (joint centres located to 0.5 mm)" if human else "a machined link"
+        out[f"proximal_error_{f}"] = P(-spread, spread, "m",
+                                       f"[E] length error of {what}, sigma {sigma * 1e3:g} mm "
+                                       "(the first segment: proximal phalanx, thumb metacarpal)")
+        out[f"middle_error_{f}"] = P(-spread, spread, "m", f"[E] as proximal_error_{f}, second "
+                                     "segment (intermediate phalanx, thumb proximal)")
+        mount = 1.5e-3 if human else 0.5e-3
+        out[f"mount_dx_{f}"] = P(-mount, mount, "m", "[E] exo base placement, distal"
+                                 + (" (on the hand)" if human else " (bolted to the testbed)"))
+        out[f"mount_dy_{f}"] = P(-mount, mount, "m", f"[E] as mount_dx_{f}, palmar")
+        if human:
+            for loop in LOOP_KINDS[f]:
+                out[f"strap_stiffness_{f}_{loop}"] = P(2.1e3, 4.5e3, "N/m",
+                                                       f"[R] {_SCHIEBL} (upper arm: the nearest "
+                                                       "published measurement)")
+    if human:
+        out["contact_timeconst"] = P(4e-3, 8e-3, "s", "[E] soft: skin on the pads and palm")
+    else:
+        out["attachment_timeconst"] = P(5e-4, 5e-4, "s", f"[E] {_SEED_FINGER}: rigid within "
+                                        "MuJoCo's constraint softness (2 physics steps)")
+        out["contact_timeconst"] = P(2e-3, 2e-3, "s", "[E] rigid: the testbed's hard pads")
+    return out
+
+
+def hand_parameter_table(subject: str = "human") -> dict[str, Parameter]:
+    """Every hand-plant number for one subject, each with its range, unit and source.
+
+    Parameters
+    ----------
+    subject : str
+        ``"human"`` or ``"testbed"``.
+
+    Returns
+    -------
+    dict
+        Name → :class:`~exohand.testbed.plant.Parameter` (per-finger numbers are named
+        ``<quantity>_<finger>_<joint>``).
+    """
+    check_name(subject, SUBJECTS, "subject")
+    return {**_global_table(), **_finger_table(subject)}
+
+
+def sample_hand_parameters(seed: int, *, subject: str = "human") -> dict[str, float]:
+    """The hand plant's numbers for one seed: each drawn uniformly within its range [SI]."""
+    seed = as_seed(seed)
+    table = hand_parameter_table(subject)
+    draws = np.random.default_rng([seed, 22]).uniform(size=len(table))
+    return {name: float(p.low + u * (p.high - p.low))
+            for (name, p), u in zip(table.items(), draws, strict=True)}
+
+
+# ---------------------------------------------------------------------- plain data
+class HandMeasurement(NamedTuple):
+    """Sensor readings after one step, and the truth (for scoring only).
+
+    Per-finger fields are dicts keyed ``"index"``, ``"middle"``, ``"thumb"``, their entries in
+    the order of :attr:`HandPlant.joint_names`. All in the hand frame, SI.
+
+    Attributes
+    ----------
+    time : float
+        Simulated time [s].
+    motor : dict of ndarray
+        Motor encoders at the gearbox output, one per actuated exo joint [rad].
+    exo, finger : dict of ndarray
+        Exo and finger joint sensors [rad].
+    pads : dict of ndarray, shape (3,)
+        Motion capture of each finger's pad [m].
+    object_pose : ndarray, shape (4, 4), or None
+        Motion capture of the object (``T_hand_object``: position noisy) [m]; None without one.
+    pad_forces : dict of ndarray, shape (3,)
+        MuJoCo's contact force each finger's distal segment exerts on the object [N].
+    other_force : ndarray, shape (3,)
+        The contact force the rest of the hand (palm, other phalanges) exerts on it [N].
+    true_motor, true_exo, true_finger, true_pads, true_object_pose
+        The plant's values of the above (no noise, offsets or quantisation).
+    """
+
+    time: float
+    motor: dict
+    exo: dict
+    finger: dict
+    pads: dict
+    object_pose: np.ndarray | None
+    pad_forces: dict
+    other_force: np.ndarray
+    true_motor: dict
+    true_exo: dict
+    true_finger: dict
+    true_pads: dict
+    true_object_pose: np.ndarray | None
+
+
+def object_spec_fields(obj: Any) -> dict[str, Any]:
+    """Read and check an object given as plain data (``exohand.types.ObjectSpec``-like).
+
+    Any object with these attributes will do (duck-typed), in its own frame, SI:
+    ``shape`` (``"sphere"``, ``"cylinder"``, ``"box"``, ``"ellipsoid"``, ``"capsule"``,
+    ``"mesh"``), ``size`` (MuJoCo's geom sizes: radii and half lengths [m] — sphere ``(r,)``,
+    cylinder and capsule ``(r, half_length)`` along z, box ``(hx, hy, hz)``, ellipsoid
+    ``(rx, ry, rz)``, mesh ``()``), ``mesh_path`` (str for a mesh, vertices in the object frame
+    [m]; else None), ``mass`` [kg], ``com`` (3,) [m], ``inertia`` (3, 3) about the centre of
+    mass [kg m²], ``friction`` μ [-].
+
+    Raises
+    ------
+    InvalidInputError
+        A missing attribute or a value outside the above (the message names it).
+    """
+    names = ("shape", "size", "mesh_path", "mass", "com", "inertia", "friction")
+    missing = [n for n in names if not hasattr(obj, n)]
+    if missing:
+        raise InvalidInputError(f"obj must have the attributes of exohand.types.ObjectSpec "
+                                f"({', '.join(names)}); missing: {', '.join(missing)}")
+    shape = check_name(obj.shape, SHAPES, "object shape")
+    counts = {"sphere": 1, "cylinder": 2, "capsule": 2, "box": 3, "ellipsoid": 3, "mesh": 0}
+    try:
+        size = np.asarray(obj.size, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"object size must be lengths [m], got {obj.size!r}") from exc
+    if size.size != counts[shape] or not np.all(np.isfinite(size)) or np.any(size <= 0.0):
+        raise InvalidInputError(f"object size of a {shape} must be {counts[shape]} finite "
+                                f"lengths > 0 [m] (radii, half lengths), got {size.tolist()}")
+    if shape == "mesh" and not (isinstance(obj.mesh_path, str) and obj.mesh_path):
+        raise InvalidInputError(f"a mesh object needs mesh_path, got {obj.mesh_path!r}")
+    mass = as_float(obj.mass, "object mass", "kg", lo=0.0)
+    if not mass > 0.0:
+        raise InvalidInputError(f"object mass must be > 0 [kg], got {mass!r}")
+    com = as_vector(np.asarray(obj.com, dtype=float), 3, "object com", "m")
+    inertia = np.asarray(obj.inertia, dtype=float)
+    if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
+        raise InvalidInputError(f"object inertia must be a finite (3, 3) tensor [kg m²], got "
+                                f"shape {inertia.shape}")
+    moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    if not moments[0] > 0.0:
+        raise InvalidInputError(f"object inertia must be positive definite [kg m²], got "
+                                f"principal moments {moments.tolist()}")
+    friction = as_float(obj.friction, "object friction", lo=0.0)
+    return {"shape": shape, "size": size, "mesh_path": obj.mesh_path, "mass": mass, "com": com,
+            "inertia": 0.5 * (inertia + inertia.T), "friction": friction}
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Index arrays into MuJoCo's state and sensors, built once."""
+
+    motor_qpos: np.ndarray  # (n_motors,)
+    sensor: dict  # field -> finger -> index array into sensordata
+    pad_bodies: dict  # finger -> distal body id
+    object_body: int  # -1 without an object
+    object_geom: int
+    object_joint_qpos: int
+
+
+class HandPlant:
+    """Index, middle and thumb wearing the Maestro-style exo, holding an object, in MuJoCo.
+
+    Parameters
+    ----------
+    seed : int
+        Selects the plant's numbers (:func:`sample_hand_parameters`) and seeds its noise.
+    subject : str
+        ``"human"`` (default): passive joint stiffness relaxed at a resting posture, loops on
+        compliant straps, soft skin contacts; or ``"testbed"``: mechanical fingers (bearing
+        friction and damping, no tissue) rigidly attached to the exo.
+    mode : str
+        ``"full"`` (default): every exo joint actuated (12 motors, nine loops); ``"built"``:
+        the Maestro as built (index and middle MCP and PIP, the thumb's four: 8 motors, seven
+        loops; finger ab/ad held, DIP coupled).
+    obj : ObjectSpec-like, optional
+        The object (see :func:`object_spec_fields`); None: the hand alone.
+    obj_pose : array_like, shape (4, 4), optional
+        ``T_hand_object``, where the object is held until :meth:`release_object` (default:
+        1 dm in front of the palm).
+    gravity_hand : array_like, shape (3,)
+        Gravity in the hand frame [m/s²] (default palm down, 9.81 m/s² along +y).
+    exo : dict, optional
+        Start posture: finger name → its actuated exo angles [rad] (default: the SEA rest
+        angles); the loops are closed around it and the motors centred in their dead bands.
+    settle : float
+        Seconds simulated at the start posture before the first step [s].
+    values : dict, optional
+        Override sampled values by name (tests).
+    """
+
+    def __init__(self, *, seed: int = 0, subject: str = "human", mode: str = "full",
+                 obj: Any = None, obj_pose: np.ndarray | None = None,
+                 gravity_hand: tuple[float, float, float] = PALM_DOWN,
+                 exo: dict | None = None, settle: float = 0.0,
+                 values: dict[str, float] | None = None):
+        self.seed = as_seed(seed)
+        self.subject = check_name(subject, SUBJECTS, "subject")
+        self.mode = check_name(mode, MODES, "mode")
+        g = as_vector(np.asarray(gravity_hand, dtype=float) if not isinstance(
+            gravity_hand, np.ndarray) else gravity_hand, 3, "gravity_hand", "m/s²")
+        if float(np.linalg.norm(g)) > MAX_GRAVITY:
+            raise InvalidInputError(f"gravity_hand must be at most {MAX_GRAVITY:g} m/s², got "
+                                    f"|g| = {float(np.linalg.norm(g)):.6g} m/s²")
+        self.gravity_hand = g.copy()
+        settle = as_float(settle, "settle", "s", lo=0.0, hi=MAX_SETTLE)
+        self.object = None if obj is None else object_spec_fields(obj)
+        if obj_pose is None:
+            T = np.eye(4)
+            T[:3, 3] = (0.1, 0.05, 0.0)
+        else:
+            if self.object is None:
+                raise InvalidInputError("obj_pose needs an object (obj=...)")
+            T = rigid_transform(obj_pose, "obj_pose", tol=1e-6)
+            if np.max(np.abs(T[:3, 3])) > 0.5:
+                raise InvalidInputError(f"obj_pose must put the object within 0.5 m of the hand, "
+                                        f"got {T[:3, 3].tolist()} m")
+        self.obj_pose = T.copy()
+        v = sample_hand_parameters(self.seed, subject=self.subject)
+        if values is not None and not isinstance(values, dict):
+            raise InvalidInputError(f"values must be a dict of parameter name to number, got "
+                                    f"{type(values).__name__}")
+        for name, value in (values or {}).items():
+            if name not in v:
+                raise InvalidInputError(f"unknown hand-plant parameter {name!r}")
+            v[name] = as_float(value, f"values[{name!r}]")
+        as_float(v["timestep"], "values['timestep']", "s", lo=MIN_TIMESTEP, hi=CONTROL_DT)
+        self.values = v
+        self.substeps = int(round(CONTROL_DT / v["timestep"]))
+        start = self._start_posture(exo)
+
+        self.model, self.braced = _build(v, subject=self.subject, mode=self.mode, gravity=g,
+                                         obj=self.object, T=T)
+        self.data = mujoco.MjData(self.model)
+        self._names = _joint_names(self.model, self.mode)
+        self._qadr = {mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j):
+                      int(self.model.jnt_qposadr[j]) for j in range(self.model.njnt)}
+        self._dadr = {mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j):
+                      int(self.model.jnt_dofadr[j]) for j in range(self.model.njnt)}
+        self._layout = _layout(self.model, self._names)
+        self._motors = [f"motor_{f}_{k}" for f in FINGERS for k in ACTUATED[self.mode][f]]
+        self._sea = [f"{f}_{k}" for f in FINGERS for k in ACTUATED[self.mode][f]]
+        w = 2.0 * math.pi * v["motor_bandwidth_hz"]
+        self._ki = v["motor_drive_integral"] * w * CONTROL_DT
+        self._windup = v["motor_torque_limit"] / (v["motor_inertia"] * w * w)
+        self._limits = (v["motor_lower"], v["motor_upper"])
+        self._errors = self._sensor_errors()
+        self._assemble(start)
+        self._center_cables()
+        self._initial = (self.data.qpos.copy(), self._command.copy())
+        self.reset(settle=settle)
+
+    # ------------------------------------------------------------------ public
+    def __repr__(self) -> str:
+        v = self.values
+        attach = ("rigidly attached" if self.subject == "testbed" else
+                  f"straps {min(x for k, x in v.items() if k.startswith('strap_stiffness_')):.0f}-"
+                  f"{max(x for k, x in v.items() if k.startswith('strap_stiffness_')):.0f} N/m")
+        obj = ("no object" if self.object is None else
+               f"{self.object['shape']} {self.object['mass'] * 1e3:.0f} g, "
+               f"mu={self.object['friction']:g}")
+        return (f"HandPlant(seed={self.seed}, subject={self.subject!r}, mode={self.mode!r}, "
+                f"motors={len(self._motors)}, loops={self.model.neq - self._n_other_eq}, "
+                f"{attach}, {obj}, timestep={v['timestep']:g} s)")
+
+    @property
+    def timestep(self) -> float:
+        """Simulated time one :meth:`step` advances: the 1 kHz control period [s]."""
+        return CONTROL_DT
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.data.time)
+
+    @property
+    def joint_names(self) -> dict[str, dict[str, tuple[str, ...]]]:
+        """Field (``"motor"``, ``"exo"``, ``"finger"``) → finger → joint names, in reading order."""
+        return {field: dict(per) for field, per in self._names.items()}
+
+    @property
+    def actuated(self) -> dict[str, tuple[str, ...]]:
+        """Finger → its actuated exo joints (one motor and one SEA each)."""
+        return {f: tuple(f"{f}_exo_{k}" for k in ACTUATED[self.mode][f]) for f in FINGERS}
+
+    def reset(self, *, settle: float = 0.0) -> HandMeasurement:
+        """Back to the assembled start posture (object held, motors centred), noise re-seeded."""
+        settle = as_float(settle, "settle", "s", lo=0.0, hi=MAX_SETTLE)
+        mujoco.mj_resetData(self.model, self.data)
+        qpos, command = self._initial
+        self.data.qpos[:] = qpos
+        self._command = command.copy()
+        self._integral = np.zeros_like(command)
+        self.data.ctrl[:] = command
+        if self._hold_eq >= 0:
+            self.data.eq_active[self._hold_eq] = 1
+        self._noise = np.random.default_rng([self.seed, 23])
+        mujoco.mj_forward(self.model, self.data)
+        return self.settle(settle)
+
+    def step(self, commands: dict | None = None) -> HandMeasurement:
+        """Advance one control period with motor position set-points [rad].
+
+        Parameters
+        ----------
+        commands : dict, optional
+            Finger name → its motors' set-points [rad], one per actuated exo joint in the order
+            of :attr:`actuated`; fingers left out (or ``None``) hold their last command. Each
+            set-point is clamped to the motor limits (as the lab's code does).
+
+        Returns
+        -------
+        HandMeasurement
+        """
+        if commands is not None:
+            if not isinstance(commands, dict):
+                raise InvalidInputError(f"commands must be a dict of finger name to motor "
+                                        f"set-points [rad], got {type(commands).__name__}")
+            lo, hi = self._limits
+            start = 0
+            new = self._command.copy()
+            for f in FINGERS:
+                n = len(ACTUATED[self.mode][f])
+                if f in commands and commands[f] is not None:
+                    c = as_vector(commands[f], n, f"commands[{f!r}]", "rad")
+                    new[start:start + n] = np.clip(c, lo, hi)
+                start += n
+            for f in commands:
+                check_name(f, FINGERS, "finger in commands")
+            self._command = new
+        self._drive()
+        self._advance()
+        return self._read()
+
+    def settle(self, seconds: float) -> HandMeasurement:
+        """Simulate ``seconds`` [s] with the motors holding their last command."""
+        seconds = as_float(seconds, "seconds", "s", lo=0.0, hi=MAX_SETTLE)
+        for _ in range(int(round(seconds / CONTROL_DT))):
+            self._drive()
+            self._advance()
+        return self._read()
+
+    def motor_centers(self) -> dict[str, np.ndarray]:
+        """Motor angles that put every SEA mid dead band at the present exo angles [rad]."""
+        out, i = {}, 0
+        for f in FINGERS:
+            n = len(ACTUATED[self.mode][f])
+            out[f] = np.array([self._center(name) for name in self._sea[i:i + n]])
+            i += n
+        return out
+
+    def release_object(self) -> None:
+        """Let go of the object: from now on only the hand and gravity hold it."""
+        if self._hold_eq >= 0:
+            self.data.eq_active[self._hold_eq] = 0
+
+    def push_object(self, force: np.ndarray | None) -> None:
+        """Push the object at its centre of mass with a constant force [N] (hand frame), or stop.
+
+        Applied through MuJoCo's ``xfrc_applied`` (no moment about the centre of mass).
+        """
+        b = self._layout.object_body
+        if b < 0:
+            raise InvalidInputError("push_object needs an object (obj=...)")
+        self.data.xfrc_applied[b] = 0.0
+        if force is not None:
+            self.data.xfrc_applied[b, :3] = as_vector(force, 3, "force", "N")
+
+    def closure_residuals(self) -> dict[str, float]:
+        """Distance between each closed loop's two closing frames [m], by ``<finger>_<loop>``."""
+        d = self.data
+        return {name: float(np.linalg.norm(d.xpos[b1] - d.xpos[b2]))
+                for name, (b1, b2) in self._loop_bodies.items()}
+
+    def loop_forces(self) -> dict[str, float]:
+        """Magnitude of each loop's constraint force [N] (MuJoCo's ``efc_force``)."""
+        d = self.data
+        out = {}
+        for name, eq in self._loop_eq.items():
+            rows = np.flatnonzero((d.efc_type[:d.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                                  & (d.efc_id[:d.nefc] == eq))
+            out[name] = float(np.linalg.norm(d.efc_force[rows]))
+        return out
+
+    def joint_positions(self, names: tuple[str, ...]) -> np.ndarray:
+        """Simulated positions of joints by name [rad or m]."""
+        try:
+            return np.array([self.data.qpos[self._qadr[n]] for n in names])
+        except KeyError as exc:
+            raise InvalidInputError(f"the hand plant has no joint {exc.args[0]!r}") from None
+
+    def measure(self) -> HandMeasurement:
+        """The sensor readings now, without stepping (fresh noise)."""
+        return self._read()
+
+    # ------------------------------------------------------------------ internals
+    def _start_posture(self, exo: dict | None) -> dict[str, float]:
+        v, hold = self.values, {}
+        if exo is not None and not isinstance(exo, dict):
+            raise InvalidInputError(f"exo must be a dict of finger name to exo angles [rad], got "
+                                    f"{type(exo).__name__}")
+        for f in exo or {}:
+            check_name(f, FINGERS, "finger in exo")
+        for f in FINGERS:
+            kinds = ACTUATED[self.mode][f]
+            if exo is not None and f in exo:
+                q = as_vector(exo[f], len(kinds), f"exo[{f!r}]", "rad")
+                if np.max(np.abs(q)) > math.pi:
+                    raise InvalidInputError(f"exo[{f!r}] must be angles within ±π [rad], got "
+                                            f"{q.tolist()}")
+            else:
+                q = [v[f"sea_rest_{f}_{k}"] for k in kinds]
+            hold.update({f"{f}_exo_{k}": float(x) for k, x in zip(kinds, q, strict=True)})
+        return hold
+
+    def _sensor_errors(self) -> dict[str, np.ndarray]:
+        v = self.values
+        out = {}
+        for field, key in (("exo", "exo_sensor_offset"), ("finger", "finger_sensor_offset")):
+            offs = []
+            for f in FINGERS:
+                for name in self._names[field][f]:
+                    kind = name.removeprefix(f"{f}_exo_").removeprefix(f"{f}_")
+                    offs.append(v[f"{key}_{f}_{kind}"])
+            out[field] = np.array(offs)
+        return out
+
+    @property
+    def _hold_eq(self) -> int:
+        return int(self.model.eq("object_hold").id) if self._layout.object_body >= 0 else -1
+
+    @property
+    def _n_other_eq(self) -> int:
+        return self.model.neq - len(self._loop_eq)
+
+    @property
+    def _loop_eq(self) -> dict[str, int]:
+        m = self.model
+        return {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, i).removeprefix("loop_"): i
+                for i in range(m.neq)
+                if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, i).startswith("loop_")}
+
+    @property
+    def _loop_bodies(self) -> dict[str, tuple[int, int]]:
+        m = self.model
+        return {name: (int(m.body(f"closing_{name}_1").id), int(m.body(f"closing_{name}_2").id))
+                for name in self._loop_eq}
+
+    def _drive(self) -> None:
+        """The drives' outer loop: set-point = command + a bounded integral of the error."""
+        q = self.data.qpos[self._layout.motor_qpos]
+        self._integral = np.clip(self._integral + self._ki * (self._command - q),
+                                 -self._windup, self._windup)
+        self.data.ctrl[:] = self._command + self._integral
+
+    def _advance(self) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        if not np.isfinite(self.data.qpos).all():
+            raise AssemblyError(f"hand plant (seed {self.seed}): the simulation diverged")
+
+    def _center(self, sea: str) -> float:
+        m, v = self.model, self.values
+        t = m.tendon(f"sea_{sea}").id
+        lo, hi = m.tendon_lengthspring[t]
+        e = self.data.qpos[self._qadr[sea.replace("_", "_exo_", 1)]]
+        return float((0.5 * (lo + hi) + v[f"pulley_{sea}"] * e) / v["pulley_motor"])
+
+    def _center_cables(self) -> None:
+        """Motors where the SEA tendons sit mid dead band; servos commanded to hold there."""
+        command = np.array([self._center(s) for s in self._sea])
+        self.data.qpos[self._layout.motor_qpos] = command
+        self._command = command
+        mujoco.mj_forward(self.model, self.data)
+
+    def _assemble(self, hold: dict[str, float]) -> None:
+        """Close every loop with the actuated exo joints at ``hold`` [rad].
+
+        By continuation from the URDF's zero configuration (assembled): the held joints walk to
+        their targets in steps of at most :data:`ASSEMBLY_STEP`, each closed by Gauss–Newton on
+        the closing-frame gaps and the joint equalities (the plant's own solver).
+        """
+        start = {n: float(self.data.qpos[self._qadr[n]]) for n in hold}
+        span = max(abs(x - start[k]) for k, x in hold.items())
+        n = max(1, math.ceil(span / ASSEMBLY_STEP))
+        for i in range(0, n + 1):
+            self._close({k: start[k] + i / n * (x - start[k]) for k, x in hold.items()})
+
+    def _close(self, hold: dict[str, float]) -> None:
+        m, d = self.model, self.data
+        for name, value in hold.items():
+            d.qpos[self._qadr[name]] = value
+        if self.braced:
+            d.qpos[self._qadr[BRACED]] = self.values["thumb_brace"]
+        fixed = {*hold, *self._motors, BRACED, "object"}
+        free = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+        free = [n for n in free if n not in fixed]
+        cols = np.array([self._dadr[n] for n in free])
+        adrs = np.array([self._qadr[n] for n in free])
+        bodies = list(self._loop_bodies.values())
+        couplings = [(self._dadr[f"{f}_dip"], self._dadr[f"{f}_pip"], self._qadr[f"{f}_dip"],
+                      self._qadr[f"{f}_pip"]) for f in ("index", "middle")
+                     if self.mode == "built"]
+        k = self.values["dip_coupling"]
+        jp1, jp2 = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        for _ in range(60):
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            r = [d.xpos[b1] - d.xpos[b2] for b1, b2 in bodies]
+            rows = []
+            for b1, b2 in bodies:
+                mujoco.mj_jacBody(m, d, jp1, None, b1)
+                mujoco.mj_jacBody(m, d, jp2, None, b2)
+                rows.append((jp1 - jp2)[:, cols])
+            for dd, dp, qd, qp in couplings:
+                r.append(np.array([d.qpos[qd] - k * d.qpos[qp]]))
+                row = np.zeros((1, m.nv))
+                row[0, dd], row[0, dp] = 1.0, -k
+                rows.append(row[:, cols])
+            res = np.concatenate(r)
+            if np.max(np.abs(res)) < 1e-13:
+                break
+            dx = np.linalg.lstsq(np.vstack(rows), -res, rcond=None)[0]
+            d.qpos[adrs] += dx
+        else:
+            raise AssemblyError(f"hand plant (seed {self.seed}): the loops do not close with "
+                                f"the exo joints at {hold} (residual {np.max(np.abs(res)):.3g} m)")
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+
+    def _read(self) -> HandMeasurement:
+        v, d, lay, rng = self.values, self.data, self._layout, self._noise
+        sd = d.sensordata
+        out: dict[str, dict] = {"motor": {}, "exo": {}, "finger": {}}
+        true: dict[str, dict] = {"motor": {}, "exo": {}, "finger": {}}
+        enc, step, sigma = v["motor_encoder_step"], v["joint_sensor_step"], v["joint_sensor_noise"]
+        for field in ("motor", "exo", "finger"):
+            idx = lay.sensor[field]
+            raw = {f: sd[idx[f]].copy() for f in FINGERS}
+            allv = np.concatenate([raw[f] for f in FINGERS])
+            if field == "motor":
+                meas = np.round(allv / enc) * enc
+            else:
+                noisy = allv + self._errors[field] + sigma * rng.normal(size=allv.size)
+                meas = np.round(noisy / step) * step
+            i = 0
+            for f in FINGERS:
+                n = raw[f].size
+                out[field][f], true[field][f] = meas[i:i + n], raw[f]
+                i += n
+        mocap = v["mocap_noise"]
+        true_pads = {f: sd[lay.sensor["pad"][f]].copy() for f in FINGERS}
+        pads = {f: p + mocap * rng.normal(size=3) for f, p in true_pads.items()}
+        pad_forces, other = self._contact_forces()
+        if lay.object_body >= 0:
+            T = np.eye(4)
+            T[:3, 3] = sd[lay.sensor["object_pos"]]
+            quat = sd[lay.sensor["object_quat"]]
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, quat)
+            T[:3, :3] = R.reshape(3, 3)
+            Tm = T.copy()
+            Tm[:3, 3] += mocap * rng.normal(size=3)
+        else:
+            T = Tm = None
+        return HandMeasurement(
+            time=float(d.time), motor=out["motor"], exo=out["exo"], finger=out["finger"],
+            pads=pads, object_pose=Tm, pad_forces=pad_forces, other_force=other,
+            true_motor=true["motor"], true_exo=true["exo"], true_finger=true["finger"],
+            true_pads=true_pads, true_object_pose=T)
+
+    def _contact_forces(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """MuJoCo's contact forces on the object: from each distal segment, and the rest [N]."""
+        m, d, lay = self.model, self.data, self._layout
+        pads = {f: np.zeros(3) for f in FINGERS}
+        other = np.zeros(3)
+        g = lay.object_geom
+        if g < 0:
+            return pads, other
+        owner = {b: f for f, b in lay.pad_bodies.items()}
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            if con.geom1 != g and con.geom2 != g:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            # The contact force in world axes: the force geom1 exerts on geom2 (the frame's
+            # first row is the normal, pointing from geom1 to geom2).
+            world = con.frame.reshape(3, 3).T @ f6[:3]
+            other_geom = con.geom1 if con.geom2 == g else con.geom2
+            on_object = world if con.geom2 == g else -world
+            finger = owner.get(int(m.geom_bodyid[other_geom]))
+            if finger is None:
+                other += on_object
+            else:
+                pads[finger] += on_object
+        return pads, other
+
+
+# ---------------------------------------------------------------------- model building
+def _urdf_spec() -> mujoco.MjSpec:
+    text = assets.urdf_path("hand_exo").read_text(encoding="utf-8")
+    extra = ('<mujoco><compiler fusestatic="false" discardvisual="true" angle="radian"/>'
+             '</mujoco>')
+    text, n = re.subn(r"(<robot\b[^>]*>)", lambda mm: mm.group(1) + extra, text, count=1)
+    if n != 1:
+        raise ModelError("hand_exo.urdf: no <robot> element")
+    return mujoco.MjSpec.from_string(text)
+
+
+def _lengthen(body, error: float) -> None:
+    """Move a body along its offset from its parent by ``error`` [m] (a segment length error)."""
+    pos = np.asarray(body.pos, dtype=float)
+    norm = float(np.linalg.norm(pos))
+    if norm > 1e-9:
+        body.pos = pos + error * pos / norm
+
+
+def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
+           obj: dict | None, T: np.ndarray) -> tuple[mujoco.MjModel, bool]:
+    spec = _urdf_spec()
+    spec.option.timestep = v["timestep"]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = gravity
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    joints = {j.name for j in spec.joints}
+    braced = BRACED in joints  # a revolute joint today; a fixed one once the URDF braces it
+    required = {f"{f}_exo_{k}" for f in FINGERS for k in EXO_KINDS[f]}
+    if not required <= joints:
+        raise ModelError(f"hand_exo.urdf lacks exo joints: {sorted(required - joints)}")
+
+    if mode == "built":
+        for f in ("index", "middle"):
+            spec.delete(spec.body(f"{f}_exo_dip_link"))  # the DIP four-bar: DIP coupled instead
+            spec.delete(spec.joint(f"{f}_mcp_abad"))  # held at built_abad (0: the URDF's zero)
+        if v["built_abad"] != 0.0:
+            raise InvalidInputError("built_abad other than 0 is not modelled (the URDF's zero)")
+
+    ct = v["contact_timeconst"]
+    for geom in spec.geoms:
+        body = geom.parent.name
+        if "_exo_" in body or body.startswith("closing_"):
+            geom.contype, geom.conaffinity = 0, 0  # the exo's links touch nothing
+        else:  # palm and phalanges: they touch the object only
+            geom.contype, geom.conaffinity = 1, 0
+            geom.condim, geom.friction = 3, [0.0, 0.0, 0.0]  # the object's μ rules (max)
+            geom.solref = [ct, 1.0]
+
+    # Geometry as worn: segment lengths and the exo's base placement.
+    segments = {"index": ("index_intermediate", "index_distal"),
+                "middle": ("middle_intermediate", "middle_distal"),
+                "thumb": ("thumb_mcp_link", "thumb_distal")}
+    for f, (first, second) in segments.items():
+        _lengthen(spec.body(first), v[f"proximal_error_{f}"])
+        _lengthen(spec.body(second), v[f"middle_error_{f}"])
+        crank = spec.body(f"{f}_exo_crank_base")
+        crank.pos = np.asarray(crank.pos) + np.array([v[f"mount_dx_{f}"], v[f"mount_dy_{f}"], 0.0])
+
+    finger_joints = [f"{f}_{k}" for f in FINGERS for k in FINGER_KINDS[f]
+                     if f"{f}_{k}" in {j.name for j in spec.joints}]
+    for name in finger_joints:
+        j = spec.joint(name)
+        j.stiffness = [v[f"finger_stiffness_{name}"], 0.0, 0.0]
+        j.springref = v[f"finger_rest_{name}"]
+        j.damping = [v[f"finger_damping_{name}"], 0.0, 0.0]
+        j.frictionloss = v[f"finger_friction_{name}"]
+        j.armature = v["finger_armature"]
+        j.solref_limit = [v["stop_timeconst"], 1.0]
+    for j in spec.joints:
+        if "_exo_" in j.name:
+            j.armature = v["exo_armature"]
+            j.solref_limit = [v["stop_timeconst"], 1.0]
+
+    # Motors, SEA tendons with the cable's dead band, sheath friction.
+    w = 2.0 * math.pi * v["motor_bandwidth_hz"]
+    inertia, rm = v["motor_inertia"], v["pulley_motor"]
+    for f in FINGERS:
+        for kind in ACTUATED[mode][f]:
+            name, joint = f"motor_{f}_{kind}", f"{f}_exo_{kind}"
+            body = spec.worldbody.add_body(name=name + "_rotor", pos=[-0.3, 0.0, 0.0])
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.005, 0, 0], contype=0,
+                          conaffinity=0, mass=1e-3)
+            body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1],
+                           armature=inertia)
+            act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            act.set_to_position(kp=inertia * w * w, kv=2.0 * inertia * w)
+            act.ctrllimited = False  # the limits act on the command (HandPlant.step)
+            act.forcelimited = True
+            act.forcerange = [-v["motor_torque_limit"], v["motor_torque_limit"]]
+            j = f"{f}_{kind}"
+            rj, c, a = v[f"pulley_{j}"], v[f"backlash_{j}"], v[f"backlash_asymmetry_{j}"]
+            center = rm * v[f"motor_offset_{j}"] - rj * v[f"sea_rest_{j}"]
+            sea = spec.add_tendon(name=f"sea_{j}")
+            sea.wrap_joint(name, rm)
+            sea.wrap_joint(joint, -rj)
+            sea.stiffness = [2.0 * v[f"spring_{j}"], 0.0, 0.0]  # two springs on the cable
+            sea.springlength = [center - rm * c * (1.0 - a), center + rm * c * (1.0 + a)]
+            sheath = spec.add_tendon(name=f"sheath_{j}")
+            sheath.wrap_joint(joint, rj)
+            sheath.frictionloss = v[f"cable_pretension_{j}"] * (
+                1.0 - math.exp(-v[f"sheath_mu_{j}"] * v[f"sheath_wrap_{j}"]))
+
+    # Sensors: encoders, motion capture of the pads and the object.
+    present = {j.name for j in spec.joints}
+    for j in sorted(present):
+        spec.add_sensor(name=f"q_{j}", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=j)
+    for f in FINGERS:
+        spec.add_sensor(name=f"pad_{f}", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=f"{f}_pad",
+                        reftype=mujoco.mjtObj.mjOBJ_BODY, refname="hand")
+
+    if obj is not None:
+        _add_object(spec, obj, T, ct)
+
+    # Loops: connect equalities at the closing frames.
+    for f in FINGERS:
+        for loop in LOOPS[mode][f]:
+            eq = spec.add_equality(name=f"loop_{f}_{loop}", type=mujoco.mjtEq.mjEQ_CONNECT,
+                                   objtype=mujoco.mjtObj.mjOBJ_BODY,
+                                   name1=f"closing_{f}_{loop}_1", name2=f"closing_{f}_{loop}_2")
+            if subject == "testbed":
+                eq.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
+                eq.solref = [v["attachment_timeconst"], 1.0]
+            else:
+                eq.solimp = [0.9, 0.9, 0.001, 0.5, 2.0]
+    if mode == "built":
+        for f in ("index", "middle"):
+            eq = spec.add_equality(name=f"dip_{f}", type=mujoco.mjtEq.mjEQ_JOINT,
+                                   name1=f"{f}_dip", name2=f"{f}_pip")
+            eq.data = [0.0, v["dip_coupling"]] + [0.0] * 10
+            eq.solref = [2.0 * v["timestep"] * 4, 1.0]
+    if braced:
+        eq = spec.add_equality(name="thumb_brace", type=mujoco.mjtEq.mjEQ_JOINT, name1=BRACED)
+        eq.data = [v["thumb_brace"]] + [0.0] * 11
+        eq.solref = [2.0 * v["timestep"] * 4, 1.0]
+    model = spec.compile()
+    for i in range(model.neq):  # both anchors at the closing bodies' origins
+        if model.eq_type[i] == mujoco.mjtEq.mjEQ_CONNECT:
+            model.eq_data[i, :6] = 0.0
+    if subject == "human":
+        _soften_loops(model, v)
+    return model, braced
+
+
+def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float) -> None:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, T[:3, :3].reshape(-1))
+    body = spec.worldbody.add_body(name="object", pos=T[:3, 3], quat=quat)
+    body.add_freejoint(name="object")
+    body.explicitinertial = True
+    body.mass = obj["mass"]
+    body.ipos = obj["com"]
+    I = obj["inertia"]
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+    geom = body.add_geom(name="object", contype=0, conaffinity=1, condim=3,
+                         friction=[obj["friction"], CONTACT_TORSION, 1e-4], solref=[ct, 1.0],
+                         mass=0.0)
+    types = {"sphere": mujoco.mjtGeom.mjGEOM_SPHERE, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+             "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE, "box": mujoco.mjtGeom.mjGEOM_BOX,
+             "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID, "mesh": mujoco.mjtGeom.mjGEOM_MESH}
+    geom.type = types[obj["shape"]]
+    if obj["shape"] == "mesh":
+        spec.add_mesh(name="object_mesh", file=str(obj["mesh_path"]))
+        geom.meshname = "object_mesh"
+    else:
+        size = np.zeros(3)
+        size[:obj["size"].size] = obj["size"]
+        geom.size = size
+    body.add_site(name="object_frame", pos=[0, 0, 0])
+    spec.add_sensor(name="object_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="object_frame",
+                    reftype=mujoco.mjtObj.mjOBJ_BODY, refname="hand")
+    spec.add_sensor(name="object_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname="object_frame",
+                    reftype=mujoco.mjtObj.mjOBJ_BODY, refname="hand")
+    # Held where obj_pose puts it (a hand offering it) until release_object.
+    spec.add_equality(name="object_hold", type=mujoco.mjtEq.mjEQ_WELD,
+                      objtype=mujoco.mjtObj.mjOBJ_BODY, name1="object", name2="world")
+
+
+def _soften_loops(model: mujoco.MjModel, v: dict[str, float]) -> None:
+    """Size each loop's soft constraint so that its static stiffness is the strap's [N/m].
+
+    As :mod:`exohand.testbed.plant` does it: with ``solref = (−k, −b)`` a soft equality row
+    settles at r = d R f / k under a constraint force f (R its regulariser, d its impedance),
+    so k = d R K_strap; b gives the damping ratio on the row's inertia 1/A_diag.
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    for i in range(model.neq):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_EQUALITY, i)
+        if not name.startswith("loop_"):
+            continue
+        rows = np.flatnonzero((data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                              & (data.efc_id == i))
+        if rows.size == 0:
+            raise AssemblyError(f"hand plant: loop equality {name} has no constraint rows")
+        R = float(np.mean(data.efc_R[rows]))
+        d = float(np.mean(data.efc_KBIP[rows, 2]))
+        inv_mass = R * d / (1.0 - d)
+        K = v[f"strap_stiffness_{name.removeprefix('loop_')}"]
+        model.eq_solref[i] = [-d * R * K,
+                              -d * R * 2.0 * v["strap_damping_ratio"] * math.sqrt(K / inv_mass)]
+
+
+def _joint_names(model: mujoco.MjModel, mode: str) -> dict[str, dict[str, tuple[str, ...]]]:
+    present = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)}
+    return {
+        "motor": {f: tuple(f"motor_{f}_{k}" for k in ACTUATED[mode][f]) for f in FINGERS},
+        "exo": {f: tuple(n for k in EXO_KINDS[f] if (n := f"{f}_exo_{k}") in present)
+                for f in FINGERS},
+        "finger": {f: tuple(n for k in FINGER_KINDS[f] if (n := f"{f}_{k}") in present)
+                   for f in FINGERS},
+    }
+
+
+def _layout(model: mujoco.MjModel, names: dict) -> _Layout:
+    def adr(sensor: str, n: int = 1) -> np.ndarray:
+        a = int(model.sensor_adr[model.sensor(sensor).id])
+        return np.arange(a, a + n)
+
+    sensor: dict[str, dict] = {field: {f: np.concatenate(
+        [adr(f"q_{n}") for n in per[f]]) if per[f] else np.zeros(0, dtype=int) for f in FINGERS}
+        for field, per in names.items()}
+    sensor["pad"] = {f: adr(f"pad_{f}", 3) for f in FINGERS}
+    try:
+        body, geom = int(model.body("object").id), int(model.geom("object").id)
+        sensor["object_pos"], sensor["object_quat"] = adr("object_pos", 3), adr("object_quat", 4)
+        qadr = int(model.jnt_qposadr[model.joint("object").id])
+    except KeyError:
+        body = geom = qadr = -1
+    motor_qpos = np.array([int(model.jnt_qposadr[model.joint(n).id])
+                           for f in FINGERS for n in names["motor"][f]])
+    pad_bodies = {f: int(model.body(f"{f}_distal").id) for f in FINGERS}
+    return _Layout(motor_qpos, sensor, pad_bodies, body, geom, qadr)
