@@ -52,6 +52,8 @@ def _with_import(copy: Path, module: str, line: str) -> subprocess.CompletedProc
     ("hand/finger.py", "from ..testbed import experiments  # noqa", "Layers"),
     # the plant reaching into the controllers' models
     ("testbed/plant.py", "from ..control import nominal  # noqa", "The plant"),
+    # the hand plant reaching into the grasp models (it takes the object as plain data)
+    ("testbed/hand_plant.py", "from ..grasp import objects  # noqa", "The plant"),
     # a circle inside a folder: drives <-> rom (dissolved by exo/drive_specs.py)
     ("exo/rom.py", "from . import drives  # noqa", "No circles"),
 ])
@@ -64,10 +66,10 @@ def test_an_added_import_breaks_its_contract(copy, module, line, broken):
     assert any(ln.startswith(broken) for ln in broken_lines), res.stdout
 
 
-def test_only_the_plant_and_the_grasp_physics_check_import_mujoco():
+def test_only_the_plants_and_the_grasp_physics_check_import_mujoco():
     # The grasp physics check must be physics independent of exohand's maps too (it is no plant:
     # no controller runs on it, and it reads only the plan and the hand's URDF).
     root = ROOT / "exohand"
     users = sorted(str(p.relative_to(root)) for p in root.rglob("*.py")
                    if "import mujoco" in p.read_text(encoding="utf-8"))
-    assert users == ["grasp/physics.py", "testbed/plant.py"]
+    assert users == ["grasp/physics.py", "testbed/hand_plant.py", "testbed/plant.py"]

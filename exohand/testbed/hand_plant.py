@@ -61,7 +61,8 @@ MODES = ("full", "built")
 SUBJECTS = ("human", "testbed")
 SHAPES = ("sphere", "cylinder", "box", "ellipsoid", "capsule", "mesh")
 # The exo joints of each module, in exo order (qe[i] mainly drives finger joint i).
-EXO_KINDS = {"index": ("mcp_abad", "mcp", "pip", "dip"), "middle": ("mcp_abad", "mcp", "pip", "dip"),
+EXO_KINDS = {"index": ("mcp_abad", "mcp", "pip", "dip"),
+             "middle": ("mcp_abad", "mcp", "pip", "dip"),
              "thumb": ("cmc_abad", "cmc", "mcp", "ip")}
 FINGER_KINDS = {"index": ("mcp_abad", "mcp", "pip", "dip"),
                 "middle": ("mcp_abad", "mcp", "pip", "dip"),
@@ -108,9 +109,9 @@ _DRIVES = {
     ("index", "dip"): (1407.5, 10.0e-3, 0.035, 10.0, "[E] the PIP drive, 10 mm pulley"),
     ("middle", "mcp_abad"): (1689.0, 12.5e-3, 0.010, 0.0, "[E] the index MCP drive"),
     ("middle", "mcp"): (1689.0, 12.5e-3, 0.010, 15.0,
-                        f"[R] springs and pulley of the index MCP, backlash middle MCP, {_MAESTRO}"),
+                        f"[R] index MCP springs, pulley; middle MCP backlash, {_MAESTRO}"),
     ("middle", "pip"): (1407.5, 11.7e-3, 0.020, 25.0,
-                        f"[R] springs and pulley of the index PIP, backlash middle PIP, {_MAESTRO}"),
+                        f"[R] index PIP springs, pulley; middle PIP backlash, {_MAESTRO}"),
     ("middle", "dip"): (1407.5, 10.0e-3, 0.020, 10.0, "[E] the PIP drive, 10 mm pulley"),
     ("thumb", "cmc_abad"): (1689.0, 12.5e-3, 0.015, 10.0,
                             f"[E] the MCP drive; [R] backlash thumb 0.015-0.045, {_MAESTRO}"),
@@ -176,7 +177,8 @@ def _finger_table(subject: str) -> dict[str, Parameter]:
             out[f"pulley_{j}"] = P(rj - 0.1e-3, rj + 0.1e-3, "m", f"{src}; ±0.1 mm [E]")
             out[f"spring_{j}"] = P(0.9 * k, 1.1 * k, "N/m", f"{src}; ±10 % rate tolerance [E]")
             out[f"backlash_{j}"] = P(0.5 * c, 1.5 * c, "rad", f"{src}; ±50 % [E]")
-            out[f"backlash_asymmetry_{j}"] = P(-0.2, 0.2, "1", "[E] c_r = c(1 + a), c_l = -c(1 - a)")
+            out[f"backlash_asymmetry_{j}"] = P(-0.2, 0.2, "1",
+                                               "[E] c_r = c(1 + a), c_l = -c(1 - a)")
             out[f"sea_rest_{j}"] = P(math.radians(rest - 3.0), math.radians(rest + 3.0), "rad",
                                      f"[E] exo angle where the springs relax, motor at zero: "
                                      f"{rest:g}° ± 3° as the cable clamps are set")
@@ -191,14 +193,15 @@ def _finger_table(subject: str) -> dict[str, Parameter]:
             j = f"{f}_{kind}"
             out[f"finger_sensor_offset_{j}"] = P(-0.0076, 0.0076, "rad", "[E] zero offset")
             if human:
-                out[f"finger_stiffness_{j}"] = P(0.03, 0.05, "N m/rad", f"[R] {_PMC}" if kind == "mcp"
-                                                 and f != "thumb" else "[E] taken as the MCP's")
+                src = f"[R] {_PMC}" if (kind == "mcp" and f != "thumb") else "[E] as the MCP's"
+                out[f"finger_stiffness_{j}"] = P(0.03, 0.05, "N m/rad", src)
                 lo, hi, src = _REST["mcp" if (f, kind) == ("thumb", "mcp") else kind]
                 out[f"finger_rest_{j}"] = P(math.radians(lo), math.radians(hi), "rad", src)
                 out[f"finger_damping_{j}"] = P(1e-3, 5e-3, "N m s/rad", "[E] passive damping")
                 out[f"finger_friction_{j}"] = P(0.0, 0.0, "N m", "[E] synovial: no dry friction")
             else:
-                out[f"finger_stiffness_{j}"] = P(0.0, 0.0, "N m/rad", f"[R] no tissue: {_SEED_FINGER}")
+                out[f"finger_stiffness_{j}"] = P(0.0, 0.0, "N m/rad",
+                                                 f"[R] no tissue: {_SEED_FINGER}")
                 out[f"finger_rest_{j}"] = P(0.0, 0.0, "rad", "[R] no passive spring, so no rest")
                 out[f"finger_damping_{j}"] = P(1e-4, 5e-4, "N m s/rad", "[E] bearing damping")
                 out[f"finger_friction_{j}"] = P(2e-4, 1e-3, "N m",
@@ -907,8 +910,8 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=j)
     for f in FINGERS:
         spec.add_sensor(name=f"pad_{f}", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
-                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=f"{f}_pad",
-                        reftype=mujoco.mjtObj.mjOBJ_BODY, refname="hand")
+                        objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=f"{f}_pad",
+                        reftype=mujoco.mjtObj.mjOBJ_XBODY, refname="hand")
 
     if obj is not None:
         _add_object(spec, obj, T, ct)
@@ -951,8 +954,8 @@ def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float) -> Non
     body.explicitinertial = True
     body.mass = obj["mass"]
     body.ipos = obj["com"]
-    I = obj["inertia"]
-    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+    j = obj["inertia"]
+    body.fullinertia = [j[0, 0], j[1, 1], j[2, 2], j[0, 1], j[0, 2], j[1, 2]]
     geom = body.add_geom(name="object", contype=0, conaffinity=1, condim=3,
                          friction=[obj["friction"], CONTACT_TORSION, 1e-4], solref=[ct, 1.0],
                          mass=0.0)
@@ -970,10 +973,10 @@ def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float) -> Non
     body.add_site(name="object_frame", pos=[0, 0, 0])
     spec.add_sensor(name="object_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname="object_frame",
-                    reftype=mujoco.mjtObj.mjOBJ_BODY, refname="hand")
+                    reftype=mujoco.mjtObj.mjOBJ_XBODY, refname="hand")
     spec.add_sensor(name="object_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname="object_frame",
-                    reftype=mujoco.mjtObj.mjOBJ_BODY, refname="hand")
+                    reftype=mujoco.mjtObj.mjOBJ_XBODY, refname="hand")
     # Held where obj_pose puts it (a hand offering it) until release_object.
     spec.add_equality(name="object_hold", type=mujoco.mjtEq.mjEQ_WELD,
                       objtype=mujoco.mjtObj.mjOBJ_BODY, name1="object", name2="world")

@@ -1,0 +1,272 @@
+"""The hand plant (issue 22): the whole hand wearing the exo in MuJoCo, holding an object."""
+
+from typing import NamedTuple
+
+import numpy as np
+import pytest
+
+import exohand as eh
+from exohand import grasp
+from exohand.errors import ExohandError, InvalidInputError
+
+mujoco = pytest.importorskip("mujoco")
+from exohand.testbed import hand_plant as hp  # noqa: E402
+
+NO_GRAVITY = (0.0, 0.0, 0.0)
+# Loop tolerances. Testbed: the attachments are the mechanism's own pins, rigid within MuJoCo's
+# constraint softness (0.5 ms time constant): under the ~1 N loop forces of a grasp the pins
+# open by ~10 µm (measured 1.5e-5 m): 0.1 mm bounds that with margin and is below a machined
+# pin's play. Human: a strap yields F/K (≤ 1 mm at 2 N on 2.1 N/mm): checked against that law.
+RIGID_TOL = 1e-4  # [m]
+STRAP_TOL = 2e-3  # [m]
+# The thumb's brace is a joint equality of 2 ms time constant: under the brace torque (a few
+# mN·m) it yields ≤ 0.3 mrad (measured); 1 mrad is well inside the thumb's ±20° ab/ad range.
+BRACE_TOL = 1e-3  # [rad]
+
+
+class Obj(NamedTuple):
+    """A local stand-in for exohand.types.ObjectSpec (the plant takes any such plain data)."""
+
+    shape: str
+    size: tuple
+    mesh_path: str | None
+    mass: float
+    com: tuple
+    inertia: np.ndarray
+    friction: float
+
+
+def ball(radius: float, mass: float = 0.02, friction: float = 0.8) -> Obj:
+    return Obj("sphere", (radius,), None, mass, (0.0, 0.0, 0.0),
+               np.eye(3) * 0.4 * mass * radius**2, friction)
+
+
+@pytest.fixture(scope="module")
+def tripod(hand):
+    """A planned tripod on a 50 mm sphere (test_grasp_physics's): posture, pose, exo torques.
+
+    The plant's ball is 1.7 mm smaller in radius: the URDF's collision capsules are fatter than
+    the planner's pad points (up to 1.6 mm deep at the planned posture), and the motors close
+    the gap when they squeeze.
+    """
+    hx = eh.HandExo.maestro(hand)
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]
+    plan = grasp.plan_grasps(hand, grasp.Sphere(radius=0.025, mass=0.02), T_hand_object=T,
+                             hand_exo=hx, mu=0.8, samples=2, seed=1, keep=1)[0]
+    exo = {f: hx.modules[f].exo_angles(plan.q[f]) for f in hp.FINGERS}
+    return exo, T, plan.forces["gravity"].tau_exo, np.asarray(plan.gravity), ball(0.0233)
+
+
+def squeeze(plant, tau: dict) -> dict:
+    """Motor set-points that load each SEA with the torque ``tau`` [N·m] at today's exo angles
+    (the plant's own springs, pulleys and dead bands: this is the test's feed-forward)."""
+    v, out = plant.values, {}
+    for f, names in plant.actuated.items():
+        cmd = []
+        for name, t in zip(names, tau[f], strict=True):
+            j = name.replace("_exo_", "_")
+            lo, hi = plant.model.tendon_lengthspring[plant.model.tendon(f"sea_{j}").id]
+            rj, k2 = v[f"pulley_{j}"], 2.0 * v[f"spring_{j}"]
+            length = (hi if t > 0 else lo) + t / (k2 * rj)
+            cmd.append((length + rj * plant.joint_positions((name,))[0]) / v["pulley_motor"])
+        out[f] = np.array(cmd)
+    return out
+
+
+@pytest.fixture(scope="module")
+def held(tripod):
+    """The testbed hand closed on the ball by the plan's torques, then the ball released."""
+    exo, T, tau, gravity, obj = tripod
+    plant = hp.HandPlant(seed=1, subject="testbed", obj=obj, obj_pose=T, exo=exo,
+                         gravity_hand=gravity)
+    cmd = squeeze(plant, tau)
+    gaps = []
+    for _ in range(300):
+        plant.step(cmd)
+        gaps.append(max(plant.closure_residuals().values()))
+    plant.release_object()
+    for _ in range(500):
+        m = plant.step(cmd)
+        gaps.append(max(plant.closure_residuals().values()))
+    return plant, cmd, m, gaps
+
+
+def test_every_parameter_is_sourced_or_estimated_and_sampled_within_its_range():
+    for subject in hp.SUBJECTS:
+        table = hp.hand_parameter_table(subject)
+        for name, p in table.items():
+            assert p.source.startswith(("[R]", "[E]")), name
+            assert p.low <= p.high, name
+        v = hp.sample_hand_parameters(3, subject=subject)
+        assert all(table[n].low <= x <= table[n].high for n, x in v.items())
+        # per-finger numbers for every drive of every module
+        for f in hp.FINGERS:
+            for kind in hp.EXO_KINDS[f]:
+                assert f"spring_{f}_{kind}" in table and f"backlash_{f}_{kind}" in table
+    assert hp.sample_hand_parameters(3) == hp.sample_hand_parameters(3)
+    assert hp.sample_hand_parameters(3) != hp.sample_hand_parameters(4)
+
+
+@pytest.mark.parametrize("subject", hp.SUBJECTS)
+@pytest.mark.parametrize("mode", hp.MODES)
+def test_builds_and_the_loops_stay_closed_while_the_motors_hold(subject, mode):
+    plant = hp.HandPlant(seed=2, subject=subject, mode=mode)
+    loops = {f"{f}_{lp}" for f in hp.FINGERS for lp in hp.LOOPS[mode][f]}
+    assert set(plant.closure_residuals()) == loops
+    assert len(loops) == (9 if mode == "full" else 7)
+    n_motors = sum(len(a) for a in plant.actuated.values())
+    assert n_motors == (12 if mode == "full" else 8)
+    assert max(plant.closure_residuals().values()) < 1e-12  # assembled exactly
+    hold = plant.motor_centers()
+    for _ in range(300):
+        m = plant.step(hold)
+    tol = RIGID_TOL if subject == "testbed" else STRAP_TOL
+    assert max(plant.closure_residuals().values()) < tol
+    assert abs(plant.joint_positions((hp.BRACED,))[0] - plant.values["thumb_brace"]) < BRACE_TOL
+    for f in hp.FINGERS:
+        assert m.motor[f].shape == (len(plant.actuated[f]),)
+        assert m.exo[f].shape == m.true_exo[f].shape == (len(plant.joint_names["exo"][f]),)
+        assert np.all(np.abs(m.exo[f] - m.true_exo[f]) < 0.02)  # offsets, noise, steps
+        assert m.pads[f].shape == (3,)
+    assert m.object_pose is None and m.time == pytest.approx(0.3)
+    if mode == "built":  # ab/ad held, DIP coupled: θ_dip = k θ_pip
+        for f in ("index", "middle"):
+            assert f"{f}_mcp_abad" not in plant.joint_names["finger"][f]
+            dip, pip = plant.joint_positions((f"{f}_dip", f"{f}_pip"))
+            assert dip == pytest.approx(plant.values["dip_coupling"] * pip, abs=2e-3)
+    assert repr(plant).startswith(f"HandPlant(seed=2, subject={subject!r}, mode={mode!r}")
+
+
+def test_the_loops_stay_closed_and_the_brace_held_while_the_fingers_close_on_the_ball(held):
+    plant, _, m, gaps = held
+    assert max(gaps) < RIGID_TOL
+    assert abs(plant.joint_positions((hp.BRACED,))[0] - plant.values["thumb_brace"]) < BRACE_TOL
+    # the ball is held by the three pads, near its planned place: it rolls ~12 mm towards the
+    # thumb and rests on the thumb's proximal phalanx too (the URDF's collision capsules are not
+    # the planner's pad points; the plant reports it in other_force)
+    touching = [f for f, F in m.pad_forces.items() if np.linalg.norm(F) > 0.05]
+    assert touching == ["index", "middle", "thumb"]
+    assert np.linalg.norm(m.true_object_pose[:3, 3] - plant.obj_pose[:3, 3]) < 0.02
+
+
+def test_a_push_on_the_ball_is_measured_by_the_pads_contact_forces(held, tripod):
+    plant, cmd, before, _ = held
+    gravity, mass = tripod[3], tripod[4].mass
+    # at rest, MuJoCo's contact forces carry the ball's weight
+    rest = sum(before.pad_forces.values()) + before.other_force
+    np.testing.assert_allclose(rest + mass * gravity, 0.0, atol=2e-3)
+    push = np.array([0.0, 0.05, 0.0])  # [N] palmar, into the grasp
+    plant.push_object(push)
+    try:
+        for _ in range(300):
+            m = plant.step(cmd)
+    finally:
+        plant.push_object(None)
+    # Newton on the ball: contacts + weight + push = m a (a: MuJoCo's, of the same step)
+    dof = plant.model.jnt_dofadr[plant.model.joint("object").id]
+    ma = mass * plant.data.qacc[dof:dof + 3]
+    assert np.linalg.norm(ma) < 0.2 * np.linalg.norm(push)  # held: it barely moves
+
+    total = sum(m.pad_forces.values()) + m.other_force
+    np.testing.assert_allclose(total + mass * gravity + push - ma, 0.0, atol=1e-4)
+    # and the push is what the contact forces changed by (to the ball's small m a: 10 mN)
+    np.testing.assert_allclose(total - rest, -push, atol=1e-2)
+    pads = sum(m.pad_forces.values()) - sum(before.pad_forces.values())
+    assert np.linalg.norm(pads) > 0.5 * np.linalg.norm(push)  # the pads take most of it
+
+
+def test_the_testbed_has_no_passive_stiffness_or_strap_compliance_and_the_human_has_both():
+    # palm down: gravity loads the loops (the links' weight; the human's stiffness too)
+    bed = hp.HandPlant(seed=3, subject="testbed")
+    human = hp.HandPlant(seed=3, subject="human")
+    fingers = [n for per in bed.joint_names["finger"].values() for n in per]
+    stiff = {p: np.array([p.model.jnt_stiffness[p.model.joint(n).id] for n in fingers])
+             for p in (bed, human)}
+    assert np.all(stiff[bed] == 0.0) and np.all(stiff[human] >= 0.03)
+    for plant in (bed, human):
+        for _ in range(300):
+            plant.step()
+    # Human: each strap yields by its force over its stiffness (F/K, K from the table).
+    forces, gaps = human.loop_forces(), human.closure_residuals()
+    name = max(forces, key=forces.get)
+    assert forces[name] > 0.05
+    K = human.values[f"strap_stiffness_{name}"]
+    assert gaps[name] == pytest.approx(forces[name] / K, rel=0.3)
+    # Testbed: the same load leaves the pins closed to ~µm (rigid: 100× stiffer than a strap)
+    bed_forces, bed_gaps = bed.loop_forces(), bed.closure_residuals()
+    assert bed_gaps[name] < 0.01 * bed_forces[name] / K
+
+
+def test_gravity_and_object_pose_arrive_in_the_hand_frame():
+    T = np.eye(4)
+    T[:3, 3] = [0.12, 0.09, -0.03]
+    plant = hp.HandPlant(seed=1, subject="testbed", obj=ball(0.01), obj_pose=T,
+                         gravity_hand=(0.0, 0.0, -9.81))
+    m = plant.measure()
+    np.testing.assert_allclose(m.true_object_pose, T, atol=1e-12)
+    assert np.linalg.norm(m.object_pose[:3, 3] - T[:3, 3]) < 2e-3  # mocap noise
+    plant.release_object()
+    for _ in range(100):
+        m = plant.step()
+    drop = m.true_object_pose[:3, 3] - T[:3, 3]  # free fall along the hand's −z: g t²/2
+    np.testing.assert_allclose(drop, [0.0, 0.0, -0.5 * 9.81 * 0.1**2], atol=2e-4)
+    plant.reset()
+    np.testing.assert_allclose(plant.measure().true_object_pose, T, atol=1e-12)
+
+
+def test_the_braced_thumb_joint_may_be_fixed_in_the_urdf(monkeypatch):
+    # the i22-brace URDF: thumb_mcp_abad a fixed joint; nothing to hold then
+    text = eh.assets.urdf_path("hand_exo").read_text(encoding="utf-8")
+    fixed = text.replace('<joint name="thumb_mcp_abad" type="revolute"',
+                         '<joint name="thumb_mcp_abad" type="fixed"')
+    assert fixed != text
+
+    class Path:
+        def read_text(self, encoding="utf-8"):
+            return fixed
+
+    monkeypatch.setattr(hp.assets, "urdf_path", lambda name: Path())
+    plant = hp.HandPlant(seed=1, subject="testbed")
+    assert not plant.braced and hp.BRACED not in plant.joint_names["finger"]["thumb"]
+    for _ in range(100):
+        plant.step()
+    assert max(plant.closure_residuals().values()) < RIGID_TOL
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"subject": "robot"}, "unknown subject"),
+    ({"mode": "half"}, "unknown mode"),
+    ({"gravity_hand": (0.0, np.nan, 0.0)}, "gravity_hand"),
+    ({"gravity_hand": (0.0, 200.0, 0.0)}, "at most 100"),
+    ({"gravity_hand": (0.0, 9.81)}, "gravity_hand"),
+    ({"obj": object()}, "missing: shape"),
+    ({"obj": ball(0.01)._replace(shape="torus")}, "unknown object shape"),
+    ({"obj": ball(0.01)._replace(size=(0.01, 0.02))}, "size of a sphere"),
+    ({"obj": ball(0.01)._replace(mass=-1.0)}, "mass"),
+    ({"obj": ball(0.01)._replace(inertia=-np.eye(3))}, "positive definite"),
+    ({"obj": ball(0.01), "obj_pose": np.ones((4, 4))}, "rigid transform"),
+    ({"obj_pose": np.eye(4)}, "needs an object"),
+    ({"exo": {"index": [0.1, 0.2]}}, r"exo\['index'\]"),
+    ({"exo": {"ring": [0.1]}}, "unknown finger"),
+    ({"values": {"nope": 1.0}}, "unknown hand-plant parameter"),
+    ({"seed": -1}, "seed"),
+])
+def test_bad_inputs_raise_typed_errors(kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        hp.HandPlant(**kwargs)
+
+
+def test_bad_commands_raise_typed_errors():
+    plant = hp.HandPlant(seed=1, subject="testbed", mode="built")
+    for bad, match in (({"index": [0.1]}, r"commands\['index'\]"),
+                       ({"index": [0.1, np.inf]}, "finite"),
+                       ({"ring": [0.1, 0.2]}, "unknown finger"),
+                       ([0.1] * 8, "dict")):
+        with pytest.raises(InvalidInputError, match=match):
+            plant.step(bad)
+    with pytest.raises(ExohandError, match="push_object needs an object"):
+        plant.push_object([0.0, 0.0, 1.0])
+    # set-points beyond the motor limits are clamped, as the lab's code does
+    plant.step({"thumb": [10.0, -10.0, 0.0, 0.0]})
+    assert plant._command[4] == plant.values["motor_upper"]
