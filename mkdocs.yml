@@ -48,6 +48,7 @@ nav:
       - The hand in the exoskeleton: guides/hand-exo.md
       - Grasp analysis and planning: guides/grasp.md
       - The MuJoCo testbed: guides/testbed.md
+      - The hand plant: guides/hand_plant.md
       - Controllers: guides/controllers.md
       - Tasks: guides/tasks.md
       - Command line: guides/cli.md

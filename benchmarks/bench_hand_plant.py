@@ -1,0 +1,52 @@
+"""The hand plant: µs per ``step()`` (one 1 ms control period) beside the single-finger plant's.
+
+Run: python benchmarks/bench_hand_plant.py [--calls 2000]
+Prints a Markdown table (paste it into benchmarks/README.md). Both plants run four MuJoCo steps
+of 0.25 ms per control step plus their sensor read-out; the hand plant's rows also read the
+contact forces on the object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import per_call_us  # noqa: E402
+
+from exohand.testbed.hand_plant import HandPlant  # noqa: E402
+from exohand.testbed.plant import Plant  # noqa: E402
+
+
+class _Ball:
+    shape, size, mesh_path, mass, com, friction = "sphere", (0.02,), None, 0.02, (0, 0, 0), 0.8
+    inertia = np.eye(3) * 0.4 * 0.02 * 0.02**2
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calls", type=int, default=2000, help="timed steps per row")
+    args = parser.parse_args()
+    rows = []
+    finger = Plant(seed=1)
+    hold = finger.measure().true_motor
+    rows.append(("Plant (index, pen finger)", finger.model.nv,
+                 per_call_us(lambda: finger.step(hold), args.calls)))
+    for subject, mode, obj in (("testbed", "built", None), ("testbed", "full", None),
+                               ("human", "full", None), ("human", "full", _Ball())):
+        plant = HandPlant(seed=1, subject=subject, mode=mode, obj=obj)
+        cmd = plant.motor_centers()
+        label = f"HandPlant ({subject}, {mode}{', ball held' if obj else ''})"
+        rows.append((label, plant.model.nv, per_call_us(lambda p=plant, c=cmd: p.step(c),
+                                                          args.calls)))
+    print("| plant | nv | µs per step() (1 ms) |")
+    print("| --- | --- | --- |")
+    for label, nv, us in rows:
+        print(f"| {label} | {nv} | {us:.0f} |")
+
+
+if __name__ == "__main__":
+    main()
