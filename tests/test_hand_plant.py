@@ -123,7 +123,7 @@ def test_builds_and_the_loops_stay_closed_while_the_motors_hold(subject, mode):
         m = plant.step(hold)
     tol = RIGID_TOL if subject == "testbed" else STRAP_TOL
     assert max(plant.closure_residuals().values()) < tol
-    assert abs(plant.joint_positions((hp.BRACED,))[0] - plant.values["thumb_brace"]) < BRACE_TOL
+    assert_braced(plant)
     for f in hp.FINGERS:
         assert m.motor[f].shape == (len(plant.actuated[f]),)
         assert m.exo[f].shape == m.true_exo[f].shape == (len(plant.joint_names["exo"][f]),)
@@ -141,7 +141,7 @@ def test_builds_and_the_loops_stay_closed_while_the_motors_hold(subject, mode):
 def test_the_loops_stay_closed_and_the_brace_held_while_the_fingers_close_on_the_ball(held):
     plant, _, m, gaps = held
     assert max(gaps) < RIGID_TOL
-    assert abs(plant.joint_positions((hp.BRACED,))[0] - plant.values["thumb_brace"]) < BRACE_TOL
+    assert_braced(plant)
     # the ball is held by the three pads, near its planned place: it rolls ~12 mm towards the
     # thumb and rests on the thumb's proximal phalanx too (the URDF's collision capsules are not
     # the planner's pad points; the plant reports it in other_force)
@@ -215,23 +215,43 @@ def test_gravity_and_object_pose_arrive_in_the_hand_frame():
     np.testing.assert_allclose(plant.measure().true_object_pose, T, atol=1e-12)
 
 
-def test_the_braced_thumb_joint_may_be_fixed_in_the_urdf(monkeypatch):
-    # the i22-brace URDF: thumb_mcp_abad a fixed joint; nothing to hold then
+def assert_braced(plant):
+    """The thumb's MCP ab/ad at the brace: fixed in the shipped URDF (nothing moves), or held
+    by the plant's equality where a URDF has it revolute."""
+    if plant.braced:
+        assert abs(plant.joint_positions((hp.BRACED,))[0] - plant.values["thumb_brace"]) < BRACE_TOL
+    else:
+        assert hp.BRACED not in plant.joint_names["finger"]["thumb"]
+
+
+def test_the_braced_thumb_joint_is_fixed_in_the_shipped_urdf():
+    plant = hp.HandPlant(seed=1, subject="testbed")
+    assert not plant.braced and hp.BRACED not in plant.joint_names["finger"]["thumb"]
+
+
+def test_a_revolute_braced_joint_is_held_at_the_brace(monkeypatch):
+    # a URDF that leaves the brace to the plant: thumb_mcp_abad revolute (as in hand.urdf)
     text = eh.assets.urdf_path("hand_exo").read_text(encoding="utf-8")
-    fixed = text.replace('<joint name="thumb_mcp_abad" type="revolute"',
-                         '<joint name="thumb_mcp_abad" type="fixed"')
-    assert fixed != text
+    joint = ('<joint name="thumb_mcp_abad" type="fixed">\n'
+             '    <parent link="thumb_metacarpal"/>\n'
+             '    <child link="thumb_mcp_link"/>\n'
+             '    <origin xyz="0.04769 0 0" rpy="0 0 0"/>\n')
+    assert joint in text
+    revolute = text.replace(joint, joint.replace('type="fixed"', 'type="revolute"') + (
+        '    <axis xyz="0 -1.0 0"/>\n'
+        '    <limit lower="-0.349" upper="0.349" effort="5.0" velocity="20.0"/>\n'))
 
     class Path:
         def read_text(self, encoding="utf-8"):
-            return fixed
+            return revolute
 
     monkeypatch.setattr(hp.assets, "urdf_path", lambda name: Path())
     plant = hp.HandPlant(seed=1, subject="testbed")
-    assert not plant.braced and hp.BRACED not in plant.joint_names["finger"]["thumb"]
+    assert plant.braced and hp.BRACED in plant.joint_names["finger"]["thumb"]
     for _ in range(100):
         plant.step()
     assert max(plant.closure_residuals().values()) < RIGID_TOL
+    assert_braced(plant)
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [

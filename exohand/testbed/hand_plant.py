@@ -14,9 +14,9 @@ seed). What it builds from the URDF:
   the finger's ab/ad is held (its joint removed, at ``built_abad``), the exo ab/ad follows
   passively and the DIP follows θ_dip = k θ_pip (a joint equality, k = ``dip_coupling``), so
   seven loops remain;
-* the thumb's braced MCP ab/ad (``thumb_mcp_abad``) held at ``thumb_brace`` by a joint
-  equality when the URDF has it as a revolute joint; if the URDF makes it ``fixed`` (the brace
-  in the model itself) there is nothing to hold;
+* the thumb's braced MCP ab/ad (``thumb_mcp_abad``): a ``fixed`` joint of the shipped URDF
+  (the brace in the model itself: nothing to hold); a URDF that has it revolute gets it held
+  at ``thumb_brace`` by a joint equality;
 * per actuated exo joint (:data:`ACTUATED`): a **motor** hinge with its reflected inertia and a
   position servo whose command is clamped to the motor limits, the **SEA** as a fixed tendon
   ``r_m θ_m − r_j θ_j`` (two springs, a two-value ``springlength`` for the cable's dead band)
@@ -827,7 +827,7 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
     spec.option.gravity = gravity
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     joints = {j.name for j in spec.joints}
-    braced = BRACED in joints  # a revolute joint today; a fixed one once the URDF braces it
+    braced = BRACED in joints  # fixed in the shipped URDF; revolute in one that leaves it here
     required = {f"{f}_exo_{k}" for f in FINGERS for k in EXO_KINDS[f]}
     if not required <= joints:
         raise ModelError(f"hand_exo.urdf lacks exo joints: {sorted(required - joints)}")
