@@ -477,7 +477,7 @@ class ForceQP:
         rhs[:6] = -w
         first = sol = self._least.run(post.data, rhs, post.pdata, qv, check=False)
         if sol.ok:  # checked on the answer returned: the balance exact, then every row
-            answer = post.answer(sol.x[:n], w)
+            answer = b.answer(post, sol.x[:n], w)
             sol.ok = b.within(answer, post.shift)
         kept = (1.0, 1.0)
         if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0):
@@ -505,21 +505,21 @@ class ForceQP:
                 break
         if sol.ok:
             if sol is not first:
-                answer = post.answer(sol.x[:n], w)
+                answer = b.answer(post, sol.x[:n], w)
             return b.result(answer, post, True, b.active_at(answer, lo, hi), sol.status, kept)
         # Infeasible: what binds is what stops the largest fraction s of this load (the
         # duals there), or, if not even s = 0 holds, what the certificate involves — unless
         # no forces at all make this load (w outside G's range: the contacts' geometry).
         if float(np.linalg.norm(b.G @ (b.G_pinv @ w) - w)) > 1e-9 * max(
                 float(np.linalg.norm(w)), 1e-12):
-            return b.result(post.answer(-b.G_pinv @ w, w, project=False), post, False,
+            return b.result(b.answer(post, -b.G_pinv @ w, w, project=False), post, False,
                             (_BALANCE,), sol.status, (0.0, 0.0))
         if self._scale is None:
             self._scale = _Program(b, "m")
         sol_s = self._scale.solve(None, None, w, torque, mass_column=w, bounds=(0.0, 1.0))
         binding = ((b.dual_groups(sol_s) or (_BALANCE,)) if sol_s.ok
                    else b.certificate_groups(sol_s))
-        return b.result(post.answer(-b.G_pinv @ w, w, project=False), post, False, binding,
+        return b.result(b.answer(post, -b.G_pinv @ w, w, project=False), post, False, binding,
                         sol.status, (0.0, 0.0))
 
     def _posture(self, q, T_hand_object, gravity) -> tuple:
@@ -947,6 +947,17 @@ class _Structure:
         self._tails = np.full((len(self.socs), 3), m, dtype=np.int64)
         for j, ((_, dim), row) in enumerate(zip(self.socs, self._heads, strict=True)):
             self._tails[j, :dim - 1] = np.arange(row + 1, row + dim)
+        # the stacked answer's layout (:meth:`answer`): slacks (and a padded 0) | τ | finger
+        # torques, and each finger's rows among the last
+        m, _, _ = self.layout(False)
+        self._finger_cuts = np.cumsum(
+            [0] + [f["finger"].nq for f in self.limits.fingers]).tolist()
+        self._answer_cuts = (m + 1, m + 1 + self.k, m + 1 + self.k + self._finger_cuts[-1])
+        dims = {d for _, d in self.socs}
+        self._cone_block = None  # every cone the same size: its rows are one (k, d) block
+        if len(dims) == 1:
+            d, h = dims.pop(), int(self._heads[0])
+            self._cone_block = (h, h + d * len(self.socs), d)
         self._fidx = np.array([np.arange(o, o + 3) for o in self.offsets[:-1]])
         # a soft finger's moment (index n: a padded zero for point contacts) and its scale
         self._spin_idx = np.array([self.offsets[i] + 3 if d == 4 else self.n
@@ -1042,6 +1053,29 @@ class _Structure:
                 "soc": clarabel.SecondOrderConeT}
         return [make[k](d) for k, d in layout if d > 0], layout
 
+    def answer(self, post, x, w, *, project: bool = True) -> _Answer:
+        """x_raw, w ↦ :class:`_Answer` at one posture: the projection, one stacked product.
+
+        The projection x − E⁺(E x − (−w, 0)) puts the balance (and the zero rows) exact; the
+        stacked rows (:meth:`prepare`) give the slacks, τ and the finger torques.
+        """
+        if project:
+            x = self.eq_project @ x - self.eq_load @ w
+        y = post.Y @ x + post.y0
+        a, c, d = self._answer_cuts
+        s = y[:a]
+        if self._cone_block is not None:
+            lo, hi, dim = self._cone_block
+            block = s[lo:hi].reshape(-1, dim)
+            tail = block[:, 1:]
+            room = block[:, 0] - np.sqrt((tail * tail).sum(axis=1))
+        elif self.socs:
+            tail = s[self._tails]
+            room = s[self._heads] - np.sqrt((tail * tail).sum(axis=1))
+        else:
+            room = s[:0]
+        return _Answer(x, s, room, y[a:c], y[c:d], self._finger_cuts, self.G @ x + w)
+
     def within(self, answer, shift) -> bool:
         """Whether an answer meets every inequality row with the margins ``shift``."""
         a, z = self.n_zero, self.n_zero + self.n_nonneg
@@ -1096,18 +1130,14 @@ class _Structure:
         joint come out in one pass (drives.JointDrive.command, vectorised).
         """
         fingers = self.limits.fingers
-        rows = [len(m["cf"]) for m in maps]
-        Mf = np.zeros((sum(rows), self.n))
-        r = 0
-        for f, m, k in zip(fingers, maps, rows, strict=True):
-            Mf[r:r + k, f["col"]:f["col"] + 3] = m["Mf"]
-            r += k
+        Mf = np.zeros((self._finger_cuts[-1], self.n))
+        for f, m, a, z in zip(fingers, maps, self._finger_cuts[:-1], self._finger_cuts[1:],
+                              strict=True):
+            Mf[a:z, f["col"]:f["col"] + 3] = m["Mf"]
         cf = np.concatenate([m["cf"] for m in maps]) if maps else np.zeros(0)
         # y = Y x + y₀, rows: the slacks b − A x (and a padded 0) | τ | the finger torques
-        Y = np.vstack([-post.A, np.zeros((1, self.n)), M, Mf])
-        y0 = np.concatenate([post.b_nominal, [0.0], c, cf])
-        cuts = np.cumsum([len(post.b_nominal) + 1, len(c), len(cf)])
-        post.answer = _AnswerMap(self, Y, y0, cuts, np.cumsum([0] + rows))
+        post.Y = np.vstack([-post.A, np.zeros((1, self.n)), M, Mf])
+        post.y0 = np.concatenate([post.b_nominal, [0.0], c, cf])
         exo = [m for f, m in zip(fingers, maps, strict=True) if f["module"] is not None]
         if exo:
             e = self._exo
@@ -1209,51 +1239,15 @@ class _ExoRows:
 
 
 class _Answer(NamedTuple):
-    """One answer at a posture: forces, slacks, torques (from :class:`_AnswerMap`)."""
+    """One answer at a posture: forces, slacks, torques (:meth:`_Structure.answer`)."""
 
     x: np.ndarray  # the forces [N, N·m]
     s: np.ndarray  # each row's slack b − A x without the margins, a padded 0 last
     room: np.ndarray  # each cone's head less its tail's norm (≥ 0 inside) [N]
     tau: np.ndarray  # the torque rows' τ = M f + c [N·m]
     tau_finger: np.ndarray  # every finger's joint torques, stacked [N·m]
-    finger_cuts: np.ndarray  # where each finger's torques start and end in tau_finger
+    finger_cuts: list  # where each finger's torques start and end in tau_finger
     residual: np.ndarray  # G f + w [N, N·m]
-
-
-class _AnswerMap:
-    """x_raw, w ↦ :class:`_Answer` at one posture: the projection, then one stacked product.
-
-    The projection x − E⁺(E x − (−w, 0)) puts the balance (and the zero rows) exact; the
-    stacked rows (:meth:`_Structure.prepare`) give the slacks, τ and the finger torques.
-    """
-
-    def __init__(self, base, Y, y0, cuts, finger_cuts):
-        self._base, self._Y, self._y0 = base, Y, y0
-        self._cuts, self._finger_cuts = cuts.tolist(), finger_cuts
-        self._blocks = None
-        dims = {d for _, d in base.socs}
-        if len(dims) == 1:  # every cone the same size: its rows are one (k, d) block
-            d, h = dims.pop(), int(base._heads[0])
-            self._blocks = (h, h + d * len(base.socs), d)
-
-    def __call__(self, x, w, *, project: bool = True) -> _Answer:
-        b = self._base
-        if project:
-            x = b.eq_project @ x - b.eq_load @ w
-        y = self._Y @ x + self._y0
-        a, c, d = self._cuts
-        s = y[:a]
-        if self._blocks is not None:
-            lo, hi, dim = self._blocks
-            block = s[lo:hi].reshape(-1, dim)
-            tail = block[:, 1:]
-            room = block[:, 0] - np.sqrt((tail * tail).sum(axis=1))
-        elif b.socs:
-            tail = s[b._tails]
-            room = s[b._heads] - np.sqrt((tail * tail).sum(axis=1))
-        else:
-            room = s[:0]
-        return _Answer(x, s, room, y[a:c], y[c:d], self._finger_cuts, b.G @ x + w)
 
 
 class _Posture:
