@@ -30,6 +30,8 @@ def test_committed_choice_was_made_on_held_out_seeds_by_the_full_run(name):
 
 def test_shipped_constants_are_the_committed_choices():
     assert (controllers.KP, controllers.KI) == tuple(_committed("pi_gains")["choice"].values())
+    assert (controllers.KP_LINEAR, controllers.KI_LINEAR) == tuple(
+        _committed("linear_gains")["choice"].values())
     assert controllers.RHO == _committed("rho")["choice"]["rho"]
     assert experiments.FORCE_FEEDBACK == _committed("force_feedback")["choice"]["gain"]
     tasks = {t.name: t for t in testbed_task.testbed_tasks()}

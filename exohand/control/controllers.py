@@ -53,6 +53,11 @@ __all__ = ["MOTOR_LIMITS", "ExoFeedback", "ExoFeedbackBacklash", "ExoMaps", "Fin
 # rigid testbed finger the exo loops lose stability from KP ≈ 0.45 on some seeds, so the choice
 # with a 1.5× gain margin is lower than the human-finger era's 0.8, 10.
 KP, KI = 0.3, 5.0
+# The linear map's finger-sensor loop (Eq. 13) has gains of its own: through the linkage a
+# finger joint moves 1.8–2.7× its exo joint, so the exo loops' KP, KI make it unstable on the
+# rigid testbed finger. Chosen the same way: `python -m exohand.testbed.tuning linear_gains`
+# (docs/tuning/linear_gains.json; the lowest finger %RMSE whose gains × 1.5 stay stable).
+KP_LINEAR, KI_LINEAR = 0.025, 2.0
 _F64 = np.dtype(np.float64)
 # Input magnitudes a step accepts: targets and readings [rad, m, N] within ±MAX_INPUT, velocities
 # [rad/s] within ±MAX_RATE — orders of magnitude past any finger, so that no command overflows.
@@ -219,9 +224,14 @@ class ExoFeedbackBacklash(ExoFeedback):
 
 
 class LinearFingerFeedback:
-    """Eq. 13: δθ_exo ≈ δθ_f as feed-forward, PI on the finger angle sensors."""
+    """Eq. 13: δθ_exo ≈ δθ_f as feed-forward, PI on the finger angle sensors.
 
-    def __init__(self, models: ModelSet, dt: float, *, kp: float = KP, ki: float = KI):
+    Its gains default to :data:`KP_LINEAR`, :data:`KI_LINEAR` (this loop's own, not the exo
+    loops').
+    """
+
+    def __init__(self, models: ModelSet, dt: float, *, kp: float = KP_LINEAR,
+                 ki: float = KI_LINEAR):
         self.exo = ExoFeedback(_models(models), dt)
         self.pi = _JointPI(dt, kp, ki)
         self.limiter = MotorLimits()
@@ -308,12 +318,18 @@ class FingertipPosition:
     """
 
     def __init__(self, models: ModelSet, dt: float, *, linear: bool = False,
-                 feedforward: bool = False, kp: float = KP, ki: float = KI, rho: float = RHO):
+                 feedforward: bool = False, kp: float | None = None, ki: float | None = None,
+                 rho: float = RHO):
         self.models, self.dt = _models(models), _dt(dt)
         self.linear = as_bool(linear, "linear")
         self.feedforward = as_bool(feedforward, "feedforward")
-        self.inner = (LinearFingerFeedback(models, dt, kp=kp, ki=ki) if linear
-                      else ModelBased(models, dt, kp=kp, ki=ki, rho=rho, sensor_target=False))
+        # the inner loop's own gains unless given: the linear map's or the exo loops'
+        if linear:
+            self.inner = LinearFingerFeedback(models, dt, kp=KP_LINEAR if kp is None else kp,
+                                              ki=KI_LINEAR if ki is None else ki)
+        else:
+            self.inner = ModelBased(models, dt, kp=KP if kp is None else kp,
+                                    ki=KI if ki is None else ki, rho=rho, sensor_target=False)
         self.limiter = MotorLimits()
         self._q = None
         L = models.finger.segment_lengths

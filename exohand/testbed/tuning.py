@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control.controllers import ExoFeedbackBacklash, FingertipForce
+from ..control.controllers import ExoFeedbackBacklash, FingertipForce, LinearFingerFeedback
 from ..control.nominal import nominal_models
 from ..errors import InvalidInputError
 from . import experiments as ex
@@ -83,6 +83,43 @@ def pi_gains(seeds, T, quick):
         margin = _map(_exo_rmse, [(s, T) for s in seeds], kp=1.5 * kp, ki=1.5 * ki, rho=50.0)
         rows.append({"kp": kp, "ki": ki, "exo_rmse_pct": values, "margin_rmse_pct": margin,
                      "eligible": all(m < 10.0 for m in margin),
+                     "score": float(np.mean(values))})
+    return rows, ("kp", "ki")
+
+
+def _finger_rmse(seed: int, T: float, *, kp: float, ki: float) -> float:
+    """Linear-map finger %RMSE (the finger_angle_tracking task) with these PI gains."""
+    task = _task("finger_angle_tracking")
+    ref = ex._sines(task.reference)
+    plant = ex._plant("mujoco", seed, finger=ref(0.0), gravity=task.gravity)
+    ctrl = LinearFingerFeedback(nominal_models(), ex.DT, kp=kp, ki=ki)
+    try:
+        rec = ex._simulate(plant, ctrl, ref, T)
+    except InvalidInputError:  # the loop blew up: the command overflowed
+        return math.inf
+    s = ex._scored(len(rec["t"]))
+    value = ex.pct_rmse(rec["finger"][s], rec["desired"][s])
+    return value if math.isfinite(value) else math.inf
+
+
+def linear_gains(seeds, T, quick):
+    """PI gains (KP, KI) of the linear map's finger-sensor loop (Eq. 13).
+
+    Its own gains, not the exo loops': through the linkage a finger joint moves 1.8–2.7× its
+    exo joint (∂θ_f/∂θ_exo of the nominal module over the task's postures), so the exo loops'
+    gains make this loop 2–2.7× stiffer, past the stability the exo loops keep.
+    Criterion: the lowest mean finger %RMSE among the pairs whose gains × 1.5 stay stable on
+    every seed (%RMSE < 30: the unstable loops tried on seed 101 measured 54–87 %).
+    """
+    grid = ([(0.05, 2.0), (0.1, 1.5)] if quick else
+            [(kp, ki) for kp in (0.025, 0.05, 0.075, 0.1, 0.15)
+             for ki in (0.5, 1.0, 2.0, 3.0, 5.0)])
+    rows = []
+    for kp, ki in grid:
+        values = _map(_finger_rmse, [(s, T) for s in seeds], kp=kp, ki=ki)
+        margin = _map(_finger_rmse, [(s, T) for s in seeds], kp=1.5 * kp, ki=1.5 * ki)
+        rows.append({"kp": kp, "ki": ki, "finger_rmse_pct": values, "margin_rmse_pct": margin,
+                     "eligible": all(m < 30.0 for m in margin),
                      "score": float(np.mean(values))})
     return rows, ("kp", "ki")
 
@@ -187,6 +224,7 @@ def surface_plate(seeds, T, quick):
 TUNINGS: dict[str, tuple[Callable, float, float]] = {
     # name: (function, run length [s], --quick run length [s])
     "pi_gains": (pi_gains, 12.0, 3.0),
+    "linear_gains": (linear_gains, 10.0, 3.0),
     "rho": (rho, 12.0, 3.0),
     "force_feedback": (force_feedback, 12.0, 3.0),
     "surface_stiffness": (surface_stiffness, 8.0, 2.0),
