@@ -8,6 +8,7 @@ capacity [g], then how many objects got plans for two types or more. Seeded (see
 process pool of ``--workers`` processes.
 
     python benchmarks/grasp_sweep.py [--samples 32] [--mass 0.03] [--workers 2] [--types ...]
+                                     [--objects ...]
 """
 
 from __future__ import annotations
@@ -55,8 +56,12 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--types", default=",".join(GRASP_TYPES),
                         help="comma-separated grasp types (default: all)")
+    parser.add_argument("--objects", default="",
+                        help="comma-separated object names (default: every one)")
     args = parser.parse_args()
     names, kinds = list(objects()), args.types.split(",")
+    if args.objects:
+        names = [n for n in names if n in args.objects.split(",")]
     jobs = [(n, k, exo, args.samples, args.mass) for exo in (True, False) for n in names
             for k in kinds]
     results = {}

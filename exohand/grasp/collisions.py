@@ -104,6 +104,31 @@ class HandCollisions:
         return not any(kind != "object" and pin.computeCollision(self._geom, self._gdata, k)
                        for k, (kind, _, _) in enumerate(self._pairs))
 
+    def pose_links(self, q: dict, hand_exo=None) -> None:
+        """Place the links at ``q`` for the next :meth:`object_gaps` (the object moves alone)."""
+        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        self._pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
+
+    def object_gaps(self, T) -> tuple[np.ndarray, np.ndarray]:
+        """Every link's distance from the object at ``T`` beyond what it is allowed [m].
+
+        The links where :meth:`pose_links` last put them. Returns the gaps (negative: too
+        near, or inside) and, per gap, the unit direction (hand frame) in which moving the
+        object increases it (coal's normal, link to object), shapes (k,) and (k, 3).
+        """
+        pin = self._pin
+        if self._index < 0:
+            return np.zeros(0), np.zeros((0, 3))
+        self.move_object(T)
+        self._gdata.oMg[self._index] = self._pin.SE3(np.array(T))
+        gaps, normals = [], []
+        for k, (kind, _label, allowed) in enumerate(self._pairs):
+            if kind == "object":
+                r = pin.computeDistance(self._geom, self._gdata, k)
+                gaps.append(float(r.min_distance) - allowed)
+                normals.append(np.asarray(r.normal, dtype=float))
+        return np.array(gaps), np.array(normals).reshape(-1, 3)
+
     def __repr__(self) -> str:
         return (f"HandCollisions(hand={self._hand!r}, pairs={len(self._pairs)}, "
                 f"checked={self.checked})")

@@ -415,7 +415,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
             noise[f][[j for j, n in enumerate(finger.joint_names) if n in held]] = 0.0
         R0 = S._orientation(rng, k, axes, gtype, preshapes.direction)
         pose, q0 = S._fit(hand, obj, gtype, preshapes, noise, R0, None, palm, rng, checker,
-                          hand_exo)
+                          hand_exo, aligned=k % 2 == 0 and not gtype.palm)
         if pose is None:
             _count(rejected, "no object pose fits the preshape")
             continue
@@ -423,6 +423,10 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
         pose = S._clear_start(checker, pose, q0, hand_exo)
         sol = ik.solve(pose, q0, held, fingers, cone=cone, facing=facing)
         pose, q = sol.T_hand_object, sol.q
+        if sol.failed:  # (its contacts are the start's: counted as unreachable before)
+            _count(rejected, "the IK failed (its start in a collision, or the object drifted "
+                             "away)")
+            continue
         if max(v for f, v in sol.position_errors.items() if f != "palm") > _REACH_TOL:
             _count(rejected, "a pad cannot reach the surface")
             continue

@@ -365,6 +365,10 @@ _FIT_ITERATIONS = 12  # Levenberg–Marquardt steps of the pose fit (3-6 on the 
 _FIT_DAMPING = 1e-4  # its damping [-] (unit-normal rows)
 _FIT_STEP = 0.01  # [m] its longest step
 _FIT_CENTRE = 0.1  # weight of the centre-on-the-pads'-normals rows against the surface rows
+ALIGN = True  # an axis-aligned candidate turned to each drawn preshape's push (:func:`_push`)
+CLEAR_FIT = True  # fits the links enter are moved out of them (:func:`_fit_clear`)
+_CLEAR_GAP = 1.5e-3  # [m] how far beyond its allowance the clear fit keeps every link
+_CLEAR_ITERATIONS = 20  # its Levenberg–Marquardt steps
 _LIFT, _LIFTS = 5e-3, 8  # [m] and count: how a start is lifted out of a collision
 OPENING = 0.25  # [rad] how far each flexion joint opens before the IK closes it
 APERTURES = 24  # preshapes the pose fit tries per candidate (the best clear fit is kept)
@@ -421,6 +425,9 @@ class _Preshapes:
             raise AssemblyError(f"no posture of the {gtype.name} preshape is inside the exo's "
                                 f"ROM ({LIBRARY} drawn)")
         order = np.argsort(scores, kind="stable")[:max(1, int(KEPT * len(scores)))]
+        if hand_exo is not None and EXO_KEPT < 1.0:  # of those, the most flexion torque left
+            flex = np.array([_flexion_reserve(hand_exo, postures[i]) for i in order])
+            order = order[np.argsort(-flex, kind="stable")[:max(1, int(EXO_KEPT * len(order)))]]
         self.postures = [postures[i] for i in order]
         self.pads = [pads[i] for i in order]
         self.direction = _opposition_direction(np.mean(self.pads, axis=0), gtype)
@@ -441,6 +448,27 @@ class _Preshapes:
 
 LIBRARY = 1500  # postures drawn per preshape
 KEPT = 0.4  # the best-opposed fraction kept
+EXO_KEPT = 0.3  # with an exo, the fraction of those with the most flexion torque left
+
+
+def _flexion_reserve(hand_exo, q: dict) -> float:
+    """The smallest flexion torque any exo drive can still add at posture ``q`` [N·m].
+
+    Each drive's upper torque (:meth:`~exohand.exo.drives.JointDrive.torque_range`, the
+    spring law at the motor's upper limit) at the posture's exo angles: in flexed postures
+    the springs' zero-torque motor angle sits near the motor's upper stop, and what binds a
+    grasp through the exo is that upper limit (measured on the sweep, issue 21).
+    """
+    worst = math.inf
+    for f, qf in q.items():
+        module = hand_exo.modules.get(f)
+        if module is None:
+            continue
+        qe = module.exo_angles(qf)
+        for d in hand_exo.drives[f]:
+            worst = min(worst, float(d.torque_range(float(qe[module.joint_names.index(
+                d.joint)]))[1]))
+    return worst
 
 
 def _opposition(p: dict, u: dict, gtype) -> float:
@@ -469,6 +497,17 @@ def _opposition_direction(pads: np.ndarray, gtype) -> np.ndarray:
     return d / max(float(np.linalg.norm(d)), 1e-12)
 
 
+def _push(inward: np.ndarray, gtype) -> np.ndarray:
+    """The direction the thumb's pad pushes against the others' (hand frame).
+
+    The bisector of its palmar direction and the reverse of the others' mean: two parallel
+    faces across it meet every pad tilted least.
+    """
+    k = gtype.fingers.index("thumb") if "thumb" in gtype.fingers else 0
+    d = inward[k] - np.mean(np.delete(inward, k, axis=0), axis=0)
+    return d / max(float(np.linalg.norm(d)), 1e-12)
+
+
 def _principal_axes(obj) -> np.ndarray:
     """The object's principal axes of inertia (columns), largest moment first."""
     w, V = np.linalg.eigh(np.asarray(obj.inertia, dtype=float))
@@ -488,7 +527,8 @@ def _orientation(rng, k, axes, gtype, direction) -> np.ndarray:
     return _axis_angle(direction, rng.uniform(-math.pi, math.pi)) @ R_align
 
 
-def _fit(hand, obj, gtype, preshapes, noise, R, T, palm, rng, checker, hand_exo):
+def _fit(hand, obj, gtype, preshapes, noise, R, T, palm, rng, checker, hand_exo,
+         aligned=False):
     """Of :data:`APERTURES` drawn preshapes, the one the object fits best, and that fit.
 
     A fit where the object enters a link it must not touch (the checker's rules: any but the
@@ -509,11 +549,20 @@ def _fit(hand, obj, gtype, preshapes, noise, R, T, palm, rng, checker, hand_exo)
         if T is not None:
             pose, residual = T, _residual(obj, T, pads)
         else:
-            pose, residual = _fit_position(obj, R, pads, inward, palm, preshapes.palm)
+            Rq = R
+            if aligned and ALIGN:  # the axis laid along this posture's own push, not the mean's
+                Rq = _rotation_between(preshapes.direction, _push(inward, gtype)) @ R
+            pose, residual = _fit_position(obj, Rq, pads, inward, palm, preshapes.palm)
         if pose is None:
             continue
         checker.move_object(pose)
-        score = (bool(checker.clearance(q0, hand_exo)[1]), residual)
+        blocked = bool(checker.clearance(q0, hand_exo)[1])
+        if blocked and T is None and CLEAR_FIT:
+            checker.pose_links(q0, hand_exo)
+            pose, residual = _fit_clear(obj, pose, pads, inward, palm, checker)
+            checker.move_object(pose)
+            blocked = bool(checker.clearance(q0, hand_exo)[1])
+        score = (blocked, residual)
         if best is None or score < best[0]:
             best = (score, pose, q0)
     return (None, None) if best is None else (best[1], best[2])
@@ -618,6 +667,57 @@ def _fit_position(obj, R, pads, inward, palm, clear=None):
     off = [float(np.linalg.norm(Pk @ (c + R @ obj.com - p))) for p, Pk in zip(pads, P,
                                                                              strict=True)]
     return pose, math.hypot(_residual(obj, pose, pads), w * math.sqrt(np.mean(np.square(off))))
+
+
+def _fit_clear(obj, pose, pads, inward, palm, checker):
+    """A fit the links enter moved out of them, its surface kept on the pads.
+
+    Levenberg–Marquardt in the object's position from ``pose``: :func:`_fit_position`'s rows
+    (the pads' signed distances, the centre term, the palm's) and one row per link nearer the
+    object than it may be by :data:`_CLEAR_GAP` (its gap, moved along coal's normal), the
+    links where ``checker.pose_links`` put them. A flat face or a cylinder's side leaves the
+    pads free to slide over it: the fit slides the object out of a curled finger rather than
+    lay it in the finger's curl (without this, every 50 mm box of a palmar pinch started
+    20-30 mm inside the index's proximal and middle phalanges). Returns (pose, the residual as
+    :func:`_fit_position`'s).
+    """
+    R, c = pose[:3, :3], pose[:3, 3].copy()
+    P = [np.eye(3) - np.outer(u, u) for u in inward]
+    w = math.sqrt(_FIT_CENTRE)
+    T = np.array(pose, dtype=float)
+    for _ in range(_CLEAR_ITERATIONS):
+        T[:3, 3] = c
+        gaps, normals = checker.object_gaps(T)
+        near = gaps < _CLEAR_GAP
+        if not near.any():
+            break
+        rows, res = [], []
+        for p, Pk in zip(pads, P, strict=True):
+            local = R.T @ (p - c)
+            rows.append(R @ obj.closest(local)[1])
+            res.append(obj.signed_distance(local))
+            rows.extend(w * Pk)
+            res.extend(w * Pk @ (c + R @ obj.com - p))
+        if palm is not None:
+            d, n = palm.distance(obj, c, R)
+            rows.append(10.0 * n)
+            res.append(10.0 * d)
+        rows.extend(normals[near])
+        res.extend(gaps[near] - _CLEAR_GAP)
+        A, r = np.array(rows), np.array(res)
+        step = np.linalg.solve(A.T @ A + _FIT_DAMPING * np.eye(3), -A.T @ r)
+        length = float(np.linalg.norm(step))
+        if length > _FIT_STEP:
+            step *= _FIT_STEP / length
+        c = c + step
+        if length < 1e-9 or not np.isfinite(c).all():
+            break
+    if not np.isfinite(c).all() or float(np.max(np.abs(c))) > 1.0:
+        return pose, math.inf
+    T[:3, 3] = c
+    off = [float(np.linalg.norm(Pk @ (c + R @ obj.com - p))) for p, Pk in zip(pads, P,
+                                                                             strict=True)]
+    return T, math.hypot(_residual(obj, T, pads), w * math.sqrt(np.mean(np.square(off))))
 
 
 def _palmar(hand, f, q) -> np.ndarray:

@@ -1,0 +1,115 @@
+"""The pose search's candidates on flat faces and through the exo (issue 21's measurements).
+
+A box between two pads: the candidate's axis is laid along the drawn posture's own push, a fit
+the links enter is moved out of them, and an IK that fails from its start is reported as such.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import exohand as eh
+from exohand import grasp
+from exohand.grasp import planner as P
+from exohand.grasp import search as S
+from exohand.grasp.collisions import HandCollisions
+from exohand.grasp.types import GRASP_TYPES
+
+PINCH = GRASP_TYPES["palmar_pinch"]
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return eh.Hand.default()
+
+
+@pytest.fixture(scope="module")
+def box():
+    return grasp.Box((0.05, 0.05, 0.05), mass=0.05)
+
+
+@pytest.fixture(scope="module")
+def setup(hand, box):
+    checker = HandCollisions(hand, box, np.eye(4), PINCH.fingers, None,
+                             soft_tissue=P.SOFT_TISSUE)
+    held = P._held(hand, PINCH.fingers, None)
+    pre = S._Preshapes(hand, PINCH, held, None, np.random.default_rng(0), checker,
+                       lambda q: True)
+    return checker, pre
+
+
+def _noise(hand):
+    return {f: np.zeros(hand.finger(f).nq) for f in PINCH.fingers}
+
+
+def test_an_aligned_candidate_lays_a_face_across_the_drawn_postures_push(hand, box, setup):
+    checker, pre = setup
+    rng = np.random.default_rng(3)
+    axes = S._principal_axes(box)
+    for k in range(4):
+        R0 = S._orientation(rng, 2 * k, axes, PINCH, pre.direction)
+        pose, q0 = S._fit(hand, box, PINCH, pre, _noise(hand), R0, None, None, rng, checker,
+                          None, aligned=True)
+        inward = np.array([S._palmar(hand, f, q0[f]) for f in PINCH.fingers])
+        local = pose[:3, :3].T @ S._push(inward, PINCH)  # in the box's frame
+        # along one of the box's face normals (the mean direction of the library is not)
+        assert float(np.max(np.abs(local))) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_a_fit_the_links_enter_is_moved_out_of_them(hand, box, setup):
+    checker, pre = setup
+    rng = np.random.default_rng(0)
+    before, after = [], []
+    for _ in range(10):
+        q0 = pre.draw(rng, 0.025)
+        pads = np.array([hand.fingertip_in_hand(f, q0[f], point="pad") for f in PINCH.fingers])
+        inward = np.array([S._palmar(hand, f, q0[f]) for f in PINCH.fingers])
+        R = S._rotation_between(np.array([1.0, 0.0, 0.0]), S._push(inward, PINCH))
+        pose, _ = S._fit_position(box, R, pads, inward, None, pre.palm)
+        checker.move_object(pose)
+        assert checker.clearance(q0)[1] == "a hand link penetrates the object"  # 20-35 mm in
+        checker.pose_links(q0)
+        before.append(float(checker.object_gaps(pose)[0].min()))
+        out, _ = S._fit_clear(box, pose, pads, inward, None, checker)
+        after.append(float(checker.object_gaps(out)[0].min()))
+    # measured: 259 mm of depth summed before, 123 mm after (9 of 10 shallower)
+    assert sum(after) > 0.6 * sum(before)
+    assert sum(a > b for a, b in zip(after, before, strict=True)) >= 8
+
+
+def test_object_gaps_move_with_the_object_along_their_normals(hand, box):
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.02, 0.0]
+    checker = HandCollisions(hand, box, T, PINCH.fingers, None, soft_tissue=P.SOFT_TISSUE)
+    q = {f: np.zeros(hand.finger(f).nq) for f in hand.finger_names}
+    checker.pose_links(q)
+    gaps, normals = checker.object_gaps(T)
+    k = int(np.argmin(gaps))
+    assert gaps[k] < 0.0  # the box is in the straight fingers
+    T2 = T.copy()
+    T2[:3, 3] += 1e-4 * normals[k]
+    assert checker.object_gaps(T2)[0][k] - gaps[k] == pytest.approx(1e-4, rel=0.05)
+
+
+def test_a_failed_ik_is_reported_as_such(hand, box):
+    plans = grasp.plan_grasps(hand, box, grasp="palmar_pinch", mass=0.03, mu=0.8, samples=4,
+                              seed=0)
+    failed = [k for k in plans.rejected if k.startswith("the IK failed")]
+    assert failed and sum(plans.rejected[k] for k in failed) >= 1
+
+
+def test_through_the_exo_the_preshapes_keep_the_postures_with_flexion_torque_left(hand):
+    hx = eh.HandExo.maestro(hand, mode="full")
+    obj = grasp.Sphere(0.02, mass=0.05)
+    checker = HandCollisions(hand, obj, np.eye(4), PINCH.fingers, hx, soft_tissue=P.SOFT_TISSUE)
+    held = P._held(hand, PINCH.fingers, hx)
+
+    def rom(q):
+        return P._exo_margin(hx, q) is not None
+
+    kept = S._Preshapes(hand, PINCH, held, hx, np.random.default_rng(0), checker, rom)
+    reserve = [S._flexion_reserve(hx, q) for q in kept.postures]
+    assert S.EXO_KEPT < 1.0 and len(kept.postures) > 20
+    assert min(reserve) > 0.08  # [N·m] (measured 0.09-0.16; unfiltered, 0.04 up)
+    assert math.isfinite(max(reserve))
