@@ -29,7 +29,13 @@ seed). What it builds from the URDF:
 * **sensors** as MuJoCo sensors: ``jointpos`` of the motors, the exo joints and the finger
   joints (quantised, noise and zero offsets applied here), ``framepos`` of the pads and
   ``framepos``/``framequat`` of the object (motion capture, marker noise); the pads' contact
-  forces are MuJoCo's own (:func:`mujoco.mj_contactForce`), not a map of exohand's.
+  forces are MuJoCo's own (:func:`mujoco.mj_contactForce`), not a map of exohand's;
+* with ``force_sensor={finger: (point, normal), …}`` the object is **instrumented**: a thin
+  load-cell plate at each named contact (its face through ``point``, facing ``normal``, in the
+  object frame), each a rigid child body of the object reading, as a rigid load cell does in
+  statics, the contact forces on it (MuJoCo's own: the force each finger presses with). The
+  instrument is the task's *environment*, not a plant number: like ``Plant(force_sensor=True)``
+  it changes nothing in the parameter table.
 
 The object arrives as plain data so that the plant imports nothing from ``grasp``: any object
 with the attributes of ``exohand.types.ObjectSpec`` will do (:func:`object_spec_fields`).
@@ -88,6 +94,11 @@ MAX_SETTLE = 10.0  # [s]
 PALM_DOWN = (0.0, 9.81, 0.0)  # [m/s²] gravity in the hand frame, y palmar pointing down
 ASSEMBLY_STEP = 0.05  # [rad] continuation step of the start-posture closure
 CONTACT_TORSION = 0.005  # [m] torsional friction length of the object geom (condim 3: unused)
+# The instrumented object's load-cell plates (force_sensor=...): size, mass, noise.
+PLATE_THICKNESS = 2e-3  # [m] [E] an aluminium cover over a thin load cell
+PLATE_HALF_WIDTH = 10e-3  # [m] [E] a 20 mm square face: a pad's contact patch and its drift
+PLATE_MASS = 1e-3  # [kg] [E] each plate, on top of the object's own mass
+FORCE_NOISE = 0.01  # [N] [E] sigma per axis, a small strain-gauge load cell (as plant.FORCE)
 
 _MAESTRO = "REFERENCE §3 (Maestro group's code)"
 _EXOSEA = ("cMaestroHand exosea.cpp: the desired motor angle is clamped to [−π/6, π/5] "
@@ -284,6 +295,12 @@ class HandMeasurement(NamedTuple):
         The contact force the rest of the hand (palm, other phalanges) exerts on it [N].
     true_motor, true_exo, true_finger, true_pads, true_object_pose
         The plant's values of the above (no noise, offsets or quantisation).
+    object_force : dict of ndarray, shape (3,), or None
+        With ``force_sensor``: finger name → the force the hand exerts on the load-cell plate
+        facing that finger, hand frame [N] (MuJoCo's contact forces on it, noise added);
+        None without the instrumented block.
+    true_object_force : dict of ndarray, or None
+        The same, noise-free.
     """
 
     time: float
@@ -299,6 +316,8 @@ class HandMeasurement(NamedTuple):
     true_finger: dict
     true_pads: dict
     true_object_pose: np.ndarray | None
+    object_force: dict | None = None
+    true_object_force: dict | None = None
 
 
 def object_spec_fields(obj: Any) -> dict[str, Any]:
@@ -360,6 +379,8 @@ class _Layout:
     object_body: int  # -1 without an object
     object_geom: int
     object_joint_qpos: int
+    object_geoms: frozenset = frozenset()  # the block's geom ids (core and plates)
+    plates: dict | None = None  # finger -> (plate geom id, site id), force_sensor only
 
 
 class HandPlant:
@@ -391,13 +412,20 @@ class HandPlant:
         Seconds simulated at the start posture before the first step [s].
     values : dict, optional
         Override sampled values by name (tests).
+    force_sensor : dict, optional
+        Finger name → (point (3,), outward normal (3,)) in the object frame [m]: a load-cell
+        plate per finger, its face through the point, facing along the normal
+        (:attr:`HandMeasurement.object_force`). Each plate is :data:`PLATE_THICKNESS` thick and
+        :data:`PLATE_HALF_WIDTH` wide (half), adds :data:`PLATE_MASS` to the object, touches the
+        hand like the object does; readings carry :data:`FORCE_NOISE`.
     """
 
     def __init__(self, *, seed: int = 0, subject: str = "human", mode: str = "full",
                  obj: Any = None, obj_pose: np.ndarray | None = None,
                  gravity_hand: tuple[float, float, float] = PALM_DOWN,
                  exo: dict | None = None, settle: float = 0.0,
-                 values: dict[str, float] | None = None):
+                 values: dict[str, float] | None = None,
+                 force_sensor: dict | None = None):
         self.seed = as_seed(seed)
         self.subject = check_name(subject, SUBJECTS, "subject")
         self.mode = check_name(mode, MODES, "mode")
@@ -420,6 +448,7 @@ class HandPlant:
                 raise InvalidInputError(f"obj_pose must put the object within 0.5 m of the hand, "
                                         f"got {T[:3, 3].tolist()} m")
         self.obj_pose = T.copy()
+        self.force_sensor = _plates(force_sensor, self.object)
         v = sample_hand_parameters(self.seed, subject=self.subject)
         if values is not None and not isinstance(values, dict):
             raise InvalidInputError(f"values must be a dict of parameter name to number, got "
@@ -434,7 +463,7 @@ class HandPlant:
         start = self._start_posture(exo)
 
         self.model, self.braced = _build(v, subject=self.subject, mode=self.mode, gravity=g,
-                                         obj=self.object, T=T)
+                                         obj=self.object, T=T, plates=self.force_sensor)
         self.data = mujoco.MjData(self.model)
         self._names = _joint_names(self.model, self.mode)
         self._qadr = {mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j):
@@ -755,6 +784,12 @@ class HandPlant:
         true_pads = {f: sd[lay.sensor["pad"][f]].copy() for f in FINGERS}
         pads = {f: p + mocap * rng.normal(size=3) for f, p in true_pads.items()}
         pad_forces, other = self._contact_forces()
+        raw = self._plate_forces()
+        if raw is None:
+            plate_true = plate_noisy = None
+        else:
+            plate_true = raw
+            plate_noisy = {f: x + FORCE_NOISE * rng.normal(size=3) for f, x in plate_true.items()}
         if lay.object_body >= 0:
             T = np.eye(4)
             T[:3, 3] = sd[lay.sensor["object_pos"]]
@@ -770,28 +805,55 @@ class HandPlant:
             time=float(d.time), motor=out["motor"], exo=out["exo"], finger=out["finger"],
             pads=pads, object_pose=Tm, pad_forces=pad_forces, other_force=other,
             true_motor=true["motor"], true_exo=true["exo"], true_finger=true["finger"],
-            true_pads=true_pads, true_object_pose=T)
+            true_pads=true_pads, true_object_pose=T, object_force=plate_noisy,
+            true_object_force=plate_true)
+
+    def _plate_forces(self) -> dict[str, np.ndarray] | None:
+        """The load cells: the contact force the hand exerts on each plate, hand frame [N].
+
+        A rigid load cell in statics reads the contact forces on its plate: they are summed
+        from MuJoCo's own contact forces (:func:`mujoco.mj_contactForce`) on the plate's geom.
+        (MuJoCo's ``force`` sensor on the jointless plate read tens of newtons with nothing
+        touching it, so it is not used.)
+        """
+        plates = self._layout.plates
+        if plates is None:
+            return None
+        m, d = self.model, self.data
+        out = {f: np.zeros(3) for f in plates}
+        owner = {geom: f for f, (geom, _) in plates.items()}
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            f = owner.get(con.geom2, owner.get(con.geom1))
+            if f is None:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            world = con.frame.reshape(3, 3).T @ f6[:3]  # geom1 on geom2
+            out[f] += world if con.geom2 in owner else -world
+        return out
 
     def _contact_forces(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """MuJoCo's contact forces on the object: from each distal segment, and the rest [N]."""
         m, d, lay = self.model, self.data, self._layout
         pads = {f: np.zeros(3) for f in FINGERS}
         other = np.zeros(3)
-        g = lay.object_geom
-        if g < 0:
+        geoms = lay.object_geoms
+        if not geoms:
             return pads, other
         owner = {b: f for f, b in lay.pad_bodies.items()}
         f6 = np.zeros(6)
         for i in range(d.ncon):
             con = d.contact[i]
-            if con.geom1 != g and con.geom2 != g:
+            g1, g2 = con.geom1 in geoms, con.geom2 in geoms
+            if not (g1 or g2):
                 continue
             mujoco.mj_contactForce(m, d, i, f6)
             # The contact force in world axes: the force geom1 exerts on geom2 (the frame's
             # first row is the normal, pointing from geom1 to geom2).
             world = con.frame.reshape(3, 3).T @ f6[:3]
-            other_geom = con.geom1 if con.geom2 == g else con.geom2
-            on_object = world if con.geom2 == g else -world
+            other_geom = con.geom1 if g2 else con.geom2
+            on_object = world if g2 else -world
             finger = owner.get(int(m.geom_bodyid[other_geom]))
             if finger is None:
                 other += on_object
@@ -820,7 +882,8 @@ def _lengthen(body, error: float) -> None:
 
 
 def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
-           obj: dict | None, T: np.ndarray) -> tuple[mujoco.MjModel, bool]:
+           obj: dict | None, T: np.ndarray, plates: dict | None = None
+           ) -> tuple[mujoco.MjModel, bool]:
     spec = _urdf_spec()
     spec.option.timestep = v["timestep"]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -914,7 +977,7 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
                         reftype=mujoco.mjtObj.mjOBJ_XBODY, refname="hand")
 
     if obj is not None:
-        _add_object(spec, obj, T, ct)
+        _add_object(spec, obj, T, ct, plates)
 
     # Loops: connect equalities at the closing frames.
     for f in FINGERS:
@@ -946,7 +1009,35 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
     return model, braced
 
 
-def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float) -> None:
+def _plates(force_sensor, obj: dict | None) -> dict | None:
+    """Check ``force_sensor``: finger name → (point, unit normal) in the object frame [m]."""
+    if force_sensor is None:
+        return None
+    if not isinstance(force_sensor, dict) or not force_sensor:
+        raise InvalidInputError(f"force_sensor must be a dict of finger name to (point, normal) "
+                                f"in the object frame [m], got {force_sensor!r}")
+    if obj is None:
+        raise InvalidInputError("force_sensor needs an object (obj=...) to carry the plates")
+    out = {}
+    for f, where in force_sensor.items():
+        check_name(f, FINGERS, "finger in force_sensor")
+        if not isinstance(where, (tuple, list)) or len(where) != 2:
+            raise InvalidInputError(f"force_sensor[{f!r}] must be (point, normal), got {where!r}")
+        point = as_vector(where[0], 3, f"force_sensor[{f!r}] point", "m")
+        normal = as_vector(where[1], 3, f"force_sensor[{f!r}] normal")
+        if np.max(np.abs(point)) > 0.2:
+            raise InvalidInputError(f"force_sensor[{f!r}] point must lie within 0.2 m of the "
+                                    f"object's frame, got {point.tolist()} m")
+        norm = float(np.linalg.norm(normal))
+        if abs(norm - 1.0) > 1e-6:
+            raise InvalidInputError(f"force_sensor[{f!r}] normal must be a unit vector, got "
+                                    f"|n| = {norm:.6g}")
+        out[f] = (point.copy(), normal / norm)
+    return out
+
+
+def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float,
+                plates: dict | None = None) -> None:
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, T[:3, :3].reshape(-1))
     body = spec.worldbody.add_body(name="object", pos=T[:3, 3], quat=quat)
@@ -970,6 +1061,25 @@ def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float) -> Non
         size = np.zeros(3)
         size[:obj["size"].size] = obj["size"]
         geom.size = size
+    for finger, (point, normal) in (plates or {}).items():
+        # The plate's x axis is the outward normal; its face (x = +t/2) passes through point.
+        t, w = PLATE_THICKNESS, PLATE_HALF_WIDTH
+        helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0, 0])
+        y = np.cross(helper, normal)
+        y /= np.linalg.norm(y)
+        R = np.column_stack([normal, y, np.cross(normal, y)])
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, R.reshape(-1))
+        plate = body.add_body(name=f"plate_{finger}", pos=point - 0.5 * t * normal, quat=q)
+        plate.explicitinertial = True
+        plate.mass = PLATE_MASS
+        plate.inertia = [PLATE_MASS * 2.0 * w * w / 3.0, PLATE_MASS * (t * t / 4 + w * w) / 3.0,
+                         PLATE_MASS * (t * t / 4 + w * w) / 3.0]
+        plate.add_geom(name=f"plate_{finger}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                       size=[0.5 * t, w, w], contype=0, conaffinity=1, condim=3,
+                       friction=[obj["friction"], CONTACT_TORSION, 1e-4], solref=[ct, 1.0],
+                       mass=0.0)
+        plate.add_site(name=f"plate_{finger}", pos=[0, 0, 0])
     body.add_site(name="object_frame", pos=[0, 0, 0])
     spec.add_sensor(name="object_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname="object_frame",
@@ -1027,13 +1137,24 @@ def _layout(model: mujoco.MjModel, names: dict) -> _Layout:
         [adr(f"q_{n}") for n in per[f]]) if per[f] else np.zeros(0, dtype=int) for f in FINGERS}
         for field, per in names.items()}
     sensor["pad"] = {f: adr(f"pad_{f}", 3) for f in FINGERS}
+    geoms, plates = frozenset(), None
     try:
         body, geom = int(model.body("object").id), int(model.geom("object").id)
         sensor["object_pos"], sensor["object_quat"] = adr("object_pos", 3), adr("object_quat", 4)
         qadr = int(model.jnt_qposadr[model.joint("object").id])
+        geoms = frozenset([geom])
     except KeyError:
         body = geom = qadr = -1
+    found = {f: f"plate_{f}" for f in FINGERS
+             if _has(model, mujoco.mjtObj.mjOBJ_SITE, f"plate_{f}")}
+    if found:
+        plates = {f: (int(model.geom(n).id), int(model.site(n).id)) for f, n in found.items()}
+        geoms = geoms | {int(model.geom(n).id) for n in found.values()}
     motor_qpos = np.array([int(model.jnt_qposadr[model.joint(n).id])
                            for f in FINGERS for n in names["motor"][f]])
     pad_bodies = {f: int(model.body(f"{f}_distal").id) for f in FINGERS}
-    return _Layout(motor_qpos, sensor, pad_bodies, body, geom, qadr)
+    return _Layout(motor_qpos, sensor, pad_bodies, body, geom, qadr, geoms, plates)
+
+
+def _has(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> bool:
+    return mujoco.mj_name2id(model, kind, name) >= 0
