@@ -1,0 +1,339 @@
+"""A grasp controller through the exo: close on the object, then hold the planned forces.
+
+:class:`HandGraspController` drives several fingers of a :class:`~exohand.exo.HandExo` at once,
+in two phases (seed §IV.B.6 carried to the hand):
+
+1. **close** — fingertip impedance at each pad, from wherever the fingers start (the planner's
+   preshape) towards its contact pushed ``depth`` into the object:
+   F = K (p_c + depth·n − p̂) − D ṗ̂, p̂ the pad the *exo* sensors give through the models
+   (:meth:`ExoModule.finger_angles`, the finger's pad FK; no finger sensors, no mocap);
+2. **force** — after ``close_time`` the force blends (over ``blend_time``) into the planned
+   contact force f_d, which goes down :meth:`HandExo.forces_to_motors`'s chain: f → finger
+   torques J_fᵀ f → exo torques J_feᵀ τ_f → per SEA the spring deflection and motor angle.
+
+Both phases end in the seed's per-joint **SEA torque loop**: the torque each spring carries is
+measured from the motor and exo encoders (Eq. 7 across the cable's dead band, Eq. 8's c_r, c_l),
+and a PI on τ_d − τ̂ corrects the motor set-point on top of the spring-law feed-forward. The
+motors are not homed: at the first step each SEA is taken to be mid dead band (unloaded) and
+the motor zeros are read from there — the fingers must start off the object.
+
+Variants
+--------
+``interaction=False``
+    The comparison case of the seed (``FingertipForce(interaction_model=False)``): exo torques
+    are the finger torques of the joints each exo joint drives, τ_e = Cᵀ τ_f (C the module's
+    coupling: joint *i* of the exo carries the torque of the finger joint it drives, the thumb's
+    braced joint left to the brace) — the exo→finger interaction Jacobian J_fe replaced by the
+    identity on the driven joints. The posture estimate still uses the exo model.
+``force_sensor=True``
+    An outer integral loop on the measured normal force at each contact (the object's load
+    cell, ``meas.object_force``): f = f_d + n ∫ k_f n·(f_d − f̂) dt, in the force phase only.
+``model``
+    ``"nominal"`` only: the controller's models are the :class:`HandExo` it is given (its
+    drives' springs, pulleys, dead bands). No hand-level calibration exists yet (the
+    single-finger :mod:`.calibration` fits a 2-DOF finger); ``"calibrated"`` raises.
+
+Inputs are plain data (any object with the attributes named), never a plant: ``meas.motor``
+and ``meas.exo`` (finger name → readings [rad], in the module's :attr:`joint_names` order) and,
+with ``force_sensor``, ``meas.object_force`` (finger name → force the finger exerts on the
+object, hand frame [N]). Every input is checked before any state changes; a bad one raises
+:class:`~exohand.errors.InvalidInputError`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .._validate import as_bool, as_float, as_vector, check_name, instance, nonnegative
+from ..errors import InvalidInputError
+from ..exo.hand_exo import HandExo
+from .controllers import MOTOR_LIMITS
+
+__all__ = ["MODELS", "GraspContact", "HandGraspController"]
+
+MODELS = ("nominal",)
+# SEA torque PI [-], [1/s]: a correction of τ_d − τ̂ in torque, turned into motor angle by the
+# spring law. [E] chosen as the seed's joint PI (0.3, 5/s), not tuned on the reported seeds.
+KP, KI = 0.3, 5.0
+FORCE_KI = 10.0  # [1/s] the outer force loop (as exohand.testbed.experiments.FORCE_FEEDBACK)
+MAX_FORCE = 50.0  # [N] largest force a step may ask at a pad
+MAX_READING = 1e3  # [rad, N] readings beyond this are refused (a broken sensor)
+
+
+class GraspContact(NamedTuple):
+    """Where a finger touches the object, in the hand frame.
+
+    Attributes
+    ----------
+    point : ndarray, shape (3,)
+        Contact point [m].
+    normal : ndarray, shape (3,)
+        Unit normal into the object [-].
+    force : ndarray, shape (3,)
+        Force the finger should exert on the object [N].
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    force: np.ndarray
+
+
+class HandGraspController:
+    """Close fingers on an object with pad impedance, then hold contact forces through the exo.
+
+    Parameters
+    ----------
+    hand_exo : HandExo
+        The controller's models (its modules and drives; ``mode="full"``: every exo joint
+        actuated).
+    contacts : dict of str to GraspContact
+        Finger name → its contact (hand frame); the fingers controlled.
+    dt : float
+        Control period [s].
+    interaction : bool
+        Use the interaction Jacobian J_fe (True) or τ_e = Cᵀ τ_f (False, the comparison).
+    force_sensor : bool
+        Close an integral loop on the measured normal force (``meas.object_force``).
+    model : str
+        ``"nominal"`` (the only one available).
+    close_time, blend_time : float
+        Length of the close phase, and of the blend into the planned forces [s].
+    stiffness, damping : float
+        Pad impedance K [N/m] and D [N·s/m] of the close phase.
+    depth : float
+        How far past the contact the impedance aims, along the normal [m].
+    kp, ki : float
+        SEA torque PI gains [-], [1/s].
+    force_ki : float
+        Outer force loop gain [1/s] (``force_sensor`` only).
+    branch_width : float
+        Torque over which the dead-band side blends from c_l to c_r [N·m].
+    """
+
+    def __init__(self, hand_exo: HandExo, contacts: dict, *, dt: float = 1e-3,
+                 interaction: bool = True, force_sensor: bool = False, model: str = "nominal",
+                 close_time: float = 0.5, blend_time: float = 0.2, stiffness: float = 100.0,
+                 damping: float = 1.0, depth: float = 2e-3, kp: float = KP, ki: float = KI,
+                 force_ki: float = FORCE_KI, branch_width: float = 2e-3):
+        self.hand_exo = instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo")
+        if hand_exo.mode != "full":
+            raise InvalidInputError("HandGraspController needs a HandExo in mode 'full' (every "
+                                    f"exo joint actuated), got mode {hand_exo.mode!r}")
+        check_name(model, MODELS, "model (no hand-level calibration exists yet)")
+        self.model = model
+        if not isinstance(contacts, dict) or not contacts:
+            raise InvalidInputError(f"contacts must be a dict of finger name to GraspContact, "
+                                    f"got {contacts!r}")
+        self.contacts = {}
+        for f, c in contacts.items():
+            check_name(f, hand_exo.finger_names, "finger in contacts")
+            self.contacts[f] = _contact(c, f)
+        self.dt = as_float(dt, "dt", "s", lo=1e-6, hi=1.0)
+        if not self.dt > 0.0:
+            raise InvalidInputError(f"dt must be > 0 [s], got {dt!r}")
+        self.interaction = as_bool(interaction, "interaction")
+        self.force_sensor = as_bool(force_sensor, "force_sensor")
+        self.close_time = nonnegative(close_time, "close_time", "s")
+        self.blend_time = nonnegative(blend_time, "blend_time", "s")
+        self.K = as_float(stiffness, "stiffness", "N/m", lo=0.0, hi=1e5)
+        self.D = as_float(damping, "damping", "N·s/m", lo=0.0, hi=1e3)
+        self.depth = as_float(depth, "depth", "m", lo=0.0, hi=0.02)
+        self.kp = as_float(kp, "kp", lo=0.0, hi=100.0)
+        self.ki = as_float(ki, "ki", "1/s", lo=0.0, hi=1e4)
+        self.force_ki = as_float(force_ki, "force_ki", "1/s", lo=0.0, hi=1e4)
+        self.width = as_float(branch_width, "branch_width", "N·m", lo=1e-9, hi=1.0)
+        self._modules = hand_exo.modules
+        self._drives = hand_exo.drives
+        self.reset()
+
+    def __repr__(self) -> str:
+        return (f"HandGraspController(fingers={tuple(self.contacts)}, interaction="
+                f"{self.interaction}, force_sensor={self.force_sensor}, model={self.model!r}, "
+                f"K={self.K:g} N/m, close={self.close_time:g} s, dt={self.dt:g} s)")
+
+    def reset(self) -> None:
+        """Forget the motor zeros, integrators and time (the next step starts afresh)."""
+        self._zero: dict[str, np.ndarray] | None = None
+        self._integral = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
+        self._force_integral = {f: 0.0 for f in self.contacts}
+        self._pad: dict[str, np.ndarray] = {}
+        self._vel = {f: np.zeros(3) for f in self.contacts}
+        self.time = 0.0
+        self.tau_d: dict[str, np.ndarray] = {}
+        self.tau_measured: dict[str, np.ndarray] = {}
+        self.F: dict[str, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ pieces
+    def phase(self, t: float | None = None) -> str:
+        """``"close"`` or ``"force"`` at controller time ``t`` [s] (default: now)."""
+        t = self.time if t is None else t
+        return "close" if t < self.close_time else "force"
+
+    def exo_torques(self, finger: str, qf: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """Exo torques [N·m] for a pad force on the object (hand frame) [N] at finger angles."""
+        module = self._modules[check_name(finger, self.contacts, "finger")]
+        if self.interaction:
+            c = self.hand_exo.forces_to_motors({finger: qf}, {finger: force}, point="pad")
+            return c[finger].tau_exo
+        fi = module.finger
+        tau_f = fi.jacobian(qf, point="pad").T @ (fi.T_hand_base[:3, :3].T @ force)
+        return module.coupling.T @ tau_f
+
+    def motor_feedforward(self, finger: str, tau: np.ndarray, qe: np.ndarray) -> np.ndarray:
+        """Spring-law motor angles [rad] (model zero) carrying ``tau`` at exo angles ``qe``.
+
+        The dead-band side blends from c_l to c_r with the torque's sign (a sigmoid over
+        ``branch_width``); for |τ| ≫ width it is :meth:`JointDrive.command`'s branch.
+        """
+        out = []
+        for d, t, e in zip(self._drives[finger], tau, qe, strict=True):
+            g = 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, 4.0 * float(t) / self.width))))
+            c_r, c_l = d.backlash
+            out.append(float(d.sea.motor_angle(float(t), float(e))) + c_r * g + c_l * (1.0 - g))
+        return np.array(out)
+
+    def sea_torques(self, finger: str, motor: np.ndarray, qe: np.ndarray) -> np.ndarray:
+        """Spring torques [N·m] from motor and exo readings, across the dead band (Eq. 7, 8)."""
+        zero = np.zeros(len(motor)) if self._zero is None else self._zero[finger]
+        out = []
+        for d, m, e, z in zip(self._drives[finger], motor, qe, zero, strict=True):
+            s = d.sea
+            x = s.r_m * (m - z) - s.r_j * (e - s.theta_j0)  # cable stretch [m]
+            c_r, c_l = d.backlash
+            x = x - s.r_m * c_r if x > s.r_m * c_r else (x - s.r_m * c_l if x < s.r_m * c_l
+                                                          else 0.0)
+            out.append(2.0 * s.k * s.r_j * x)
+        return np.array(out)
+
+    # ------------------------------------------------------------------ step
+    def step(self, meas: Any, *, forces: dict | None = None) -> dict[str, np.ndarray]:
+        """Motor set-points [rad] for each controlled finger.
+
+        Parameters
+        ----------
+        meas : object
+            ``meas.motor``, ``meas.exo`` (finger → readings [rad]); with ``force_sensor``,
+            ``meas.object_force`` (finger → force on the object, hand frame [N]).
+        forces : dict, optional
+            Finger → the force to hold this step, hand frame [N] (default: the contacts').
+
+        Returns
+        -------
+        dict of str to ndarray
+            Finger → motor set-points [rad], within :data:`MOTOR_LIMITS`.
+
+        Raises
+        ------
+        InvalidInputError
+            A missing or non-finite reading or force; the state is unchanged.
+        """
+        readings = self._readings(meas)
+        targets = self._forces(forces)
+        first = self._zero is None
+        if first:  # unloaded SEAs (mid dead band): the motor zeros, read once
+            self._zero = {f: np.array([m - float(d.sea.motor_angle(0.0, float(e)))
+                                       for d, m, e in zip(self._drives[f], motor, qe,
+                                                          strict=True)])
+                          for f, (qe, motor, _) in readings.items()}
+        t, out = self.time, {}
+        blend = 1.0 if t >= self.close_time + self.blend_time else (
+            0.0 if t < self.close_time else (t - self.close_time) / max(self.blend_time, 1e-12))
+        lo, hi = MOTOR_LIMITS
+        for f, (qe, motor, measured) in readings.items():
+            module, c = self._modules[f], self.contacts[f]
+            fi = module.finger
+            # within the finger's range (sensor offsets and noise read past a stop)
+            qf = fi.clip(module.finger_angles(qe))
+            Tb = fi.T_hand_base
+            pad = Tb[:3, :3] @ fi.fingertip(qf, point="pad") + Tb[:3, 3]
+            if f in self._pad:
+                a = 1.0 - math.exp(-2.0 * math.pi * 20.0 * self.dt)  # 20 Hz low-pass
+                self._vel[f] += a * ((pad - self._pad[f]) / self.dt - self._vel[f])
+            self._pad[f] = pad
+            F_imp = self.K * (c.point + self.depth * c.normal - pad) - self.D * self._vel[f]
+            f_d = targets[f]
+            if self.force_sensor and blend >= 1.0:
+                e = float(c.normal @ (f_d - measured))
+                self._force_integral[f] += self.force_ki * e * self.dt
+                f_d = f_d + self._force_integral[f] * c.normal
+            F = (1.0 - blend) * F_imp + blend * f_d
+            tau = self.exo_torques(f, qf, F)
+            tau_hat = self.sea_torques(f, motor, qe)
+            err = tau - tau_hat
+            inc = self.ki * err * self.dt
+            integral = self._integral[f] + inc
+            gain = np.array([1.0 / (2.0 * d.sea.k * d.sea.r_j * d.sea.r_m)
+                             for d in self._drives[f]])  # [rad/(N·m)] motor angle per torque
+            cmd = (self.motor_feedforward(f, tau, qe) + self._zero[f]
+                   + gain * (self.kp * err + integral))
+            clipped = np.clip(cmd, lo, hi)
+            self._integral[f] = np.where(clipped != cmd, self._integral[f], integral)
+            self.tau_d[f], self.tau_measured[f], self.F[f] = tau, tau_hat, F
+            out[f] = clipped
+        self.time = t + self.dt
+        return out
+
+    def _readings(self, meas: Any) -> dict[str, tuple]:
+        out = {}
+        for field in ("motor", "exo") + (("object_force",) if self.force_sensor else ()):
+            value = getattr(meas, field, None)
+            if not isinstance(value, dict):
+                raise InvalidInputError(f"meas must have a '{field}' reading: a dict of finger "
+                                        f"name to values, got {type(value).__name__}")
+        for f in self.contacts:
+            n = len(self._modules[f].joint_names)
+            if f not in meas.motor or f not in meas.exo:
+                raise InvalidInputError(f"meas has no motor or exo reading for finger {f!r}")
+            motor = _finite(as_vector(meas.motor[f], n, f"meas.motor[{f!r}]", "rad"),
+                            f"meas.motor[{f!r}]")
+            qe = _finite(as_vector(meas.exo[f], n, f"meas.exo[{f!r}]", "rad"),
+                         f"meas.exo[{f!r}]")
+            force = None
+            if self.force_sensor:
+                if f not in meas.object_force:
+                    raise InvalidInputError(f"meas.object_force has no reading for finger {f!r}")
+                force = _finite(as_vector(meas.object_force[f], 3, f"meas.object_force[{f!r}]",
+                                          "N"), f"meas.object_force[{f!r}]")
+            out[f] = (qe, motor, force)
+        return out
+
+    def _forces(self, forces: dict | None) -> dict[str, np.ndarray]:
+        if forces is None:
+            return {f: c.force for f, c in self.contacts.items()}
+        if not isinstance(forces, dict):
+            raise InvalidInputError(f"forces must be a dict of finger name to force [N], got "
+                                    f"{type(forces).__name__}")
+        for f in forces:
+            check_name(f, self.contacts, "finger in forces")
+        out = {}
+        for f, c in self.contacts.items():
+            v = c.force if f not in forces else as_vector(forces[f], 3, f"forces[{f!r}]", "N")
+            if float(np.max(np.abs(v))) > MAX_FORCE:
+                raise InvalidInputError(f"forces[{f!r}] must be within ±{MAX_FORCE:g} N, got "
+                                        f"{np.asarray(v).tolist()}")
+            out[f] = np.asarray(v, dtype=float)
+        return out
+
+
+def _finite(v: np.ndarray, name: str) -> np.ndarray:
+    if float(np.max(np.abs(v))) > MAX_READING:
+        raise InvalidInputError(f"{name} must lie within ±{MAX_READING:g}, got {v.tolist()}")
+    return v
+
+
+def _contact(c, finger: str) -> GraspContact:
+    if not isinstance(c, GraspContact):
+        raise InvalidInputError(f"contacts[{finger!r}] must be a GraspContact, got {c!r}")
+    point = as_vector(c.point, 3, f"contacts[{finger!r}].point", "m")
+    normal = as_vector(c.normal, 3, f"contacts[{finger!r}].normal")
+    force = as_vector(c.force, 3, f"contacts[{finger!r}].force", "N")
+    if abs(float(np.linalg.norm(normal)) - 1.0) > 1e-6:
+        raise InvalidInputError(f"contacts[{finger!r}].normal must be a unit vector, got "
+                                f"|n| = {float(np.linalg.norm(normal)):.6g}")
+    if float(np.max(np.abs(point))) > 1.0 or float(np.max(np.abs(force))) > MAX_FORCE:
+        raise InvalidInputError(f"contacts[{finger!r}]: point within 1 m and force within "
+                                f"±{MAX_FORCE:g} N, got {point.tolist()} m, {force.tolist()} N")
+    return GraspContact(point.copy(), normal.copy(), force.copy())
