@@ -13,7 +13,8 @@ pytest.importorskip("mujoco")
 from exohand.testbed import hand_experiments as he  # noqa: E402
 
 HX = eh.HandExo.maestro(eh.Hand.default())
-Q = {"thumb": np.radians(he.PINCH_Q["thumb"]), "index": np.radians(he.PINCH_Q["index"])}
+Q = {"thumb": np.radians(he.PLAN_Q["thumb"]), "index": np.radians(he.PLAN_Q["index"])}
+PP = he.pinch_posture(HX)
 
 
 def contacts(force=(0.0, 0.0, 0.0)):
@@ -30,7 +31,8 @@ def reading(motor, qe=None):
     ({"model": "calibrated"}, "unknown model"),
     ({"interaction": 1}, "interaction"),
     ({"dt": 0.0}, "dt"),
-    ({"stiffness": -1.0}, "stiffness"),
+    ({"joint_stiffness": -1.0}, "joint_stiffness"),
+    ({"posture": {"middle": np.zeros(4)}}, "unknown finger"),
     ({"contacts": {"ring": None}}, "unknown finger"),
     ({"contacts": {"index": (1, 2, 3)}}, "GraspContact"),
     ({"contacts": {"index": GraspContact(np.zeros(3), np.array([2.0, 0, 0]), np.zeros(3))}},
@@ -92,12 +94,80 @@ def test_without_the_interaction_model_exo_torques_are_the_driven_finger_torques
     assert not np.allclose(with_model, tau_f)
 
 
-@pytest.mark.xfail(strict=True, reason="the pinch does not close on the plates yet: the pads "
-                   "slide past them (docs/guides/hand_plant.md, 'The grasp controller')")
+def test_the_contact_jacobian_matches_finite_differences_and_is_the_pads_at_the_pad():
+    pad = {f: GraspContact(HX.modules[f].finger.T_hand_base[:3, :3]
+                           @ HX.modules[f].finger.fingertip(Q[f], point="pad")
+                           + HX.modules[f].finger.T_hand_base[:3, 3], np.array([1.0, 0, 0]),
+                           np.zeros(3)) for f in Q}
+    ctrl = HandGraspController(HX, pad, posture=Q)
+    for f in Q:
+        fi = HX.modules[f].finger
+        np.testing.assert_allclose(ctrl.contact_jacobian(f, Q[f]), fi.jacobian(Q[f], point="pad"),
+                                   atol=1e-12)
+    # a contact off the pad: central differences of the point carried by the distal segment
+    ctrl = HandGraspController(HX, {f: GraspContact(PP.points[f], np.array([1.0, 0, 0]),
+                                                    np.zeros(3)) for f in Q}, posture=PP.q)
+    for f in Q:
+        fi = HX.modules[f].finger
+        T0 = fi.pose(PP.q[f], f"{f}_distal")
+        local = T0[:3, :3].T @ (fi.T_hand_base[:3, :3].T @ (PP.points[f] - fi.T_hand_base[:3, 3])
+                                - T0[:3, 3])
+
+        def point(q, fi=fi, f=f, local=local):
+            T = fi.pose(q, f"{f}_distal")
+            return T[:3, :3] @ local + T[:3, 3]
+
+        h = 1e-6
+        fd = np.column_stack([(point(PP.q[f] + h * e) - point(PP.q[f] - h * e)) / (2 * h)
+                              for e in np.eye(fi.nq)])
+        np.testing.assert_allclose(ctrl.contact_jacobian(f, PP.q[f]), fd, atol=1e-7)
+
+
+def test_the_pinch_posture_opposes_the_capsules_inside_the_exo_rom():
+    from exohand.exo.rom import exo_range
+
+    n = PP.normal
+    assert PP.residual < 3e-3
+    for f in ("thumb", "index"):
+        fi = HX.modules[f].finger
+        axis = (fi.T_hand_base @ fi.pose(PP.q[f], f"{f}_distal"))[:3, 0]
+        assert abs(float(axis @ n)) < 1e-3  # each capsule lies flat on its face
+        assert PP.roll[f] <= he.PINCH_CONE + 3e-3
+        qe = HX.modules[f].exo_angles(PP.q[f])
+        lo, hi = np.array(list(exo_range(HX.modules[f]).values())).T
+        assert np.all(qe >= lo + he.ROM_MARGIN - 3e-3) and np.all(qe <= hi - he.ROM_MARGIN + 3e-3)
+    gap = PP.points["index"] - PP.points["thumb"]
+    np.testing.assert_allclose(gap, he.PINCH_GAP * n, atol=1e-4)  # opposed, the block between
+
+
+def test_the_pinch_object_sits_between_the_plants_distal_capsules():
+    import mujoco
+
+    plant, contacts, _ = he.pinch_setup(HX, seed=101, posture=PP)
+    m = plant.model
+    np.testing.assert_allclose(contacts["thumb"].normal, -contacts["index"].normal)
+    for f in ("thumb", "index"):  # the model's radius (the pad's height) is the plant's capsule
+        body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{f}_distal")
+        radii = {float(m.geom_size[g][0]) for g in range(m.ngeom) if m.geom_bodyid[g] == body}
+        assert len(radii) == 1
+        assert abs(radii.pop() - he._radius(HX.modules[f].finger)[0]) < 1e-6
+    assert plant.measure().object_force is not None
+
+
+@pytest.mark.xfail(strict=True, reason="the index already presses its plate at the start "
+                   "(~1.5-2.4 N on seeds 1, 2, 101, 102): the 4° opening does not clear it "
+                   "(docs/guides/hand_plant.md, 'The grasp controller')")
+def test_the_pinch_starts_off_the_plates():
+    plant, _, _ = he.pinch_setup(HX, seed=101, posture=PP)
+    m0 = plant.step({})
+    assert all(float(np.linalg.norm(v)) < 0.1 for v in m0.object_force.values())
+
+
+@pytest.mark.xfail(strict=True, reason="seed 1 misses: RMSE 1.21 N (seed 2: 0.44 N) over 1.5 s; "
+                   "the index starts on its plate and a thumb motor saturates "
+                   "(docs/guides/hand_plant.md, 'The grasp controller')")
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
-    rmse = {}
-    for v in ("chain", "no_interaction"):
-        for seed in (1, 2):
-            rmse[v, seed] = he.pinch_run(HX, seed=seed, variant=v, duration=1.0)["rmse"]
+    rmse = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)["rmse"]
+            for seed in (1, 2)}
     print({k: round(x, 3) for k, x in rmse.items()})
-    assert rmse["chain", 1] <= 0.5 and rmse["chain", 2] <= 0.5
+    assert rmse[1] <= 0.5 and rmse[2] <= 0.5

@@ -3,13 +3,18 @@
 :class:`HandGraspController` drives several fingers of a :class:`~exohand.exo.HandExo` at once,
 in two phases (seed §IV.B.6 carried to the hand):
 
-1. **close** — fingertip impedance at each pad, from wherever the fingers start (the planner's
-   preshape) towards its contact pushed ``depth`` into the object:
-   F = K (p_c + depth·n − p̂) − D ṗ̂, p̂ the pad the *exo* sensors give through the models
-   (:meth:`ExoModule.finger_angles`, the finger's pad FK; no finger sensors, no mocap);
-2. **force** — after ``close_time`` the force blends (over ``blend_time``) into the planned
-   contact force f_d, which goes down :meth:`HandExo.forces_to_motors`'s chain: f → finger
-   torques J_fᵀ f → exo torques J_feᵀ τ_f → per SEA the spring deflection and motor angle.
+1. **close** — a joint-space impedance on every exo joint towards the contact posture
+   (``posture``: the finger angles at which each contact point touches the object), its
+   set-point moving from the start at most ``speed`` per joint:
+   τ_e = K_j (θ̄_e(t) − θ_e) − D_j θ̇_e, θ_e the *exo* encoders (no finger sensors, no mocap).
+   Every exo joint is held, so no null-space direction is left free (a pad impedance holds
+   three pad coordinates with four joints);
+2. **force** — after ``close_time`` the contact force f_d blends in (over ``blend_time``)
+   down :meth:`HandExo.forces_to_motors`'s chain: f → finger torques J_cᵀ f (J_c the
+   Jacobian of the contact point, fixed on the distal segment; the pad's without ``posture``)
+   → exo torques J_feᵀ τ_f → per SEA the spring deflection and motor angle; the joint
+   stiffness falls to ``hold_stiffness`` over the blend, a weak posture term that keeps the
+   finger's null space (and the model's length errors) from drifting.
 
 Both phases end in the seed's per-joint **SEA torque loop**: the torque each spring carries is
 measured from the motor and exo encoders (Eq. 7 across the cable's dead band, Eq. 8's c_r, c_l),
@@ -46,6 +51,7 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from .._validate import as_bool, as_float, as_vector, check_name, instance, nonnegative
 from ..errors import InvalidInputError
@@ -58,6 +64,15 @@ MODELS = ("nominal",)
 # SEA torque PI [-], [1/s]: a correction of τ_d − τ̂ in torque, turned into motor angle by the
 # spring law. [E] chosen as the seed's joint PI (0.3, 5/s), not tuned on the reported seeds.
 KP, KI = 0.3, 5.0
+# Close-phase joint impedance [N·m/rad]: a quarter of one SEA's own stiffness 2 k r_j² (about
+# 0.4–0.5 N·m/rad), so the virtual spring stays well inside what the series spring can render;
+# 1° of error then asks ~2 mN·m, above a testbed joint's bearing friction.
+JOINT_STIFFNESS = 0.12
+# Force-phase posture term [N·m/rad]: 2° of posture error (a seed's link-length errors) costs
+# ≤ 1 mN·m, ~2 % of the 0.5 N pinch's ~50 mN·m joint torques.
+HOLD_STIFFNESS = 0.03
+JOINT_DAMPING = 3e-3  # [N·m·s/rad] a ~0.03 s time constant with JOINT_STIFFNESS
+SPEED = 0.5  # [rad/s] fastest set-point motion per exo joint in the close phase
 FORCE_KI = 10.0  # [1/s] the outer force loop (as exohand.testbed.experiments.FORCE_FEEDBACK)
 MAX_FORCE = 50.0  # [N] largest force a step may ask at a pad
 MAX_READING = 1e3  # [rad, N] readings beyond this are refused (a broken sensor)
@@ -82,7 +97,7 @@ class GraspContact(NamedTuple):
 
 
 class HandGraspController:
-    """Close fingers on an object with pad impedance, then hold contact forces through the exo.
+    """Close fingers on an object by exo-joint impedance, then hold contact forces through the exo.
 
     Parameters
     ----------
@@ -99,12 +114,18 @@ class HandGraspController:
         Close an integral loop on the measured normal force (``meas.object_force``).
     model : str
         ``"nominal"`` (the only one available).
+    posture : dict, optional
+        Finger name → finger angles [rad] at which its contact point touches the object: the
+        close phase's target, and where the contact point sits on the distal segment (its
+        Jacobian carries the force). Default: the posture read at the first step (hold), the
+        force at the pad.
     close_time, blend_time : float
         Length of the close phase, and of the blend into the planned forces [s].
-    stiffness, damping : float
-        Pad impedance K [N/m] and D [N·s/m] of the close phase.
-    depth : float
-        How far past the contact the impedance aims, along the normal [m].
+    joint_stiffness, hold_stiffness, joint_damping : float
+        Exo-joint impedance: close-phase K_j [N·m/rad], the force phase's posture term
+        [N·m/rad], damping D_j [N·m·s/rad].
+    speed : float
+        Fastest close-phase set-point motion per exo joint [rad/s].
     kp, ki : float
         SEA torque PI gains [-], [1/s].
     force_ki : float
@@ -115,8 +136,10 @@ class HandGraspController:
 
     def __init__(self, hand_exo: HandExo, contacts: dict, *, dt: float = 1e-3,
                  interaction: bool = True, force_sensor: bool = False, model: str = "nominal",
-                 close_time: float = 0.5, blend_time: float = 0.2, stiffness: float = 100.0,
-                 damping: float = 1.0, depth: float = 2e-3, kp: float = KP, ki: float = KI,
+                 posture: dict | None = None, close_time: float = 0.5, blend_time: float = 0.2,
+                 joint_stiffness: float = JOINT_STIFFNESS,
+                 hold_stiffness: float = HOLD_STIFFNESS, joint_damping: float = JOINT_DAMPING,
+                 speed: float = SPEED, kp: float = KP, ki: float = KI,
                  force_ki: float = FORCE_KI, branch_width: float = 2e-3):
         self.hand_exo = instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo")
         if hand_exo.mode != "full":
@@ -138,29 +161,46 @@ class HandGraspController:
         self.force_sensor = as_bool(force_sensor, "force_sensor")
         self.close_time = nonnegative(close_time, "close_time", "s")
         self.blend_time = nonnegative(blend_time, "blend_time", "s")
-        self.K = as_float(stiffness, "stiffness", "N/m", lo=0.0, hi=1e5)
-        self.D = as_float(damping, "damping", "N·s/m", lo=0.0, hi=1e3)
-        self.depth = as_float(depth, "depth", "m", lo=0.0, hi=0.02)
+        self.K = as_float(joint_stiffness, "joint_stiffness", "N·m/rad", lo=0.0, hi=100.0)
+        self.K_hold = as_float(hold_stiffness, "hold_stiffness", "N·m/rad", lo=0.0, hi=100.0)
+        self.D = as_float(joint_damping, "joint_damping", "N·m·s/rad", lo=0.0, hi=10.0)
+        self.speed = as_float(speed, "speed", "rad/s", lo=1e-6, hi=100.0)
         self.kp = as_float(kp, "kp", lo=0.0, hi=100.0)
         self.ki = as_float(ki, "ki", "1/s", lo=0.0, hi=1e4)
         self.force_ki = as_float(force_ki, "force_ki", "1/s", lo=0.0, hi=1e4)
         self.width = as_float(branch_width, "branch_width", "N·m", lo=1e-9, hi=1.0)
         self._modules = hand_exo.modules
         self._drives = hand_exo.drives
+        self._posture_qe: dict[str, np.ndarray] = {}
+        self._offset: dict[str, np.ndarray] = {}  # contact point in the distal frame [m]
+        self._pin: dict[str, tuple] = {}
+        if posture is not None:
+            if not isinstance(posture, dict):
+                raise InvalidInputError(f"posture must be a dict of finger name to finger "
+                                        f"angles [rad], got {posture!r}")
+            for f, q in posture.items():
+                check_name(f, self.contacts, "finger in posture")
+                fi = self._modules[f].finger
+                qv = fi.clip(as_vector(q, fi.nq, f"posture[{f!r}]", "rad"))
+                self._posture_qe[f] = self._modules[f].exo_angles(qv)
+                T = fi.T_hand_base @ fi.pose(qv, f"{f}_distal")
+                self._offset[f] = T[:3, :3].T @ (self.contacts[f].point - T[:3, 3])
+                self._pin[f] = (pin.Data(fi.model), fi.model.getFrameId(f"{f}_distal"))
         self.reset()
 
     def __repr__(self) -> str:
         return (f"HandGraspController(fingers={tuple(self.contacts)}, interaction="
                 f"{self.interaction}, force_sensor={self.force_sensor}, model={self.model!r}, "
-                f"K={self.K:g} N/m, close={self.close_time:g} s, dt={self.dt:g} s)")
+                f"K_j={self.K:g} N·m/rad, close={self.close_time:g} s, dt={self.dt:g} s)")
 
     def reset(self) -> None:
         """Forget the motor zeros, integrators and time (the next step starts afresh)."""
         self._zero: dict[str, np.ndarray] | None = None
         self._integral = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
         self._force_integral = {f: 0.0 for f in self.contacts}
-        self._pad: dict[str, np.ndarray] = {}
-        self._vel = {f: np.zeros(3) for f in self.contacts}
+        self._last: dict[str, np.ndarray] = {}
+        self._vel = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
+        self._target: dict[str, np.ndarray] = {}
         self.time = 0.0
         self.tau_d: dict[str, np.ndarray] = {}
         self.tau_measured: dict[str, np.ndarray] = {}
@@ -175,12 +215,32 @@ class HandGraspController:
     def exo_torques(self, finger: str, qf: np.ndarray, force: np.ndarray) -> np.ndarray:
         """Exo torques [N·m] for a pad force on the object (hand frame) [N] at finger angles."""
         module = self._modules[check_name(finger, self.contacts, "finger")]
-        if self.interaction:
-            c = self.hand_exo.forces_to_motors({finger: qf}, {finger: force}, point="pad")
-            return c[finger].tau_exo
         fi = module.finger
-        tau_f = fi.jacobian(qf, point="pad").T @ (fi.T_hand_base[:3, :3].T @ force)
+        if finger not in self._offset:  # the force at the pad: forces_to_motors' own chain
+            if self.interaction:
+                c = self.hand_exo.forces_to_motors({finger: qf}, {finger: force}, point="pad")
+                return c[finger].tau_exo
+            tau_f = fi.jacobian(qf, point="pad").T @ (fi.T_hand_base[:3, :3].T @ force)
+            return module.coupling.T @ tau_f
+        tau_f = self.contact_jacobian(finger, qf).T @ (fi.T_hand_base[:3, :3].T @ force)
+        if self.interaction:
+            _, J = module.exo_angles_and_jacobian(qf)
+            return J.T @ tau_f  # τ_exo = J_feᵀ τ_f, as forces_to_motors
         return module.coupling.T @ tau_f
+
+    def contact_jacobian(self, finger: str, qf: np.ndarray) -> np.ndarray:
+        """∂p_c/∂q [m/rad], finger base frame: the contact point, fixed on the distal segment.
+
+        J_c = J_o − [p_c − o]ₓ J_ω from the distal frame's Jacobian (origin o); needs
+        ``posture`` (which places the contact on the segment).
+        """
+        data, fid = self._pin[check_name(finger, self._offset, "finger with a posture")]
+        model = self._modules[finger].finger.model
+        J = pin.computeFrameJacobian(model, data, np.asarray(qf, dtype=float), fid,
+                                     pin.LOCAL_WORLD_ALIGNED)
+        r = data.oMf[fid].rotation @ self._offset[finger]
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        return J[:3] - skew @ J[3:]
 
     def motor_feedforward(self, finger: str, tau: np.ndarray, qe: np.ndarray) -> np.ndarray:
         """Spring-law motor angles [rad] (model zero) carrying ``tau`` at exo angles ``qe``.
@@ -247,20 +307,24 @@ class HandGraspController:
             fi = module.finger
             # within the finger's range (sensor offsets and noise read past a stop)
             qf = fi.clip(module.finger_angles(qe))
-            Tb = fi.T_hand_base
-            pad = Tb[:3, :3] @ fi.fingertip(qf, point="pad") + Tb[:3, 3]
-            if f in self._pad:
+            if f in self._last:
                 a = 1.0 - math.exp(-2.0 * math.pi * 20.0 * self.dt)  # 20 Hz low-pass
-                self._vel[f] += a * ((pad - self._pad[f]) / self.dt - self._vel[f])
-            self._pad[f] = pad
-            F_imp = self.K * (c.point + self.depth * c.normal - pad) - self.D * self._vel[f]
+                self._vel[f] += a * ((qe - self._last[f]) / self.dt - self._vel[f])
+            self._last[f] = qe
+            goal = self._posture_qe.get(f, qe if first else self._target[f])
+            if first:
+                self._target[f] = qe.copy()
+            step = self.speed * self.dt
+            self._target[f] = self._target[f] + np.clip(goal - self._target[f], -step, step)
+            K = (1.0 - blend) * self.K + blend * self.K_hold
+            tau_post = K * (self._target[f] - qe) - self.D * self._vel[f]
             f_d = targets[f]
             if self.force_sensor and blend >= 1.0:
                 e = float(c.normal @ (f_d - measured))
                 self._force_integral[f] += self.force_ki * e * self.dt
                 f_d = f_d + self._force_integral[f] * c.normal
-            F = (1.0 - blend) * F_imp + blend * f_d
-            tau = self.exo_torques(f, qf, F)
+            F = blend * f_d
+            tau = tau_post + self.exo_torques(f, qf, F)
             tau_hat = self.sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt
