@@ -456,3 +456,19 @@ def test_reused_force_qp_equals_distribute_forces(hand, tripod, rng):
             np.testing.assert_allclose(a.tau_exo[f], b.tau_exo[f], atol=1e-8)
             np.testing.assert_allclose([c.motor for c in a.commands[f]],
                                        [c.motor for c in b.commands[f]], atol=1e-6)
+
+
+def test_infeasible_load_names_what_stops_its_largest_fraction(hand, tripod):
+    """Beyond the capacity, binding is read from the duals where the largest fraction s of
+    the load is held (G f + s w = 0): the same few constraints at 2× and 5× the capacity,
+    not an infeasibility certificate's long list (28 groups on this tripod)."""
+    q, T, cs = tripod
+    hx = eh.HandExo.maestro(hand)
+    g = [0, 0, -9.81]
+    cap = grasp.capacity(cs, hand_exo=hx, q=q, T_hand_object=T, gravity=g, disturbances=False)
+    problem = grasp.ForceQP(cs, hand_exo=hx)
+    two, five = (problem.solve(grasp.gravity_wrench(k * cap.mass, g), q=q, T_hand_object=T)
+                 for k in (2.0, 5.0))
+    assert not two.feasible and not five.feasible
+    assert set(two.binding) == set(five.binding) and len(two.binding) <= len(cap.binding) + 1
+    assert len(set(two.binding) & set(cap.binding)) >= len(cap.binding) - 1

@@ -516,7 +516,9 @@ class ForceQP:
                             (_BALANCE,), sol.status, (0.0, 0.0))
         if self._scale is None:
             self._scale = _Program(b, "m")
-        sol_s = self._scale.solve(None, None, w, torque, mass_column=w, bounds=(0.0, 1.0))
+        # G f + s w = 0: the load's fraction s is the extra variable (the balance's b is 0)
+        sol_s = self._scale.solve(None, None, np.zeros(6), torque, mass_column=w,
+                                  bounds=(0.0, 1.0))
         binding = ((b.dual_groups(sol_s) or (_BALANCE,)) if sol_s.ok
                    else b.certificate_groups(sol_s))
         return b.result(b.answer(post, -b.G_pinv @ w, w, project=False), post, False, binding,
