@@ -472,3 +472,19 @@ def test_infeasible_load_names_what_stops_its_largest_fraction(hand, tripod):
     assert not two.feasible and not five.feasible
     assert set(two.binding) == set(five.binding) and len(two.binding) <= len(cap.binding) + 1
     assert len(set(two.binding) & set(cap.binding)) >= len(cap.binding) - 1
+
+
+def test_reused_force_qp_checks_a_reshaped_pose_gravity_and_posture(hand, tripod):
+    """The kept posture is keyed by shape and values: the same numbers in another shape are
+    refused as a fresh ForceQP refuses them, not answered from the kept maps."""
+    q, T, cs = tripod
+    problem = grasp.ForceQP(cs, hand_exo=eh.HandExo.maestro(hand))
+    g = np.array([0.0, 0.0, -9.81])
+    w = grasp.gravity_wrench(0.05, g)
+    assert problem.solve(w, q=q, T_hand_object=T, gravity=g).feasible
+    with pytest.raises(eh.InvalidInputError, match="T_hand_object must be a finite 4x4"):
+        problem.solve(w, q=q, T_hand_object=T.ravel(), gravity=g)
+    with pytest.raises(eh.InvalidInputError, match=r"gravity must have shape \(3,\)"):
+        problem.solve(w, q=q, T_hand_object=T, gravity=g.reshape(1, 3))
+    with pytest.raises(eh.InvalidInputError, match=r"q\['index'\] must have shape \(4,\)"):
+        problem.solve(w, q={**q, "index": q["index"].reshape(2, 2)}, T_hand_object=T, gravity=g)

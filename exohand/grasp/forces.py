@@ -690,12 +690,13 @@ def _combine(intervals: dict, bindings: dict) -> Capacity:
 def _maps_key(q, T, g):
     """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
     def real(x) -> bytes:
+        # the shape too: the same bytes in another shape must reach the checks (they refuse)
         if type(x) is np.ndarray and x.dtype == np.float64:  # the usual case: no copy
-            return x.tobytes()
+            return repr(x.shape).encode() + x.tobytes()
         a = np.asarray(x)
         if a.dtype.kind not in "fiu":  # complex, strings, objects: no key (the checks refuse)
             raise TypeError
-        return a.astype(float).tobytes()
+        return repr(a.shape).encode() + a.astype(float).tobytes()
 
     try:
         parts = [b"-" if T is None else real(T), b"-" if g is None else real(g)]
