@@ -516,7 +516,9 @@ class ForceQP:
                             (_BALANCE,), sol.status, (0.0, 0.0))
         if self._scale is None:
             self._scale = _Program(b, "m")
-        sol_s = self._scale.solve(None, None, w, torque, mass_column=w, bounds=(0.0, 1.0))
+        # G f + s w = 0: the load's fraction s is the extra variable (the balance's b is 0)
+        sol_s = self._scale.solve(None, None, np.zeros(6), torque, mass_column=w,
+                                  bounds=(0.0, 1.0))
         binding = ((b.dual_groups(sol_s) or (_BALANCE,)) if sol_s.ok
                    else b.certificate_groups(sol_s))
         return b.result(b.answer(post, -b.G_pinv @ w, w, project=False), post, False, binding,
@@ -688,12 +690,13 @@ def _combine(intervals: dict, bindings: dict) -> Capacity:
 def _maps_key(q, T, g):
     """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
     def real(x) -> bytes:
+        # the shape too: the same bytes in another shape must reach the checks (they refuse)
         if type(x) is np.ndarray and x.dtype == np.float64:  # the usual case: no copy
-            return x.tobytes()
+            return repr(x.shape).encode() + x.tobytes()
         a = np.asarray(x)
         if a.dtype.kind not in "fiu":  # complex, strings, objects: no key (the checks refuse)
             raise TypeError
-        return a.astype(float).tobytes()
+        return repr(a.shape).encode() + a.astype(float).tobytes()
 
     try:
         parts = [b"-" if T is None else real(T), b"-" if g is None else real(g)]
