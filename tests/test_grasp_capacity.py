@@ -365,3 +365,17 @@ def test_mu_above_ten_is_refused(hand):
     T[:3, 3] = [0.09, 0.06, 0.01]
     with pytest.raises(eh.InvalidInputError, match="mu must be in"):
         grasp.plan_grasps(hand, grasp.Sphere(radius=0.02, mass=0.05), T_hand_object=T, mu=11.0)
+
+
+def test_gravity_still_names_the_capacity_it_would_have_named(tripod):
+    """Gravity alone is not solved when ±x imply it; the answer names it where it did: the
+    first of equals when nothing bounds any disturbance, and the reason when gravity itself
+    holds nothing (a tray pulled up, off its contacts)."""
+    _, _, cs, _ = tripod
+    assert grasp.capacity(cs, gravity=[0.0, -G0, 0.0]).direction == "gravity"  # all inf
+    up = [0.0, 0.0, G0]  # the weight pulls the object off the tray's upward normals
+    alone = grasp.capacity(tray(0.5), gravity=up, disturbances=False)
+    every = grasp.capacity(tray(0.5), gravity=up)
+    assert alone.mass == 0.0 and alone.range is None
+    assert every.mass == 0.0 and every.direction == "gravity" and every.range is None
+    assert set(every.binding) == set(alone.binding) and every.binding  # (a certificate's order)

@@ -595,8 +595,9 @@ class _CapacityProgram:
                                  hi * self.row_scale)
         loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
                  for name, a in accelerations.items()}
-        if len(loads) > 1 and _has_opposite_pair([a - g for a in accelerations.values()]):
-            del loads["gravity"]
+        implied = len(loads) > 1 and _has_opposite_pair([a - g for a in accelerations.values()])
+        if implied:
+            gravity_load = loads.pop("gravity")
         self.solved = 0
         highs = {name: self._end(w, torque, "max") for name, w in loads.items()}
         feasible = {name: float(h.x[b.n]) for name, h in highs.items() if h.ok}
@@ -620,13 +621,23 @@ class _CapacityProgram:
                     intervals[name], bindings[name] = None, b.certificate_groups(low)
                     continue
                 m_lo = max(float(low.x[b.n]), 0.0)
-            m_hi = feasible[name]
+            m_hi = _clean(feasible[name], 1.0)  # an upper end at the tolerance of 0 is 0
             if m_hi >= MAX_MASS * (1.0 - 1e-6):  # nothing bounds it
                 intervals[name], bindings[name] = (_clean(m_lo, 1.0), math.inf), ()
             else:
                 intervals[name] = (_clean(m_lo, m_hi), max(m_hi, m_lo))
                 bindings[name] = high  # its duals are read only if it binds
         out = _combine(intervals, bindings)
+        if implied and out.mass == math.inf:  # gravity's interval holds ±x's: inf too
+            out = out._replace(direction="gravity")  # the first of equals, as solved
+        elif implied and out.mass == 0.0:
+            # Gravity alone never binds a finite capacity, but if it holds nothing itself it
+            # is the answer's reason (one more program, only here).
+            high = self._end(gravity_load, torque, "max")
+            if not high.ok:
+                out = out._replace(binding=b.certificate_groups(high), direction="gravity")
+            elif _clean(float(high.x[b.n]), 1.0) == 0.0:
+                out = out._replace(binding=b.dual_groups(high), direction="gravity")
         if isinstance(out.binding, _Solution):
             out = out._replace(binding=b.dual_groups(out.binding))
         return out
