@@ -639,14 +639,7 @@ def _fit_position(obj, R, pads, inward, palm, clear=None):
             d, n = palm.distance(obj, c, R)
             rows.append(10.0 * n)
             res.append(10.0 * d)
-        A, r = np.array(rows), np.array(res)
-        # Levenberg–Marquardt: two pads leave the position along their line free, and
-        # nearly collinear normals make Gauss–Newton's step long; a damped step, at most
-        # _FIT_STEP long, stays where the linearisation holds.
-        step = np.linalg.solve(A.T @ A + _FIT_DAMPING * np.eye(3), -A.T @ r)
-        length = float(np.linalg.norm(step))
-        if length > _FIT_STEP:
-            step *= _FIT_STEP / length
+        step, length = _damped_step(np.array(rows), np.array(res))
         c = c + step
         if length < 1e-9:
             break
@@ -704,11 +697,7 @@ def _fit_clear(obj, pose, pads, inward, palm, checker):
             res.append(10.0 * d)
         rows.extend(normals[near])
         res.extend(gaps[near] - _CLEAR_GAP)
-        A, r = np.array(rows), np.array(res)
-        step = np.linalg.solve(A.T @ A + _FIT_DAMPING * np.eye(3), -A.T @ r)
-        length = float(np.linalg.norm(step))
-        if length > _FIT_STEP:
-            step *= _FIT_STEP / length
+        step, length = _damped_step(np.array(rows), np.array(res))
         c = c + step
         if length < 1e-9 or not np.isfinite(c).all():
             break
@@ -781,3 +770,17 @@ class _Palm:
         coal.distance(self.shape, self.placement, obj.collision_geometry(),
                       coal.Transform3s(R, c), req, res)
         return float(res.min_distance), np.asarray(res.normal, dtype=float)
+
+
+def _damped_step(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
+    """A Levenberg–Marquardt step of the position fit [m] and its length before the cap.
+
+    Two pads leave the position along their line free, and nearly collinear normals make
+    Gauss–Newton's step long: a damped step, at most _FIT_STEP long, stays where the
+    linearisation holds.
+    """
+    step = np.linalg.solve(A.T @ A + _FIT_DAMPING * np.eye(3), -A.T @ r)
+    length = float(np.linalg.norm(step))
+    if length > _FIT_STEP:
+        step *= _FIT_STEP / length
+    return step, length
