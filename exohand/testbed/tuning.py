@@ -54,19 +54,24 @@ def _task(name: str) -> TestbedTask:
     return next(t for t in testbed_tasks() if t.name == name)
 
 
-def _exo_rmse(seed: int, T: float, *, kp: float, ki: float, rho: float) -> float:
-    """FB-BL exo-joint tracking %RMSE (the exo_joint_tracking task) with the given gains."""
-    task = _task("exo_joint_tracking")
+def _tracking_rmse(task_name: str, signal: str, seed: int, T: float, controller) -> float:
+    """%RMSE of the ``signal`` joints ("exo" or "finger") in a sines task; inf if it blew up."""
+    task = _task(task_name)
     ref = ex._sines(task.reference)
-    plant = ex._plant("mujoco", seed, exo=ref(0.0), gravity=task.gravity)
-    ctrl = ExoFeedbackBacklash(nominal_models(), ex.DT, kp=kp, ki=ki, rho=rho)
+    plant = ex._plant("mujoco", seed, gravity=task.gravity, **{signal: ref(0.0)})
     try:
-        rec = ex._simulate(plant, ctrl, ref, T)
+        rec = ex._simulate(plant, controller, ref, T)
     except InvalidInputError:  # the loop blew up: the command overflowed
         return math.inf
     s = ex._scored(len(rec["t"]))
-    value = ex.pct_rmse(rec["exo"][s], rec["desired"][s])
+    value = ex.pct_rmse(rec[signal][s], rec["desired"][s])
     return value if math.isfinite(value) else math.inf
+
+
+def _exo_rmse(seed: int, T: float, *, kp: float, ki: float, rho: float) -> float:
+    """FB-BL exo-joint tracking %RMSE (the exo_joint_tracking task) with the given gains."""
+    ctrl = ExoFeedbackBacklash(nominal_models(), ex.DT, kp=kp, ki=ki, rho=rho)
+    return _tracking_rmse("exo_joint_tracking", "exo", seed, T, ctrl)
 
 
 def pi_gains(seeds, T, quick):
@@ -89,17 +94,8 @@ def pi_gains(seeds, T, quick):
 
 def _finger_rmse(seed: int, T: float, *, kp: float, ki: float) -> float:
     """Linear-map finger %RMSE (the finger_angle_tracking task) with these PI gains."""
-    task = _task("finger_angle_tracking")
-    ref = ex._sines(task.reference)
-    plant = ex._plant("mujoco", seed, finger=ref(0.0), gravity=task.gravity)
     ctrl = LinearFingerFeedback(nominal_models(), ex.DT, kp=kp, ki=ki)
-    try:
-        rec = ex._simulate(plant, ctrl, ref, T)
-    except InvalidInputError:  # the loop blew up: the command overflowed
-        return math.inf
-    s = ex._scored(len(rec["t"]))
-    value = ex.pct_rmse(rec["finger"][s], rec["desired"][s])
-    return value if math.isfinite(value) else math.inf
+    return _tracking_rmse("finger_angle_tracking", "finger", seed, T, ctrl)
 
 
 def linear_gains(seeds, T, quick):
