@@ -155,7 +155,8 @@ def test_the_pinch_object_sits_between_the_plants_distal_capsules():
 
 
 @pytest.mark.xfail(strict=True, reason="the index already presses its plate at the start "
-                   "(~1.5-2.4 N on seeds 1, 2, 101, 102): the 4° opening does not clear it "
+                   "(~1.5-2.4 N on seeds 1, 2, 101, 102): its intermediate phalanx lies "
+                   "4.9-5.8 mm inside the plate at the pinch posture "
                    "(docs/guides/hand_plant.md, 'The grasp controller')")
 def test_the_pinch_starts_off_the_plates():
     plant, _, _ = he.pinch_setup(HX, seed=101, posture=PP)
@@ -163,8 +164,8 @@ def test_the_pinch_starts_off_the_plates():
     assert all(float(np.linalg.norm(v)) < 0.1 for v in m0.object_force.values())
 
 
-@pytest.mark.xfail(strict=True, reason="seed 1 misses: RMSE 1.21 N (seed 2: 0.44 N) over 1.5 s; "
-                   "the index starts on its plate and a thumb motor saturates "
+@pytest.mark.xfail(strict=True, reason="seed 1 misses: RMSE 1.21 N (seed 2: 0.44 N, from the "
+                   "index's intermediate phalanx pressing its plate, not the chain) over 1.5 s "
                    "(docs/guides/hand_plant.md, 'The grasp controller')")
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
     rmse = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)["rmse"]
