@@ -138,6 +138,10 @@ def test_the_pinch_posture_opposes_the_capsules_inside_the_exo_rom():
         assert np.all(qe >= lo + he.ROM_MARGIN - 3e-3) and np.all(qe <= hi - he.ROM_MARGIN + 3e-3)
     gap = PP.points["index"] - PP.points["thumb"]
     np.testing.assert_allclose(gap, he.PINCH_GAP * n, atol=1e-4)  # opposed, the block between
+    links = he._links(HX)
+    assert len(links["thumb"]) >= 4 and len(links["index"]) >= 4  # two phalanges each
+    clear = he._clearances(HX, PP.q, links, n, PP.points, he._plate_shift(HX, links))
+    assert np.all(clear >= he.CLEARANCE - 3e-4)  # every other phalanx off the block
 
 
 def test_the_pinch_object_sits_between_the_plants_distal_capsules():
@@ -154,19 +158,52 @@ def test_the_pinch_object_sits_between_the_plants_distal_capsules():
     assert plant.measure().object_force is not None
 
 
-@pytest.mark.xfail(strict=True, reason="the index already presses its plate at the start "
-                   "(~1.5-2.4 N on seeds 1, 2, 101, 102): its intermediate phalanx lies "
-                   "4.9-5.8 mm inside the plate at the pinch posture "
-                   "(docs/guides/hand_plant.md, 'The grasp controller')")
+def _finger_distances(plant):
+    """Each colliding thumb/index geom's least MuJoCo distance to the block: (body, mm)."""
+    import mujoco
+
+    m, d = plant.model, plant.data
+    mujoco.mj_forward(m, d)
+    name = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in m.geom_bodyid]
+    block = [g for g in range(m.ngeom) if name[g] == "object" or name[g].startswith("plate_")]
+    return [(name[g], 1e3 * min(mujoco.mj_geomDistance(m, d, g, o, 0.05, None) for o in block))
+            for g in range(m.ngeom)
+            if name[g].startswith(("thumb_", "index_")) and m.geom_contype[g]]
+
+
+def test_at_the_pinch_posture_only_the_distal_segments_touch_the_block():
+    # the seeded plant (its lengths and mounts) with the exo at the closed posture
+    exo = {f: HX.modules[f].exo_angles(PP.q[f]) for f in ("thumb", "index")}
+    dist = _finger_distances(he.pinch_plant(HX, PP, exo, seed=101))
+    distal = [x for b, x in dist if b.endswith("_distal")]
+    others = [x for b, x in dist if not b.endswith("_distal")]
+    print(dist)
+    assert len(distal) >= 4 and len(others) >= 4
+    assert min(others) >= 2.0  # every other phalanx 2 mm off the block [mm]
+    for f in ("thumb", "index"):  # each pad touches its plate (within 0.5 mm)
+        assert min(x for b, x in dist if b == f"{f}_distal") <= 0.5
+
+
 def test_the_pinch_starts_off_the_plates():
     plant, _, _ = he.pinch_setup(HX, seed=101, posture=PP)
+    assert min(x for _, x in _finger_distances(plant)) >= 1e3 * he.START_GAP
     m0 = plant.step({})
     assert all(float(np.linalg.norm(v)) < 0.1 for v in m0.object_force.values())
 
 
-@pytest.mark.xfail(strict=True, reason="seed 1 misses: RMSE 1.21 N (seed 2: 0.44 N, from the "
-                   "index's intermediate phalanx pressing its plate, not the chain) over 1.5 s "
-                   "(docs/guides/hand_plant.md, 'The grasp controller')")
+def test_the_held_block_stays_put_with_nothing_touching_it():
+    plant, _, _ = he.pinch_setup(HX, seed=101, posture=PP)
+    x0 = plant.data.xpos[plant.model.body("object").id].copy()
+    for _ in range(int(round(0.25 / plant.timestep))):
+        plant.step({})
+    # the weld's point at the block (the spec's default, 1 m off, let it move 13 mm in 0.1 s)
+    assert float(np.linalg.norm(plant.data.xpos[plant.model.body("object").id] - x0)) < 5e-5
+
+
+@pytest.mark.xfail(strict=True, reason="RMSE 1.24, 1.25 N over 1.5 s: the thumb never reaches "
+                   "its plate (the index's alone reads): an unmodelled load (its weight, most "
+                   "likely) sags its CMC ab/ad 14° under the close phase's 0.12 N·m/rad and it "
+                   "swings past the plate (docs/guides/hand_plant.md, 'The grasp controller')")
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
     rmse = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)["rmse"]
             for seed in (1, 2)}

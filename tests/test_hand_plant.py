@@ -86,7 +86,8 @@ def held(tripod):
         plant.step(cmd)
         gaps.append(max(plant.closure_residuals().values()))
     plant.release_object()
-    for _ in range(500):
+    # 0.25 s: held by the weld the ball stays put; released, it rolls into the grasp (~12 mm)
+    for _ in range(1000):
         m = plant.step(cmd)
         gaps.append(max(plant.closure_residuals().values()))
     return plant, cmd, m, gaps

@@ -26,11 +26,14 @@ least squares from the grasp planner's pinch) where
   angle stays :data:`ROM_MARGIN` inside the module's covered ROM (:func:`exo_range`).
 
 The object is a thin block between those two lines: a core and two load-cell plates
-(``HandPlant(force_sensor=...)``), each face through its finger's contact point. It is held
-there (grounded, as the seed's force sensor is on its breadboard). The capsule radii come
-from the hand model (the pad points sit on the capsule surface, at the radius); a test reads
-them from the plant's MuJoCo model and checks that they agree. The fingers start
-:data:`OPENING` open on every flexion joint and close under the controller; the middle
+(``HandPlant(force_sensor=...)``), each face through its finger's contact point, each plate's
+centre towards the fingertip (:func:`_plate_shift`) so that the last joint's ball clears it.
+The search keeps every other phalanx (the URDF's collision shapes) :data:`CLEARANCE` off the
+block (:func:`_clearances`). It is held there (grounded, as the seed's force sensor is on its
+breadboard). The capsule radii come from the hand model (the pad points sit on the capsule
+surface, at the radius); a test reads them from the plant's MuJoCo model and checks that they
+agree. The fingers start at least :data:`OPENING` open on every flexion joint, opened further
+until each is :data:`START_GAP` off the block, and close under the controller; the middle
 finger holds its start posture (motors at their centres).
 """
 
@@ -44,10 +47,11 @@ import numpy as np
 
 from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
-from ..errors import InvalidInputError
-from .hand_plant import PLATE_THICKNESS, HandPlant
+from ..errors import AssemblyError, InvalidInputError, ModelError
+from .hand_plant import PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
 
-__all__ = ["PINCH_VARIANTS", "PinchPosture", "hand_pinch_force", "pinch_posture", "pinch_setup"]
+__all__ = ["PINCH_VARIANTS", "PinchPosture", "hand_pinch_force", "pinch_plant", "pinch_posture",
+           "pinch_setup", "start_gaps"]
 
 PINCH_FINGERS = ("thumb", "index")
 # The grasp planner's thumb–index pinch (tasks/grasp_pinch.toml, 16 mm sphere), rounded: the
@@ -55,9 +59,16 @@ PINCH_FINGERS = ("thumb", "index")
 PLAN_Q = {"thumb": (19.9, 20.0, 0.0, 25.1, -15.0), "index": (-9.9, 36.9, 40.5, 26.3)}
 FREE = {"thumb": (0, 1, 3, 4), "index": (0, 1, 2, 3)}  # searched joints (thumb MCP ab/ad braced)
 PINCH_GAP = 0.012  # [m] the object's thickness: a 12 mm instrumented block
-PINCH_CONE = math.radians(45.0)  # [rad] largest roll of a contact from its palmar direction
+PINCH_CONE = math.radians(50.0)  # [rad] largest roll of a contact from its palmar direction
+# (45° leaves the roll 0.7° over and the thumb's proximal phalanx 0.1 mm short of CLEARANCE)
 ROM_MARGIN = math.radians(5.0)  # [rad] every exo angle this far inside the covered ROM
-OPENING = math.radians(4.0)  # [rad] the start: every flexion joint this far open
+CLEARANCE = 3e-3  # [m] every non-distal phalanx this far off the block at the posture (the
+# test's 2 mm in the seeded plant, with 1 mm for the seeds' lengths and the sampling below)
+CLEARANCE_SAMPLES = 41  # points along each shape's axis (≤ 1.2 mm apart: ≤ 0.6 mm error)
+OPENING = math.radians(4.0)  # [rad] the start: every flexion joint at least this far open
+OPENING_STEP = math.radians(1.0)  # [rad] the start's opening grows by this ...
+START_GAP = 2e-3  # [m] ... until each finger is this far from the object (pinch_setup)
+MAX_OPENING = math.radians(20.0)  # [rad] or the set-up fails (AssemblyError)
 FLEXION = {"thumb": (1, 3, 4), "index": (1, 2, 3)}
 PINCH_MEAN, PINCH_AMPLITUDE, PINCH_PERIOD = 1.25, 0.75, 2.0  # [N], [N], [s]: 0.5–2 N
 PINCH_DURATION = 4.0  # [s] of force tracking after the blend (two periods)
@@ -86,7 +97,8 @@ class PinchPosture(NamedTuple):
     roll : dict of str to float
         Each contact's roll from its palmar direction [rad].
     residual : float
-        Largest violation left: the faces' misalignment [m], or an angle [rad].
+        Largest violation left: the faces' misalignment or a clearance short [m], or an angle
+        [rad].
     """
 
     q: dict
@@ -105,6 +117,119 @@ def _radius(finger) -> tuple[float, float]:
     m = finger.model
     pad = m.frames[m.getFrameId(finger.pad_frame)].placement.translation
     return float(pad @ finger.palmar_axis), float(pad[0])
+
+
+def _links(hand_exo) -> dict[str, list]:
+    """Each pinch finger's non-distal collision shapes: ``(frame, a, b, radius)`` per shape.
+
+    From the hand's URDF ``<collision>`` shapes (the plant's): a cylinder of half length h as
+    the capsule from ``a`` to ``b`` (its axis, ± h about its centre, in the frame's
+    coordinates [m]), a sphere as ``a = b``; ``radius`` [m]. Only shapes on the finger's
+    moving links (not its base, fixed to the hand, nor the distal segment, which the faces
+    carry).
+    """
+    model, geom = hand_exo.hand.collision_model
+    if geom is None:
+        raise ModelError("pinch_posture needs the hand's collision shapes; this hand has none")
+    out = {}
+    for f in PINCH_FINGERS:
+        frames = {fr.name for fr in hand_exo.modules[f].finger.model.frames}
+        out[f] = []
+        for g in geom.geometryObjects:
+            name = model.frames[g.parentFrame].name
+            if (name not in frames or not name.startswith(f"{f}_")
+                    or name in (f"{f}_distal", f"{f}_base")):
+                continue
+            c, axis = g.placement.translation, g.placement.rotation[:, 2]
+            h = float(getattr(g.geometry, "halfLength", 0.0))
+            out[f].append((name, c - h * axis, c + h * axis, float(g.geometry.radius)))
+        if not out[f]:
+            raise ModelError(f"pinch_posture: no collision shapes on the {f}'s links")
+    return out
+
+
+def _plate_shift(hand_exo, links: dict) -> dict[str, float]:
+    """How far each plate's centre sits from its contact towards the fingertip [m].
+
+    The plate's proximal edge is put where the last joint's ball (the previous link's largest
+    shape, radius r_j, its centre on the distal axis r_d above the face) clears it by
+    :data:`CLEARANCE`: from the joint, √((r_j + CLEARANCE)² − r_d²) along the face (its edge:
+    the thumb's, whose axis is not square to the plate's edges, its corner). A plate
+    centred on the contact leaves the index's DIP ball (8.5 mm over a 7.65 mm capsule, 11 mm
+    from the pad) over the plate and inside it at any flexion.
+    """
+    out = {}
+    for f in PINCH_FINGERS:
+        fi = hand_exo.modules[f].finger
+        r_d, s = _radius(fi)
+        last = max((fi.model.getFrameId(name) for name, _, _, _ in links[f]))
+        r_j = max(r for name, _, _, r in links[f] if fi.model.getFrameId(name) == last)
+        edge = math.sqrt((r_j + CLEARANCE) ** 2 - r_d ** 2)
+        # The block's z is the index's axis, so the index's plate edge is square to it; the
+        # thumb's axis is at some angle in the face, so its edge is taken as the square's
+        # farthest (its corner, √2 half widths).
+        reach = PLATE_HALF_WIDTH * (1.0 if f == "index" else math.sqrt(2.0))
+        out[f] = max(0.0, reach - s + edge)
+    return out
+
+
+def _block(hand_exo, q: dict, n: np.ndarray, points: dict, shift: dict) -> tuple:
+    """The block's pose (hand frame, 4×4) and each plate's face centre (hand frame) [m].
+
+    The block's x is the normal n, its z the index's distal axis (in the face plane), its
+    origin halfway between the faces under the index's plate centre; each plate's face centre
+    lies ``shift[finger]`` from its contact along that finger's distal axis (in the face
+    plane, towards the tip).
+    """
+    axis = {}
+    for f in PINCH_FINGERS:
+        fi = hand_exo.modules[f].finger
+        a = (fi.T_hand_base @ fi.pose(q[f], f"{f}_distal"))[:3, 0]
+        a = a - (a @ n) * n
+        axis[f] = a / np.linalg.norm(a)
+    z = axis["index"]
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([n, np.cross(z, n), z])
+    # the core under the index's plate: centred on the contacts, its DIP ball would clear the
+    # core by less than the plate
+    T[:3, 3] = 0.5 * (points["thumb"] + points["index"]) + shift["index"] * z
+    return T, {f: points[f] + shift[f] * axis[f] for f in PINCH_FINGERS}
+
+
+def _clearances(hand_exo, q: dict, links: dict, n: np.ndarray, points: dict,
+                shift: dict) -> np.ndarray:
+    """Each non-distal shape's clearance from the block (core and plates) [m], negative inside.
+
+    The block as the plant builds it (:func:`pinch_setup`): the core box and the two plates
+    (:data:`PLATE_THICKNESS` behind each face, :data:`PLATE_HALF_WIDTH` square, centred at
+    :func:`_block`'s face centres); each shape's clearance is the least of the boxes' signed
+    distances over :data:`CLEARANCE_SAMPLES` points along its axis, less its radius.
+    """
+    T, centres = _block(hand_exo, q, n, points, shift)
+    R = T[:3, :3]
+    gap = float(n @ (points["index"] - points["thumb"]))
+    t, w = PLATE_THICKNESS, PLATE_HALF_WIDTH
+    boxes = [(T[:3, 3], np.array([0.5 * gap - t, CORE_HALF_WIDTH, CORE_HALF_WIDTH]))]
+    for f, sign in (("thumb", -1.0), ("index", 1.0)):
+        boxes.append((centres[f] - sign * 0.5 * t * n, np.array([0.5 * t, w, w])))
+    s = np.linspace(0.0, 1.0, CLEARANCE_SAMPLES)[:, None]
+    out = []
+    for f in PINCH_FINGERS:
+        fi = hand_exo.modules[f].finger
+        poses = {}
+        for name, a, b, r in links[f]:
+            if name not in poses:
+                poses[name] = fi.T_hand_base @ fi.pose(q[f], name)
+            P = poses[name]
+            pts = (P[:3, :3] @ (a + s * (b - a)).T).T + P[:3, 3]  # hand frame
+            best = math.inf
+            for c, half in boxes:
+                d = np.abs((pts - c) @ R) - half
+                sdf = (np.linalg.norm(np.maximum(d, 0.0), axis=1)
+                       + np.minimum(np.max(d, axis=1), 0.0))
+                best = min(best, float(np.min(sdf)))
+            out.append(best - r)
+    return np.array(out)
 
 
 def _pinch_geometry(hand_exo, q: dict) -> tuple:
@@ -126,13 +251,15 @@ def _pinch_geometry(hand_exo, q: dict) -> tuple:
 
 
 def pinch_posture(hand_exo, *, gap: float = PINCH_GAP, cone: float = PINCH_CONE,
-                  margin: float = ROM_MARGIN) -> PinchPosture:
+                  margin: float = ROM_MARGIN, clearance: float = CLEARANCE) -> PinchPosture:
     """Finger angles where the thumb's and index's distal capsules lie on opposed faces.
 
     Least squares (scipy) over the thumb's four unbraced joints and the index's four, from
     :data:`PLAN_Q`, within the finger limits; residuals: the faces' offset from ``gap`` along
     n (the contact points' difference − gap·n) [m], each roll beyond ``cone`` [rad], each exo
-    angle beyond the covered ROM less ``margin`` [rad], and a weak pull towards the plan.
+    angle beyond the covered ROM less ``margin`` [rad], each non-distal phalanx's clearance
+    from the block short of ``clearance`` [m] (:func:`_clearances`, the URDF's collision
+    shapes), and a weak pull towards the plan.
     """
     from scipy.optimize import least_squares
 
@@ -150,20 +277,25 @@ def pinch_posture(hand_exo, *, gap: float = PINCH_GAP, cone: float = PINCH_CONE,
             i += len(FREE[f])
         return q
 
+    links = _links(hand_exo)
+    shift = _plate_shift(hand_exo, links)
+
     def parts(x):
         q = unpack(x)
         n, p, roll = _pinch_geometry(hand_exo, q)
+        clear = np.minimum(_clearances(hand_exo, q, links, n, p, shift) - clearance, 0.0)
         rom = [np.minimum(hand_exo.modules[f].exo_angles(q[f]) - ranges[f][:, 0] - margin, 0)
                + np.maximum(hand_exo.modules[f].exo_angles(q[f]) - ranges[f][:, 1] + margin, 0)
                for f in PINCH_FINGERS]
         return (p["index"] - p["thumb"] - gap * n,
                 np.array([max(roll[f] - cone, 0.0) for f in PINCH_FINGERS]),
-                np.concatenate(rom), np.concatenate([(q[f] - plan[f])[list(FREE[f])]
-                                                     for f in PINCH_FINGERS]))
+                np.concatenate(rom), clear,
+                np.concatenate([(q[f] - plan[f])[list(FREE[f])] for f in PINCH_FINGERS]))
 
     def residuals(x):  # weights: 1 mm ~ 1° ~ 0.1 rad of pull towards the plan
-        face, roll, rom, pull = parts(x)
-        return np.concatenate([100.0 * face, 2.0 * roll, 10.0 * rom, 0.05 * pull])
+        face, roll, rom, clear, pull = parts(x)
+        return np.concatenate([100.0 * face, 2.0 * roll, 10.0 * rom, 100.0 * clear,
+                               0.05 * pull])
 
     lo = np.concatenate([hand_exo.modules[f].finger.lower[list(FREE[f])] for f in PINCH_FINGERS])
     hi = np.concatenate([hand_exo.modules[f].finger.upper[list(FREE[f])] for f in PINCH_FINGERS])
@@ -172,8 +304,9 @@ def pinch_posture(hand_exo, *, gap: float = PINCH_GAP, cone: float = PINCH_CONE,
     x = least_squares(residuals, x0, bounds=(lo, hi), xtol=1e-12, ftol=1e-12).x
     q = unpack(x)
     n, points, roll = _pinch_geometry(hand_exo, q)
-    face, rolls, rom, _ = parts(x)
-    residual = float(max(np.max(np.abs(face)), np.max(rolls), np.max(np.abs(rom))))
+    face, rolls, rom, clear, _ = parts(x)
+    residual = float(max(np.max(np.abs(face)), np.max(rolls), np.max(np.abs(rom)),
+                         np.max(np.abs(clear))))
     return PinchPosture(q, n, points, roll, residual)
 
 
@@ -185,32 +318,96 @@ def pinch_setup(hand_exo, *, seed: int, subject: str = "testbed",
     """
     pp = pinch_posture(hand_exo) if posture is None else posture
     n = pp.normal
-    centre = 0.5 * (pp.points["thumb"] + pp.points["index"])
-    gap = float(n @ (pp.points["index"] - pp.points["thumb"]))
-    y = np.cross(n, pp.points["index"] - pp.points["thumb"] + np.array([0.0, 0.0, 1.0]))
-    y /= np.linalg.norm(y)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([n, y, np.cross(n, y)])
-    T[:3, 3] = centre
-    q0 = {}
-    for f in PINCH_FINGERS:
-        q = pp.q[f].copy()
-        q[list(FLEXION[f])] -= OPENING
-        q0[f] = hand_exo.modules[f].finger.clip(q)
-    exo = {f: hand_exo.modules[f].exo_angles(q0[f]) for f in PINCH_FINGERS}
-    # Object frame: x along n. Each plate's face through its contact, facing its finger.
-    plates = {"thumb": (np.array([-0.5 * gap, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0])),
-              "index": (np.array([0.5 * gap, 0.0, 0.0]), np.array([1.0, 0.0, 0.0]))}
     contacts = {"thumb": GraspContact(pp.points["thumb"], n.copy(), np.zeros(3)),
                 "index": GraspContact(pp.points["index"], -n, np.zeros(3))}
+    # The start: each finger opened from OPENING in OPENING_STEP steps until none of its geoms
+    # is within START_GAP of the object (core and plates), in this plant (its seeded lengths).
+    opening = dict.fromkeys(PINCH_FINGERS, OPENING)
+    while True:
+        exo = {f: hand_exo.modules[f].exo_angles(q)
+               for f, q in _opened(pp.q, opening, hand_exo).items()}
+        plant = pinch_plant(hand_exo, pp, exo, seed=seed, subject=subject)
+        gaps = start_gaps(plant)
+        short = [f for f in PINCH_FINGERS if gaps[f] < START_GAP]
+        if not short:
+            return plant, contacts, pp
+        for f in short:
+            opening[f] += OPENING_STEP
+            if opening[f] > MAX_OPENING + 1e-12:
+                raise AssemblyError(f"pinch start (seed {seed}): the {f} is {gaps[f] * 1e3:.2f} "
+                                    f"mm from the object with its flexion joints "
+                                    f"{math.degrees(MAX_OPENING):g}° open; the start needs "
+                                    f"{START_GAP * 1e3:g} mm")
+
+
+def pinch_plant(hand_exo, posture: PinchPosture, exo: dict, *, seed: int,
+                subject: str = "testbed") -> HandPlant:
+    """The pinch plant: the instrumented block at ``posture``, the fingers at ``exo``.
+
+    Parameters
+    ----------
+    hand_exo : HandExo
+        The hand and exo the posture was found for.
+    posture : PinchPosture
+        Where the block goes (:func:`pinch_posture`).
+    exo : dict of str to ndarray
+        Exo angles [rad] per pinch finger (``HandPlant(exo=...)``).
+    seed : int
+        The plant's seed.
+    subject : str
+        ``"testbed"`` or ``"human"``.
+
+    Returns
+    -------
+    HandPlant
+        With ``force_sensor`` plates on the block's faces.
+    """
+    pp = posture
+    n = pp.normal
+    gap = float(n @ (pp.points["index"] - pp.points["thumb"]))
+    T, centres = _block(hand_exo, pp.q, n, pp.points, _plate_shift(hand_exo, _links(hand_exo)))
+    # Object frame: x along n. Each plate's face through its contact, facing its finger, its
+    # centre :func:`_plate_shift` towards the fingertip.
+    plates = {"thumb": (T[:3, :3].T @ (centres["thumb"] - T[:3, 3]), np.array([-1.0, 0.0, 0.0])),
+              "index": (T[:3, :3].T @ (centres["index"] - T[:3, 3]), np.array([1.0, 0.0, 0.0]))}
     mass = 0.02
     half = (0.5 * gap - PLATE_THICKNESS, CORE_HALF_WIDTH, CORE_HALF_WIDTH)
     inertia = np.diag([half[1] ** 2 + half[2] ** 2, half[0] ** 2 + half[2] ** 2,
                        half[0] ** 2 + half[1] ** 2]) * mass / 3.0
     core = _Core("box", half, None, mass, (0.0, 0.0, 0.0), inertia, 0.8)
-    plant = HandPlant(seed=seed, subject=subject, mode="full", obj=core, obj_pose=T, exo=exo,
-                      force_sensor=plates)
-    return plant, contacts, pp
+    return HandPlant(seed=seed, subject=subject, mode="full", obj=core, obj_pose=T, exo=exo,
+                     force_sensor=plates)
+
+
+def start_gaps(plant: HandPlant) -> dict[str, float]:
+    """Each pinch finger's clearance from the object (core and plates) in the plant now [m].
+
+    The smallest of MuJoCo's signed distances (:func:`mujoco.mj_geomDistance`) between the
+    colliding geoms of the finger's bodies (``<finger>_*``) and the object's; negative where
+    they overlap.
+    """
+    import mujoco
+
+    m, d = plant.model, plant.data
+    mujoco.mj_forward(m, d)
+    name = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in m.geom_bodyid]
+    obj = [g for g in range(m.ngeom) if name[g] == "object" or name[g].startswith("plate_")]
+    out = {}
+    for f in PINCH_FINGERS:
+        geoms = [g for g in range(m.ngeom) if name[g].startswith(f"{f}_") and m.geom_contype[g]]
+        out[f] = min(float(mujoco.mj_geomDistance(m, d, g, o, 0.05, None))
+                     for g in geoms for o in obj)
+    return out
+
+
+def _opened(q: dict, opening: dict, hand_exo) -> dict:
+    """The posture ``q`` with each finger's flexion joints ``opening[finger]`` [rad] open."""
+    out = {}
+    for f in PINCH_FINGERS:
+        qf = q[f].copy()
+        qf[list(FLEXION[f])] -= opening[f]
+        out[f] = hand_exo.modules[f].finger.clip(qf)
+    return out
 
 
 class _Core(NamedTuple):

@@ -1087,9 +1087,15 @@ def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float,
     spec.add_sensor(name="object_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname="object_frame",
                     reftype=mujoco.mjtObj.mjOBJ_XBODY, refname="hand")
-    # Held where obj_pose puts it (a hand offering it) until release_object.
-    spec.add_equality(name="object_hold", type=mujoco.mjtEq.mjEQ_WELD,
-                      objtype=mujoco.mjtObj.mjOBJ_BODY, name1="object", name2="world")
+    # Held where obj_pose puts it (a hand offering it) until release_object. The weld's point
+    # is the object's origin (data[0:3], world coordinates; the relative pose from qpos0): the
+    # spec's default data puts it 1 m away, (0, 1, 0), where the weld's softness let a held
+    # 22 g block drift 13 mm in 0.1 s and swing off under contact. As stiff as the plant's
+    # other held joints (brace, DIP coupling): 8 time steps.
+    hold = spec.add_equality(name="object_hold", type=mujoco.mjtEq.mjEQ_WELD,
+                             objtype=mujoco.mjtObj.mjOBJ_BODY, name1="object", name2="world")
+    hold.data = list(T[:3, 3]) + [0.0] * 7 + [1.0, 0.0]  # anchor, relpose (qpos0), torquescale
+    hold.solref = [8.0 * spec.option.timestep, 1.0]
 
 
 def _soften_loops(model: mujoco.MjModel, v: dict[str, float]) -> None:
