@@ -382,22 +382,9 @@ def pinch_plant(hand_exo, posture: PinchPosture, exo: dict, *, seed: int,
 def start_gaps(plant: HandPlant) -> dict[str, float]:
     """Each pinch finger's clearance from the object (core and plates) in the plant now [m].
 
-    The smallest of MuJoCo's signed distances (:func:`mujoco.mj_geomDistance`) between the
-    colliding geoms of the finger's bodies (``<finger>_*``) and the object's; negative where
-    they overlap.
+    :meth:`HandPlant.object_gaps` (MuJoCo's signed distances; negative where they overlap).
     """
-    import mujoco
-
-    m, d = plant.model, plant.data
-    mujoco.mj_forward(m, d)
-    name = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "" for b in m.geom_bodyid]
-    obj = [g for g in range(m.ngeom) if name[g] == "object" or name[g].startswith("plate_")]
-    out = {}
-    for f in PINCH_FINGERS:
-        geoms = [g for g in range(m.ngeom) if name[g].startswith(f"{f}_") and m.geom_contype[g]]
-        out[f] = min(float(mujoco.mj_geomDistance(m, d, g, o, 0.05, None))
-                     for g in geoms for o in obj)
-    return out
+    return plant.object_gaps(PINCH_FINGERS)
 
 
 def _opened(q: dict, opening: dict, hand_exo) -> dict:

@@ -582,6 +582,31 @@ class HandPlant:
             i += n
         return out
 
+    def object_gaps(self, fingers=FINGERS) -> dict[str, float]:
+        """Each finger's clearance from the object (and its plates) now [m] (a set-up check).
+
+        The smallest of MuJoCo's signed distances (:func:`mujoco.mj_geomDistance`, searched
+        to 5 cm) between the colliding geoms of the finger's bodies (``<finger>_*``) and the
+        object's; negative where they overlap. The plant's true geometry: for placing a
+        task's object, not a sensor reading.
+        """
+        if self._layout.object_body < 0:
+            raise InvalidInputError("object_gaps needs an object (obj=...)")
+        m, d = self.model, self.data
+        for f in fingers:
+            check_name(f, FINGERS, "finger")
+        mujoco.mj_forward(m, d)
+        name = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or ""
+                for b in m.geom_bodyid]
+        obj = [g for g in range(m.ngeom) if name[g] == "object" or name[g].startswith("plate_")]
+        out = {}
+        for f in fingers:
+            geoms = [g for g in range(m.ngeom) if name[g].startswith(f"{f}_")
+                     and m.geom_contype[g]]
+            out[f] = min(float(mujoco.mj_geomDistance(m, d, g, o, 0.05, None))
+                         for g in geoms for o in obj)
+        return out
+
     def release_object(self) -> None:
         """Let go of the object: from now on only the hand and gravity hold it."""
         if self._hold_eq >= 0:
