@@ -57,7 +57,7 @@ import numpy as np
 from .. import assets
 from .._validate import as_float, as_seed, as_vector, check_name, rigid_transform
 from ..errors import AssemblyError, InvalidInputError, ModelError
-from .plant import Parameter
+from .plant import Parameter, override_values
 
 __all__ = ["ACTUATED", "FINGERS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
            "SUBJECTS", "hand_parameter_table", "object_spec_fields", "sample_hand_parameters"]
@@ -450,13 +450,7 @@ class HandPlant:
         self.obj_pose = T.copy()
         self.force_sensor = _plates(force_sensor, self.object)
         v = sample_hand_parameters(self.seed, subject=self.subject)
-        if values is not None and not isinstance(values, dict):
-            raise InvalidInputError(f"values must be a dict of parameter name to number, got "
-                                    f"{type(values).__name__}")
-        for name, value in (values or {}).items():
-            if name not in v:
-                raise InvalidInputError(f"unknown hand-plant parameter {name!r}")
-            v[name] = as_float(value, f"values[{name!r}]")
+        override_values(v, values, "hand-plant")
         as_float(v["timestep"], "values['timestep']", "s", lo=MIN_TIMESTEP, hi=CONTROL_DT)
         self.values = v
         self.substeps = int(round(CONTROL_DT / v["timestep"]))

@@ -256,6 +256,17 @@ def parameter_table(subject: str = "testbed") -> dict[str, Parameter]:
     return {**PARAMETERS, **SUBJECT_PARAMETERS[subject]}
 
 
+def override_values(v: dict, values: dict | None, what: str) -> None:
+    """Overwrite sampled parameters ``v`` with ``values`` (name → number), checked in place."""
+    if values is not None and not isinstance(values, dict):
+        raise InvalidInputError(f"values must be a dict of parameter name to number, got "
+                                f"{type(values).__name__}")
+    for name, value in (values or {}).items():
+        if name not in v:
+            raise InvalidInputError(f"unknown {what} parameter {name!r}")
+        v[name] = as_float(value, f"values[{name!r}]")
+
+
 def sample_parameters(seed: int, parameters: dict[str, Parameter] | None = None, *,
                       subject: str = "testbed") -> dict[str, float]:
     """The plant's numbers for one seed: each drawn uniformly within its range [SI]."""
@@ -330,13 +341,7 @@ class Plant:
         settle = as_float(settle, "settle", "s", lo=0.0, hi=MAX_SETTLE)
         v = sample_parameters(seed, subject=subject)
         self.subject, self.motor_limits = subject, motor_limits
-        if values is not None and not isinstance(values, dict):
-            raise InvalidInputError(f"values must be a dict of parameter name to number, got "
-                                    f"{type(values).__name__}")
-        for name, value in (values or {}).items():
-            if name not in v:
-                raise InvalidInputError(f"unknown plant parameter {name!r}")
-            v[name] = as_float(value, f"values[{name!r}]")
+        override_values(v, values, "plant")
         # The cost of a run grows as 1/timestep: bounded so that a 1 ms step stays a few steps.
         as_float(v["timestep"], "values['timestep']", "s", lo=MIN_TIMESTEP, hi=CONTROL_DT)
         self.seed, self.values = int(seed), v
