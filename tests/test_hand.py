@@ -22,6 +22,21 @@ def test_dimensions_scale_segments():
                                np.array([0.251, 0.196, 0.158]) * 0.16, atol=1e-15)
 
 
+def test_a_hand_of_some_fingers_has_the_same_fingers(rng):
+    """fingers=: the named fingers as the whole hand builds them, the others absent."""
+    whole = eh.Hand.from_dimensions(hand_length=0.175)
+    index = eh.Hand.from_dimensions(hand_length=0.175, fingers=("index",))
+    assert index.finger_names == ("index",) and index.urdf_text is None
+    a, b = whole.finger("index"), index.finger("index")
+    q = a.random_configurations(50, rng=rng)
+    np.testing.assert_array_equal(a.fingertip(q), b.fingertip(q))
+    np.testing.assert_array_equal(a.T_hand_base, b.T_hand_base)
+    with pytest.raises(eh.InvalidInputError, match="unknown finger 'ring'"):
+        eh.Hand.from_dimensions(fingers=("ring",))
+    with pytest.raises(eh.InvalidInputError, match="at least one finger"):
+        eh.Hand.from_dimensions(fingers=())
+
+
 def test_left_hand_places_thumb_on_the_other_side():
     right, left = eh.Hand.default(), eh.Hand.from_dimensions(side="left")
     assert left.side == "left" and right.side == "right"

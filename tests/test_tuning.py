@@ -38,6 +38,20 @@ def test_shipped_constants_are_the_committed_choices():
     surface = tasks["fingertip_surface"].reference
     assert surface["stiffness"][0] == _committed("surface_stiffness")["choice"]["k_t"]
     assert surface["surface_point"][1] == _committed("surface_plate")["choice"]["face_y_m"]
+    for name, value in (("physics_step", experiments.PHYSICS_STEP),
+                        ("surface_physics_step", experiments.SURFACE_PHYSICS_STEP)):
+        assert value == _committed(name)["choice"]["physics_step_s"]
+
+
+def test_the_experiments_plants_run_at_the_chosen_physics_step(monkeypatch):
+    """The step reaches MuJoCo (and a values override still wins, as tests use it)."""
+    monkeypatch.setattr(experiments, "PHYSICS_STEP", 5e-4)
+    plant = experiments._mujoco("mujoco", 1, settle=0.0)
+    assert plant.model.opt.timestep == 5e-4 and plant.substeps == 2
+    plant = experiments._mujoco("mujoco", 1, settle=0.0, step=1e-3)
+    assert plant.model.opt.timestep == 1e-3 and plant.substeps == 1
+    plant = experiments._mujoco("mujoco", 1, settle=0.0, values={"timestep": 2.5e-4})
+    assert plant.model.opt.timestep == 2.5e-4 and plant.substeps == 4
 
 
 def test_every_tuning_runs_in_its_quick_form(tmp_path):

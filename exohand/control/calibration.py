@@ -356,8 +356,9 @@ def _models(models: ModelSet, x: np.ndarray, lengths: tuple[float, float] | None
     geometry = replace(g0, mcp_pivot=(float(x[1]), float(x[2])), crank=float(x[3]),
                        rail_offset=float(x[4]), pip_links=(float(x[5]), float(x[6]),
                                                            float(x[7])))
-    finger, exo = pen_finger_and_exo(Hand.from_dimensions(hand_length=float(x[0])), geometry,
-                                     lengths=lengths)
+    # the index alone: the pen finger and its module need no other finger (≈ 190 builds a fit)
+    hand = Hand.from_dimensions(hand_length=float(x[0]), fingers=("index",))
+    finger, exo = pen_finger_and_exo(hand, geometry, lengths=lengths)
     return models._replace(finger=finger, exo=exo, exo_offset=(float(x[8]), float(x[9])),
                            finger_offset=(float(x[10]), float(x[11])))
 

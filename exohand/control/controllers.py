@@ -172,8 +172,9 @@ class ExoFeedback:
 
     def _feedforward(self, theta_d: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """:meth:`feedforward` on checked inputs (the steps' path)."""
-        return np.array([s.ideal_motor_angle(t) for s, t in zip(self.models.sea, theta_d,
-                                                               strict=True)])
+        # SEA.ideal_motor_angle's (θ_j,d − θ_j0) / α without its input checks (done above)
+        (s1, s2), (t1, t2) = self.models.sea, theta_d.tolist()
+        return np.array([(t1 - s1.theta_j0) / s1.alpha, (t2 - s2.theta_j0) / s2.alpha])
 
     def step(self, theta_d: np.ndarray, velocity: np.ndarray, meas: Measurement) -> np.ndarray:
         """Motor commands for desired exo angles ``theta_d`` [rad] moving at ``velocity``.

@@ -49,6 +49,7 @@ from ..control.controllers import (
 from ..control.holding import HoldingMap, fit_holding
 from ..control.nominal import ModelSet, nominal_models
 from ..errors import InvalidInputError
+from ..types import Measurement
 from .task import TestbedTask, testbed_tasks
 
 __all__ = ["VARIANTS", "Job", "JobResult", "ProtocolResult", "TestbedTask",
@@ -119,14 +120,30 @@ PLANTS = ("mujoco", "mujoco_human", "ideal")
 _SUBJECT = {"mujoco": "testbed", "mujoco_human": "human"}
 
 
-def _mujoco(kind: str, seed: int, **options):
-    """The MuJoCo plant of a plant kind ("mujoco" or "mujoco_human")."""
+# [s] MuJoCo's physics step in the experiments' plants (the plant's own default, 2.5e-4 s,
+# is the reference the choice is measured against): the largest step that changes no reported
+# number by more than a tenth of its seed-to-seed sd, chosen on held-out seeds by
+# ``python -m exohand.testbed.tuning physics_step`` (every task but the surface, and every
+# calibration and holding run) and ``surface_physics_step`` (the surface task: its plate's
+# stiff contact).
+PHYSICS_STEP = 2.5e-4
+SURFACE_PHYSICS_STEP = 2.5e-4
+
+
+def _mujoco(kind: str, seed: int, *, step: float | None = None, **options):
+    """The MuJoCo plant of a plant kind ("mujoco" or "mujoco_human").
+
+    ``step``: its physics step [s] (default :data:`PHYSICS_STEP`); a ``values`` override of
+    ``timestep`` wins.
+    """
     from .plant import Plant
 
     if kind not in _SUBJECT:
         raise InvalidInputError(f"this run needs the MuJoCo plant (plant='mujoco' or "
                                 f"'mujoco_human'), got {kind!r}")
-    return Plant(seed=seed, subject=_SUBJECT[kind], **options)
+    values = {"timestep": PHYSICS_STEP if step is None else step,
+              **(options.pop("values", None) or {})}
+    return Plant(seed=seed, subject=_SUBJECT[kind], values=values, **options)
 MOCAP_ANGLE_NOISE = math.radians(0.5)  # [E] σ of a joint angle from rigid-body markers [rad]
 
 
@@ -162,16 +179,26 @@ def _simulate(plant, controller, reference: Callable[[float], np.ndarray],
     """Run one controller for ``duration`` on ``plant``; record sensors and truth."""
     n = int(round(duration / DT))
     meas = plant.measure()
-    rec = {k: np.zeros((n, 2)) for k in ("desired", "command", *_RECORDED)}
+    desired, commands, readings = [], [], []
+    ahead_t, ahead = None, None  # the last step's look-ahead: reused where t is the same float
     for k in range(n):
         t = k * DT
-        r = reference(t)
-        velocity = (reference(t + DT) - r) / DT
+        r = ahead if t == ahead_t else reference(t)
+        ahead_t = t + DT
+        ahead = reference(ahead_t)
+        velocity = (ahead - r) / DT
         cmd = controller.step(r, velocity, meas)
         meas = plant.step(cmd)
-        rec["desired"][k], rec["command"][k] = r, cmd
-        for key in _RECORDED:
-            rec[key][k] = getattr(meas, key)
+        desired.append(r)
+        commands.append(cmd)
+        readings.append(meas)
+    # (n, 2) arrays built once at the end, not row by row
+    rec = {"desired": np.array(desired, dtype=float).reshape(n, 2),
+           "command": np.array(commands, dtype=float).reshape(n, 2)}
+    fields = Measurement._fields
+    for key in _RECORDED:
+        i = fields.index(key)
+        rec[key] = np.array([m[i] for m in readings], dtype=float).reshape(n, 2)
     rec["t"] = np.arange(n) * DT
     return rec
 
@@ -705,7 +732,8 @@ def _fingertip_surface(task, variant, seed, plant, T, vector=None):
     holding = (_nominal_holding_map(seed, plant, tuple(task.gravity))
                if "holding" in variant else None)
     tb = _mujoco(plant, seed, finger=ctrl_probe.finger_target(start),
-                 gravity=tuple(task.gravity), surface=(tuple(point), tuple(n)))
+                 gravity=tuple(task.gravity), surface=(tuple(point), tuple(n)),
+                 step=SURFACE_PHYSICS_STEP)
     ctrl = FingertipImpedance(models, DT, stiffness=tuple(ref["stiffness"]),
                               damping=tuple(ref["damping"]), holding=holding,
                               force_feedback=FORCE_FEEDBACK if "feedback" in variant else 0.0)

@@ -353,6 +353,7 @@ class Plant:
         self.data = mujoco.MjData(self.model)
         self._ids = _ids(self.model)
         self._adr = self._ids.sensor
+        self._read_plan = None  # _read's addresses and sensor constants, at its first call
         self._distal = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "index_distal")
         self._tip_force: np.ndarray | None = None
         self._exo_offset = np.array([v["exo_sensor_offset_mcp"], v["exo_sensor_offset_pip"]])
@@ -472,12 +473,16 @@ class Plant:
 
     def _push(self) -> None:
         body = self._distal
-        self.data.xfrc_applied[body] = 0.0
+        xfrc = self.data.xfrc_applied
+        xfrc[body] = 0.0
         if self._tip_force is not None:
             f = self._tip_force
-            self.data.xfrc_applied[body, :3] = f
-            self.data.xfrc_applied[body, 3:] = np.cross(
-                self.data.xpos[body] - self.data.xipos[body], f)
+            xfrc[body, :3] = f
+            # r × f in plain floats (np.cross costs 20 µs here; the same products and order)
+            r1, r2, r3 = (self.data.xpos[body] - self.data.xipos[body]).tolist()
+            f1, f2, f3 = f.tolist()
+            xfrc[body, 3], xfrc[body, 4], xfrc[body, 5] = (
+                r2 * f3 - r3 * f2, r3 * f1 - r1 * f3, r1 * f2 - r2 * f1)
 
     def settle(self, seconds: float) -> Measurement:
         """Simulate ``seconds`` with the motors holding the last command."""
@@ -515,7 +520,8 @@ class Plant:
             for _ in range(self.substeps):
                 self._push()
                 mujoco.mj_step(self.model, self.data)
-        if not np.isfinite(self.data.qpos).all():
+        # one sum: NaN or inf anywhere (or an overflow, diverged too) makes it non-finite
+        if not math.isfinite(sum(self.data.qpos.tolist())):
             raise AssemblyError(f"plant (seed {self.seed}): the simulation diverged")
 
     def _closing_gap(self, loop: str) -> np.ndarray:
@@ -611,34 +617,42 @@ class Plant:
 
     def _read(self) -> Measurement:
         # Plain floats, arrays built once at the end: this runs every 1 ms control step.
-        v, sd, a, rng = self.values, self.data.sensordata, self._adr, self._noise
-        q, sigma, amp = v["joint_sensor_step"], v["joint_sensor_noise"], v[
-            "joint_sensor_nonlinearity"]
-        enc = v["motor_encoder_step"]
+        v, rng = self.values, self._noise
+        if self._read_plan is None:
+            a = self._adr
+            self._read_plan = (
+                (a["motor_mcp"], a["motor_pip"], a["exo_mcp"], a["exo_pip"], a["finger_mcp"],
+                 a["finger_pip"], a["pen_tip"]),
+                v["joint_sensor_step"], v["joint_sensor_noise"], v["joint_sensor_nonlinearity"],
+                v["motor_encoder_step"], v["mocap_noise"], "force" in a)
+        (am1, am2, ae1, ae2, af1, af2, at), q, sigma, amp, enc, mocap, has_force = (
+            self._read_plan)
+        sd = self.data.sensordata.tolist()
         n = rng.normal(size=8).tolist()  # one draw a step: exo, finger, force, tip
-        m1, m2 = float(sd[a["motor_mcp"]]), float(sd[a["motor_pip"]])
-        e1, e2 = float(sd[a["exo_mcp"]]), float(sd[a["exo_pip"]])
-        f1, f2 = float(sd[a["finger_mcp"]]), float(sd[a["finger_pip"]])
-        x, y, z = sd[a["pen_tip"]:a["pen_tip"] + 3].tolist()
+        m1, m2 = sd[am1], sd[am2]
+        e1, e2 = sd[ae1], sd[ae2]
+        f1, f2 = sd[af1], sd[af2]
+        x, y, z = sd[at], sd[at + 1], sd[at + 2]
         (r11, r12, r13), (r21, r22, r23), _ = self._rotation_rows
         sense = self._sensor_error  # (offset, phase) per joint sensor: exo, finger
         vals = (e1, e2, f1, f2)
         reads = [round((val + off + amp * math.sin(2.0 * val + ph) + sigma * n[k]) / q) * q
                  for k, (val, (off, ph)) in enumerate(zip(vals, sense, strict=True))]
-        if "force" in a:
-            raw = self._raw_force() - self._force_tare
-            force = raw[:2]
-            measured = force + v["force_noise"] * np.array(n[4:6])
+        if has_force:
+            a = self._adr["force"]
+            t1, t2, _ = self._force_tare.tolist()
+            g1, g2 = -sd[a] - t1, -sd[a + 1] - t2  # the pen's force on the sensor, tared
+            s = v["force_noise"]
+            h1, h2 = g1 + s * n[4], g2 + s * n[5]
         else:
-            force = measured = np.zeros(2)
-        mocap = v["mocap_noise"]
-        return Measurement(
-            motor=np.array([round(m1 / enc) * enc, round(m2 / enc) * enc]),
-            exo=np.array(reads[:2]), finger=np.array(reads[2:]), force=measured,
-            tip=np.array([r11 * x + r12 * y + r13 * z + mocap * n[6],
-                          r21 * x + r22 * y + r23 * z + mocap * n[7]]),
-            true_motor=np.array([m1, m2]), true_exo=np.array([e1, e2]),
-            true_finger=np.array([f1, f2]), true_tip=np.array([x, y]), true_force=force)
+            g1 = g2 = h1 = h2 = 0.0
+        # One (10, 2) array and a row of it per reading: one allocation, not ten.
+        rows = np.array([
+            [round(m1 / enc) * enc, round(m2 / enc) * enc], reads[:2], reads[2:], [h1, h2],
+            [r11 * x + r12 * y + r13 * z + mocap * n[6],
+             r21 * x + r22 * y + r23 * z + mocap * n[7]],
+            [m1, m2], [e1, e2], [f1, f2], [x, y], [g1, g2]])
+        return Measurement(*rows)
 
 
 # ---------------------------------------------------------------------- model building

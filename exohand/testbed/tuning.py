@@ -217,7 +217,93 @@ def surface_plate(seeds, T, quick):
     return rows, ("face_y_m",)
 
 
-TUNINGS: dict[str, tuple[Callable, float, float]] = {
+# [s] the physics steps tried; the first, the plant's own, is the reference
+STEPS = (2.5e-4, 5e-4, 1e-3)
+
+
+class _Serial(concurrent.futures.Executor):
+    """Runs each job at once, in this process (a unit of a tuning is one process's work)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future: concurrent.futures.Future = concurrent.futures.Future()
+        future.set_result(fn(*args, **kwargs))
+        return future
+
+
+def _metrics_at(steps: tuple[float, float], seed: int, plant: str, names: tuple[str, ...],
+                T: float | None) -> dict[str, float]:
+    """Every reported number of the tasks ``names`` on one seed, the physics steps set.
+
+    ``steps``: (:data:`experiments.PHYSICS_STEP`, :data:`experiments.SURFACE_PHYSICS_STEP`)
+    for this run; the process's caches of calibrations and holding maps are emptied first
+    (they were made at another step).
+    """
+    ex.PHYSICS_STEP, ex.SURFACE_PHYSICS_STEP = steps
+    ex._HOLDING_MAPS.clear()
+    ex._calibration_of.cache_clear()
+    ex.calibrated_models.cache_clear()
+    tasks = [t for t in testbed_tasks() if t.name in names]
+    results, _ = ex.reproduce(seeds=[seed], plant=plant, executor=_Serial(), tasks=tasks,
+                              duration=T)
+    return {k: v["exohand"] for k, v in results.items()}
+
+
+def _step_rows(seeds, T, quick, surface: bool):
+    """One row per physics step: its largest change of a reported number, in sd.
+
+    Each number's change from the reference step's, over seeds and both fingers, in units of
+    its seed-to-seed sd there.
+    """
+    if quick:  # one short task on one finger (its choice means nothing)
+        names, plants, steps = ("exo_joint_tracking",), ("mujoco",), STEPS[:2]
+    else:
+        names = (("fingertip_surface",) if surface else
+                 tuple(t.name for t in testbed_tasks() if t.name != "fingertip_surface"))
+        plants, steps = ("mujoco", "mujoco_human"), STEPS
+    shipped = ex.PHYSICS_STEP
+    runs = {}
+    for step in steps:
+        pair = (shipped, step) if surface else (step, step)
+        for plant in plants:
+            runs[step, plant] = _map(_metrics_at, [(pair, s, plant, names, T) for s in seeds])
+    rows = []
+    for step in steps:
+        worst, where = 0.0, None
+        for plant in plants:
+            ref = runs[steps[0], plant]
+            for key in ref[0]:
+                base = np.array([r[key] for r in ref])
+                sd = float(np.std(base, ddof=1)) if base.size > 1 else 0.0
+                change = float(np.max(np.abs([r[key] for r in runs[step, plant]] - base)))
+                ratio = change / sd if sd > 0.0 else (0.0 if change == 0.0 else math.inf)
+                if ratio > worst or where is None:
+                    worst, where = ratio, f"{plant}: {key}"
+        rows.append({"physics_step_s": step, "max_change_sd": worst, "worst": where,
+                     "eligible": worst <= 0.1, "score": -step})
+    return rows, ("physics_step_s",)
+
+
+def physics_step(seeds, T, quick):
+    """MuJoCo's physics step [s] in the experiments' plants (every task but the surface).
+
+    Criterion: the largest step at which no reported number of any of these tasks (every
+    variant, the calibration and holding runs at the same step) moves, on any held-out seed of
+    either finger, by more than 0.1 of its seed-to-seed sd at the plant's own 2.5e-4 s step.
+    """
+    return _step_rows(seeds, T, quick, surface=False)
+
+
+def surface_physics_step(seeds, T, quick):
+    """MuJoCo's physics step [s] in the surface task's plant (its plate's stiff contact).
+
+    Criterion: the largest step at which no reported number of the surface task (every
+    variant; its calibration and holding runs at the shipped ``PHYSICS_STEP``) moves, on any
+    held-out seed of either finger, by more than 0.1 of its seed-to-seed sd at 2.5e-4 s.
+    """
+    return _step_rows(seeds, T, quick, surface=True)
+
+
+TUNINGS: dict[str, tuple[Callable, float | None, float]] = {
     # name: (function, run length [s], --quick run length [s])
     "pi_gains": (pi_gains, 12.0, 3.0),
     "linear_gains": (linear_gains, 10.0, 3.0),
@@ -225,6 +311,9 @@ TUNINGS: dict[str, tuple[Callable, float, float]] = {
     "force_feedback": (force_feedback, 12.0, 3.0),
     "surface_stiffness": (surface_stiffness, 8.0, 2.0),
     "surface_plate": (surface_plate, 0.0, 0.0),
+    # run length None: each task's own (and the calibration sweeps' 8 s)
+    "physics_step": (physics_step, None, 0.5),
+    "surface_physics_step": (surface_physics_step, None, 0.5),
 }
 
 
