@@ -77,6 +77,12 @@ def test_holding_map_finds_the_unhomed_motor_zeros_on_the_plant():
     assert np.all(h.residual_rms < 1.5 * band) and np.all(h.residual_rms > 0.2 * band)
 
 
+@pytest.mark.parametrize("scale", [0.0, 1.5, float("nan"), "half"])
+def test_a_holding_run_refuses_a_scale_outside_its_range(scale):
+    with pytest.raises(InvalidInputError, match="scale"):
+        experiments.holding_run(1, scale=scale)
+
+
 def _settle_error(holding, offset, seed=1):
     # Away from the finger's resting posture, where its passive torque is large.
     plant = Plant(seed=seed, subject="human", finger=np.radians([60.0, 75.0]))

@@ -35,7 +35,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .._validate import as_array, as_seed, positive
+from .._validate import as_array, as_float, as_seed, positive
 from ..control.controllers import (
     MOTOR_LIMITS,
     ExoFeedback,
@@ -301,7 +301,8 @@ _HOLD_MOVE, _HOLD_STILL, _HOLD_AVERAGE = 0.25, 0.35, 0.2  # [s] per posture
 
 def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
                 gravity: tuple[float, float, float] = (0.0, 1.0, 0.0),
-                values: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+                values: dict[str, float] | None = None, scale: float = 1.0
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Hold a grid of postures still off contact; log exo and motor readings [rad].
 
     The exo visits :data:`HOLD_GRID_DEG` (as exo angles through the models) under FB +
@@ -309,7 +310,9 @@ def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
     sides (but the turnaround posture, held twice in a row); each move takes 0.25 s (minimum
     jerk), each hold 0.35 s, and the readings are averaged over its last 0.2 s. Returns
     (exo, motor), each (2 × 16, 2), for :func:`exohand.control.holding.fit_holding`.
+    ``scale`` (0, 1] shortens every move and hold alike (``reproduce --quick``'s smoke run).
     """
+    scale = as_float(scale, "scale", "", lo=0.05, hi=1.0)
     models = models or _nominal()
     rows = [(a, b) for i, a in enumerate(HOLD_GRID_DEG[0])
             for b in (HOLD_GRID_DEG[1] if i % 2 == 0 else HOLD_GRID_DEG[1][::-1])]
@@ -323,8 +326,9 @@ def holding_run(seed: int, *, plant: str = "mujoco", models: ModelSet | None = N
         tb = _plant(plant, seed, exo=targets[0], gravity=gravity)
     ctrl = ExoFeedbackBacklash(models, DT)
     meas = tb.measure()
-    n_move, n_still = int(round(_HOLD_MOVE / DT)), int(round(_HOLD_STILL / DT))
-    n_avg = int(round(_HOLD_AVERAGE / DT))
+    n_move = int(round(scale * _HOLD_MOVE / DT))
+    n_still = int(round(scale * _HOLD_STILL / DT))
+    n_avg = int(round(scale * _HOLD_AVERAGE / DT))
     exo, motor = [], []
     last = targets[0]
     for target in targets:
@@ -360,16 +364,18 @@ def _nominal_holding_map(seed: int, plant: str, gravity: tuple[float, float, flo
 
 
 def holding_map(seed: int, *, plant: str = "mujoco", models: ModelSet | None = None,
-                gravity: tuple[float, float, float] = (0.0, 1.0, 0.0)) -> HoldingMap:
+                gravity: tuple[float, float, float] = (0.0, 1.0, 0.0),
+                scale: float = 1.0) -> HoldingMap:
     """The holding map of one plant seed (:func:`holding_run` → ``fit_holding``)."""
     models = models or _nominal()
-    exo, motor = holding_run(seed, plant=plant, models=models, gravity=gravity)
+    exo, motor = holding_run(seed, plant=plant, models=models, gravity=gravity, scale=scale)
     return fit_holding(models, exo, motor)
 
 
-def holding_map_of(seed: int, plant: str, gravity: tuple[float, float, float]) -> HoldingMap:
+def holding_map_of(seed: int, plant: str, gravity: tuple[float, float, float],
+                   scale: float = 1.0) -> HoldingMap:
     """:func:`holding_map` on the nominal models (a picklable preparation job)."""
-    return holding_map(seed, plant=plant, gravity=gravity)
+    return holding_map(seed, plant=plant, gravity=gravity, scale=scale)
 
 
 def calibration_vector(seed: int, plant: str = "mujoco", duration: float = 8.0
@@ -874,6 +880,7 @@ RESULT_METRICS = (
 DEFAULT_SEEDS = tuple(range(1, 11))
 QUICK_SEEDS = (1, 2)
 QUICK_DURATION = 2.0  # [s] cap on each run with --quick (calibration sweeps: twice this)
+QUICK_HOLDING_SCALE = 0.5  # --quick: the holding run's moves and holds at this fraction
 
 
 
@@ -927,8 +934,10 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
     # Calibrated variants wait for their seed's calibration, holding variants for its holding
     # map (one preparation job per seed each, shared by every variant that needs it).
     sweep = 8.0 if cap is None else min(8.0, 2.0 * cap)  # [s] the calibration sweeps
+    # the holding run's moves and holds: halved in the smoke run (--quick), as its runs are cut
+    hold = QUICK_HOLDING_SCALE if quick else 1.0
     prep_calls = {"calibration": lambda seed, gravity: (calibration_vector, seed, plant, sweep),
-                  "holding": lambda seed, gravity: (holding_map_of, seed, plant, gravity)}
+                  "holding": lambda seed, gravity: (holding_map_of, seed, plant, gravity, hold)}
     needs: list[tuple[Job, set[tuple]]] = []  # (a Job holds dicts: not hashable)
     first = []
     for j in todo:
