@@ -152,3 +152,19 @@ def test_a_task_sets_the_hand_orientation(tmp_path):
     path.write_text(text.replace('kind = "testbed"', 'kind = "testbed"\ngravity_direction = 3'))
     with pytest.raises(eh.InvalidInputError, match="gravity_direction"):
         tasks.load(path)
+
+
+def test_the_impedance_swing_tells_a_limit_cycle_from_a_settled_tip(monkeypatch):
+    """On the testbed finger (bearing damping 1e-4-5e-4 N m s/rad) the pushed tip swings
+    tens of mm where the stiffness is read (measured on seeds 1-10: 33-46 mm); with the
+    human finger's joint damping (3e-3) on the same plant it settles (0.1 mm)."""
+    from exohand.testbed import experiments
+
+    task = next(t for t in experiments.testbed_tasks() if t.name == "fingertip_impedance")
+    job = experiments.Job(task, "impedance", 1, "mujoco", None)
+    swing = experiments.run_job(job).metrics["fingertip_swing_mm_impedance"]
+    plant = experiments._mujoco
+    monkeypatch.setattr(experiments, "_mujoco", lambda kind, seed, **o: plant(
+        kind, seed, values={"finger_damping": 3e-3}, **o))
+    damped = experiments.run_job(job).metrics["fingertip_swing_mm_impedance"]
+    assert swing > 10.0 and damped < 1.0, (swing, damped)

@@ -630,8 +630,13 @@ def _fingertip_impedance(task, variant, seed, plant, T, vector=None):
     K, F, D = ref["stiffness"], ref["force"], ref["damping"]
     own, _ = _stiffness_probe(seed, plant, ref, 0.0, D, F, T, task.gravity)
     k, traces = _stiffness_probe(seed, plant, ref, K, D, F, T, task.gravity)
+    # Whether the pushed tip settles: the tip's sd along the tangent in the windows the
+    # stiffness is read from (a limit cycle makes that stiffness an oscillation's mean).
+    x, n = traces["tangent_m"], len(traces["tangent_m"]) // 5
+    swing = max(float(np.std(x[i * n:(i + 1) * n][-max(n * 3 // 10, 1):])) for i in range(1, 5))
     return ({"fingertip_stiffness_pct_impedance": 100.0 * k / K,
-             "fingertip_own_stiffness_pct_impedance": 100.0 * own / K}, traces)
+             "fingertip_own_stiffness_pct_impedance": 100.0 * own / K,
+             "fingertip_swing_mm_impedance": 1e3 * swing}, traces)
 
 
 def _stiffness_probe(seed, plant, ref, K, D, F, T, gravity):
@@ -874,6 +879,7 @@ RESULT_METRICS = (
     "force_rmse_n", "force_rmse_n_no_model", "force_rmse_n_feedback",
     "force_rmse_n_feedback_no_model", "force_rmse_n_holding", "force_rmse_n_feedback_holding",
     "fingertip_stiffness_pct_impedance", "fingertip_own_stiffness_pct_impedance",
+    "fingertip_swing_mm_impedance",
     *(f"surface_{m}_{v}" for m in ("force_rmse_n", "slide_rmse_mm", "contact_pct")
       for v in SURFACE_VARIANTS),
     "finger_model_rmse_pct", "exo_model_rmse_pct", "motor_rmse_pct")
@@ -1065,6 +1071,8 @@ _DESCRIPTIONS = {
     "force_rmse_n_feedback_holding": "force, holding map + force-sensor loop",
     "fingertip_stiffness_pct_impedance": "impedance: measured / commanded tip stiffness (tangent)",
     "fingertip_own_stiffness_pct_impedance": "impedance off (K = 0): the plant's own, / commanded",
+    "fingertip_swing_mm_impedance": "impedance: the pushed tip's sd where the stiffness is read "
+                                    "(a limit cycle if large)",
     "finger_model_rmse_pct": "finger model vs motion capture (tip)",
     "exo_model_rmse_pct": "finger-exo model vs motion capture (finger angles)",
     "motor_rmse_pct": "motor encoders vs commands, 0.1–1 Hz",
