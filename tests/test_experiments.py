@@ -168,3 +168,27 @@ def test_the_impedance_swing_tells_a_limit_cycle_from_a_settled_tip(monkeypatch)
         kind, seed, values={"finger_damping": 3e-3}, **o))
     damped = experiments.run_job(job).metrics["fingertip_swing_mm_impedance"]
     assert swing > 10.0 and damped < 1.0, (swing, damped)
+
+
+def test_the_model_evaluation_is_scored_on_the_finger_tracking_run_it_repeats():
+    """reproduce() merges model_evaluation into finger_angle_tracking/mbc (the same run):
+    the same numbers as its own job, and a task whose run differs is not merged."""
+    import dataclasses
+
+    from exohand.testbed import experiments
+
+    named = {t.name: t for t in experiments.testbed_tasks()}
+    evaluation, tracking = named["model_evaluation"], named["finger_angle_tracking"]
+    todo = experiments.jobs(seeds=[1], duration=0.5, tasks=[evaluation, tracking])
+    merged = experiments._merged(todo)
+    assert len(merged) == len(todo) - 1
+    (job,) = [j for j in merged if j.evaluate is not None]
+    assert job.variant == "mbc" and job.evaluate is evaluation
+    alone = experiments.run_job(experiments.Job(evaluation, "nominal", 1, "mujoco", 0.5))
+    scored = experiments.run_job(job).metrics
+    assert all(scored[k] == v for k, v in alone.metrics.items())
+    other = dataclasses.replace(evaluation, gravity=(0.0, 0.0, -1.0))
+    assert len(experiments._merged(experiments.jobs(seeds=[1], duration=0.5,
+                                                    tasks=[other, tracking]))) == len(todo)
+    with pytest.raises(eh.InvalidInputError, match="evaluate"):
+        experiments.run_job(job._replace(variant="linear"))

@@ -459,6 +459,9 @@ class Job(NamedTuple):
     duration: float | None = None
     calibration: tuple[float, ...] | None = None  # the fitted parameters, for *_calibrated
     holding: Any = None  # the seed's HoldingMap, for *_holding* (else run in the job)
+    # a model_evaluation task scored on this finger tracking's own run (the same reference,
+    # hand orientation and length: reproduce() merges the two jobs, one simulation, not two)
+    evaluate: TestbedTask | None = None
 
 
 class JobResult(NamedTuple):
@@ -492,7 +495,16 @@ def run_job(job: Job) -> JobResult:
         calibrated_models(job.seed, job.plant, vector)  # warm the cache
     if job.holding is not None:
         _HOLDING_MAPS[(job.seed, job.plant, tuple(float(g) for g in task.gravity))] = job.holding
-    metrics, traces = runner[task.protocol](task, job.variant, job.seed, job.plant, T, vector)
+    if job.evaluate is not None:
+        if not _evaluates(job.evaluate, task, job.variant):
+            raise InvalidInputError(
+                "evaluate: a model_evaluation task with this finger tracking's reference and "
+                "hand orientation, on its model-based variant (mbc)")
+        metrics, traces = _finger_tracking(task, job.variant, job.seed, job.plant, T, vector,
+                                           evaluate=True)
+    else:
+        metrics, traces = runner[task.protocol](task, job.variant, job.seed, job.plant, T,
+                                                vector)
     return JobResult(task.name, task.protocol, job.variant, job.seed, metrics,
                      _decimate(traces))
 
@@ -516,7 +528,7 @@ def _exo_tracking(task, variant, seed, plant, T, vector=None):
                      "true_motor_rad": rec["true_motor"]}
 
 
-def _finger_tracking(task, variant, seed, plant, T, vector=None):
+def _finger_tracking(task, variant, seed, plant, T, vector=None, *, evaluate=False):
     ref = _sines(task.reference)
     models = _models_for(variant, seed, plant, vector)
     tb = _plant(plant, seed, finger=ref(0.0), gravity=task.gravity)
@@ -524,7 +536,44 @@ def _finger_tracking(task, variant, seed, plant, T, vector=None):
     rec = _simulate(tb, ctrl, ref, T)
     s = _scored(len(rec["t"]))
     metrics = {f"finger_rmse_pct_{variant}": pct_rmse(rec["finger"][s], rec["desired"][s])}
+    if evaluate:  # the model evaluation's run is this one (see Job.evaluate)
+        metrics.update(_model_scores(rec, seed, models)[0])
     return metrics, {"t_s": rec["t"], "desired_rad": rec["desired"], "finger_rad": rec["finger"]}
+
+
+def _evaluates(evaluation: TestbedTask, tracking: TestbedTask, variant: str) -> bool:
+    """Whether ``evaluation``'s run is ``tracking``'s ``variant`` run (then it is scored there).
+
+    The model evaluation records model-based finger tracking on the nominal models: the same
+    controller, reference, hand orientation and plant as the finger task's ``mbc``.
+    """
+    a, b = evaluation.reference, tracking.reference
+    return (evaluation.protocol == "model_evaluation"
+            and tracking.protocol == "finger_angle_tracking" and variant == "mbc"
+            and a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+            and np.array_equal(evaluation.gravity, tracking.gravity))
+
+
+def _merged(todo: list[Job]) -> list[Job]:
+    """``todo`` with each model evaluation scored on its seed's finger tracking run.
+
+    Where a ``model_evaluation`` job's run is an ``mbc`` finger tracking job's (the same seed,
+    plant, length, reference and hand orientation: :func:`_evaluates`), that job scores it
+    (:attr:`Job.evaluate`) and the evaluation's own job goes: one simulation, the same numbers.
+    """
+    out, dropped = list(todo), set()
+    for i, j in enumerate(todo):
+        if j.task.protocol != "model_evaluation":
+            continue
+        for m, k in enumerate(out):
+            if (m not in dropped and k.evaluate is None and k.seed == j.seed
+                    and k.plant == j.plant
+                    and (k.duration or k.task.duration) == (j.duration or j.task.duration)
+                    and _evaluates(j.task, k.task, k.variant)):
+                out[m] = k._replace(evaluate=j.task)
+                dropped.add(i)
+                break
+    return [k for m, k in enumerate(out) if m not in dropped]
 
 
 def _fingertip_path(task, variant, seed, plant, T, vector=None):
@@ -799,6 +848,11 @@ def _model_evaluation(task, variant, seed, plant, T, vector=None):
     model = _nominal()
     tb = _plant(plant, seed, finger=ref(0.0), gravity=task.gravity)
     rec = _simulate(tb, ModelBased(model, DT), ref, T)
+    return _model_scores(rec, seed, model)
+
+
+def _model_scores(rec, seed, model):
+    """The model evaluation's metrics and traces from a model-based finger tracking run."""
     s = _scored(len(rec["t"]))
     rng = np.random.default_rng([seed, 3])
     finger_m = rec["true_finger"][s] + MOCAP_ANGLE_NOISE * rng.normal(size=(len(rec["t"][s]), 2))
@@ -933,7 +987,8 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
     job_results : list of JobResult
     """
     cap = QUICK_DURATION if quick else duration
-    todo = jobs(seeds=QUICK_SEEDS if quick else seeds, plant=plant, duration=cap, tasks=tasks)
+    todo = _merged(jobs(seeds=QUICK_SEEDS if quick else seeds, plant=plant, duration=cap,
+                        tasks=tasks))
     own = executor is None
     if own:
         executor = concurrent.futures.ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
@@ -991,7 +1046,8 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
             executor.shutdown(cancel_futures=True)
     done.sort(key=lambda r: (r.task, r.variant, r.seed))
     papers: dict[str, float] = {}
-    for t in {j.task.name: j.task for j in todo}.values():
+    ran = [j.task for j in todo] + [j.evaluate for j in todo if j.evaluate is not None]
+    for t in {t.name: t for t in ran}.values():
         papers.update(t.paper)
     values: dict[str, list[tuple[int, float]]] = {}
     for r in done:
