@@ -3,6 +3,7 @@
 from types import SimpleNamespace
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import exohand as eh
@@ -200,12 +201,35 @@ def test_the_held_block_stays_put_with_nothing_touching_it():
     assert float(np.linalg.norm(plant.data.xpos[plant.model.body("object").id] - x0)) < 5e-5
 
 
-@pytest.mark.xfail(strict=True, reason="RMSE 1.24, 1.25 N over 1.5 s: the thumb never reaches "
-                   "its plate (the index's alone reads): an unmodelled load (its weight, most "
-                   "likely) sags its CMC ab/ad 14° under the close phase's 0.12 N·m/rad and it "
-                   "swings past the plate (docs/guides/hand_plant.md, 'The grasp controller')")
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
-    rmse = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)["rmse"]
+    """Measured: 0.253 / 0.254 N with the links' weight fed forward; 1.24 / 1.25 N without it
+    (the thumb's CMC ab/ad sagged 14° and it never reached its plate), 0.30 / 0.29 N without
+    it on a plant with gravity off — the weight was the cause."""
+    runs = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)
             for seed in (1, 2)}
-    print({k: round(x, 3) for k, x in rmse.items()})
-    assert rmse[1] <= 0.5 and rmse[2] <= 0.5
+    print({k: round(r["rmse"], 3) for k, r in runs.items()})
+    assert all(r["rmse"] <= 0.5 and r["contact"] == 1.0 for r in runs.values())
+
+
+def test_the_controller_holds_the_links_weight_only_when_told_the_orientation():
+    """gravity_hand feeds the fingers' weight forward down the force chain; refused if huge."""
+    plant, contacts, pp = he.pinch_setup(HX, seed=1, posture=PP)
+    m = plant.measure()
+    bare = HandGraspController(HX, contacts, posture=pp.q)
+    held = HandGraspController(HX, contacts, posture=pp.q, gravity_hand=plant.gravity_hand)
+    a, b = bare.step(m), held.step(m)
+    bare.step(m), held.step(m)
+    weight = {f: held.tau_d[f] - bare.tau_d[f] for f in contacts}
+    for f in contacts:
+        module = HX.modules[f]
+        qf = module.finger.clip(module.finger_angles(m.exo[f]))
+        model = pin.Model(module.finger.model)
+        model.gravity = pin.Motion(module.finger.T_hand_base[:3, :3].T @ plant.gravity_hand,
+                                   np.zeros(3))
+        tau_f = pin.computeGeneralizedGravity(model, model.createData(), qf)
+        J = module.exo_angles_and_jacobian(qf)[1]
+        np.testing.assert_allclose(weight[f], J.T @ tau_f, rtol=0, atol=1e-12)
+        assert float(np.max(np.abs(weight[f]))) > 1e-3  # the weight is not negligible [N·m]
+    assert any(np.any(a[f] != b[f]) for f in contacts)
+    with pytest.raises(InvalidInputError, match="gravity_hand must be at most 30"):
+        HandGraspController(HX, contacts, gravity_hand=(0.0, 100.0, 0.0))

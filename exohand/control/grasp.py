@@ -76,6 +76,7 @@ SPEED = 0.5  # [rad/s] fastest set-point motion per exo joint in the close phase
 FORCE_KI = 10.0  # [1/s] the outer force loop (as exohand.testbed.experiments.FORCE_FEEDBACK)
 MAX_FORCE = 50.0  # [N] largest force a step may ask at a pad
 MAX_READING = 1e3  # [rad, N] readings beyond this are refused (a broken sensor)
+MAX_GRAVITY = 30.0  # [m/s²] largest gravity_hand accepted
 
 
 class GraspContact(NamedTuple):
@@ -132,6 +133,12 @@ class HandGraspController:
         Outer force loop gain [1/s] (``force_sensor`` only).
     branch_width : float
         Torque over which the dead-band side blends from c_l to c_r [N·m].
+    gravity_hand : array_like, shape (3,), optional
+        Gravity in the hand frame [m/s²] (the hand's orientation, known as the single-finger
+        tasks know theirs): each finger's links' weight at its estimated posture, from the
+        models' own masses, is held by a feed-forward down the same chain as the contact
+        force (finger torques → exo torques). None: no compensation (the links' weight then
+        loads the joint impedance and the torque loop).
     """
 
     def __init__(self, hand_exo: HandExo, contacts: dict, *, dt: float = 1e-3,
@@ -140,7 +147,8 @@ class HandGraspController:
                  joint_stiffness: float = JOINT_STIFFNESS,
                  hold_stiffness: float = HOLD_STIFFNESS, joint_damping: float = JOINT_DAMPING,
                  speed: float = SPEED, kp: float = KP, ki: float = KI,
-                 force_ki: float = FORCE_KI, branch_width: float = 2e-3):
+                 force_ki: float = FORCE_KI, branch_width: float = 2e-3,
+                 gravity_hand: np.ndarray | None = None):
         self.hand_exo = instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo")
         if hand_exo.mode != "full":
             raise InvalidInputError("HandGraspController needs a HandExo in mode 'full' (every "
@@ -171,6 +179,19 @@ class HandGraspController:
         self.width = as_float(branch_width, "branch_width", "N·m", lo=1e-9, hi=1.0)
         self._modules = hand_exo.modules
         self._drives = hand_exo.drives
+        self.gravity_hand = None
+        self._weight: dict[str, tuple] = {}  # finger → (model copy with gravity, its data)
+        if gravity_hand is not None:
+            g = as_vector(gravity_hand, 3, "gravity_hand", "m/s²")
+            if float(np.linalg.norm(g)) > MAX_GRAVITY:
+                raise InvalidInputError(f"gravity_hand must be at most {MAX_GRAVITY:g} m/s², "
+                                        f"got |g| = {float(np.linalg.norm(g)):.6g}")
+            self.gravity_hand = g.copy()
+            for f in self.contacts:
+                fi = self._modules[f].finger
+                model = pin.Model(fi.model)  # a copy: the finger's own model keeps its gravity
+                model.gravity = pin.Motion(fi.T_hand_base[:3, :3].T @ g, np.zeros(3))
+                self._weight[f] = (model, model.createData())
         self._posture_qe: dict[str, np.ndarray] = {}
         self._offset: dict[str, np.ndarray] = {}  # contact point in the distal frame [m]
         self._pin: dict[str, tuple] = {}
@@ -226,6 +247,13 @@ class HandGraspController:
         if self.interaction:
             _, J = module.exo_angles_and_jacobian(qf)
             return J.T @ tau_f  # τ_exo = J_feᵀ τ_f, as forces_to_motors
+        return module.coupling.T @ tau_f
+
+    def _to_exo(self, finger: str, qf: np.ndarray, tau_f: np.ndarray) -> np.ndarray:
+        """Exo torques [N·m] that carry finger joint torques ``tau_f`` (J_feᵀ, or Cᵀ)."""
+        module = self._modules[finger]
+        if self.interaction:
+            return module.exo_angles_and_jacobian(qf)[1].T @ tau_f
         return module.coupling.T @ tau_f
 
     def contact_jacobian(self, finger: str, qf: np.ndarray) -> np.ndarray:
@@ -325,6 +353,9 @@ class HandGraspController:
                 f_d = f_d + self._force_integral[f] * c.normal
             F = blend * f_d
             tau = tau_post + self.exo_torques(f, qf, F)
+            if f in self._weight:  # the links' weight, held down the same chain
+                model, data = self._weight[f]
+                tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf))
             tau_hat = self.sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt

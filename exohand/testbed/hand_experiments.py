@@ -471,8 +471,10 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     thumb or index motor command at its limit; traces ``t``, ``desired``, ``measured``.
     """
     plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture)
+    # the hand's orientation is known (as the single-finger tasks know theirs): the links'
+    # weight is fed forward
     ctrl = HandGraspController(hand_exo, contacts, dt=plant.timestep, posture=pp.q,
-                               **PINCH_VARIANTS[variant])
+                               gravity_hand=plant.gravity_hand, **PINCH_VARIANTS[variant])
     hold = plant.motor_centers()["middle"]
     start = ctrl.close_time + ctrl.blend_time
     n = int(round((start + duration) / plant.timestep))
