@@ -53,6 +53,7 @@ nav:
       - Tasks: guides/tasks.md
       - Command line: guides/cli.md
   - Results: results.md
+  - Results on the hand plant: hand_results.md
   - API reference:
       - exohand.hand: reference/hand.md
       - exohand.exo: reference/exo.md

@@ -358,6 +358,10 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--block", choices=("all", "testbed", "human"), default=None,
                      help="which finger: the seed's testbed finger, a human finger, or both "
                           "(default: all)")
+    rep.add_argument("--hand", action="store_true",
+                     help="the hand plant's tasks instead (beyond the seed: the thumb-index "
+                          "pinch through the exo), on the testbed and the human hand; default "
+                          f"output {DEFAULT_OUT / 'reproduce-hand'}")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.set_defaults(func=_reproduce)
 
@@ -617,8 +621,10 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     from ._io import json_text
     from .testbed.experiments import (
+        HAND_RESULT_METRICS,
         QUICK_SEEDS,
         RESULT_METRICS,
+        hand_markdown,
         markdown,
         reproduce_blocks,
         write_figures,
@@ -628,6 +634,14 @@ def _reproduce(args: argparse.Namespace) -> int:
     # would be a run the caller did not ask for).
     if args.headline and not args.markdown:
         raise CommandLineError("--headline needs --markdown")
+    if args.headline and args.hand:
+        raise CommandLineError("--headline is the README's seed table: not with --hand")
+    required = HAND_RESULT_METRICS if args.hand else RESULT_METRICS
+
+    def block(results: dict) -> str:
+        return hand_markdown(results) if args.hand else markdown(results,
+                                                                 headline=args.headline)
+
     if args.results is not None:
         if not args.markdown:
             raise CommandLineError("--results needs --markdown")
@@ -638,9 +652,9 @@ def _reproduce(args: argparse.Namespace) -> int:
         if given:
             raise CommandLineError(f"--results formats a results file without rerunning: "
                                    f"{', '.join(given)} would be ignored")
-        results = _results_file(args.results, RESULT_METRICS)
-        _one_seed_markdown(len(results[RESULT_METRICS[0]]["seeds"]))
-        print(markdown(results, headline=args.headline), end="")
+        results = _results_file(args.results, required)
+        _one_seed_markdown(len(results[required[0]]["seeds"]))
+        print(block(results), end="")
         return 0
     if args.quick and args.seeds is not None:
         raise CommandLineError(f"--quick runs seeds {QUICK_SEEDS[0]}-{QUICK_SEEDS[-1]}; give "
@@ -648,15 +662,18 @@ def _reproduce(args: argparse.Namespace) -> int:
     n_seeds = 10 if args.seeds is None else args.seeds
     if args.markdown and not args.quick:
         _one_seed_markdown(n_seeds)
-    out = _out_dir(args.out or DEFAULT_OUT / "reproduce")  # checked before any work
+    # checked before any work
+    out = _out_dir(args.out or DEFAULT_OUT / ("reproduce-hand" if args.hand else "reproduce"))
     log = sys.stderr if args.markdown else sys.stdout
     seeds = range(1, n_seeds + 1)
     workers = args.workers or os.cpu_count() or 1
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers)
     n = len(QUICK_SEEDS) if args.quick else n_seeds
     blocks = ("testbed", "human") if args.block in (None, "all") else (args.block,)
-    print(f"rerunning the seed's experiments on the MuJoCo testbed ({' and '.join(blocks)} "
-          f"finger): every variant, {n} plant seed{'s' if n > 1 else ''}, {workers} processes",
+    what = ("the hand plant's tasks on the MuJoCo hand" if args.hand else
+            "the seed's experiments on the MuJoCo testbed")
+    print(f"rerunning {what} ({' and '.join(blocks)} {'hand' if args.hand else 'finger'}): "
+          f"every variant, {n} plant seed{'s' if n > 1 else ''}, {workers} processes",
           file=log)
     bars = {}
 
@@ -665,12 +682,12 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     with pool:
         results, runs = reproduce_blocks(seeds=seeds, quick=args.quick, executor=pool,
-                                         progress=progress, blocks=blocks)
+                                         progress=progress, blocks=blocks, hand=args.hand)
     text = json_text(results, "results.json")  # a metric the runs could not score: no file
     out.mkdir(parents=True, exist_ok=True)
     _write_text(out / "results.json", text)
     if args.markdown:
-        print(markdown(results, headline=args.headline), end="")
+        print(block(results), end="")
         return 0
     rows = []
     timing = results.pop("timing_s")
@@ -686,9 +703,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     print("wall time: " + ", ".join(f"{b} block {s:.0f} s" for b, s in timing.items()))
     if not args.no_figures:
         write_figures(runs, out)
+    page, flag = ("docs/hand_results.md", " --hand") if args.hand else ("docs/results.md", "")
     print(f"\nwrote results.json{'' if args.no_figures else ' and figures'} in "
-          f"{out.resolve()} (docs/results.md block: exohand reproduce --markdown --results "
-          f"{out / 'results.json'}; README block: the same with --headline)")
+          f"{out.resolve()} ({page} block: exohand reproduce{flag} --markdown --results "
+          f"{out / 'results.json'}" + ("" if args.hand else "; README block: the same with "
+                                          "--headline") + ")")
     return 0
 
 

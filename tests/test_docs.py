@@ -42,3 +42,20 @@ def test_every_page_has_its_blocks_found():
         text = page.read_text(encoding="utf-8")
         assert text.count("```python\n") == len(BLOCK.findall(text)), page
     assert os.path.exists(ROOT / "README.md")
+
+
+def test_the_hand_results_page_is_its_committed_runs_block():
+    """docs/hand_results.md's block is `exohand reproduce --hand --markdown` of the committed
+    run (docs/hand_results.json), every hand metric of both hands in it."""
+    import json
+
+    from exohand.testbed.experiments import HAND_RESULT_METRICS, hand_markdown
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    results = json.loads((docs / "hand_results.json").read_text(encoding="utf-8"))
+    assert all(m in results and f"human_{m}" in results for m in HAND_RESULT_METRICS)
+    assert all(len(results[m]["seeds"]) >= 10 for m in HAND_RESULT_METRICS)
+    page = (docs / "hand_results.md").read_text(encoding="utf-8")
+    block = page.split("<!-- reproduce-hand:begin -->\n", 1)[1].split(
+        "<!-- reproduce-hand:end -->", 1)[0]
+    assert block == hand_markdown(results)

@@ -176,6 +176,8 @@ def test_linf_epsilon_refuses_a_hull_it_cannot_finish(facets):
     (["reproduce", "--quick", "--seeds", "1000000000"],
      "argument --seeds: must be an integer <= 100 (≈ 4 min of computing a seed)"),
     (["reproduce", "--quick", "--seeds", "4"], "--quick runs seeds 1-2; give --seeds without"),
+    (["reproduce", "--hand", "--markdown", "--headline"],
+     "--headline is the README's seed table: not with --hand"),
 ])
 def test_cli_sizes_are_bounded_at_parse_time(argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -442,6 +442,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "fingertip_impedance": ("impedance",),
     "fingertip_surface": SURFACE_VARIANTS,
     "model_evaluation": ("nominal",),
+    # the hand plant (exohand.testbed.hand_experiments): run by ``reproduce(hand=True)``
+    "hand_pinch_force": ("chain", "no_interaction", "chain_sensor", "no_interaction_sensor"),
     "motor_tracking": ("servo",),
 }
 # The fingertip metric without a variant suffix is this variant's (the seed's §VI remedy:
@@ -486,7 +488,8 @@ def run_job(job: Job) -> JobResult:
               "fingertip_path": _fingertip_path, "fingertip_force": _fingertip_force,
               "fingertip_impedance": _fingertip_impedance,
               "fingertip_surface": _fingertip_surface,
-              "model_evaluation": _model_evaluation, "motor_tracking": _motor_tracking}
+              "model_evaluation": _model_evaluation, "motor_tracking": _motor_tracking,
+              "hand_pinch_force": _hand_pinch_force}
     vector = job.calibration
     if "calibrated" in job.variant and vector is None and job.duration is not None:
         # A shortened run calibrates on sweeps shortened alike (as reproduce --quick does).
@@ -865,6 +868,45 @@ def _model_scores(rec, seed, model):
     return metrics, {"t_s": rec["t"][s], "tip_mocap_m": tip_m, "tip_model_m": tip_model}
 
 
+@functools.lru_cache(maxsize=1)
+def _pinch_models():
+    """The hand, its exo and the pinch posture the hand tasks use (once per process)."""
+    from ..exo.hand_exo import HandExo
+    from ..hand.hand import Hand
+    from .hand_experiments import pinch_posture
+
+    hand_exo = HandExo.maestro(Hand.default())
+    return hand_exo, pinch_posture(hand_exo)
+
+
+def _hand_pinch_force(task, variant, seed, plant, T, vector=None):
+    """Thumb–index pinch on an instrumented block through the exo (the hand plant).
+
+    :func:`exohand.testbed.hand_experiments.pinch_run`: close, blend, then track the task's
+    sinusoidal normal force for ``T`` [s] with the variant's :class:`HandGraspController`
+    (``chain``: the interaction model; ``no_interaction``: τ_e = Cᵀ τ_f; ``*_sensor``: the
+    load cells' integral loop); scored from ``score_from_s`` (scaled with a shortened run).
+    The plant kind picks the hand plant's subject (``"mujoco"`` the testbed hand).
+    """
+    from .hand_experiments import pinch_run
+
+    if plant not in _SUBJECT:
+        raise InvalidInputError("hand_pinch_force runs the hand plant: plant='mujoco' or "
+                                "'mujoco_human'")
+    ref = task.reference
+    hand_exo, posture = _pinch_models()
+    score_from = ref["score_from_s"] * min(1.0, T / task.duration)
+    r = pinch_run(hand_exo, seed=seed, subject=_SUBJECT[plant], variant=variant, duration=T,
+                  posture=posture, mean=ref["mean"], amplitude=ref["amplitude"],
+                  period=ref["period_s"], score_from=score_from)
+    metrics = {f"hand_pinch_force_rmse_n_{variant}": r["rmse"],
+               f"hand_pinch_force_bias_n_{variant}": r["bias"],
+               f"hand_pinch_force_contact_pct_{variant}": 100.0 * r["contact"],
+               f"hand_pinch_force_saturated_pct_{variant}": 100.0 * r["saturation"]}
+    desired = np.repeat(r["desired"][:, None], 2, axis=1)
+    return metrics, {"t_s": r["t"], "desired_N": desired, "force_N": r["measured"]}
+
+
 def _motor_tracking(task, variant, seed, plant, T, vector=None):
     amp, off = task.reference["amplitude"], task.reference["offset"]
     metrics, per_speed = {}, []
@@ -945,10 +987,26 @@ QUICK_HOLDING_SCALE = 0.5  # --quick: the holding run's moves and holds at this 
 
 
 
+HAND_PROTOCOLS = ("hand_pinch_force",)  # the hand plant's tasks: reproduce(hand=True) runs them
+
+
+def seed_tasks() -> list[TestbedTask]:
+    """The shipped testbed tasks of the seed's experiments (the single-finger testbed)."""
+    return [t for t in testbed_tasks() if t.protocol not in HAND_PROTOCOLS]
+
+
+def hand_tasks() -> list[TestbedTask]:
+    """The shipped testbed tasks on the hand plant (beyond the seed)."""
+    return [t for t in testbed_tasks() if t.protocol in HAND_PROTOCOLS]
+
+
 def jobs(*, seeds: Iterable[int] = DEFAULT_SEEDS, plant: str = "mujoco",
          duration: float | None = None, tasks: Iterable[TestbedTask] | None = None) -> list[Job]:
-    """Every (task, variant, seed) job, longest first (so a pool finishes together)."""
-    todo = list(testbed_tasks() if tasks is None else tasks)
+    """Every (task, variant, seed) job, longest first (so a pool finishes together).
+
+    ``tasks``: default the seed's experiments (:func:`seed_tasks`).
+    """
+    todo = list(seed_tasks() if tasks is None else tasks)
     out = [Job(t, v, int(s), plant, None if duration is None else min(duration, t.duration))
            for t in todo for v in VARIANTS[t.protocol] for s in seeds]
     return sorted(out, key=lambda j: -(j.duration or j.task.duration))
@@ -1073,12 +1131,13 @@ BLOCKS = (("testbed", "mujoco", ""), ("human", "mujoco_human", "human_"))
 def reproduce_blocks(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
                      executor: concurrent.futures.Executor | None = None,
                      progress: Callable[[str, int, int], None] | None = None,
-                     blocks: Iterable[str] = ("testbed", "human"),
+                     blocks: Iterable[str] = ("testbed", "human"), hand: bool = False,
                      ) -> tuple[dict[str, Any], list[JobResult]]:
     """:func:`reproduce` on the testbed finger (the seed's experiments) and on a human finger.
 
     Returns one flat ``results`` dict: the testbed block's metrics under their names, the
-    human block's as ``human_<name>``, and ``timing_s`` = {block: wall seconds}.
+    human block's as ``human_<name>``, and ``timing_s`` = {block: wall seconds}. ``hand``:
+    the hand plant's tasks instead (:func:`hand_tasks`; the blocks its two subjects).
     """
     wanted = tuple(blocks)
     for name in wanted:
@@ -1097,7 +1156,7 @@ def reproduce_blocks(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = Fals
             start = time.perf_counter()
             report = None if progress is None else functools.partial(progress, name)
             block, done = reproduce(seeds=seeds, quick=quick, executor=executor, plant=plant,
-                                    progress=report)
+                                    progress=report, tasks=hand_tasks() if hand else None)
             timing[name] = time.perf_counter() - start
             results.update({prefix + k: v for k, v in block.items()})
             if not prefix:
@@ -1283,6 +1342,40 @@ def markdown(results: dict[str, dict[str, Any]], *, headline: bool = False) -> s
         lines.append(f"- `{better}` is lower than `{worse}` in {k} of {diff.size} seeds "
                      f"(difference {_g(float(np.mean(diff)))} ± {_g(sd)} "
                      f"{results[better]['unit']}).")
+    return "\n".join(lines) + "\n"
+
+
+HAND_RESULT_METRICS = tuple(f"hand_pinch_force_{m}_{v}" for v in VARIANTS["hand_pinch_force"]
+                            for m in ("rmse_n", "bias_n", "contact_pct", "saturated_pct"))
+_HAND_VARIANTS = {"chain": "through the exo's force chain (the interaction model)",
+                  "no_interaction": "exo torques = finger torques (no interaction model)",
+                  "chain_sensor": "the chain + the load cells' integral loop",
+                  "no_interaction_sensor": "no interaction model + the load cells' loop"}
+_HAND_MEASURES = {"rmse_n": "pinch force RMSE (plates' normal force vs commanded)",
+                  "bias_n": "its constant part (mean error)",
+                  "contact_pct": "samples with a plate in contact",
+                  "saturated_pct": "steps with a thumb or index motor at its limit"}
+
+
+def hand_markdown(results: dict[str, dict[str, Any]]) -> str:
+    """The hand results page's block (``reproduce --hand``): both hands, every variant."""
+    n = len(results[HAND_RESULT_METRICS[0]]["seeds"])
+    lines = [f"Over {n} plant seeds (mean ± sd; min–max of the per-seed values), the testbed "
+             "hand (mechanical finger joints, rigid attachments) beside the human hand "
+             "(straps, passive joint stiffness):", "",
+             "| metric | testbed hand | min–max | human hand | min–max | unit | what |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name in HAND_RESULT_METRICS:
+        r, h = results[name], results.get(f"human_{name}")
+        measure = next(m for m in _HAND_MEASURES if f"_{m}_" in name)
+        variant = name.split(f"_{measure}_", 1)[1]
+        cols = [f"{_g(r['exohand'])} ± {_g(r['sd'])}",
+                f"{_g(min(r['seeds']))}–{_g(max(r['seeds']))}"]
+        cols += (["—", "—"] if h is None else
+                 [f"{_g(h['exohand'])} ± {_g(h['sd'])}",
+                  f"{_g(min(h['seeds']))}–{_g(max(h['seeds']))}"])
+        lines.append(f"| `{name}` | {' | '.join(cols)} | {r['unit']} | "
+                     f"{_HAND_MEASURES[measure]}; {_HAND_VARIANTS[variant]} |")
     return "\n".join(lines) + "\n"
 
 

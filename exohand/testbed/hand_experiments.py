@@ -409,9 +409,13 @@ class _Core(NamedTuple):
     friction: float
 
 
-def pinch_reference(t: float) -> float:
-    """The commanded pinch force at tracking time ``t`` [s]: 0.5–2 N [N]."""
-    return PINCH_MEAN - PINCH_AMPLITUDE * math.cos(2.0 * math.pi * t / PINCH_PERIOD)
+def pinch_reference(t: float, mean: float = PINCH_MEAN, amplitude: float = PINCH_AMPLITUDE,
+                    period: float = PINCH_PERIOD) -> float:
+    """The commanded pinch force at tracking time ``t`` [s]: 0.5–2 N by default [N].
+
+    mean − amplitude · cos(2π t / period): it starts at its lowest, where the blend ends.
+    """
+    return mean - amplitude * math.cos(2.0 * math.pi * t / period)
 
 
 def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
@@ -462,8 +466,14 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
 
 
 def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "chain",
-              duration: float = PINCH_DURATION, posture: PinchPosture | None = None) -> dict:
-    """One pinch run, scored from :data:`PINCH_SCORE_FROM` into the tracking.
+              duration: float = PINCH_DURATION, posture: PinchPosture | None = None,
+              mean: float = PINCH_MEAN, amplitude: float = PINCH_AMPLITUDE,
+              period: float = PINCH_PERIOD, score_from: float = PINCH_SCORE_FROM) -> dict:
+    """One pinch run, scored from ``score_from`` [s] into the tracking.
+
+    ``mean``, ``amplitude`` [N] and ``period`` [s] shape the commanded force
+    (:func:`pinch_reference`); ``duration`` [s] is the tracking's length (after the close
+    and the blend).
 
     Returns a dict: ``rmse``, ``bias`` [N] of the load cells' normal force against f_d (the two
     fingers pooled); ``contact``, the share of scored samples a plate reads more than
@@ -483,12 +493,12 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     lo, hi = MOTOR_LIMITS
     for k in range(n):
         t = k * plant.timestep
-        f = pinch_reference(max(0.0, t - start))
+        f = pinch_reference(max(0.0, t - start), mean, amplitude, period)
         forces = {c: f * contacts[c].normal for c in PINCH_FINGERS}
         cmd = ctrl.step(m, forces=forces)
         cmd["middle"] = hold
         m = plant.step(cmd)
-        if t >= start + PINCH_SCORE_FROM:
+        if t >= start + score_from:
             t_log.append(t)
             desired.append(f)
             # the normal force each finger presses its plate with (load cell) [N]

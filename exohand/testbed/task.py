@@ -28,7 +28,8 @@ MIN_DURATION = 0.1
 _SCORE_DELAY = 0.3  # [s] the surface task scores from this long after its approach
 
 PROTOCOLS = ("exo_joint_tracking", "finger_angle_tracking", "fingertip_path", "fingertip_force",
-             "fingertip_impedance", "fingertip_surface", "model_evaluation", "motor_tracking")
+             "fingertip_impedance", "fingertip_surface", "model_evaluation", "motor_tracking",
+             "hand_pinch_force")
 
 
 @dataclass(frozen=True)
@@ -113,6 +114,8 @@ def parse_testbed_task(data: dict, source: str) -> TestbedTask:
                            "gravity_direction", source), -1e3, 1e3, "gravity_direction", source)
     if protocol == "fingertip_surface":
         _check_surface(reference, duration, source)
+    if protocol == "hand_pinch_force":
+        _check_pinch(reference, duration, source)
     task = TestbedTask(
         name=check(data["name"], "str", "name", source),
         description=check(data.get("description", ""), "str", "description", source),
@@ -159,6 +162,18 @@ def _check_surface(ref: dict, duration: float, source: str) -> None:
             f"{source}: key 'duration_s' must be at least approach_s + {_SCORE_DELAY:g} s + "
             f"{MIN_DURATION:g} s = {ref['approach_s'] + _SCORE_DELAY + MIN_DURATION:g} s (the "
             f"scores start {_SCORE_DELAY:g} s after the approach), got {duration!r}")
+
+
+def _check_pinch(ref: dict, duration: float, source: str) -> None:
+    """The pinch task's cross-checks: a force that always presses, and something to score."""
+    if not ref["mean"] - abs(ref["amplitude"]) > 0.0:
+        raise InvalidInputError(
+            f"{source}: the pinch force mean_N - |amplitude_N| must be > 0 N (the fingers only "
+            f"press), got {ref['mean'] - abs(ref['amplitude']):g} N")
+    if not ref["score_from_s"] + MIN_DURATION <= duration:
+        raise InvalidInputError(
+            f"{source}: key 'duration_s' must be at least score_from_s + {MIN_DURATION:g} s = "
+            f"{ref['score_from_s'] + MIN_DURATION:g} s, got {duration!r}")
 
 
 def _si(key: str) -> tuple[str, float]:
@@ -210,6 +225,10 @@ _TESTBED_SCHEMA = {
                           "approach_s": ("positive", 0.0, _TIME),
                           "hold_s": ("positive", 0.0, _TIME),
                           "slide_s": ("positive", 0.0, _TIME)},
+    "hand_pinch_force": {"mean_N": ("positive", 0.0, _FORCE),
+                         "amplitude_N": ("number", -_FORCE, _FORCE),
+                         "period_s": ("positive", 0.0, _TIME),
+                         "score_from_s": ("number", 0.0, _TIME)},
 }
 
 

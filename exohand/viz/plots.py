@@ -117,14 +117,19 @@ def testbed_figures(job_results, out_dir: Path) -> list[Path]:
               "mbc_calibrated_ff": "calibrated + velocity feed-forward",
               "model": "with interaction model", "no_model": "without",
               "feedback": "with model + force-sensor loop",
-              "feedback_no_model": "force-sensor loop, no model"}
+              "feedback_no_model": "force-sensor loop, no model",
+              "chain": "force chain (interaction model)", "no_interaction": "no interaction model",
+              "chain_sensor": "chain + load-cell loop",
+              "no_interaction_sensor": "no interaction model + load-cell loop"}
     for task, key, joints, title, name in (
             ("exo_joint_tracking", "exo_rad", ("exo MCP", "exo PIP"),
              "exo joint tracking (seed Fig. 13)", "fig13_exo_tracking.png"),
             ("finger_angle_tracking", "finger_rad", ("finger MCP", "finger PIP"),
              "finger angle tracking (seed Fig. 14)", "fig14_finger_tracking.png"),
             ("fingertip_force", "force_N", ("FX [N]", "FY [N]"),
-             "fingertip force tracking (seed Fig. 17)", "fig17_force.png")):
+             "fingertip force tracking (seed Fig. 17)", "fig17_force.png"),
+            ("hand_pinch_force", "force_N", ("thumb plate [N]", "index plate [N]"),
+             "thumb–index pinch through the exo (hand plant)", "fig_hand_pinch.png")):
         if task not in by:
             continue
         scale = 1.0 if key == "force_N" else 180.0 / np.pi
