@@ -217,3 +217,37 @@ def test_exo_angles_and_jacobian_in_one_pass(any_exo, rng):
         np.testing.assert_allclose(J, any_exo.jacobian(qe), rtol=0, atol=1e-12)
     with pytest.raises(eh.InvalidInputError, match=r"qf must have shape \(4,\)"):
         any_exo.exo_angles_and_jacobian(np.zeros((2, 4)))
+
+
+@pytest.mark.parametrize("name", ["index", "middle", "thumb"])
+def test_fused_float_path_is_the_closed_forms_bit_for_bit(name, rng):
+    # exo_angles_and_jacobian runs a fused plain-float copy of _inverse and _jacobian_raw (the
+    # grasp's torque rows): the same numbers and the same errors as the generic formulas, on
+    # postures across (and beyond) the limits, some of which do not assemble
+    from exohand.exo.modules import _MATH
+
+    module = eh.HandExo.maestro(eh.Hand.default()).modules[name]
+    held = module._held
+    failed = 0
+    for qf in rng.uniform(-0.5, 2.0, size=(400, module.finger.nq)):
+        for i, v in held.items():
+            qf[i] = v
+        try:
+            qe0, raw = module._inverse(qf.tolist(), _MATH)
+            J0 = module._jacobian_matrix(module._jacobian_raw(raw, _MATH))
+        except eh.AssemblyError as exc:
+            failed += 1
+            with pytest.raises(eh.AssemblyError) as info:
+                module.exo_angles_and_jacobian(qf)
+            assert str(info.value) == str(exc)
+            continue
+        qe, J = module.exo_angles_and_jacobian(qf)
+        np.testing.assert_array_equal(qe, np.array(qe0))
+        np.testing.assert_array_equal(J, J0)
+    assert failed < 400
+    if held:  # a held joint off its value is refused, as before
+        qf = np.zeros(module.finger.nq)
+        i = next(iter(held))
+        qf[i] = held[i] + 1e-6
+        with pytest.raises(eh.InvalidInputError, match="is held by"):
+            module.exo_angles_and_jacobian(qf)

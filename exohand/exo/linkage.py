@@ -145,12 +145,23 @@ class FourBar:
 
         The same two closures and the same reachability test, without the entry checks.
         """
-        rev = _solve(self.c, self.b, self.a, -self._sigma_in, theta4, d, gamma + math.pi,
-                     self.name)
-        fwd = _solve(self.a, self.b, self.c, self._sigma, rev.output, d, gamma, self.name)
-        if abs(_wrap(fwd.output - theta4)) > 1e-9:
+        rev = _solve_float(self.c, self.b, self.a, -self._sigma_in, theta4, d,
+                           gamma + math.pi, self.name)
+        fwd = _solve_float(self.a, self.b, self.c, self._sigma, rev.output, d, gamma, self.name)
+        if abs(_wrap_float(fwd.output - theta4)) > 1e-9:
             self._unreachable(theta4)
         return fwd
+
+    def _input_output_float(self, theta4: float, d: float, gamma: float) -> tuple[float, float]:
+        """(input, output) of :meth:`_input_float`: the same numbers, without the coupler."""
+        rev = _output_float(self.c, self.b, self.a, -self._sigma_in, theta4, d,
+                            gamma + math.pi, self.name)
+        t2 = _wrap_float(rev)
+        out = _wrap_float(_output_float(self.a, self.b, self.c, self._sigma, t2, d, gamma,
+                                        self.name))
+        if abs(_wrap_float(out - theta4)) > 1e-9:
+            self._unreachable(theta4)
+        return _wrap_float(t2), out
 
     def _output_masked(self, theta2, *, d, gamma=0.0) -> FourBarPose:
         """:meth:`output` on arrays, NaN where the loop cannot close (ROM scans, no raising)."""
@@ -347,18 +358,7 @@ def _solve(a, b, c, sigma, theta2, d, gamma, name) -> FourBarPose:
     θ₄ = arg w + σ·acos(k / |w|): σ = +1 puts the output tip F to the left of the line E→O₄.
     """
     if _is_scalar(theta2) and _is_scalar(d) and _is_scalar(gamma):
-        ex, ey = a * math.cos(theta2), a * math.sin(theta2)
-        wx, wy = d * math.cos(gamma) - ex, d * math.sin(gamma) - ey
-        w = math.hypot(wx, wy)
-        k = (b * b - w * w - c * c) / (2.0 * c)
-        if w == 0.0 or abs(k) > w:
-            raise AssemblyError(
-                f"{name}: cannot assemble at input angle {theta2:.6g} rad (ground {d:.6g} m, "
-                f"links {a:.6g}/{b:.6g}/{c:.6g} m)")
-        t4 = math.atan2(wy, wx) + sigma * math.acos(k / w)
-        fx, fy = d * math.cos(gamma) + c * math.cos(t4), d * math.sin(gamma) + c * math.sin(t4)
-        out, cpl = _wrap(t4), math.atan2(fy - ey, fx - ex)
-        return FourBarPose(_wrap(theta2), cpl, out, _transmission(cpl, out))
+        return _solve_float(a, b, c, sigma, theta2, d, gamma, name)
     pose, bad = _solve_arrays(a, b, c, sigma, theta2, d, gamma)
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
@@ -367,6 +367,31 @@ def _solve(a, b, c, sigma, theta2, d, gamma, name) -> FourBarPose:
             f"{name}: cannot assemble at input angle {float(theta2.flat[i]):.6g} rad "
             f"(element {i}; ground {float(d.flat[i]):.6g} m, links {a:.6g}/{b:.6g}/{c:.6g} m)")
     return pose
+
+
+def _output_float(a: float, b: float, c: float, sigma: float, theta2: float, d: float,
+                  gamma: float, name: str) -> float:
+    """θ₄ of :func:`_solve` on plain floats, not wrapped (no type tests, no coupler)."""
+    wx = d * math.cos(gamma) - a * math.cos(theta2)
+    wy = d * math.sin(gamma) - a * math.sin(theta2)
+    w = math.hypot(wx, wy)
+    k = (b * b - w * w - c * c) / (2.0 * c)
+    if w == 0.0 or abs(k) > w:
+        raise AssemblyError(
+            f"{name}: cannot assemble at input angle {theta2:.6g} rad (ground {d:.6g} m, "
+            f"links {a:.6g}/{b:.6g}/{c:.6g} m)")
+    return math.atan2(wy, wx) + sigma * math.acos(k / w)
+
+
+def _solve_float(a: float, b: float, c: float, sigma: float, theta2: float, d: float,
+                 gamma: float, name: str) -> FourBarPose:
+    """The plain-float path of :func:`_solve` (no type tests: the exo's closed forms)."""
+    ex, ey = a * math.cos(theta2), a * math.sin(theta2)
+    t4 = _output_float(a, b, c, sigma, theta2, d, gamma, name)
+    fx, fy = d * math.cos(gamma) + c * math.cos(t4), d * math.sin(gamma) + c * math.sin(t4)
+    out, cpl = _wrap_float(t4), math.atan2(fy - ey, fx - ex)
+    return FourBarPose(_wrap_float(theta2), cpl, out,
+                       math.acos(max(-1.0, min(1.0, math.cos(cpl - out)))))  # _transmission
 
 
 def _solve_arrays(a, b, c, sigma, theta2, d, gamma) -> tuple[FourBarPose, np.ndarray]:
@@ -409,10 +434,15 @@ def _wrap(x):
     They are checked where they enter; NaN marks a loop that cannot close in the masked scans.
     """
     if _is_scalar(x):
-        y = math.remainder(x, 2.0 * math.pi)
-        return math.pi if y == -math.pi else y
+        return _wrap_float(x)
     y = np.remainder(np.asarray(x) + np.pi, 2.0 * np.pi) - np.pi
     return np.where(y == -np.pi, np.pi, y)
+
+
+def _wrap_float(x: float) -> float:
+    """:func:`_wrap` of a plain float."""
+    y = math.remainder(x, 2.0 * math.pi)
+    return math.pi if y == -math.pi else y
 
 
 def _is_scalar(x) -> bool:

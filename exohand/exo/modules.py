@@ -41,7 +41,7 @@ import numpy as np
 from .._validate import as_batch, as_vector, check_dataclass, positive
 from ..errors import AssemblyError, InvalidInputError, SingularityError
 from ..hand.finger import Finger
-from .linkage import FourBar, SliderCrank
+from .linkage import FourBar, SliderCrank, _wrap_float
 from .linkage import _wrap as wrap_angle  # unchecked: internal values (NaN in masked scans)
 
 __all__ = [
@@ -529,9 +529,12 @@ class ExoModule:
             :meth:`jacobian` give them, without solving the loops twice.
         """
         qv = as_vector(qf, self._nf, "qf", "rad")
-        self._check_held(qv[None])
-        qe, raw = self._inverse(qv.tolist(), _MATH)
-        return np.array(qe), self._jacobian_matrix(self._jacobian_raw(raw, _MATH))
+        ql = qv.tolist()
+        for i, v in self._held.items():  # (the batch check below gives the message)
+            if abs(ql[i] - v) > 1e-12:
+                self._check_held(qv[None])
+        qe, flat = self._inverse_jacobian_float(ql)
+        return np.array(qe), np.array(flat).reshape(self._nf, self._ne)
 
     def state(self, qe: np.ndarray) -> ExoState:
         """Every loop variable at exo angles ``qe`` (finger angles, slide, couplers, μ)."""
@@ -775,6 +778,82 @@ class ExoModule:
         cy = by + rail.crank * cb * ops.sin(psi)
         cz = rail.crank * ops.sin(beta)
         return qe, _Raw(list(qf), s, cx, cy, cz, beta, psi, None, poses)
+
+    def _inverse_jacobian_float(self, qf: list) -> tuple[list, list]:
+        """:meth:`_inverse` then :meth:`_jacobian_raw` for one posture of plain floats.
+
+        The same formulas in the same order (the same numbers, bit for bit: a test compares
+        them), fused for the single posture the grasp's torque rows need: no ops table, no
+        loop-state record, the Jacobian as a flat row-major list (n × m). The same errors.
+        """
+        cos, sin, atan2 = math.cos, math.sin, math.atan2
+        rail, k, ne = self._rail, self._k, self._ne
+        ia, im = rail.joints
+        ea, em = rail.exo
+        # the rail loop (_rail_inverse)
+        bx, by = rail.pivot
+        c1, b1 = rail.offset, rail.crank
+        abad, flex = qf[ia], qf[im]
+        ca, sa, cm, sm = cos(abad), sin(abad), cos(flex), sin(flex)
+        xpx, xpy, xpz = ca * cm, sm, sa * cm
+        ypx, ypy, ypz = -ca * sm, cm, -sa * sm
+        wx, wy, wz = c1 * ypx + bx, c1 * ypy + by, c1 * ypz
+        xw = xpx * wx + xpy * wy + xpz * wz
+        disc = xw * xw - (wx * wx + wy * wy + wz * wz) + b1 * b1
+        if disc < 0.0:
+            raise AssemblyError(
+                f"{rail.loop} loop of '{self._name}': the crank cannot reach the rail at finger "
+                f"ab/ad {abad:.6g} rad, {rail.loop.upper()} {flex:.6g} rad")
+        s = xw + math.sqrt(disc)
+        vx = (s * xpx - c1 * ypx - bx) / b1
+        vy = (s * xpy - c1 * ypy - by) / b1
+        vz = (s * xpz - c1 * ypz) / b1
+        psi, beta = atan2(vy, vx), math.asin(max(-1.0, min(1.0, vz)))
+        qe = [0.0] * ne
+        qe[ea] = beta
+        qe[em] = _wrap_float(psi - k.psi0)
+        poses = []
+        for quad, kq in zip(self._quads, k.quads, strict=True):
+            if kq.ground is not None:
+                d, gam = kq.ground
+            else:  # on the slider (_ground)
+                d, gam = math.hypot(kq.joint_x - s, c1), atan2(c1, kq.joint_x - s)
+            pose = kq.fourbar._input_output_float(quad.attachment + qf[quad.joint], d, gam)
+            qe[quad.exo] = kq.sign * _wrap_float(pose[0] - kq.zero)
+            poses.append(pose)
+        cb = cos(beta)
+        sp, cp = sin(psi), cos(psi)
+        cx = bx + b1 * cb * cp
+        cy = by + b1 * cb * sp
+        cz = b1 * sin(beta)
+        # the Jacobian (_jacobian_raw): the rail, then the four-bars
+        col_a = (-cz, 0.0 * cx, cx)
+        col_m = (-ca * cy, ca * cx + sa * cz, -sa * cy)
+        col_s = (ca * cm, sm, sa * cm)
+        sb = sin(beta)
+        rhs_beta = (-b1 * sb * cp, -b1 * sb * sp, b1 * cb)
+        rhs_psi = (-b1 * cb * sp, b1 * cb * cp, 0.0 * cp)
+        da_b, dm_b, ds_b = _solve3(col_a, col_m, col_s, rhs_beta)
+        da_p, dm_p, ds_p = _solve3(col_a, col_m, col_s, rhs_psi)
+        J = [0.0] * (self._nf * ne)
+        J[ia * ne + ea], J[ia * ne + em], J[im * ne + ea], J[im * ne + em] = (da_b, da_p,
+                                                                              dm_b, dm_p)
+        for quad, kq, pose in zip(self._quads, k.quads, poses, strict=True):
+            a, _, c = quad.links
+            ox, oy = (s, -c1) if quad.pivot is None else quad.pivot
+            s2, c2 = sin(pose[0]), cos(pose[0])
+            s4, c4 = sin(pose[1]), cos(pose[1])
+            vx = kq.joint_x + c * c4 - ox - a * c2
+            vy = c * s4 - oy - a * s2
+            g4 = c * (-vx * s4 + vy * c4)
+            g2 = -a * (-vx * s2 + vy * c2)
+            row = quad.joint * ne
+            J[row + quad.exo] = -g2 / g4 * kq.sign
+            if quad.pivot is None:  # the ground side moves with the slide
+                dth_ds = vx / g4
+                J[row + ea] = dth_ds * ds_b
+                J[row + em] = dth_ds * ds_p
+        return qe, J
 
     def _ground(self, kq: _QuadConstants, s, ops):
         """Ground side (length, direction) of a four-bar: fixed, or from the slider."""
@@ -1362,14 +1441,16 @@ def _finite_number(v, name: str, unit: str) -> float:
     return float(v)
 
 
+def _det3(a, b, c):
+    """The determinant of [a b c], 3-vectors given by components."""
+    return (a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1])
+            + c[0] * (a[1] * b[2] - a[2] * b[1]))
+
+
 def _solve3(c0, c1, c2, rhs):
     """Solve [c0 c1 c2] x = rhs for 3-vectors given by components (Cramer's rule)."""
-    def det(a, b, c):
-        return (a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1])
-                + c[0] * (a[1] * b[2] - a[2] * b[1]))
-
-    d = det(c0, c1, c2)
-    return det(rhs, c1, c2) / d, det(c0, rhs, c2) / d, det(c0, c1, rhs) / d
+    d = _det3(c0, c1, c2)
+    return _det3(rhs, c1, c2) / d, _det3(c0, rhs, c2) / d, _det3(c0, c1, rhs) / d
 
 
 def _at(x, i: int) -> float:

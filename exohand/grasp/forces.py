@@ -550,7 +550,7 @@ class ForceQP:
         post.b_margins = prog.rhs(np.zeros(6), torque, cone_shift=post.d_cone,
                                   row_shift=post.d_rows)
         post.shift = post.b_nominal - post.b_margins  # the margins, row by row
-        b.prepare(post, M, c, maps)
+        b.prepare(post, M, c, lo, hi, maps)
         return M, c, lo, hi, post
 
     def _objective_terms(self, M, c, width):
@@ -788,11 +788,37 @@ class _Limits:
                 f.update(joints=())
             f["human_joints"] = human if budget is not None else []
             f["human_idx"] = [finger.joint_names.index(j) for j in f["human_joints"]]
+            f["nq"], f["fid"] = finger.nq, finger._point(point)[0]
             for j in f["joints"]:
                 self.rows.append((f"torque limit of {j}", len(self.fingers), "exo"))
             for j in f["human_joints"]:
                 self.rows.append((f"human torque budget at {j}", len(self.fingers), "human"))
             self.fingers.append(f)
+        self._stack()
+
+    def _stack(self) -> None:
+        """Where each torque row's values go in M, and the rows' constant bounds, stacked.
+
+        Rows per finger: its exo joints, then its human ones (what :meth:`affine` stacks).
+        """
+        cols, lo0, hi0, exo_rows = [], [], [], []
+        for f in self.fingers:
+            r, h = len(f["joints"]), len(f["human_idx"])
+            exo_rows += range(len(cols), len(cols) + r)
+            cols += [f["col"]] * (r + h)
+            if r:
+                lo0 += f["t_lo0"].tolist()
+                hi0 += f["t_hi0"].tolist()
+            if h:
+                lo0 += [-self.budget] * h
+                hi0 += [self.budget] * h
+        self._row_ix = np.arange(len(cols))[:, None]
+        self._col_ix = np.array(cols, dtype=np.int64).reshape(-1, 1) + np.arange(3)
+        self._lo0, self._hi0 = np.array(lo0, dtype=float), np.array(hi0, dtype=float)
+        self._exo_rows = np.array(exo_rows, dtype=np.int64)
+        exo = [f for f in self.fingers if f["module"] is not None]
+        self._kk_rj = np.concatenate([f["kk"] * f["r_j"] for f in exo]) if exo else None
+        self._theta0 = np.concatenate([f["theta0"] for f in exo]) if exo else None
 
     def _checked(self, slot: str, x, check):
         """``check(x)``, kept for the same values (the pose's orthonormality check is 35 µs)."""
@@ -828,7 +854,6 @@ class _Limits:
 
     def affine(self, q, T_hand_object, gravity):
         """(M, c, lo, hi, per-finger maps): every torque row's τ = M f + c ∈ [lo, hi]."""
-        k = len(self.rows)
         if not self.fingers:
             if T_hand_object is not None:
                 _rotation(T_hand_object)
@@ -840,49 +865,52 @@ class _Limits:
         if not isinstance(q, dict):
             raise InvalidInputError(
                 f"q must be a dict of finger name to joint angles, got {type(q).__name__}")
+        import pinocchio as pin
+
         # per finger: the object frame's rotation into its base frame; gravity set in its
         # own model copy (both kept while the pose and gravity stay the same)
         R_fo = self._checked("T", T_hand_object, self._rotations)
         has_g = gravity is not None and self._checked("g", gravity, self._set_gravity)
-        M = np.zeros((k, self.n))
-        c, lo, hi = np.zeros(k), np.zeros(k), np.zeros(k)
-        maps, row = [], 0
+        blocks, cs, qes, maps = [], [], [], []  # each finger's rows, stacked once at the end
         for f, R in zip(self.fingers, R_fo, strict=True):
-            name, finger = f["name"], f["finger"]
+            name, model, data = f["name"], f["model"], f["data"]
             if name not in q:
                 raise InvalidInputError(f"q has no angles for finger '{name}'")
-            qf = as_vector(q[name], finger.nq, f"q[{name!r}]", "rad")
-            J = finger.jacobian(qf, point=self.point)  # (3, n) in the base frame
+            qf = as_vector(q[name], f["nq"], f"q[{name!r}]", "rad")
+            # the pad's (3, n) Jacobian in the base frame (Finger.jacobian, on the own copy:
+            # its gravity does not enter), then the links' weight on the same data
+            J = pin.computeFrameJacobian(model, data, qf, f["fid"], pin.LOCAL_WORLD_ALIGNED)[:3]
             Mf = J.T @ R  # τ_f = Jᵀ R_bhᵀ R_ho f_i + bias
             bias = PASSIVE_STIFFNESS * (qf - f["rest"])  # passive_torques
             if has_g:  # the links' weight (the model's gravity set by _set_gravity)
-                bias += _link_gravity(f["model"], f["data"], qf)
-            m = {"Mf": Mf, "cf": bias}
-            col = f["col"]
+                bias += pin.computeGeneralizedGravity(model, data, qf)
+            maps.append({"Mf": Mf, "cf": bias})
             idx = f["human_idx"]
             if f["module"] is not None:
                 qe, Jfe = f["module"].exo_angles_and_jacobian(qf)
                 Me, ce = Jfe.T @ Mf, Jfe.T @ bias
-                spring = f["kk"] * f["r_j"] * (qe - f["theta0"])
-                t_lo, t_hi = f["t_lo0"] - spring, f["t_hi0"] - spring
-                r = len(f["joints"])
-                M[row:row + r, col:col + 3] = Me
-                c[row:row + r], lo[row:row + r], hi[row:row + r] = ce, t_lo, t_hi
-                row += r
-                m.update(M=Me, c=ce, qe=qe, lo=t_lo, hi=t_hi)
+                blocks.append(Me)
+                cs.append(ce)
+                qes.append(qe)
+                maps[-1]["qe"] = qe
                 if idx:
                     A = f["module"].applied_map(qe)[idx]
-                    Mh, ch = Mf[idx] - A @ Me, bias[idx] - A @ ce
+                    blocks.append(Mf[idx] - A @ Me)
+                    cs.append(bias[idx] - A @ ce)
             elif idx:
-                Mh, ch = Mf[idx], bias[idx]
-            if idx:
-                r = len(idx)
-                M[row:row + r, col:col + 3] = Mh
-                c[row:row + r] = ch
-                lo[row:row + r], hi[row:row + r] = -self.budget, self.budget
-                row += r
-            maps.append(m)
-        return M, c, lo, hi, maps
+                blocks.append(Mf[idx])
+                cs.append(bias[idx])
+        k = len(self.rows)
+        M = np.zeros((k, self.n))
+        if not k:
+            return M, np.zeros(0), np.zeros(0), np.zeros(0), maps
+        M[self._row_ix, self._col_ix] = np.concatenate(blocks)
+        lo, hi = self._lo0.copy(), self._hi0.copy()  # the SEA ends at θ₀, ∓ the budget
+        if qes:  # each SEA range moves with its spring's preload at θ_exo
+            spring = self._kk_rj * (np.concatenate(qes) - self._theta0)
+            lo[self._exo_rows] -= spring
+            hi[self._exo_rows] -= spring
+        return M, np.concatenate(cs), lo, hi, maps
 
 
 class _Structure:
@@ -1136,7 +1164,7 @@ class _Structure:
         keep = keep[np.argsort(-act[keep], kind="stable")]
         return tuple(self.names[i] for i in keep)
 
-    def prepare(self, post, M, c, maps) -> None:
+    def prepare(self, post, M, c, lo, hi, maps) -> None:
         """Store in ``post`` the maps that turn one solver answer into a result at once.
 
         One stacked affine map of the forces gives every row's slack without the margins,
@@ -1156,8 +1184,7 @@ class _Structure:
         if exo:
             e = self._exo
             post.spring = e.r_j * (np.concatenate([m["qe"] for m in exo]) - e.theta0)
-            post.t_lo = np.concatenate([m["lo"] for m in exo])
-            post.t_hi = np.concatenate([m["hi"] for m in exo])
+            post.t_lo, post.t_hi = lo[e.rows], hi[e.rows]
 
     def result(self, answer, post, feasible, binding, status, margin) -> ForceDistribution:
         cs, x = self.cs, answer.x
@@ -1518,14 +1545,3 @@ def passive_torques(finger, q: np.ndarray) -> np.ndarray:
     """
     rest = np.array([0.0 if n.endswith("_abad") else REST_POSTURE for n in finger.joint_names])
     return PASSIVE_STIFFNESS * (np.asarray(q, dtype=float) - rest)
-
-
-def _link_gravity(model, data, q) -> np.ndarray:
-    """Joint torques that hold the finger's links against the model's gravity [N·m].
-
-    ``model`` is the solver's own copy of the finger's model (its gravity set by
-    :meth:`_Limits._set_gravity`): nothing shared changes.
-    """
-    import pinocchio as pin
-
-    return pin.computeGeneralizedGravity(model, data, q).copy()
