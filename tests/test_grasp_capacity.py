@@ -7,6 +7,7 @@ its generalized gravity, the exo module's interaction Jacobian and the drives' t
 none of exohand.grasp.forces.
 """
 
+import itertools
 import math
 import time
 
@@ -379,3 +380,112 @@ def test_gravity_still_names_the_capacity_it_would_have_named(tripod):
     assert alone.mass == 0.0 and alone.range is None
     assert every.mass == 0.0 and every.direction == "gravity" and every.range is None
     assert set(every.binding) == set(alone.binding) and every.binding  # (a certificate's order)
+
+
+# ---------------------------------------------------------------- the kept programs (issue 20)
+def _fresh(cs, hx, g, q, T, **options):
+    """The capacity by a program built for this call alone (no kept one)."""
+    kw = {"com": (0.0, 0.0, 0.0), "human_budget": F.DEFAULT_BUDGET, "min_normal": 0.1,
+          "point": "pad", "branch": "up"} | options
+    return F._CapacityProgram(cs, hand_exo=hx, **kw).capacity(
+        gravity=g, q=q, T_hand_object=T, disturbances=True)
+
+
+def _variants(hand, tripod):
+    """Grasps of the tripod's signature (moved pads, turned normals, other μ) and of others
+    (μ = 0 at the middle finger; soft fingers with and without torsion)."""
+    q0, _, _, _ = tripod
+    rng = np.random.default_rng(20)
+    out = []
+    for i in range(6):
+        q = {f: v + rng.uniform(-0.06, 0.06, v.size) for f, v in q0.items()}
+        q["thumb"][2] = 0.0  # the thumb module's brace
+        pads = hand.fingertips_in_hand(q, point="pad")
+        centre = np.mean(list(pads.values()), axis=0)
+        T = np.eye(4)
+        T[:3, 3] = centre
+        model = "soft" if i >= 4 else "point"  # soft: with torsion (a 4-cone), or none
+        cs = [grasp.Contact(pads[n] - centre, centre - pads[n] + rng.normal(0, 0.002, 3),
+                            mu=rng.uniform(0.4, 1.0) if i != 3 or n != "middle" else 0.0,
+                            finger=n, model=model, torsion=0.004 if i == 4 else 0.0)
+              for n in pads]
+        out.append((q, T, cs))
+    return out
+
+
+def test_kept_programs_answer_as_a_fresh_one(hand, tripod):
+    """capacity() rebinds a kept program of the grasp's signature: the same capacity, range,
+    binding and direction, bit for bit, as a program built for the grasp alone — on grasps of the
+    tripod's signature, of other signatures (μ = 0 on one finger, soft fingers) and back
+    again, under two hand orientations, with the exo, the bare hand and no hand."""
+    _, _, _, hx = tripod
+    grasps = _variants(hand, tripod)
+    for g, h in itertools.product(([0.0, -G0, 0.0], [G0 / math.sqrt(2), 0.0, -G0 / math.sqrt(2)]),
+                                  (hx, hand, None)):
+        for q, T, cs in grasps + grasps[:2]:
+            kept = grasp.capacity(cs, gravity=g, hand_exo=h, q=q, T_hand_object=T)
+            assert kept == _fresh(cs, h, g, q, T)  # exactly (a new solver per grasp)
+    masses = {round(grasp.capacity(cs, gravity=[0, -G0, 0], hand_exo=hx, q=q,
+                                   T_hand_object=T).mass, 6) for q, T, cs in grasps}
+    assert len(masses) == len(grasps)  # the grasps differ: a stale program would show
+    # another hand object of the same build is its own key (held by identity, not by id)
+    other = eh.HandExo.maestro(hand)
+    q, T, cs = grasps[0]
+    assert grasp.capacity(cs, gravity=[0, -G0, 0], hand_exo=other, q=q,
+                          T_hand_object=T) == _fresh(cs, other, [0, -G0, 0], q, T)
+    assert len(F._CAPACITY_CACHE.programs) <= F.CAPACITY_CACHE_SIZE
+
+
+def test_kept_programs_still_check_every_input(tripod):
+    """After a good grasp, bad input of the same signature raises what a fresh call raises."""
+    q, T, cs, hx = tripod
+    g = [0.0, -G0, 0.0]
+    good = grasp.capacity(cs, gravity=g, hand_exo=hx, q=q, T_hand_object=T)
+    bad_calls = [
+        ({"com": (0.0, float("nan"), 0.0)}, "com"),
+        ({"min_normal": -1.0}, "min_normal"),
+        ({"human_budget": -0.5}, "human_budget"),
+        ({"human_budget": "lots"}, "human_budget"),
+        ({"point": "nail"}, "point"),
+        ({"branch": "sideways"}, "branch"),
+        ({"q": {"index": q["index"], "middle": q["middle"]}}, "thumb"),
+        ({"q": q | {"thumb": np.full(5, np.nan)}}, "thumb"),
+        ({"gravity": [0.0, -1.0, 0.0]}, "unit direction"),
+        ({"T_hand_object": np.ones((4, 4))}, "T_hand_object"),
+        ({"disturbances": "all"}, "disturbances"),
+    ]
+    for change, match in bad_calls:
+        kw = {"gravity": g, "hand_exo": hx, "q": q, "T_hand_object": T} | change
+        with pytest.raises(eh.InvalidInputError, match=match):
+            grasp.capacity(cs, **kw)
+        with pytest.raises(eh.InvalidInputError, match=match):  # (fresh: the same error)
+            F._CapacityProgram(cs, com=kw.get("com", (0, 0, 0)), hand_exo=hx,
+                               human_budget=kw.get("human_budget", F.DEFAULT_BUDGET),
+                               min_normal=kw.get("min_normal", 0.1),
+                               point=kw.get("point", "pad"),
+                               branch=kw.get("branch", "up")).capacity(
+                gravity=kw["gravity"], q=kw["q"], T_hand_object=kw["T_hand_object"],
+                disturbances=kw.get("disturbances", True))
+        # and the kept program is unharmed by the failed call
+        assert grasp.capacity(cs, gravity=g, hand_exo=hx, q=q, T_hand_object=T) == good
+    with pytest.raises(eh.InvalidInputError, match="two contacts on finger"):
+        grasp.capacity([cs[0], cs[0], cs[2]], gravity=g, hand_exo=hx, q=q, T_hand_object=T)
+
+
+def test_kept_programs_are_per_thread(hand, tripod):
+    """Threads each keep their own programs (solvers, Pinocchio data): the answers of four
+    grasps computed by two threads at once are those computed here, one after the other."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    _, _, _, hx = tripod
+    grasps = _variants(hand, tripod)[:4]
+    g = [0.0, -G0, 0.0]
+
+    def run(order):
+        return [grasp.capacity(grasps[i][2], gravity=g, hand_exo=hx, q=grasps[i][0],
+                               T_hand_object=grasps[i][1]) for i in order for _ in range(3)]
+
+    serial = run(range(4))
+    with ThreadPoolExecutor(2) as pool:
+        a, b = pool.map(run, [range(4), range(4)])
+    assert a == serial and b == serial

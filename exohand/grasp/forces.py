@@ -50,6 +50,8 @@ at the joints (taken by the pad's deformation), and friction inside the exo join
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from typing import NamedTuple
 
 import numpy as np
@@ -334,9 +336,9 @@ def capacity(contacts, *, com=(0.0, 0.0, 0.0), gravity, hand_exo=None, q: dict |
         ``mass`` is ``inf`` when nothing bounds it (no exo, or an unbounded budget), never an
         error.
     """
-    problem = _CapacityProgram(contacts, com=com, hand_exo=hand_exo,
-                               human_budget=human_budget, min_normal=min_normal, point=point,
-                               branch=branch)
+    problem = _capacity_program(contacts, com=com, hand_exo=hand_exo,
+                                human_budget=human_budget, min_normal=min_normal, point=point,
+                                branch=branch)
     return problem.capacity(gravity=gravity, q=q, T_hand_object=T_hand_object,
                             disturbances=disturbances)
 
@@ -585,6 +587,11 @@ class _CapacityProgram:
         self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
         self.solved = 0  # programs solved by the last capacity() (the benchmark reports it)
 
+    def rebind(self, cs, com, fmin: float) -> None:
+        """Take another grasp of the same signature (checked contacts, ``com``, f_min)."""
+        self._base.bind(cs, com, fmin)
+        self._prog.rebind()
+
     def capacity(self, *, gravity, q, T_hand_object, disturbances) -> Capacity:
         b = self._base
         accelerations = disturbance_set(gravity, disturbances)
@@ -646,6 +653,56 @@ class _CapacityProgram:
         self.solved += 1
         return self._prog.solve(None, None, np.zeros(6), torque, mass_column=w,
                                 bounds=(0.0, MAX_MASS), objective=objective)
+
+
+# The capacity's programs of the last few grasp signatures, per thread (:func:`_capacity_program`).
+CAPACITY_CACHE_SIZE = 8
+_CAPACITY_CACHE = threading.local()
+
+
+def _signature(cs, hand_exo, budget, point: str, branch: str) -> tuple:
+    """What a grasp's programs are built from, but for the contacts' values (:meth:`bind`).
+
+    Per contact its finger, model and which zero rows and cone it has; the hand (by
+    identity: HandExo and Hand expose copies only, their drives are frozen), the checked
+    budget, the point and the backlash branch.
+    """
+    return (tuple((c.finger, c.model, c.mu == 0.0, c.torsion > 0.0) for c in cs), id(hand_exo),
+            budget, point, branch)
+
+
+def _capacity_program(contacts, *, com, hand_exo, human_budget, min_normal, point,
+                      branch) -> _CapacityProgram:
+    """A :class:`_CapacityProgram` for this grasp: a kept one of its signature, or a new one.
+
+    Building one (the structure, the finger models' copies, the program's pattern) costs
+    ≈ 0.7 ms and depends on the signature only (:func:`_signature`), but for a few arrays.
+    The last :data:`CAPACITY_CACHE_SIZE` signatures' programs are kept per thread
+    (``threading.local``: a solver or a Pinocchio ``Data`` is never shared between threads)
+    and rebound to the new contacts' values (their Clarabel solver built anew: the answers
+    are those of a new program, bit for bit). Every input is checked as for a new
+    one: the checks that a kept program skips (the fingers against the hand, the number of
+    rows) depend on the signature only, and passed when it was built. Memory: per thread at
+    most CAPACITY_CACHE_SIZE programs, each O(contacts × torque rows) numbers (≈ 0.1 MB for
+    a three-finger grasp, with its finger models' copies and its solver).
+    """
+    cs, com_v, fmin = _Structure.inputs(contacts, com, hand_exo, min_normal, point, branch)
+    budget = None if hand_exo is None else _budget(hand_exo, human_budget)
+    key = _signature(cs, hand_exo, budget, point, branch)
+    cache = getattr(_CAPACITY_CACHE, "programs", None)
+    if cache is None:
+        cache = _CAPACITY_CACHE.programs = OrderedDict()
+    kept = cache.get(key)
+    if kept is not None and kept[0] is hand_exo:
+        cache.move_to_end(key)
+        kept[1].rebind(cs, com_v, fmin)
+        return kept[1]
+    problem = _CapacityProgram(cs, com=com_v, hand_exo=hand_exo, human_budget=human_budget,
+                               min_normal=fmin, point=point, branch=branch)
+    cache[key] = (hand_exo, problem)
+    if len(cache) > CAPACITY_CACHE_SIZE:
+        cache.popitem(last=False)
+    return problem
 
 
 def _has_opposite_pair(vectors) -> bool:
@@ -737,13 +794,7 @@ class _Limits:
         if hand_exo is None:
             self.budget = None
             return
-        if isinstance(human_budget, _Default):
-            budget = 0.0 if isinstance(hand_exo, HandExo) else HUMAN_BUDGET
-        elif human_budget is None:
-            budget = None
-        else:
-            budget = _nonnegative(human_budget, "human_budget", "N·m")
-        self.budget = budget
+        self.budget = budget = _budget(hand_exo, human_budget)
         hand = hand_exo.hand if isinstance(hand_exo, HandExo) else hand_exo
         seen = set()
         for i, c in enumerate(cs):
@@ -924,40 +975,25 @@ class _Structure:
     """
 
     def __init__(self, contacts, *, com, hand_exo, human_budget, min_normal, point, branch):
-        cs = _contacts(contacts)
-        check_name(point, ("pad", "tip"), "point")
-        check_name(branch, ("up", "down"), "backlash branch")
-        self.fmin = _nonnegative(min_normal, "min_normal", "N")
-        if hand_exo is not None:
-            instance(hand_exo, (HandExo, Hand), "hand_exo",
-                     "an exohand.HandExo, an exohand.Hand (no exo) or None")
-        self.cs = cs
-        self.com = reference_point(com)
-        self.G = grasp_matrix(cs, com=self.com)
-        self.n = self.G.shape[1]
-        self.G_pinv = np.linalg.pinv(self.G)
+        cs, com, fmin = _Structure.inputs(contacts, com, hand_exo, min_normal, point, branch)
         self.offsets = np.cumsum([0] + [c.size for c in cs])
+        self.n = int(self.offsets[-1])
         self.limits = _Limits(cs, self.offsets, hand_exo, human_budget, point, branch)
-        eq = []  # zero-cone rows beyond the balance: (contact, row over its variables)
-        eq_groups = []  # (name, its rows' indices within eq)
+        # zero-cone rows beyond the balance: the contact and the columns of each (their values
+        # are the contacts' own: bind), and their groups' names with their rows within eq
+        eq_cols, eq_groups = [], []
         for i, c in enumerate(cs):
-            t1, t2 = c.tangents
+            o = int(self.offsets[i])
             if c.mu == 0.0:  # exact: no tangential force at all, and no margin to keep
                 eq_groups.append((f"no friction at contact {i}{_on(c)} (mu = 0)",
-                                  [len(eq), len(eq) + 1]))
-                eq += [(i, np.append(t1, 0.0)[:c.size]), (i, np.append(t2, 0.0)[:c.size])]
+                                  [len(eq_cols), len(eq_cols) + 1]))
+                eq_cols += [(i, np.arange(o, o + 3))] * 2
             if c.model == "soft" and (c.torsion == 0.0 or c.mu == 0.0):
-                eq_groups.append((f"no torsion at contact {i}{_on(c)}", [len(eq)]))
-                eq.append((i, np.array([0.0, 0.0, 0.0, 1.0])))
-        self.eq, self.eq_groups = eq, eq_groups
-        E = np.zeros((len(eq), self.n))
-        for r, (i, vec) in enumerate(eq):
-            E[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
-        self.eq_matrix = np.vstack([self.G, E])
-        # (no zero rows beyond the balance: the same pseudo-inverse)
-        self.eq_pinv = np.linalg.pinv(self.eq_matrix) if eq else self.G_pinv
-        self.eq_zeros = np.zeros(len(eq))
-        self.n_zero = 6 + len(eq)
+                eq_groups.append((f"no torsion at contact {i}{_on(c)}", [len(eq_cols)]))
+                eq_cols.append((i, np.array([o + 3])))
+        self._eq_cols, self.eq_groups = eq_cols, eq_groups
+        self.eq_zeros = np.zeros(len(eq_cols))
+        self.n_zero = 6 + len(eq_cols)
         self.k = len(self.limits.rows)
         self.n_nonneg = len(cs) + 2 * self.k
         self.t_rows = np.arange(self.n_zero + len(cs), self.n_zero + len(cs) + 2 * self.k)
@@ -969,19 +1005,12 @@ class _Structure:
                 f"the force program would have {rows} inequality rows ({len(cs)} contacts + "
                 f"the limits); at most {MAX_QP_ROWS}: use fewer contacts")
         self.inequality_rows = rows
-        self._normals = np.array([c.normal for c in cs])
         self._soc_contacts = np.array([i for i, _ in self.socs], dtype=int)
-        self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
         self._uniform = len({c.size for c in cs}) == 1
-        self._mu = np.array([c.mu for c in cs])
         self._soft = np.array([i for i, c in enumerate(cs) if c.model == "soft"], dtype=int)
-        self._torsion = np.array([cs[i].torsion for i in self._soft])
         self._frictionless = np.array([i for i, c in enumerate(cs) if c.mu == 0.0], dtype=int)
         self._spin_in_cone = any(d == 4 for _, d in self.socs)
         self._exo = _ExoRows(self.limits)
-        # x ↦ the point of the balance (and the zero rows) nearest x: x − E⁺(E x − (−w, 0))
-        self.eq_project = np.eye(self.n) - self.eq_pinv @ self.eq_matrix
-        self.eq_load = self.eq_pinv[:, :6]
         # rows of the least-force program (no extra variable): the minimum normal forces,
         # each cone's head and its tail (index `rows`: a padded zero)
         self._normal_rows = slice(self.n_zero, self.n_zero + len(cs))
@@ -1004,13 +1033,87 @@ class _Structure:
         # a soft finger's moment (index n: a padded zero for point contacts) and its scale
         self._spin_idx = np.array([self.offsets[i] + 3 if d == 4 else self.n
                                    for i, d in self.socs], dtype=int)
-        self._spin_scale = np.array([cs[i].mu / cs[i].torsion if d == 4 else 0.0
-                                     for i, d in self.socs])
         self.names = ([f"minimum normal force of contact {i}{_on(c)}" for i, c in enumerate(cs)]
                       + [f"{name} (upper)" for name, _, _ in self.limits.rows]
                       + [f"{name} (lower)" for name, _, _ in self.limits.rows]
                       + [f"friction cone of contact {i}{_on(cs[i])}" for i, _ in self.socs]
                       + [name for name, _ in eq_groups])
+        self.bind(cs, com, fmin)
+
+    @staticmethod
+    def inputs(contacts, com, hand_exo, min_normal, point, branch) -> tuple:
+        """The checked contacts, ``com`` [m] and minimum normal force [N] (the checks first)."""
+        cs = _contacts(contacts)
+        check_name(point, ("pad", "tip"), "point")
+        check_name(branch, ("up", "down"), "backlash branch")
+        fmin = _nonnegative(min_normal, "min_normal", "N")
+        if hand_exo is not None:
+            instance(hand_exo, (HandExo, Hand), "hand_exo",
+                     "an exohand.HandExo, an exohand.Hand (no exo) or None")
+        return cs, reference_point(com), fmin
+
+    def bind(self, cs, com, fmin: float) -> None:
+        """Set what depends on the contacts' values: points, normals, μ, γ, ``com``, f_min.
+
+        ``cs`` (checked) has the signature the structure was built for (:func:`_signature`):
+        the same fingers, models, sizes and zero rows. Everything is computed first, then
+        set, so an error leaves the structure as it was.
+        """
+        G = grasp_matrix(cs, com=com)
+        eq = []  # the zero rows' vectors over their contact's variables
+        for i, c in enumerate(cs):
+            t1, t2 = c.tangents
+            if c.mu == 0.0:
+                eq += [(i, np.append(t1, 0.0)[:c.size]), (i, np.append(t2, 0.0)[:c.size])]
+            if c.model == "soft" and (c.torsion == 0.0 or c.mu == 0.0):
+                eq.append((i, np.array([0.0, 0.0, 0.0, 1.0])))
+        E = np.zeros((len(eq), self.n))
+        for r, (i, vec) in enumerate(eq):
+            E[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
+        eq_matrix = np.vstack([G, E])
+        spin_scale = np.array([cs[i].mu / cs[i].torsion if d == 4 else 0.0
+                               for i, d in self.socs])
+        self.cs, self.com, self.fmin, self.G = cs, com, fmin, G
+        self.eq, self.eq_matrix, self._pinv = eq, eq_matrix, None
+        self._normals = np.array([c.normal for c in cs])
+        self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
+        self._mu = np.array([c.mu for c in cs])
+        self._torsion = np.array([cs[i].torsion for i in self._soft])
+        self._spin_scale = spin_scale
+
+    def _pinvs(self) -> tuple:
+        """(G⁺, E⁺, the projection, its load map), computed on first use per grasp.
+
+        The forces' answers need them, a capacity does not (two SVDs).
+        """
+        if self._pinv is None:
+            G_pinv = np.linalg.pinv(self.G)
+            # (no zero rows beyond the balance: the same pseudo-inverse)
+            eq_pinv = np.linalg.pinv(self.eq_matrix) if self.eq else G_pinv
+            # x ↦ the point of the balance (and the zero rows) nearest x: x − E⁺(E x − (−w, 0))
+            project = np.eye(self.n) - eq_pinv @ self.eq_matrix
+            self._pinv = (G_pinv, eq_pinv, project, eq_pinv[:, :6])
+        return self._pinv
+
+    @property
+    def G_pinv(self) -> np.ndarray:
+        """G⁺ (n × 6)."""
+        return self._pinvs()[0]
+
+    @property
+    def eq_pinv(self) -> np.ndarray:
+        """The pseudo-inverse of the zero rows (the balance and the rows of μ = 0, γ = 0)."""
+        return self._pinvs()[1]
+
+    @property
+    def eq_project(self) -> np.ndarray:
+        """The projection x ↦ x − E⁺ E x onto the zero rows' null space (n × n)."""
+        return self._pinvs()[2]
+
+    @property
+    def eq_load(self) -> np.ndarray:
+        """E⁺'s balance columns (n × 6): the projection's load term."""
+        return self._pinvs()[3]
 
     def layout(self, extra: bool):
         """(rows of one copy, first rows of the cones, the bound rows of e or None)."""
@@ -1051,12 +1154,27 @@ class _Structure:
                 A[row + 3, o + 3] = -ct.mu / ct.torsion
         return A, b
 
-    def pattern(self, extra: bool, A=None) -> np.ndarray:
-        """Where a copy's A can be non-zero (fixed: the solver's values are updated in it)."""
-        if A is None:
-            A, _ = self.constant_rows(extra)
-        P = A != 0.0
-        P[:6, :self.n] = True  # G (its zeros depend on the contact points)
+    def pattern(self, extra: bool) -> np.ndarray:
+        """Where a copy's A can be non-zero, from the contacts' signature alone.
+
+        Not from A's values (a normal along an axis has zeros): a kept solver then takes the
+        values of any grasp of the same signature (:func:`_capacity_program`).
+        """
+        n = self.n
+        m, first, bounds = self.layout(extra)
+        P = np.zeros((m, n + (1 if extra else 0)), dtype=bool)
+        P[:6, :n] = True  # G
+        for r, (_, cols) in enumerate(self._eq_cols, start=6):
+            P[r, cols] = True
+        for i in range(len(self.cs)):  # −n·f ≤ −f_min
+            P[self.n_zero + i, self.offsets[i]:self.offsets[i] + 3] = True
+        if extra:
+            P[bounds[0], n] = P[bounds[1], n] = True
+        for (i, dim), row in zip(self.socs, first, strict=True):
+            o = self.offsets[i]
+            P[row:row + 3, o:o + 3] = True
+            if dim == 4:
+                P[row + 3, o + 3] = True
         for j, (_, fi, _) in enumerate(self.limits.rows):
             col = self.limits.fingers[fi]["col"]
             P[self.t_rows[j], col:col + 3] = True
@@ -1102,7 +1220,8 @@ class _Structure:
         stacked rows (:meth:`prepare`) give the slacks, τ and the finger torques.
         """
         if project:
-            x = self.eq_project @ x - self.eq_load @ w
+            _, _, eq_project, eq_load = self._pinvs()
+            x = eq_project @ x - eq_load @ w
         y = post.Y @ x + post.y0
         a, c, d = self._answer_cuts
         s = y[:a]
@@ -1336,7 +1455,7 @@ class _Program:
         self.base, self.extra = base, extra
         ext = extra is not None
         A, b = base.constant_rows(ext)
-        pattern = base.pattern(ext, A)
+        pattern = base.pattern(ext)
         self.shape = A.shape
         cols, rows = np.nonzero(pattern.T)  # column-major: CSC order
         self.rows, self.cols = rows, cols
@@ -1378,6 +1497,18 @@ class _Program:
             self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
         self.solver, self.P_last, self.q_last, self._lp = None, None, None, {}
         self._data_last = None
+
+    def rebind(self) -> None:
+        """Take the constant values of the structure's grasp now (:meth:`_Structure.bind`).
+
+        The solver is built anew at the next solve: Clarabel's data update keeps the
+        equilibration of the data it was built with, so a kept solver would answer another
+        grasp to its tolerance only (measured: 7e-9 relative), and differently after
+        different grasps; a new one answers exactly as a new program does.
+        """
+        A, self.b0 = self.base.constant_rows(self.extra is not None)
+        self.data0 = A[self.rows, self.cols]
+        self.solver, self.P_last, self.q_last, self._data_last = None, None, None, None
 
     def values(self, torque, *, mass_column=None, extra_column=None) -> np.ndarray:
         """A's values (CSC order) with the torque rows and the extra column filled in."""
@@ -1507,6 +1638,15 @@ def _nonnegative(v, name: str, unit: str) -> float:
     if not 0.0 <= x <= MAX_EFFORT:
         raise InvalidInputError(f"{name} must be in [0, {MAX_EFFORT:g}] [{unit}], got {v!r}")
     return x
+
+
+def _budget(hand_exo, human_budget) -> float | None:
+    """The human's torque budget [N·m] of a grasp with ``hand_exo`` (not None); None: unbounded."""
+    if isinstance(human_budget, _Default):
+        return 0.0 if isinstance(hand_exo, HandExo) else HUMAN_BUDGET
+    if human_budget is None:
+        return None
+    return _nonnegative(human_budget, "human_budget", "N·m")
 
 
 def _gravity(g, name: str) -> np.ndarray:
