@@ -111,6 +111,7 @@ MAX_MASS = 1e4  # [kg]: a capacity at this bound is reported as inf (nothing lim
 MAX_QP_ROWS = 1024
 _MAX_GRAVITY = GRAVITY_RANGE[1]
 _TOL = 1e-7  # [N, N·m] a constraint met within this counts as met (Clarabel solves to 1e-8)
+_ONE = np.ones(1)
 _BALANCE = "wrench balance (G f = −w has no solution with these contacts)"
 
 
@@ -479,8 +480,7 @@ class ForceQP:
         rhs[:6] = -w
         first = sol = self._least.run(post.data, rhs, post.pdata, qv, check=False)
         if sol.ok:  # checked on the answer returned: the balance exact, then every row
-            answer = b.answer(post, sol.x[:n], w)
-            sol.ok = b.within(answer, post.shift)
+            answer, sol.ok, active = b.checked_answer(post, sol.x[:n], w)
         kept = (1.0, 1.0)
         if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0):
             # The margins do not fit. Friction first (a slip drops the object; a torque at
@@ -508,7 +508,8 @@ class ForceQP:
         if sol.ok:
             if sol is not first:
                 answer = b.answer(post, sol.x[:n], w)
-            return b.result(answer, post, True, b.active_at(answer, lo, hi), sol.status, kept)
+                active = b.active_at(answer, lo, hi)
+            return b.result(answer, post, True, active, sol.status, kept)
         # Infeasible: what binds is what stops the largest fraction s of this load (the
         # duals there), or, if not even s = 0 holds, what the certificate involves — unless
         # no forces at all make this load (w outside G's range: the contacts' geometry).
@@ -756,26 +757,27 @@ def _combine(intervals: dict, bindings: dict) -> Capacity:
 
 
 def _maps_key(q, T, g):
-    """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
-    def real(x) -> bytes:
+    """A key that identifies (q, T, gravity) exactly, or None (then the maps are recomputed)."""
+    def real(x) -> tuple:
         # the shape too: the same bytes in another shape must reach the checks (they refuse)
         if type(x) is np.ndarray and x.dtype == np.float64:  # the usual case: no copy
-            return repr(x.shape).encode() + x.tobytes()
+            return x.shape, x.tobytes()
+        if type(x) in (list, tuple) and all(type(v) in (float, int) for v in x):
+            return tuple((type(v), v) for v in x)  # plain numbers (how gravity is given)
         a = np.asarray(x)
         if a.dtype.kind not in "fiu":  # complex, strings, objects: no key (the checks refuse)
             raise TypeError
-        return repr(a.shape).encode() + a.astype(float).tobytes()
+        return a.shape, a.astype(float).tobytes()
 
     try:
-        parts = [b"-" if T is None else real(T), b"-" if g is None else real(g)]
+        key = (None if T is None else real(T), None if g is None else real(g))
         if q is not None:
             if not isinstance(q, dict):
                 return None
-            for name in sorted(q):
-                parts += [name.encode(), real(q[name])]
+            key += tuple((name, real(q[name])) for name in sorted(q))
     except (TypeError, ValueError, AttributeError):
         return None
-    return b"|".join(parts)
+    return key
 
 
 class _Limits:
@@ -1010,6 +1012,7 @@ class _Structure:
         self._soft = np.array([i for i, c in enumerate(cs) if c.model == "soft"], dtype=int)
         self._frictionless = np.array([i for i, c in enumerate(cs) if c.mu == 0.0], dtype=int)
         self._spin_in_cone = any(d == 4 for _, d in self.socs)
+        self._cones_only = all(c.model == "point" and c.mu > 0.0 for c in cs)
         self._exo = _ExoRows(self.limits)
         # rows of the least-force program (no extra variable): the minimum normal forces,
         # each cone's head and its tail (index `rows`: a padded zero)
@@ -1018,6 +1021,9 @@ class _Structure:
         self._tails = np.full((len(self.socs), 3), m, dtype=np.int64)
         for j, ((_, dim), row) in enumerate(zip(self.socs, self._heads, strict=True)):
             self._tails[j, :dim - 1] = np.arange(row + 1, row + dim)
+        self._heads_list = self._heads.tolist()  # (the cones of checked_answer, on floats)
+        self._tails_list = [list(range(h + 1, h + d)) for h, (_, d) in zip(
+            self._heads_list, self.socs, strict=True)]
         # the stacked answer's layout (:meth:`answer`): slacks (and a padded 0) | τ | finger
         # torques, and each finger's rows among the last
         m, _, _ = self.layout(False)
@@ -1074,7 +1080,7 @@ class _Structure:
         spin_scale = np.array([cs[i].mu / cs[i].torsion if d == 4 else 0.0
                                for i, d in self.socs])
         self.cs, self.com, self.fmin, self.G = cs, com, fmin, G
-        self.eq, self.eq_matrix, self._pinv = eq, eq_matrix, None
+        self.eq, self.eq_matrix, self._pinv, self._z_base = eq, eq_matrix, None, None
         self._normals = np.array([c.normal for c in cs])
         self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
         self._mu = np.array([c.mu for c in cs])
@@ -1082,7 +1088,7 @@ class _Structure:
         self._spin_scale = spin_scale
 
     def _pinvs(self) -> tuple:
-        """(G⁺, E⁺, the projection, its load map), computed on first use per grasp.
+        """(G⁺, E⁺, the projection P, its load map L, [P, −L]), on first use per grasp.
 
         The forces' answers need them, a capacity does not (two SVDs).
         """
@@ -1092,7 +1098,8 @@ class _Structure:
             eq_pinv = np.linalg.pinv(self.eq_matrix) if self.eq else G_pinv
             # x ↦ the point of the balance (and the zero rows) nearest x: x − E⁺(E x − (−w, 0))
             project = np.eye(self.n) - eq_pinv @ self.eq_matrix
-            self._pinv = (G_pinv, eq_pinv, project, eq_pinv[:, :6])
+            load = eq_pinv[:, :6]
+            self._pinv = (G_pinv, eq_pinv, project, load, np.hstack([project, -load]))
         return self._pinv
 
     @property
@@ -1220,7 +1227,7 @@ class _Structure:
         stacked rows (:meth:`prepare`) give the slacks, τ and the finger torques.
         """
         if project:
-            _, _, eq_project, eq_load = self._pinvs()
+            _, _, eq_project, eq_load, _ = self._pinvs()
             x = eq_project @ x - eq_load @ w
         y = post.Y @ x + post.y0
         a, c, d = self._answer_cuts
@@ -1291,19 +1298,67 @@ class _Structure:
         joint come out in one pass (drives.JointDrive.command, vectorised).
         """
         fingers = self.limits.fingers
-        Mf = np.zeros((self._finger_cuts[-1], self.n))
-        for f, m, a, z in zip(fingers, maps, self._finger_cuts[:-1], self._finger_cuts[1:],
-                              strict=True):
-            Mf[a:z, f["col"]:f["col"] + 3] = m["Mf"]
-        cf = np.concatenate([m["cf"] for m in maps]) if maps else np.zeros(0)
-        # y = Y x + y₀, rows: the slacks b − A x (and a padded 0) | τ | the finger torques
-        post.Y = np.vstack([-post.A, np.zeros((1, self.n)), M, Mf])
-        post.y0 = np.concatenate([post.b_nominal, [0.0], c, cf])
+        n, ly = self.n, self._answer_cuts[2]
+        m, t0, f0 = self._answer_cuts[0] - 1, self._answer_cuts[0], self._answer_cuts[1]
+        if self._z_base is None:  # the constant rows: the padded 0, the residual G x + w
+            Z = np.zeros((ly + 6 + len(self.cs) + 2 * self.k + self.n_nonneg, n + 7))
+            Z[ly:ly + 6, :n], Z[ly:ly + 6, n:n + 6] = self.G, np.eye(6)
+            self._z_base = Z
+        Z = self._z_base.copy()
+        # rows y = Y x + y₀ (u = (x, w, 1)): the slacks b − A x (and a padded 0) | τ | the
+        # finger torques
+        Z[:m, :n], Z[:m, -1] = -post.A, post.b_nominal
+        Z[t0:f0, :n], Z[t0:f0, -1] = M, c
+        for f, mp, a, z in zip(fingers, maps, self._finger_cuts[:-1], self._finger_cuts[1:],
+                               strict=True):
+            Z[f0 + a:f0 + z, f["col"]:f["col"] + 3], Z[f0 + a:f0 + z, -1] = mp["Mf"], mp["cf"]
+        # then what binds in `names` order before the cones (the minimum normal forces'
+        # slacks, hi − τ, τ − lo), and the nonnegative rows' slacks less the margins
+        r0, r1 = ly + 6, ly + 6 + len(self.cs)
+        r2, r3 = r1 + self.k, r1 + 2 * self.k
+        Z[r0:r1] = Z[self._normal_rows]
+        Z[r1:r2], Z[r2:r3] = -Z[t0:f0], Z[t0:f0]
+        Z[r1:r2, -1] += hi
+        Z[r2:r3, -1] -= lo
+        z0, z1 = self.n_zero, self.n_zero + self.n_nonneg
+        Z[r3:] = Z[z0:z1]
+        Z[r3:, -1] -= post.shift[z0:z1]
+        post.Z, post.Y, post.y0 = Z, Z[:ly, :n], Z[:ly, -1]
+        post.head_shift = post.shift[self._heads].tolist()
         exo = [m for f, m in zip(fingers, maps, strict=True) if f["module"] is not None]
         if exo:
             e = self._exo
             post.spring = e.r_j * (np.concatenate([m["qe"] for m in exo]) - e.theta0)
             post.t_lo, post.t_hi = lo[e.rows], hi[e.rows]
+            post.spring_l = post.spring.tolist()
+            post.t_lo_l, post.t_hi_l = post.t_lo.tolist(), post.t_hi.tolist()
+
+    def checked_answer(self, post, x, w) -> tuple:
+        """(:class:`_Answer`, whether it meets the margins, what binds) for a solver's x.
+
+        :meth:`answer`, :meth:`within` and :meth:`active_at` in two products (the projection,
+        then the rows :meth:`prepare` stacks; the same numbers to rounding) and plain floats
+        for the few cones; what binds is None when the margins are not met.
+        """
+        n = self.n
+        u = np.concatenate((x, w, _ONE))  # (x, w, 1): x projected onto the balance first
+        u[:n] = self._pinvs()[4] @ u[:n + 6]
+        z = post.Z @ u
+        zl = z.tolist()  # (the checks on plain floats: a hundred numbers)
+        a, c, d = self._answer_cuts
+        r_end = d + 6
+        a_end = r_end + len(self.cs) + 2 * self.k
+        rooms = [zl[head] - math.sqrt(sum(zl[t] * zl[t] for t in tail))
+                 for head, tail in zip(self._heads_list, self._tails_list, strict=True)]
+        answer = _Answer(u[:n], z[:a], np.array(rooms), z[a:c], z[c:d], self._finger_cuts,
+                         z[d:r_end])
+        if min(zl[a_end:]) < -_TOL or any(
+                r - h < -_TOL for r, h in zip(rooms, post.head_shift, strict=True)):
+            return answer, False, None
+        act = [i for i, v in enumerate(zl[r_end:a_end]) if v <= _TOL]
+        k = a_end - r_end
+        act += [k + j for j, r in enumerate(rooms) if r <= _TOL]
+        return answer, True, tuple(self.names[i] for i in act)
 
     def result(self, answer, post, feasible, binding, status, margin) -> ForceDistribution:
         cs, x = self.cs, answer.x
@@ -1319,11 +1374,15 @@ class _Structure:
         e = self._exo
         if e is not None:
             te = answer.tau[e.rows]
-            deflection = te / e.kk
-            motor = (deflection + post.spring) / e.r_m + e.offset
-            margin_j = np.minimum(te - post.t_lo, post.t_hi - te).tolist()
-            saturated = ((motor < e.m_lo) | (motor > e.m_hi)).tolist()
-            te_l, defl_l, motor_l = te.tolist(), deflection.tolist(), motor.tolist()
+            # a dozen joints: plain floats (the same operations as numpy's, element-wise)
+            te_l = te.tolist()
+            defl_l = [t / kk for t, kk in zip(te_l, e.kk_l, strict=True)]
+            motor_l = [(d + sp) / rm + off for d, sp, rm, off in zip(
+                defl_l, post.spring_l, e.r_m_l, e.offset_l, strict=True)]
+            margin_j = [min(t - lo, hi - t) for t, lo, hi in zip(
+                te_l, post.t_lo_l, post.t_hi_l, strict=True)]
+            saturated = [m < lo or m > hi for m, lo, hi in zip(
+                motor_l, e.m_lo_l, e.m_hi_l, strict=True)]
             cut = e.split
             for i, name in enumerate(e.fingers):
                 a, z = cut[i], cut[i + 1]
@@ -1350,6 +1409,8 @@ class _Structure:
         else:
             s, room = s.s, s.room
             fn = s[self._normal_rows] + self.fmin
+            if self._cones_only:  # every contact a point contact with a cone: its room
+                return room.copy() if float(fn.min()) >= 0.0 else np.minimum(room, fn)
             out = np.empty(len(fn))
             if self._spin_in_cone:  # the room counts μ τ_n / γ: the tangential force alone
                 t = s[self._tails[:, :2]]
@@ -1396,6 +1457,7 @@ class _ExoRows:
         self.split = np.cumsum([0] + [len(f["joints"]) for f in exo]).tolist()
         for key in ("kk", "r_m", "r_j", "theta0", "offset", "m_lo", "m_hi"):
             setattr(self, key, np.concatenate([f[key] for f in exo]))
+            setattr(self, key + "_l", getattr(self, key).tolist())  # (the results' floats)
 
 
 class _Answer(NamedTuple):
