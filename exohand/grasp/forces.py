@@ -585,6 +585,7 @@ class _CapacityProgram:
         self._base = _Structure(contacts, com=com, hand_exo=hand_exo, human_budget=human_budget,
                                 min_normal=min_normal, point=point, branch=branch)
         self._prog = _Program(self._base, "m")
+        self._values = None  # A's values and b at this call's posture, but for the load
         self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
         self.solved = 0  # programs solved by the last capacity() (the benchmark reports it)
 
@@ -601,6 +602,9 @@ class _CapacityProgram:
         M, c, lo, hi, _ = b.limits.affine(q, T_hand_object, g)
         torque = b.torque_values(M * self.row_scale, c * self.row_scale, lo * self.row_scale,
                                  hi * self.row_scale)
+        # every program's A and b but for the load column (_end): once per call
+        self._values = self._prog.values(torque), self._prog.rhs(np.zeros(6), torque,
+                                                                  bounds=(0.0, MAX_MASS))
         loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
                  for name, a in accelerations.items()}
         implied = len(loads) > 1 and _has_opposite_pair([a - g for a in accelerations.values()])
@@ -651,9 +655,13 @@ class _CapacityProgram:
         return out
 
     def _end(self, w, torque, objective):
+        """The program max m (or min m) with the load m·w: the rest of A and b as kept."""
         self.solved += 1
-        return self._prog.solve(None, None, np.zeros(6), torque, mass_column=w,
-                                bounds=(0.0, MAX_MASS), objective=objective)
+        prog = self._prog
+        data, b = self._values
+        data = data.copy()
+        data[prog.load_pos] = w
+        return prog.run(data, b, *prog.lp_terms(objective))
 
 
 # The capacity's programs of the last few grasp signatures, per thread (:func:`_capacity_program`).
@@ -1558,7 +1566,7 @@ class _Program:
             self.load_pos = pos[np.arange(6), n]
             self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
         self.solver, self.P_last, self.q_last, self._lp = None, None, None, {}
-        self._data_last = None
+        self._data_last, self._csc = None, None
 
     def rebind(self) -> None:
         """Take the constant values of the structure's grasp now (:meth:`_Structure.bind`).
@@ -1617,15 +1625,20 @@ class _Program:
         """
         data = self.values(torque, mass_column=mass_column, extra_column=extra_column)
         b = self.rhs(w, torque, cone_shift=cone_shift, row_shift=row_shift, bounds=bounds)
-        if P is None:  # an LP on the extra variable: max e or min e (the same arrays reused)
-            pdata, q = self._lp.get(objective, (None, None))
-            if pdata is None:
-                pdata, q = np.zeros(len(self.prow)), np.zeros(self.shape[1])
-                q[self.base.n] = -1.0 if objective == "max" else 1.0
-                self._lp[objective] = (pdata, q)
+        if P is None:  # an LP on the extra variable: max e or min e
+            pdata, q = self.lp_terms(objective)
         else:
             pdata = P[self.prow, self.pcol]
         return self.run(data, b, pdata, q)
+
+    def lp_terms(self, objective: str) -> tuple:
+        """P's values and q of max e or min e (the same arrays each time)."""
+        terms = self._lp.get(objective)
+        if terms is None:
+            q = np.zeros(self.shape[1])
+            q[self.base.n] = -1.0 if objective == "max" else 1.0
+            terms = self._lp[objective] = (np.zeros(len(self.prow)), q)
+        return terms
 
     def run(self, data, b, pdata, q, A=None, *, check: bool = True) -> _Solution:
         """Solve with these values (A's ``data``, ``b``, P's ``pdata``, ``q``), kept solver.
@@ -1638,20 +1651,23 @@ class _Program:
         import scipy.sparse as sp
 
         if self.solver is None:
-            s = clarabel.DefaultSettings()
-            s.verbose = False
-            s.presolve_enable = False  # every row kept: later solves only change values
-            s.iterative_refinement_enable = False  # 30 % faster here, the same answers
-            if self.extra is None:
-                # the forces' program: 1e-10, not Clarabel's 1e-8 — a re-solve agrees with a
-                # fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2 iterations
-                # more. The programs on a mass or a margin keep 1e-8 (a capacity to 1e-8).
-                s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
-            N = self.shape[1]
-            self.solver = clarabel.DefaultSolver(
-                sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)), q,
-                sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape), b,
-                self.cones, s)
+            if self._csc is None:  # the settings and the matrices' patterns, once
+                s = clarabel.DefaultSettings()
+                s.verbose = False
+                s.presolve_enable = False  # every row kept: later solves only change values
+                s.iterative_refinement_enable = False  # 30 % faster here, the same answers
+                if self.extra is None:
+                    # the forces' program: 1e-10, not Clarabel's 1e-8 — a re-solve agrees
+                    # with a fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2
+                    # iterations more. The programs on a mass or a margin keep 1e-8 (a
+                    # capacity to 1e-8).
+                    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+                N = self.shape[1]
+                self._csc = (s, sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)),
+                             sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape))
+            s, P_csc, A_csc = self._csc
+            P_csc.data, A_csc.data = pdata, data  # (the solver copies them)
+            self.solver = clarabel.DefaultSolver(P_csc, q, A_csc, b, self.cones, s)
         else:  # only what changed
             same_p = (pdata is self.P_last and q is self.q_last) or (
                 self.P_last is not None and np.array_equal(pdata, self.P_last)
