@@ -586,6 +586,7 @@ class _CapacityProgram:
                                 min_normal=min_normal, point=point, branch=branch)
         self._prog = _Program(self._base, "m")
         self._values = None  # A's values and b at this call's posture, but for the load
+        self._loads = None  # the last call's loads per kg (for its disturbances and pose)
         self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
         self.solved = 0  # programs solved by the last capacity() (the benchmark reports it)
 
@@ -596,18 +597,30 @@ class _CapacityProgram:
 
     def capacity(self, *, gravity, q, T_hand_object, disturbances) -> Capacity:
         b = self._base
-        accelerations = disturbance_set(gravity, disturbances)
+        # the checks and the set, kept for the same values (the pose's check is 35 µs)
+        if disturbances is True or disturbances is False:
+            accelerations = b.limits._checked(f"disturbances {disturbances}", gravity,
+                                              lambda g: disturbance_set(g, disturbances))
+        else:
+            accelerations = disturbance_set(gravity, disturbances)
         g = accelerations["gravity"]
-        R = _rotation(T_hand_object)
+        R = b.limits._checked("R", T_hand_object, _rotation)
         M, c, lo, hi, _ = b.limits.affine(q, T_hand_object, g)
-        torque = b.torque_values(M * self.row_scale, c * self.row_scale, lo * self.row_scale,
-                                 hi * self.row_scale)
+        if self.row_scale != 1.0:
+            M, c, lo, hi = (x * self.row_scale for x in (M, c, lo, hi))
+        torque = b.torque_values(M, c, lo, hi)
         # every program's A and b but for the load column (_end): once per call
         self._values = self._prog.values(torque), self._prog.rhs(np.zeros(6), torque,
                                                                   bounds=(0.0, MAX_MASS))
-        loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
-                 for name, a in accelerations.items()}
-        implied = len(loads) > 1 and _has_opposite_pair([a - g for a in accelerations.values()])
+        kept = self._loads
+        if kept is None or kept[0] is not accelerations or kept[1] is not R:
+            # (both kept above while their values stay: then so are the loads)
+            loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
+                     for name, a in accelerations.items()}
+            implied = len(loads) > 1 and _has_opposite_pair(
+                [a - g for a in accelerations.values()])
+            self._loads = kept = (accelerations, R, loads, implied)
+        loads, implied = dict(kept[2]), kept[3]
         if implied:
             gravity_load = loads.pop("gravity")
         self.solved = 0
@@ -1269,13 +1282,16 @@ class _Structure:
         """‖A_gᵀ z_g‖ of every inequality group (unchanged by scaling its rows)."""
         A, z = sol.A, sol.z
         _, first, _ = self.layout(sol.extra)
-        rows = np.arange(self.n_zero, self.n_zero + self.n_nonneg)
-        out = list(np.abs(z[rows]) * np.linalg.norm(A[rows], axis=1))
-        for row, (_, dim) in zip(first, self.socs, strict=True):
-            out.append(float(np.linalg.norm(A[row:row + dim].T @ z[row:row + dim])))
+        a, e = self.n_zero, self.n_zero + self.n_nonneg
+        Ar = A[a:e]  # (the norms as np.linalg.norm computes them, without its wrapper)
+        out = (np.abs(z[a:e]) * np.sqrt(np.add.reduce(Ar * Ar, axis=1))).tolist()
+        for row, (_, dim) in zip(first.tolist(), self.socs, strict=True):
+            v = A[row:row + dim].T @ z[row:row + dim]
+            out.append(math.sqrt(v.dot(v)))
         for _, rows_eq in self.eq_groups:  # μ = 0 (or γ = 0) rows: equalities, any sign
             r = 6 + np.array(rows_eq)
-            out.append(float(np.linalg.norm(A[r].T @ z[r])))
+            v = A[r].T @ z[r]
+            out.append(math.sqrt(v.dot(v)))
         return np.array(out)
 
     def dual_groups(self, sol) -> tuple[str, ...]:
