@@ -979,9 +979,14 @@ class _Limits:
         if not k:
             return M, np.zeros(0), np.zeros(0), np.zeros(0), maps
         M[self._row_ix, self._col_ix] = np.concatenate(blocks)
-        lo, hi = self._lo0.copy(), self._hi0.copy()  # the SEA ends at θ₀, ∓ the budget
-        if qes:  # each SEA range moves with its spring's preload at θ_exo
-            spring = self._kk_rj * (np.concatenate(qes) - self._theta0)
+        if not qes:  # the human's budget only
+            return M, np.concatenate(cs), self._lo0.copy(), self._hi0.copy(), maps
+        # the SEA ends at θ₀ (∓ the budget at human rows), moved by each spring's preload
+        spring = self._kk_rj * (np.concatenate(qes) - self._theta0)
+        if len(self._exo_rows) == k:  # every row an exo joint's
+            lo, hi = self._lo0 - spring, self._hi0 - spring
+        else:
+            lo, hi = self._lo0.copy(), self._hi0.copy()
             lo[self._exo_rows] -= spring
             hi[self._exo_rows] -= spring
         return M, np.concatenate(cs), lo, hi, maps
