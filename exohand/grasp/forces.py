@@ -336,6 +336,13 @@ def capacity(contacts, *, com=(0.0, 0.0, 0.0), gravity, hand_exo=None, q: dict |
     Capacity
         ``mass`` is ``inf`` when nothing bounds it (no exo, or an unbounded budget), never an
         error.
+
+    Notes
+    -----
+    Safe to call from several threads at once: each thread keeps its own programs of the
+    last :data:`CAPACITY_CACHE_SIZE` grasp signatures (the fingers, contact models and which
+    contacts are frictionless, the hand, budget, point and branch) and rebinds one to the
+    contacts' values; the answer is the one a program built for this call gives, bit for bit.
     """
     problem = _capacity_program(contacts, com=com, hand_exo=hand_exo,
                                 human_budget=human_budget, min_normal=min_normal, point=point,
@@ -705,8 +712,9 @@ def _capacity_program(contacts, *, com, hand_exo, human_budget, min_normal, poin
     are those of a new program, bit for bit). Every input is checked as for a new
     one: the checks that a kept program skips (the fingers against the hand, the number of
     rows) depend on the signature only, and passed when it was built. Memory: per thread at
-    most CAPACITY_CACHE_SIZE programs, each O(contacts × torque rows) numbers (≈ 0.1 MB for
-    a three-finger grasp, with its finger models' copies and its solver).
+    most CAPACITY_CACHE_SIZE programs, each O(contacts × torque rows) numbers with its
+    finger models' copies and its solver (≈ 0.4 MB of resident memory for a three-finger
+    grasp, measured), so ≈ 3 MB per thread that calls capacity().
     """
     cs, com_v, fmin = _Structure.inputs(contacts, com, hand_exo, min_normal, point, branch)
     budget = None if hand_exo is None else _budget(hand_exo, human_budget)
@@ -1420,7 +1428,7 @@ class _Structure:
                                            saturated[a:z], margin_j[a:z]))
             margins = dict(zip(e.joints, margin_j, strict=True))
         return ForceDistribution(
-            bool(feasible), tuple(binding), F, float(np.sqrt(answer.residual @ answer.residual)),
+            bool(feasible), tuple(binding), F, math.sqrt(answer.residual @ answer.residual),
             self.friction_margins(F, answer), tau_f, tau_e, margins, commands, status,
             (float(margin[0]), float(margin[1])))
 
@@ -1511,14 +1519,15 @@ class _Posture:
 
 
 class _Solution:
-    def __init__(self, ok, x, z, status, program, data):
-        self.ok, self.x, self._z, self.status = ok, x, z, status
+    def __init__(self, ok, x, solution, status, program, data):
+        self.ok, self.x, self._solution, self.status = ok, x, solution, status
         self._program, self._data = program, data
 
     @property
     def z(self) -> np.ndarray | None:
-        """The duals (read only for what binds: converted when asked)."""
-        return None if self._z is None else np.array(self._z, dtype=float)
+        """The duals, read only for what binds: taken from the solver's answer when asked."""
+        z = self._solution.z
+        return None if z is None else np.array(z, dtype=float)
 
     @property
     def A(self) -> np.ndarray:
@@ -1668,10 +1677,10 @@ class _Program:
         a dense array, for a faster check of the answer; ``check=False``: ``ok`` is the
         solver's status and a finite x only (the caller checks the answer it returns).
         """
-        import clarabel
-        import scipy.sparse as sp
-
         if self.solver is None:
+            import clarabel
+            import scipy.sparse as sp
+
             if self._csc is None:  # the settings and the matrices' patterns, once
                 s = clarabel.DefaultSettings()
                 s.verbose = False
@@ -1708,7 +1717,7 @@ class _Program:
         # a NaN or inf anywhere makes the sum non-finite (so does an overflow: refused too)
         ok = status in ("Solved", "AlmostSolved") and math.isfinite(sum(xs)) and (
             not check or self._met(data, b, x, A))
-        return _Solution(ok, x, sol.z, status.lower(), self, data)
+        return _Solution(ok, x, sol, status.lower(), self, data)
 
     def _met(self, data, b, x, A=None) -> bool:
         """Whether A x + s = b with s in the cones, within _TOL (the answer is trusted)."""
