@@ -1420,12 +1420,9 @@ class _Structure:
                 te_l, post.t_lo_l, post.t_hi_l, strict=True)]
             saturated = [m < lo or m > hi for m, lo, hi in zip(
                 motor_l, e.m_lo_l, e.m_hi_l, strict=True)]
-            cut = e.split
-            for i, name in enumerate(e.fingers):
-                a, z = cut[i], cut[i + 1]
-                tau_e[name] = te[a:z]
-                commands[name] = tuple(map(MotorCommand, te_l[a:z], defl_l[a:z], motor_l[a:z],
-                                           saturated[a:z], margin_j[a:z]))
+            every = list(map(MotorCommand, te_l, defl_l, motor_l, saturated, margin_j))
+            for name, a, z in e.cuts:
+                tau_e[name], commands[name] = te[a:z], tuple(every[a:z])
             margins = dict(zip(e.joints, margin_j, strict=True))
         return ForceDistribution(
             bool(feasible), tuple(binding), F, math.sqrt(answer.residual @ answer.residual),
@@ -1492,6 +1489,7 @@ class _ExoRows:
         self.fingers = [f["name"] for f in exo]
         self.joints = [j for f in exo for j in f["joints"]]
         self.split = np.cumsum([0] + [len(f["joints"]) for f in exo]).tolist()
+        self.cuts = list(zip(self.fingers, self.split[:-1], self.split[1:], strict=True))
         for key in ("kk", "r_m", "r_j", "theta0", "offset", "m_lo", "m_hi"):
             setattr(self, key, np.concatenate([f[key] for f in exo]))
             setattr(self, key + "_l", getattr(self, key).tolist())  # (the results' floats)
