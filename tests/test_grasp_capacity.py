@@ -489,3 +489,23 @@ def test_kept_programs_are_per_thread(hand, tripod):
     with ThreadPoolExecutor(2) as pool:
         a, b = pool.map(run, [range(4), range(4)])
     assert a == serial and b == serial
+
+
+def test_reported_friction_margins_are_those_of_the_forces(tripod):
+    """ForceQP reads each friction margin from the program's rows: it must equal
+    grasp.friction_margin of the forces it returns — feasible or not (the least-squares
+    forces of an infeasible load pull on some contacts), with μ > 1 (where min(room, f_n)
+    differs from the room at a pressing contact)."""
+    q, T, cs, hx = tripod
+    cs = [grasp.Contact(c.point, c.normal, mu=1.5, finger=c.finger) for c in cs]
+    problem = grasp.ForceQP(cs, hand_exo=hx)
+    rng = np.random.default_rng(7)
+    pulled = 0
+    for _ in range(30):
+        r = problem.solve(np.concatenate([rng.normal(size=3) * 30.0, np.zeros(3)]), q=q,
+                          T_hand_object=T, gravity=[0.0, -G0, 0.0])
+        ref = [grasp.friction_margin(c, f) for c, f in zip(cs, r.forces, strict=True)]
+        np.testing.assert_allclose(r.friction_margins, ref, rtol=0, atol=1e-12)
+        fn = [float(f[:3] @ c.normal) for c, f in zip(cs, r.forces, strict=True)]
+        pulled += min(fn) < 0.0 < max(fn)
+    assert pulled >= 5  # the mixed case is exercised

@@ -1444,7 +1444,9 @@ class _Structure:
             s, room = s.s, s.room
             fn = s[self._normal_rows] + self.fmin
             if self._cones_only:  # every contact a point contact with a cone: its room
-                return room.copy() if float(fn.min()) >= 0.0 else np.minimum(room, fn)
+                if float(fn.min()) >= 0.0:
+                    return room.copy()
+                return np.where(fn < 0.0, np.minimum(room, fn), room)
             out = np.empty(len(fn))
             if self._spin_in_cone:  # the room counts μ τ_n / γ: the tangential force alone
                 t = s[self._tails[:, :2]]
