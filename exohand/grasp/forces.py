@@ -50,6 +50,8 @@ at the joints (taken by the pad's deformation), and friction inside the exo join
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from typing import NamedTuple
 
 import numpy as np
@@ -109,6 +111,7 @@ MAX_MASS = 1e4  # [kg]: a capacity at this bound is reported as inf (nothing lim
 MAX_QP_ROWS = 1024
 _MAX_GRAVITY = GRAVITY_RANGE[1]
 _TOL = 1e-7  # [N, N·m] a constraint met within this counts as met (Clarabel solves to 1e-8)
+_ONE = np.ones(1)
 _BALANCE = "wrench balance (G f = −w has no solution with these contacts)"
 
 
@@ -333,10 +336,17 @@ def capacity(contacts, *, com=(0.0, 0.0, 0.0), gravity, hand_exo=None, q: dict |
     Capacity
         ``mass`` is ``inf`` when nothing bounds it (no exo, or an unbounded budget), never an
         error.
+
+    Notes
+    -----
+    Safe to call from several threads at once: each thread keeps its own programs of the
+    last :data:`CAPACITY_CACHE_SIZE` grasp signatures (the fingers, contact models and which
+    contacts are frictionless, the hand, budget, point and branch) and rebinds one to the
+    contacts' values; the answer is the one a program built for this call gives, bit for bit.
     """
-    problem = _CapacityProgram(contacts, com=com, hand_exo=hand_exo,
-                               human_budget=human_budget, min_normal=min_normal, point=point,
-                               branch=branch)
+    problem = _capacity_program(contacts, com=com, hand_exo=hand_exo,
+                                human_budget=human_budget, min_normal=min_normal, point=point,
+                                branch=branch)
     return problem.capacity(gravity=gravity, q=q, T_hand_object=T_hand_object,
                             disturbances=disturbances)
 
@@ -477,8 +487,7 @@ class ForceQP:
         rhs[:6] = -w
         first = sol = self._least.run(post.data, rhs, post.pdata, qv, check=False)
         if sol.ok:  # checked on the answer returned: the balance exact, then every row
-            answer = b.answer(post, sol.x[:n], w)
-            sol.ok = b.within(answer, post.shift)
+            answer, sol.ok, active = b.checked_answer(post, sol.x[:n], w)
         kept = (1.0, 1.0)
         if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0):
             # The margins do not fit. Friction first (a slip drops the object; a torque at
@@ -506,7 +515,8 @@ class ForceQP:
         if sol.ok:
             if sol is not first:
                 answer = b.answer(post, sol.x[:n], w)
-            return b.result(answer, post, True, b.active_at(answer, lo, hi), sol.status, kept)
+                active = b.active_at(answer, lo, hi)
+            return b.result(answer, post, True, active, sol.status, kept)
         # Infeasible: what binds is what stops the largest fraction s of this load (the
         # duals there), or, if not even s = 0 holds, what the certificate involves — unless
         # no forces at all make this load (w outside G's range: the contacts' geometry).
@@ -550,7 +560,7 @@ class ForceQP:
         post.b_margins = prog.rhs(np.zeros(6), torque, cone_shift=post.d_cone,
                                   row_shift=post.d_rows)
         post.shift = post.b_nominal - post.b_margins  # the margins, row by row
-        b.prepare(post, M, c, maps)
+        b.prepare(post, M, c, lo, hi, maps)
         return M, c, lo, hi, post
 
     def _objective_terms(self, M, c, width):
@@ -582,20 +592,42 @@ class _CapacityProgram:
         self._base = _Structure(contacts, com=com, hand_exo=hand_exo, human_budget=human_budget,
                                 min_normal=min_normal, point=point, branch=branch)
         self._prog = _Program(self._base, "m")
+        self._values = None  # A's values and b at this call's posture, but for the load
+        self._loads = None  # the last call's loads per kg (for its disturbances and pose)
         self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
         self.solved = 0  # programs solved by the last capacity() (the benchmark reports it)
 
+    def rebind(self, cs, com, fmin: float) -> None:
+        """Take another grasp of the same signature (checked contacts, ``com``, f_min)."""
+        self._base.bind(cs, com, fmin)
+        self._prog.rebind()
+
     def capacity(self, *, gravity, q, T_hand_object, disturbances) -> Capacity:
         b = self._base
-        accelerations = disturbance_set(gravity, disturbances)
+        # the checks and the set, kept for the same values (the pose's check is 35 µs)
+        if disturbances is True or disturbances is False:
+            accelerations = b.limits._checked(f"disturbances {disturbances}", gravity,
+                                              lambda g: disturbance_set(g, disturbances))
+        else:
+            accelerations = disturbance_set(gravity, disturbances)
         g = accelerations["gravity"]
-        R = _rotation(T_hand_object)
+        R = b.limits._checked("R", T_hand_object, _rotation)
         M, c, lo, hi, _ = b.limits.affine(q, T_hand_object, g)
-        torque = b.torque_values(M * self.row_scale, c * self.row_scale, lo * self.row_scale,
-                                 hi * self.row_scale)
-        loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
-                 for name, a in accelerations.items()}
-        implied = len(loads) > 1 and _has_opposite_pair([a - g for a in accelerations.values()])
+        if self.row_scale != 1.0:
+            M, c, lo, hi = (x * self.row_scale for x in (M, c, lo, hi))
+        torque = b.torque_values(M, c, lo, hi)
+        # every program's A and b but for the load column (_end): once per call
+        self._values = self._prog.values(torque), self._prog.rhs(np.zeros(6), torque,
+                                                                  bounds=(0.0, MAX_MASS))
+        kept = self._loads
+        if kept is None or kept[0] is not accelerations or kept[1] is not R:
+            # (both kept above while their values stay: then so are the loads)
+            loads = {name: np.concatenate([R.T @ a, np.zeros(3)])  # per kg, about com
+                     for name, a in accelerations.items()}
+            implied = len(loads) > 1 and _has_opposite_pair(
+                [a - g for a in accelerations.values()])
+            self._loads = kept = (accelerations, R, loads, implied)
+        loads, implied = dict(kept[2]), kept[3]
         if implied:
             gravity_load = loads.pop("gravity")
         self.solved = 0
@@ -643,9 +675,64 @@ class _CapacityProgram:
         return out
 
     def _end(self, w, torque, objective):
+        """The program max m (or min m) with the load m·w: the rest of A and b as kept."""
         self.solved += 1
-        return self._prog.solve(None, None, np.zeros(6), torque, mass_column=w,
-                                bounds=(0.0, MAX_MASS), objective=objective)
+        prog = self._prog
+        data, b = self._values
+        data = data.copy()
+        data[prog.load_pos] = w
+        return prog.run(data, b, *prog.lp_terms(objective))
+
+
+# The capacity's programs of the last few grasp signatures, per thread (:func:`_capacity_program`).
+CAPACITY_CACHE_SIZE = 8
+_CAPACITY_CACHE = threading.local()
+
+
+def _signature(cs, hand_exo, budget, point: str, branch: str) -> tuple:
+    """What a grasp's programs are built from, but for the contacts' values (:meth:`bind`).
+
+    Per contact its finger, model and which zero rows and cone it has; the hand (by
+    identity: HandExo and Hand expose copies only, their drives are frozen), the checked
+    budget, the point and the backlash branch.
+    """
+    return (tuple((c.finger, c.model, c.mu == 0.0, c.torsion > 0.0) for c in cs), id(hand_exo),
+            budget, point, branch)
+
+
+def _capacity_program(contacts, *, com, hand_exo, human_budget, min_normal, point,
+                      branch) -> _CapacityProgram:
+    """A :class:`_CapacityProgram` for this grasp: a kept one of its signature, or a new one.
+
+    Building one (the structure, the finger models' copies, the program's pattern) costs
+    ≈ 0.7 ms and depends on the signature only (:func:`_signature`), but for a few arrays.
+    The last :data:`CAPACITY_CACHE_SIZE` signatures' programs are kept per thread
+    (``threading.local``: a solver or a Pinocchio ``Data`` is never shared between threads)
+    and rebound to the new contacts' values (their Clarabel solver built anew: the answers
+    are those of a new program, bit for bit). Every input is checked as for a new
+    one: the checks that a kept program skips (the fingers against the hand, the number of
+    rows) depend on the signature only, and passed when it was built. Memory: per thread at
+    most CAPACITY_CACHE_SIZE programs, each O(contacts × torque rows) numbers with its
+    finger models' copies and its solver (≈ 0.4 MB of resident memory for a three-finger
+    grasp, measured), so ≈ 3 MB per thread that calls capacity().
+    """
+    cs, com_v, fmin = _Structure.inputs(contacts, com, hand_exo, min_normal, point, branch)
+    budget = None if hand_exo is None else _budget(hand_exo, human_budget)
+    key = _signature(cs, hand_exo, budget, point, branch)
+    cache = getattr(_CAPACITY_CACHE, "programs", None)
+    if cache is None:
+        cache = _CAPACITY_CACHE.programs = OrderedDict()
+    kept = cache.get(key)
+    if kept is not None and kept[0] is hand_exo:
+        cache.move_to_end(key)
+        kept[1].rebind(cs, com_v, fmin)
+        return kept[1]
+    problem = _CapacityProgram(cs, com=com_v, hand_exo=hand_exo, human_budget=human_budget,
+                               min_normal=fmin, point=point, branch=branch)
+    cache[key] = (hand_exo, problem)
+    if len(cache) > CAPACITY_CACHE_SIZE:
+        cache.popitem(last=False)
+    return problem
 
 
 def _has_opposite_pair(vectors) -> bool:
@@ -699,26 +786,27 @@ def _combine(intervals: dict, bindings: dict) -> Capacity:
 
 
 def _maps_key(q, T, g):
-    """Bytes that identify (q, T, gravity) exactly, or None (then the maps are recomputed)."""
-    def real(x) -> bytes:
+    """A key that identifies (q, T, gravity) exactly, or None (then the maps are recomputed)."""
+    def real(x) -> tuple:
         # the shape too: the same bytes in another shape must reach the checks (they refuse)
         if type(x) is np.ndarray and x.dtype == np.float64:  # the usual case: no copy
-            return repr(x.shape).encode() + x.tobytes()
+            return x.shape, x.tobytes()
+        if type(x) in (list, tuple) and all(type(v) in (float, int) for v in x):
+            return tuple((type(v), v) for v in x)  # plain numbers (how gravity is given)
         a = np.asarray(x)
         if a.dtype.kind not in "fiu":  # complex, strings, objects: no key (the checks refuse)
             raise TypeError
-        return repr(a.shape).encode() + a.astype(float).tobytes()
+        return a.shape, a.astype(float).tobytes()
 
     try:
-        parts = [b"-" if T is None else real(T), b"-" if g is None else real(g)]
+        key = (None if T is None else real(T), None if g is None else real(g))
         if q is not None:
             if not isinstance(q, dict):
                 return None
-            for name in sorted(q):
-                parts += [name.encode(), real(q[name])]
+            key += tuple((name, real(q[name])) for name in sorted(q))
     except (TypeError, ValueError, AttributeError):
         return None
-    return b"|".join(parts)
+    return key
 
 
 class _Limits:
@@ -737,13 +825,7 @@ class _Limits:
         if hand_exo is None:
             self.budget = None
             return
-        if isinstance(human_budget, _Default):
-            budget = 0.0 if isinstance(hand_exo, HandExo) else HUMAN_BUDGET
-        elif human_budget is None:
-            budget = None
-        else:
-            budget = _nonnegative(human_budget, "human_budget", "N·m")
-        self.budget = budget
+        self.budget = budget = _budget(hand_exo, human_budget)
         hand = hand_exo.hand if isinstance(hand_exo, HandExo) else hand_exo
         seen = set()
         for i, c in enumerate(cs):
@@ -788,11 +870,37 @@ class _Limits:
                 f.update(joints=())
             f["human_joints"] = human if budget is not None else []
             f["human_idx"] = [finger.joint_names.index(j) for j in f["human_joints"]]
+            f["nq"], f["fid"] = finger.nq, finger._point(point)[0]
             for j in f["joints"]:
                 self.rows.append((f"torque limit of {j}", len(self.fingers), "exo"))
             for j in f["human_joints"]:
                 self.rows.append((f"human torque budget at {j}", len(self.fingers), "human"))
             self.fingers.append(f)
+        self._stack()
+
+    def _stack(self) -> None:
+        """Where each torque row's values go in M, and the rows' constant bounds, stacked.
+
+        Rows per finger: its exo joints, then its human ones (what :meth:`affine` stacks).
+        """
+        cols, lo0, hi0, exo_rows = [], [], [], []
+        for f in self.fingers:
+            r, h = len(f["joints"]), len(f["human_idx"])
+            exo_rows += range(len(cols), len(cols) + r)
+            cols += [f["col"]] * (r + h)
+            if r:
+                lo0 += f["t_lo0"].tolist()
+                hi0 += f["t_hi0"].tolist()
+            if h:
+                lo0 += [-self.budget] * h
+                hi0 += [self.budget] * h
+        self._row_ix = np.arange(len(cols))[:, None]
+        self._col_ix = np.array(cols, dtype=np.int64).reshape(-1, 1) + np.arange(3)
+        self._lo0, self._hi0 = np.array(lo0, dtype=float), np.array(hi0, dtype=float)
+        self._exo_rows = np.array(exo_rows, dtype=np.int64)
+        exo = [f for f in self.fingers if f["module"] is not None]
+        self._kk_rj = np.concatenate([f["kk"] * f["r_j"] for f in exo]) if exo else None
+        self._theta0 = np.concatenate([f["theta0"] for f in exo]) if exo else None
 
     def _checked(self, slot: str, x, check):
         """``check(x)``, kept for the same values (the pose's orthonormality check is 35 µs)."""
@@ -828,7 +936,6 @@ class _Limits:
 
     def affine(self, q, T_hand_object, gravity):
         """(M, c, lo, hi, per-finger maps): every torque row's τ = M f + c ∈ [lo, hi]."""
-        k = len(self.rows)
         if not self.fingers:
             if T_hand_object is not None:
                 _rotation(T_hand_object)
@@ -840,49 +947,57 @@ class _Limits:
         if not isinstance(q, dict):
             raise InvalidInputError(
                 f"q must be a dict of finger name to joint angles, got {type(q).__name__}")
+        import pinocchio as pin
+
         # per finger: the object frame's rotation into its base frame; gravity set in its
         # own model copy (both kept while the pose and gravity stay the same)
         R_fo = self._checked("T", T_hand_object, self._rotations)
         has_g = gravity is not None and self._checked("g", gravity, self._set_gravity)
-        M = np.zeros((k, self.n))
-        c, lo, hi = np.zeros(k), np.zeros(k), np.zeros(k)
-        maps, row = [], 0
+        blocks, cs, qes, maps = [], [], [], []  # each finger's rows, stacked once at the end
         for f, R in zip(self.fingers, R_fo, strict=True):
-            name, finger = f["name"], f["finger"]
+            name, model, data = f["name"], f["model"], f["data"]
             if name not in q:
                 raise InvalidInputError(f"q has no angles for finger '{name}'")
-            qf = as_vector(q[name], finger.nq, f"q[{name!r}]", "rad")
-            J = finger.jacobian(qf, point=self.point)  # (3, n) in the base frame
+            qf = as_vector(q[name], f["nq"], f"q[{name!r}]", "rad")
+            # the pad's (3, n) Jacobian in the base frame (Finger.jacobian, on the own copy:
+            # its gravity does not enter), then the links' weight on the same data
+            J = pin.computeFrameJacobian(model, data, qf, f["fid"], pin.LOCAL_WORLD_ALIGNED)[:3]
             Mf = J.T @ R  # τ_f = Jᵀ R_bhᵀ R_ho f_i + bias
             bias = PASSIVE_STIFFNESS * (qf - f["rest"])  # passive_torques
             if has_g:  # the links' weight (the model's gravity set by _set_gravity)
-                bias += _link_gravity(f["model"], f["data"], qf)
-            m = {"Mf": Mf, "cf": bias}
-            col = f["col"]
+                bias += pin.computeGeneralizedGravity(model, data, qf)
+            maps.append({"Mf": Mf, "cf": bias})
             idx = f["human_idx"]
             if f["module"] is not None:
                 qe, Jfe = f["module"].exo_angles_and_jacobian(qf)
                 Me, ce = Jfe.T @ Mf, Jfe.T @ bias
-                spring = f["kk"] * f["r_j"] * (qe - f["theta0"])
-                t_lo, t_hi = f["t_lo0"] - spring, f["t_hi0"] - spring
-                r = len(f["joints"])
-                M[row:row + r, col:col + 3] = Me
-                c[row:row + r], lo[row:row + r], hi[row:row + r] = ce, t_lo, t_hi
-                row += r
-                m.update(M=Me, c=ce, qe=qe, lo=t_lo, hi=t_hi)
+                blocks.append(Me)
+                cs.append(ce)
+                qes.append(qe)
+                maps[-1]["qe"] = qe
                 if idx:
                     A = f["module"].applied_map(qe)[idx]
-                    Mh, ch = Mf[idx] - A @ Me, bias[idx] - A @ ce
+                    blocks.append(Mf[idx] - A @ Me)
+                    cs.append(bias[idx] - A @ ce)
             elif idx:
-                Mh, ch = Mf[idx], bias[idx]
-            if idx:
-                r = len(idx)
-                M[row:row + r, col:col + 3] = Mh
-                c[row:row + r] = ch
-                lo[row:row + r], hi[row:row + r] = -self.budget, self.budget
-                row += r
-            maps.append(m)
-        return M, c, lo, hi, maps
+                blocks.append(Mf[idx])
+                cs.append(bias[idx])
+        k = len(self.rows)
+        M = np.zeros((k, self.n))
+        if not k:
+            return M, np.zeros(0), np.zeros(0), np.zeros(0), maps
+        M[self._row_ix, self._col_ix] = np.concatenate(blocks)
+        if not qes:  # the human's budget only
+            return M, np.concatenate(cs), self._lo0.copy(), self._hi0.copy(), maps
+        # the SEA ends at θ₀ (∓ the budget at human rows), moved by each spring's preload
+        spring = self._kk_rj * (np.concatenate(qes) - self._theta0)
+        if len(self._exo_rows) == k:  # every row an exo joint's
+            lo, hi = self._lo0 - spring, self._hi0 - spring
+        else:
+            lo, hi = self._lo0.copy(), self._hi0.copy()
+            lo[self._exo_rows] -= spring
+            hi[self._exo_rows] -= spring
+        return M, np.concatenate(cs), lo, hi, maps
 
 
 class _Structure:
@@ -896,40 +1011,25 @@ class _Structure:
     """
 
     def __init__(self, contacts, *, com, hand_exo, human_budget, min_normal, point, branch):
-        cs = _contacts(contacts)
-        check_name(point, ("pad", "tip"), "point")
-        check_name(branch, ("up", "down"), "backlash branch")
-        self.fmin = _nonnegative(min_normal, "min_normal", "N")
-        if hand_exo is not None:
-            instance(hand_exo, (HandExo, Hand), "hand_exo",
-                     "an exohand.HandExo, an exohand.Hand (no exo) or None")
-        self.cs = cs
-        self.com = reference_point(com)
-        self.G = grasp_matrix(cs, com=self.com)
-        self.n = self.G.shape[1]
-        self.G_pinv = np.linalg.pinv(self.G)
+        cs, com, fmin = _Structure.inputs(contacts, com, hand_exo, min_normal, point, branch)
         self.offsets = np.cumsum([0] + [c.size for c in cs])
+        self.n = int(self.offsets[-1])
         self.limits = _Limits(cs, self.offsets, hand_exo, human_budget, point, branch)
-        eq = []  # zero-cone rows beyond the balance: (contact, row over its variables)
-        eq_groups = []  # (name, its rows' indices within eq)
+        # zero-cone rows beyond the balance: the contact and the columns of each (their values
+        # are the contacts' own: bind), and their groups' names with their rows within eq
+        eq_cols, eq_groups = [], []
         for i, c in enumerate(cs):
-            t1, t2 = c.tangents
+            o = int(self.offsets[i])
             if c.mu == 0.0:  # exact: no tangential force at all, and no margin to keep
                 eq_groups.append((f"no friction at contact {i}{_on(c)} (mu = 0)",
-                                  [len(eq), len(eq) + 1]))
-                eq += [(i, np.append(t1, 0.0)[:c.size]), (i, np.append(t2, 0.0)[:c.size])]
+                                  [len(eq_cols), len(eq_cols) + 1]))
+                eq_cols += [(i, np.arange(o, o + 3))] * 2
             if c.model == "soft" and (c.torsion == 0.0 or c.mu == 0.0):
-                eq_groups.append((f"no torsion at contact {i}{_on(c)}", [len(eq)]))
-                eq.append((i, np.array([0.0, 0.0, 0.0, 1.0])))
-        self.eq, self.eq_groups = eq, eq_groups
-        E = np.zeros((len(eq), self.n))
-        for r, (i, vec) in enumerate(eq):
-            E[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
-        self.eq_matrix = np.vstack([self.G, E])
-        # (no zero rows beyond the balance: the same pseudo-inverse)
-        self.eq_pinv = np.linalg.pinv(self.eq_matrix) if eq else self.G_pinv
-        self.eq_zeros = np.zeros(len(eq))
-        self.n_zero = 6 + len(eq)
+                eq_groups.append((f"no torsion at contact {i}{_on(c)}", [len(eq_cols)]))
+                eq_cols.append((i, np.array([o + 3])))
+        self._eq_cols, self.eq_groups = eq_cols, eq_groups
+        self.eq_zeros = np.zeros(len(eq_cols))
+        self.n_zero = 6 + len(eq_cols)
         self.k = len(self.limits.rows)
         self.n_nonneg = len(cs) + 2 * self.k
         self.t_rows = np.arange(self.n_zero + len(cs), self.n_zero + len(cs) + 2 * self.k)
@@ -941,19 +1041,13 @@ class _Structure:
                 f"the force program would have {rows} inequality rows ({len(cs)} contacts + "
                 f"the limits); at most {MAX_QP_ROWS}: use fewer contacts")
         self.inequality_rows = rows
-        self._normals = np.array([c.normal for c in cs])
         self._soc_contacts = np.array([i for i, _ in self.socs], dtype=int)
-        self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
         self._uniform = len({c.size for c in cs}) == 1
-        self._mu = np.array([c.mu for c in cs])
         self._soft = np.array([i for i, c in enumerate(cs) if c.model == "soft"], dtype=int)
-        self._torsion = np.array([cs[i].torsion for i in self._soft])
         self._frictionless = np.array([i for i, c in enumerate(cs) if c.mu == 0.0], dtype=int)
         self._spin_in_cone = any(d == 4 for _, d in self.socs)
+        self._cones_only = all(c.model == "point" and c.mu > 0.0 for c in cs)
         self._exo = _ExoRows(self.limits)
-        # x ↦ the point of the balance (and the zero rows) nearest x: x − E⁺(E x − (−w, 0))
-        self.eq_project = np.eye(self.n) - self.eq_pinv @ self.eq_matrix
-        self.eq_load = self.eq_pinv[:, :6]
         # rows of the least-force program (no extra variable): the minimum normal forces,
         # each cone's head and its tail (index `rows`: a padded zero)
         self._normal_rows = slice(self.n_zero, self.n_zero + len(cs))
@@ -961,6 +1055,9 @@ class _Structure:
         self._tails = np.full((len(self.socs), 3), m, dtype=np.int64)
         for j, ((_, dim), row) in enumerate(zip(self.socs, self._heads, strict=True)):
             self._tails[j, :dim - 1] = np.arange(row + 1, row + dim)
+        self._heads_list = self._heads.tolist()  # (the cones of checked_answer, on floats)
+        self._tails_list = [list(range(h + 1, h + d)) for h, (_, d) in zip(
+            self._heads_list, self.socs, strict=True)]
         # the stacked answer's layout (:meth:`answer`): slacks (and a padded 0) | τ | finger
         # torques, and each finger's rows among the last
         m, _, _ = self.layout(False)
@@ -976,13 +1073,88 @@ class _Structure:
         # a soft finger's moment (index n: a padded zero for point contacts) and its scale
         self._spin_idx = np.array([self.offsets[i] + 3 if d == 4 else self.n
                                    for i, d in self.socs], dtype=int)
-        self._spin_scale = np.array([cs[i].mu / cs[i].torsion if d == 4 else 0.0
-                                     for i, d in self.socs])
         self.names = ([f"minimum normal force of contact {i}{_on(c)}" for i, c in enumerate(cs)]
                       + [f"{name} (upper)" for name, _, _ in self.limits.rows]
                       + [f"{name} (lower)" for name, _, _ in self.limits.rows]
                       + [f"friction cone of contact {i}{_on(cs[i])}" for i, _ in self.socs]
                       + [name for name, _ in eq_groups])
+        self.bind(cs, com, fmin)
+
+    @staticmethod
+    def inputs(contacts, com, hand_exo, min_normal, point, branch) -> tuple:
+        """The checked contacts, ``com`` [m] and minimum normal force [N] (the checks first)."""
+        cs = _contacts(contacts)
+        check_name(point, ("pad", "tip"), "point")
+        check_name(branch, ("up", "down"), "backlash branch")
+        fmin = _nonnegative(min_normal, "min_normal", "N")
+        if hand_exo is not None:
+            instance(hand_exo, (HandExo, Hand), "hand_exo",
+                     "an exohand.HandExo, an exohand.Hand (no exo) or None")
+        return cs, reference_point(com), fmin
+
+    def bind(self, cs, com, fmin: float) -> None:
+        """Set what depends on the contacts' values: points, normals, μ, γ, ``com``, f_min.
+
+        ``cs`` (checked) has the signature the structure was built for (:func:`_signature`):
+        the same fingers, models, sizes and zero rows. Everything is computed first, then
+        set, so an error leaves the structure as it was.
+        """
+        G = grasp_matrix(cs, com=com)
+        eq = []  # the zero rows' vectors over their contact's variables
+        for i, c in enumerate(cs):
+            t1, t2 = c.tangents
+            if c.mu == 0.0:
+                eq += [(i, np.append(t1, 0.0)[:c.size]), (i, np.append(t2, 0.0)[:c.size])]
+            if c.model == "soft" and (c.torsion == 0.0 or c.mu == 0.0):
+                eq.append((i, np.array([0.0, 0.0, 0.0, 1.0])))
+        E = np.zeros((len(eq), self.n))
+        for r, (i, vec) in enumerate(eq):
+            E[r, self.offsets[i]:self.offsets[i] + len(vec)] = vec
+        eq_matrix = np.vstack([G, E])
+        spin_scale = np.array([cs[i].mu / cs[i].torsion if d == 4 else 0.0
+                               for i, d in self.socs])
+        self.cs, self.com, self.fmin, self.G = cs, com, fmin, G
+        self.eq, self.eq_matrix, self._pinv, self._z_base = eq, eq_matrix, None, None
+        self._normals = np.array([c.normal for c in cs])
+        self._soc_mu = np.array([cs[i].mu for i, _ in self.socs])
+        self._mu = np.array([c.mu for c in cs])
+        self._torsion = np.array([cs[i].torsion for i in self._soft])
+        self._spin_scale = spin_scale
+
+    def _pinvs(self) -> tuple:
+        """(G⁺, E⁺, the projection P, its load map L, [P, −L]), on first use per grasp.
+
+        The forces' answers need them, a capacity does not (two SVDs).
+        """
+        if self._pinv is None:
+            G_pinv = np.linalg.pinv(self.G)
+            # (no zero rows beyond the balance: the same pseudo-inverse)
+            eq_pinv = np.linalg.pinv(self.eq_matrix) if self.eq else G_pinv
+            # x ↦ the point of the balance (and the zero rows) nearest x: x − E⁺(E x − (−w, 0))
+            project = np.eye(self.n) - eq_pinv @ self.eq_matrix
+            load = eq_pinv[:, :6]
+            self._pinv = (G_pinv, eq_pinv, project, load, np.hstack([project, -load]))
+        return self._pinv
+
+    @property
+    def G_pinv(self) -> np.ndarray:
+        """G⁺ (n × 6)."""
+        return self._pinvs()[0]
+
+    @property
+    def eq_pinv(self) -> np.ndarray:
+        """The pseudo-inverse of the zero rows (the balance and the rows of μ = 0, γ = 0)."""
+        return self._pinvs()[1]
+
+    @property
+    def eq_project(self) -> np.ndarray:
+        """The projection x ↦ x − E⁺ E x onto the zero rows' null space (n × n)."""
+        return self._pinvs()[2]
+
+    @property
+    def eq_load(self) -> np.ndarray:
+        """E⁺'s balance columns (n × 6): the projection's load term."""
+        return self._pinvs()[3]
 
     def layout(self, extra: bool):
         """(rows of one copy, first rows of the cones, the bound rows of e or None)."""
@@ -1023,12 +1195,27 @@ class _Structure:
                 A[row + 3, o + 3] = -ct.mu / ct.torsion
         return A, b
 
-    def pattern(self, extra: bool, A=None) -> np.ndarray:
-        """Where a copy's A can be non-zero (fixed: the solver's values are updated in it)."""
-        if A is None:
-            A, _ = self.constant_rows(extra)
-        P = A != 0.0
-        P[:6, :self.n] = True  # G (its zeros depend on the contact points)
+    def pattern(self, extra: bool) -> np.ndarray:
+        """Where a copy's A can be non-zero, from the contacts' signature alone.
+
+        Not from A's values (a normal along an axis has zeros): a kept solver then takes the
+        values of any grasp of the same signature (:func:`_capacity_program`).
+        """
+        n = self.n
+        m, first, bounds = self.layout(extra)
+        P = np.zeros((m, n + (1 if extra else 0)), dtype=bool)
+        P[:6, :n] = True  # G
+        for r, (_, cols) in enumerate(self._eq_cols, start=6):
+            P[r, cols] = True
+        for i in range(len(self.cs)):  # −n·f ≤ −f_min
+            P[self.n_zero + i, self.offsets[i]:self.offsets[i] + 3] = True
+        if extra:
+            P[bounds[0], n] = P[bounds[1], n] = True
+        for (i, dim), row in zip(self.socs, first, strict=True):
+            o = self.offsets[i]
+            P[row:row + 3, o:o + 3] = True
+            if dim == 4:
+                P[row + 3, o + 3] = True
         for j, (_, fi, _) in enumerate(self.limits.rows):
             col = self.limits.fingers[fi]["col"]
             P[self.t_rows[j], col:col + 3] = True
@@ -1074,7 +1261,8 @@ class _Structure:
         stacked rows (:meth:`prepare`) give the slacks, τ and the finger torques.
         """
         if project:
-            x = self.eq_project @ x - self.eq_load @ w
+            _, _, eq_project, eq_load, _ = self._pinvs()
+            x = eq_project @ x - eq_load @ w
         y = post.Y @ x + post.y0
         a, c, d = self._answer_cuts
         s = y[:a]
@@ -1107,13 +1295,16 @@ class _Structure:
         """‖A_gᵀ z_g‖ of every inequality group (unchanged by scaling its rows)."""
         A, z = sol.A, sol.z
         _, first, _ = self.layout(sol.extra)
-        rows = np.arange(self.n_zero, self.n_zero + self.n_nonneg)
-        out = list(np.abs(z[rows]) * np.linalg.norm(A[rows], axis=1))
-        for row, (_, dim) in zip(first, self.socs, strict=True):
-            out.append(float(np.linalg.norm(A[row:row + dim].T @ z[row:row + dim])))
+        a, e = self.n_zero, self.n_zero + self.n_nonneg
+        Ar = A[a:e]  # (the norms as np.linalg.norm computes them, without its wrapper)
+        out = (np.abs(z[a:e]) * np.sqrt(np.add.reduce(Ar * Ar, axis=1))).tolist()
+        for row, (_, dim) in zip(first.tolist(), self.socs, strict=True):
+            v = A[row:row + dim].T @ z[row:row + dim]
+            out.append(math.sqrt(v.dot(v)))
         for _, rows_eq in self.eq_groups:  # μ = 0 (or γ = 0) rows: equalities, any sign
             r = 6 + np.array(rows_eq)
-            out.append(float(np.linalg.norm(A[r].T @ z[r])))
+            v = A[r].T @ z[r]
+            out.append(math.sqrt(v.dot(v)))
         return np.array(out)
 
     def dual_groups(self, sol) -> tuple[str, ...]:
@@ -1136,7 +1327,7 @@ class _Structure:
         keep = keep[np.argsort(-act[keep], kind="stable")]
         return tuple(self.names[i] for i in keep)
 
-    def prepare(self, post, M, c, maps) -> None:
+    def prepare(self, post, M, c, lo, hi, maps) -> None:
         """Store in ``post`` the maps that turn one solver answer into a result at once.
 
         One stacked affine map of the forces gives every row's slack without the margins,
@@ -1144,20 +1335,67 @@ class _Structure:
         joint come out in one pass (drives.JointDrive.command, vectorised).
         """
         fingers = self.limits.fingers
-        Mf = np.zeros((self._finger_cuts[-1], self.n))
-        for f, m, a, z in zip(fingers, maps, self._finger_cuts[:-1], self._finger_cuts[1:],
-                              strict=True):
-            Mf[a:z, f["col"]:f["col"] + 3] = m["Mf"]
-        cf = np.concatenate([m["cf"] for m in maps]) if maps else np.zeros(0)
-        # y = Y x + y₀, rows: the slacks b − A x (and a padded 0) | τ | the finger torques
-        post.Y = np.vstack([-post.A, np.zeros((1, self.n)), M, Mf])
-        post.y0 = np.concatenate([post.b_nominal, [0.0], c, cf])
+        n, ly = self.n, self._answer_cuts[2]
+        m, t0, f0 = self._answer_cuts[0] - 1, self._answer_cuts[0], self._answer_cuts[1]
+        if self._z_base is None:  # the constant rows: the padded 0, the residual G x + w
+            Z = np.zeros((ly + 6 + len(self.cs) + 2 * self.k + self.n_nonneg, n + 7))
+            Z[ly:ly + 6, :n], Z[ly:ly + 6, n:n + 6] = self.G, np.eye(6)
+            self._z_base = Z
+        Z = self._z_base.copy()
+        # rows y = Y x + y₀ (u = (x, w, 1)): the slacks b − A x (and a padded 0) | τ | the
+        # finger torques
+        Z[:m, :n], Z[:m, -1] = -post.A, post.b_nominal
+        Z[t0:f0, :n], Z[t0:f0, -1] = M, c
+        for f, mp, a, z in zip(fingers, maps, self._finger_cuts[:-1], self._finger_cuts[1:],
+                               strict=True):
+            Z[f0 + a:f0 + z, f["col"]:f["col"] + 3], Z[f0 + a:f0 + z, -1] = mp["Mf"], mp["cf"]
+        # then what binds in `names` order before the cones (the minimum normal forces'
+        # slacks, hi − τ, τ − lo), and the nonnegative rows' slacks less the margins
+        r0, r1 = ly + 6, ly + 6 + len(self.cs)
+        r2, r3 = r1 + self.k, r1 + 2 * self.k
+        Z[r0:r1] = Z[self._normal_rows]
+        Z[r1:r2], Z[r2:r3] = -Z[t0:f0], Z[t0:f0]
+        Z[r1:r2, -1] += hi
+        Z[r2:r3, -1] -= lo
+        z0, z1 = self.n_zero, self.n_zero + self.n_nonneg
+        Z[r3:] = Z[z0:z1]
+        Z[r3:, -1] -= post.shift[z0:z1]
+        post.Z, post.Y, post.y0 = Z, Z[:ly, :n], Z[:ly, -1]
+        post.head_shift = post.shift[self._heads].tolist()
         exo = [m for f, m in zip(fingers, maps, strict=True) if f["module"] is not None]
         if exo:
             e = self._exo
             post.spring = e.r_j * (np.concatenate([m["qe"] for m in exo]) - e.theta0)
-            post.t_lo = np.concatenate([m["lo"] for m in exo])
-            post.t_hi = np.concatenate([m["hi"] for m in exo])
+            post.t_lo, post.t_hi = lo[e.rows], hi[e.rows]
+            post.spring_l = post.spring.tolist()
+            post.t_lo_l, post.t_hi_l = post.t_lo.tolist(), post.t_hi.tolist()
+
+    def checked_answer(self, post, x, w) -> tuple:
+        """(:class:`_Answer`, whether it meets the margins, what binds) for a solver's x.
+
+        :meth:`answer`, :meth:`within` and :meth:`active_at` in two products (the projection,
+        then the rows :meth:`prepare` stacks; the same numbers to rounding) and plain floats
+        for the few cones; what binds is None when the margins are not met.
+        """
+        n = self.n
+        u = np.concatenate((x, w, _ONE))  # (x, w, 1): x projected onto the balance first
+        u[:n] = self._pinvs()[4] @ u[:n + 6]
+        z = post.Z @ u
+        zl = z.tolist()  # (the checks on plain floats: a hundred numbers)
+        a, c, d = self._answer_cuts
+        r_end = d + 6
+        a_end = r_end + len(self.cs) + 2 * self.k
+        rooms = [zl[head] - math.sqrt(sum(zl[t] * zl[t] for t in tail))
+                 for head, tail in zip(self._heads_list, self._tails_list, strict=True)]
+        answer = _Answer(u[:n], z[:a], np.array(rooms), z[a:c], z[c:d], self._finger_cuts,
+                         z[d:r_end])
+        if min(zl[a_end:]) < -_TOL or any(
+                r - h < -_TOL for r, h in zip(rooms, post.head_shift, strict=True)):
+            return answer, False, None
+        act = [i for i, v in enumerate(zl[r_end:a_end]) if v <= _TOL]
+        k = a_end - r_end
+        act += [k + j for j, r in enumerate(rooms) if r <= _TOL]
+        return answer, True, tuple(self.names[i] for i in act)
 
     def result(self, answer, post, feasible, binding, status, margin) -> ForceDistribution:
         cs, x = self.cs, answer.x
@@ -1173,20 +1411,21 @@ class _Structure:
         e = self._exo
         if e is not None:
             te = answer.tau[e.rows]
-            deflection = te / e.kk
-            motor = (deflection + post.spring) / e.r_m + e.offset
-            margin_j = np.minimum(te - post.t_lo, post.t_hi - te).tolist()
-            saturated = ((motor < e.m_lo) | (motor > e.m_hi)).tolist()
-            te_l, defl_l, motor_l = te.tolist(), deflection.tolist(), motor.tolist()
-            cut = e.split
-            for i, name in enumerate(e.fingers):
-                a, z = cut[i], cut[i + 1]
-                tau_e[name] = te[a:z]
-                commands[name] = tuple(map(MotorCommand, te_l[a:z], defl_l[a:z], motor_l[a:z],
-                                           saturated[a:z], margin_j[a:z]))
+            # a dozen joints: plain floats (the same operations as numpy's, element-wise)
+            te_l = te.tolist()
+            defl_l = [t / kk for t, kk in zip(te_l, e.kk_l, strict=True)]
+            motor_l = [(d + sp) / rm + off for d, sp, rm, off in zip(
+                defl_l, post.spring_l, e.r_m_l, e.offset_l, strict=True)]
+            margin_j = [min(t - lo, hi - t) for t, lo, hi in zip(
+                te_l, post.t_lo_l, post.t_hi_l, strict=True)]
+            saturated = [m < lo or m > hi for m, lo, hi in zip(
+                motor_l, e.m_lo_l, e.m_hi_l, strict=True)]
+            every = list(map(MotorCommand, te_l, defl_l, motor_l, saturated, margin_j))
+            for name, a, z in e.cuts:
+                tau_e[name], commands[name] = te[a:z], tuple(every[a:z])
             margins = dict(zip(e.joints, margin_j, strict=True))
         return ForceDistribution(
-            bool(feasible), tuple(binding), F, float(np.sqrt(answer.residual @ answer.residual)),
+            bool(feasible), tuple(binding), F, math.sqrt(answer.residual @ answer.residual),
             self.friction_margins(F, answer), tau_f, tau_e, margins, commands, status,
             (float(margin[0]), float(margin[1])))
 
@@ -1204,6 +1443,10 @@ class _Structure:
         else:
             s, room = s.s, s.room
             fn = s[self._normal_rows] + self.fmin
+            if self._cones_only:  # every contact a point contact with a cone: its room
+                if float(fn.min()) >= 0.0:
+                    return room.copy()
+                return np.where(fn < 0.0, np.minimum(room, fn), room)
             out = np.empty(len(fn))
             if self._spin_in_cone:  # the room counts μ τ_n / γ: the tangential force alone
                 t = s[self._tails[:, :2]]
@@ -1248,8 +1491,10 @@ class _ExoRows:
         self.fingers = [f["name"] for f in exo]
         self.joints = [j for f in exo for j in f["joints"]]
         self.split = np.cumsum([0] + [len(f["joints"]) for f in exo]).tolist()
+        self.cuts = list(zip(self.fingers, self.split[:-1], self.split[1:], strict=True))
         for key in ("kk", "r_m", "r_j", "theta0", "offset", "m_lo", "m_hi"):
             setattr(self, key, np.concatenate([f[key] for f in exo]))
+            setattr(self, key + "_l", getattr(self, key).tolist())  # (the results' floats)
 
 
 class _Answer(NamedTuple):
@@ -1274,14 +1519,15 @@ class _Posture:
 
 
 class _Solution:
-    def __init__(self, ok, x, z, status, program, data):
-        self.ok, self.x, self._z, self.status = ok, x, z, status
+    def __init__(self, ok, x, solution, status, program, data):
+        self.ok, self.x, self._solution, self.status = ok, x, solution, status
         self._program, self._data = program, data
 
     @property
     def z(self) -> np.ndarray | None:
-        """The duals (read only for what binds: converted when asked)."""
-        return None if self._z is None else np.array(self._z, dtype=float)
+        """The duals, read only for what binds: taken from the solver's answer when asked."""
+        z = self._solution.z
+        return None if z is None else np.array(z, dtype=float)
 
     @property
     def A(self) -> np.ndarray:
@@ -1309,7 +1555,7 @@ class _Program:
         self.base, self.extra = base, extra
         ext = extra is not None
         A, b = base.constant_rows(ext)
-        pattern = base.pattern(ext, A)
+        pattern = base.pattern(ext)
         self.shape = A.shape
         cols, rows = np.nonzero(pattern.T)  # column-major: CSC order
         self.rows, self.cols = rows, cols
@@ -1350,7 +1596,19 @@ class _Program:
             self.load_pos = pos[np.arange(6), n]
             self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
         self.solver, self.P_last, self.q_last, self._lp = None, None, None, {}
-        self._data_last = None
+        self._data_last, self._csc = None, None
+
+    def rebind(self) -> None:
+        """Take the constant values of the structure's grasp now (:meth:`_Structure.bind`).
+
+        The solver is built anew at the next solve: Clarabel's data update keeps the
+        equilibration of the data it was built with, so a kept solver would answer another
+        grasp to its tolerance only (measured: 7e-9 relative), and differently after
+        different grasps; a new one answers exactly as a new program does.
+        """
+        A, self.b0 = self.base.constant_rows(self.extra is not None)
+        self.data0 = A[self.rows, self.cols]
+        self.solver, self.P_last, self.q_last, self._data_last = None, None, None, None
 
     def values(self, torque, *, mass_column=None, extra_column=None) -> np.ndarray:
         """A's values (CSC order) with the torque rows and the extra column filled in."""
@@ -1397,15 +1655,20 @@ class _Program:
         """
         data = self.values(torque, mass_column=mass_column, extra_column=extra_column)
         b = self.rhs(w, torque, cone_shift=cone_shift, row_shift=row_shift, bounds=bounds)
-        if P is None:  # an LP on the extra variable: max e or min e (the same arrays reused)
-            pdata, q = self._lp.get(objective, (None, None))
-            if pdata is None:
-                pdata, q = np.zeros(len(self.prow)), np.zeros(self.shape[1])
-                q[self.base.n] = -1.0 if objective == "max" else 1.0
-                self._lp[objective] = (pdata, q)
+        if P is None:  # an LP on the extra variable: max e or min e
+            pdata, q = self.lp_terms(objective)
         else:
             pdata = P[self.prow, self.pcol]
         return self.run(data, b, pdata, q)
+
+    def lp_terms(self, objective: str) -> tuple:
+        """P's values and q of max e or min e (the same arrays each time)."""
+        terms = self._lp.get(objective)
+        if terms is None:
+            q = np.zeros(self.shape[1])
+            q[self.base.n] = -1.0 if objective == "max" else 1.0
+            terms = self._lp[objective] = (np.zeros(len(self.prow)), q)
+        return terms
 
     def run(self, data, b, pdata, q, A=None, *, check: bool = True) -> _Solution:
         """Solve with these values (A's ``data``, ``b``, P's ``pdata``, ``q``), kept solver.
@@ -1414,24 +1677,27 @@ class _Program:
         a dense array, for a faster check of the answer; ``check=False``: ``ok`` is the
         solver's status and a finite x only (the caller checks the answer it returns).
         """
-        import clarabel
-        import scipy.sparse as sp
-
         if self.solver is None:
-            s = clarabel.DefaultSettings()
-            s.verbose = False
-            s.presolve_enable = False  # every row kept: later solves only change values
-            s.iterative_refinement_enable = False  # 30 % faster here, the same answers
-            if self.extra is None:
-                # the forces' program: 1e-10, not Clarabel's 1e-8 — a re-solve agrees with a
-                # fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2 iterations
-                # more. The programs on a mass or a margin keep 1e-8 (a capacity to 1e-8).
-                s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
-            N = self.shape[1]
-            self.solver = clarabel.DefaultSolver(
-                sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)), q,
-                sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape), b,
-                self.cones, s)
+            import clarabel
+            import scipy.sparse as sp
+
+            if self._csc is None:  # the settings and the matrices' patterns, once
+                s = clarabel.DefaultSettings()
+                s.verbose = False
+                s.presolve_enable = False  # every row kept: later solves only change values
+                s.iterative_refinement_enable = False  # 30 % faster here, the same answers
+                if self.extra is None:
+                    # the forces' program: 1e-10, not Clarabel's 1e-8 — a re-solve agrees
+                    # with a fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2
+                    # iterations more. The programs on a mass or a margin keep 1e-8 (a
+                    # capacity to 1e-8).
+                    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+                N = self.shape[1]
+                self._csc = (s, sp.csc_matrix((pdata, self.prow, self.pindptr), shape=(N, N)),
+                             sp.csc_matrix((data, self.rows, self.indptr), shape=self.shape))
+            s, P_csc, A_csc = self._csc
+            P_csc.data, A_csc.data = pdata, data  # (the solver copies them)
+            self.solver = clarabel.DefaultSolver(P_csc, q, A_csc, b, self.cones, s)
         else:  # only what changed
             same_p = (pdata is self.P_last and q is self.q_last) or (
                 self.P_last is not None and np.array_equal(pdata, self.P_last)
@@ -1451,7 +1717,7 @@ class _Program:
         # a NaN or inf anywhere makes the sum non-finite (so does an overflow: refused too)
         ok = status in ("Solved", "AlmostSolved") and math.isfinite(sum(xs)) and (
             not check or self._met(data, b, x, A))
-        return _Solution(ok, x, sol.z, status.lower(), self, data)
+        return _Solution(ok, x, sol, status.lower(), self, data)
 
     def _met(self, data, b, x, A=None) -> bool:
         """Whether A x + s = b with s in the cones, within _TOL (the answer is trusted)."""
@@ -1480,6 +1746,15 @@ def _nonnegative(v, name: str, unit: str) -> float:
     if not 0.0 <= x <= MAX_EFFORT:
         raise InvalidInputError(f"{name} must be in [0, {MAX_EFFORT:g}] [{unit}], got {v!r}")
     return x
+
+
+def _budget(hand_exo, human_budget) -> float | None:
+    """The human's torque budget [N·m] of a grasp with ``hand_exo`` (not None); None: unbounded."""
+    if isinstance(human_budget, _Default):
+        return 0.0 if isinstance(hand_exo, HandExo) else HUMAN_BUDGET
+    if human_budget is None:
+        return None
+    return _nonnegative(human_budget, "human_budget", "N·m")
 
 
 def _gravity(g, name: str) -> np.ndarray:
@@ -1518,14 +1793,3 @@ def passive_torques(finger, q: np.ndarray) -> np.ndarray:
     """
     rest = np.array([0.0 if n.endswith("_abad") else REST_POSTURE for n in finger.joint_names])
     return PASSIVE_STIFFNESS * (np.asarray(q, dtype=float) - rest)
-
-
-def _link_gravity(model, data, q) -> np.ndarray:
-    """Joint torques that hold the finger's links against the model's gravity [N·m].
-
-    ``model`` is the solver's own copy of the finger's model (its gravity set by
-    :meth:`_Limits._set_gravity`): nothing shared changes.
-    """
-    import pinocchio as pin
-
-    return pin.computeGeneralizedGravity(model, data, q).copy()
