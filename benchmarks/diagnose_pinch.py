@@ -1,0 +1,70 @@
+"""Why a hand pinch loses a plate: contact, force and motor limits per finger.
+
+Per finger, the share of scored samples on its plate and its mean plate force; per exo joint,
+the share of steps with its motor at a limit.
+
+Run: python benchmarks/diagnose_pinch.py [SEED ...]   (default: seeds 1-10, subject "testbed")
+The run is `hand_experiments.pinch_run`'s "chain" variant (the interaction model, the links'
+weight fed forward), its commands logged; the same plant, controller and scoring window.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+import exohand as eh
+from exohand.control.grasp import HandGraspController
+from exohand.testbed import hand_experiments as he
+
+
+def diagnose(hand_exo, posture, seed: int, subject: str = "testbed") -> dict:
+    """One chain run: contact share and mean force per finger, motor-limit shares per joint."""
+    plant, contacts, pp = he.pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture)
+    ctrl = HandGraspController(hand_exo, contacts, dt=plant.timestep, posture=pp.q,
+                               gravity_hand=plant.gravity_hand)
+    hold = plant.motor_centers()["middle"]
+    m = plant.measure()
+    lo, hi = he.MOTOR_LIMITS
+    start = ctrl.close_time + ctrl.blend_time
+    touch = {c: [] for c in he.PINCH_FINGERS}
+    at_limit: dict[str, int] = {}
+    n = 0
+    for k in range(int(round((start + he.PINCH_DURATION) / plant.timestep))):
+        t = k * plant.timestep
+        f = he.pinch_reference(max(0.0, t - start))
+        cmd = ctrl.step(m, forces={c: f * contacts[c].normal for c in he.PINCH_FINGERS})
+        cmd["middle"] = hold
+        m = plant.step(cmd)
+        if t < start + he.PINCH_SCORE_FROM:
+            continue
+        n += 1
+        for c in he.PINCH_FINGERS:
+            touch[c].append(float(contacts[c].normal @ m.object_force[c]))
+            for name, x in zip(hand_exo.modules[c].joint_names, cmd[c], strict=True):
+                if x <= lo or x >= hi:
+                    key = f"{name} {'lower' if x <= lo else 'upper'}"
+                    at_limit[key] = at_limit.get(key, 0) + 1
+    return {"on_plate": {c: float(np.mean(np.array(v) > he.CONTACT_FORCE))
+                         for c, v in touch.items()},
+            "mean_force_N": {c: float(np.mean(v)) for c, v in touch.items()},
+            "at_limit": {k: v / n for k, v in sorted(at_limit.items())}}
+
+
+def main() -> None:
+    seeds = [int(a) for a in sys.argv[1:]] or list(range(1, 11))
+    hx = eh.HandExo.maestro(eh.Hand.default())
+    posture = he.pinch_posture(hx)
+    print("| seed | thumb on plate | index on plate | thumb / index mean force [N] | motors at a "
+          "limit (share of steps) |")
+    print("| ---: | ---: | ---: | --- | --- |")
+    for seed in seeds:
+        d = diagnose(hx, posture, seed)
+        limits = ", ".join(f"{k} {v:.2f}" for k, v in d["at_limit"].items()) or "none"
+        print(f"| {seed} | {d['on_plate']['thumb']:.2f} | {d['on_plate']['index']:.2f} | "
+              f"{d['mean_force_N']['thumb']:.2f} / {d['mean_force_N']['index']:.2f} | {limits} |")
+
+
+if __name__ == "__main__":
+    main()
