@@ -384,7 +384,7 @@ def test_grasp_empty_out_is_not_the_current_folder(capsys, tmp_path, monkeypatch
 def test_one_seed_is_allowed_and_reported_honestly(capsys, tmp_path, monkeypatch):
     from exohand.testbed import experiments
 
-    def fake(*, seeds, quick, executor, progress, blocks):  # one seed, without the runs
+    def fake(*, seeds, quick, executor, progress, blocks, hand=False):  # one seed, without the runs
         assert list(seeds) == [1] and not quick and blocks == ("testbed", "human")
         return ({**{m: {"exohand": 1.5, "sd": 0.0, "seeds": [1.5], "paper": None, "unit": "%"}
                     for m in experiments.RESULT_METRICS}, "timing_s": {"testbed": 1.0}}, [])
@@ -406,7 +406,7 @@ def test_one_seed_is_allowed_and_reported_honestly(capsys, tmp_path, monkeypatch
 def test_results_json_never_holds_nan(capsys, tmp_path, monkeypatch):
     from exohand.testbed import experiments
 
-    def fake(*, seeds, quick, executor, progress, blocks):
+    def fake(*, seeds, quick, executor, progress, blocks, hand=False):
         return ({m: {"exohand": float("nan"), "sd": 0.0, "seeds": [1.0, float("nan")],
                      "paper": None, "unit": "%"} for m in experiments.RESULT_METRICS}, [])
 
