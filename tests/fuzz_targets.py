@@ -895,6 +895,73 @@ def t_controller_init(rng):
                       num(rng, 1e-4, 1e-2, 0.85)), kwargs)
 
 
+@functools.cache
+def pinch():
+    """A thumb–index grasp of the default hand's pads, its posture, and one good reading."""
+    from types import SimpleNamespace
+
+    from exohand.control.grasp import GraspContact
+
+    hx = hand_exo()
+    q = {"index": np.radians([0.0, 40.0, 45.0, 25.0]),
+         "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
+    pads = hx.hand.fingertips_in_hand(q, point="pad")
+    centre = 0.5 * (pads["index"] + pads["thumb"])
+    contacts = {}
+    for f, p in pads.items():
+        n = (centre - p) / np.linalg.norm(centre - p)
+        contacts[f] = GraspContact(p, n, 0.5 * n)
+    meas = SimpleNamespace(
+        motor={f: np.zeros(len(hx.modules[f].joint_names)) for f in q},
+        exo={f: hx.modules[f].exo_angles(q[f]) for f in q},
+        object_force={f: np.zeros(3) for f in q})
+    return contacts, q, meas
+
+
+def t_grasp_controller(rng):
+    """HandGraspController: its constructor's checks, then steps from a kept state."""
+    from types import SimpleNamespace
+
+    from exohand.control.grasp import HandGraspController
+
+    contacts, q, good = pinch()
+    if rng.random() < 0.5:
+        kwargs = {"gravity_hand": pick(rng, None, (0.0, 9.81, 0.0), vec(rng, 3, -20, 20, 0.6)),
+                  "posture": pick(rng, None, q, {"index": q["index"]}, {"ring": q["index"]},
+                                  {"index": vec(rng, 4, -0.5, 1.5)}, "q"),
+                  "joint_stiffness": num(rng, 0.0, 1.0), "speed": num(rng, 0.01, 2.0),
+                  "close_time": num(rng, 0.0, 2.0), "force_sensor": pick(rng, False, True, 1),
+                  "interaction": pick(rng, True, False, "no"), "dt": num(rng, 1e-4, 1e-2)}
+        bad_contact = dict(contacts, index=contacts["index"]._replace(
+            normal=vec(rng, 3, -1, 1, 0.3)))
+        return Call(HandGraspController,
+                    (pick(rng, hand_exo(), hand_exo(), None, hand()),
+                     pick(rng, contacts, contacts, contacts, {}, bad_contact,
+                          {"ring": contacts["index"]}, "c")), kwargs)
+    ctrl = HandGraspController(hand_exo(), contacts, posture=q, gravity_hand=(0.0, 9.81, 0.0),
+                               force_sensor=bool(rng.random() < 0.5))
+    ctrl.step(good)  # one good step first: there is state to keep
+    meas = SimpleNamespace(motor=dict(good.motor), exo=dict(good.exo),
+                           object_force=dict(good.object_force))
+    f = pick(rng, "index", "thumb")
+    field = pick(rng, "motor", "exo", "object_force")
+    n = 3 if field == "object_force" else len(hand_exo().modules[f].joint_names)
+    getattr(meas, field)[f] = vec(rng, n, -0.5, 0.8, 0.6)
+    if rng.random() < 0.1:
+        del getattr(meas, field)[f]
+    forces = pick(rng, None, None, {"index": vec(rng, 3, -5, 5, 0.6)}, {"ring": np.zeros(3)},
+                  {"thumb": np.full(3, 100.0)}, "forces")
+    return Call(ctrl.step, (maybe(rng, meas, 0.9),), {"forces": forces}, state=ctrl)
+
+
+def t_hand_fingers(rng):
+    """Hand.from_dimensions(fingers=): some fingers of a scaled hand."""
+    fingers = pick(rng, None, ("index",), ("index", "thumb"), (), ("ring",), "index",
+                   ("index", 3), [None])
+    return Call(eh.Hand.from_dimensions, (), {"hand_length": num(rng, 0.15, 0.22, 0.9),
+                                              "fingers": fingers})
+
+
 def t_motor_limits(rng):
     if rng.random() < 0.4:
         return Call(control.MotorLimits, (pick(rng, (-0.5, 0.6), (0.6, -0.5), (0.0, 0.0),
@@ -1076,7 +1143,8 @@ TARGETS: dict[str, dict[str, Callable]] = {
     "hand.Finger.from_model": {"from_model": t_from_model},
     "control": {"step": t_controller_step, "constructors": t_controller_init,
                 "MotorLimits": t_motor_limits, "holding": t_holding,
-                "calibration": t_calibration},
+                "calibration": t_calibration, "grasp controller": t_grasp_controller},
+    "hand.Hand": {"from_dimensions(fingers=)": t_hand_fingers},
     "tasks": {"run": t_task_run},
     "cli": {"main": t_cli},
 }

@@ -361,7 +361,8 @@ IN_PROCESS = {"grasp": {"Contact": 150, "Contact.moved": 80, "grasp_matrix": 80,
               "hand.hand_ik": {"HandIK.touch": 80, "HandIK": 20},
               "hand.Finger.from_model": {"from_model": 100},
               "control": {"step": 80, "constructors": 120, "MotorLimits": 100, "holding": 100,
-                          "calibration": 30},
+                          "calibration": 30, "grasp controller": 80},
+              "hand.Hand": {"from_dimensions(fingers=)": 30},
               "tasks": {"run": 8}, "cli": {"main": 30}}
 _CASES = [(m, n, k) for m, targets in IN_PROCESS.items() for n, k in targets.items()]
 

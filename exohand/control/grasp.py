@@ -183,9 +183,12 @@ class HandGraspController:
         self._weight: dict[str, tuple] = {}  # finger → (model copy with gravity, its data)
         if gravity_hand is not None:
             g = as_vector(gravity_hand, 3, "gravity_hand", "m/s²")
-            if float(np.linalg.norm(g)) > MAX_GRAVITY:
+            # (the largest component first: |g| of 1e308-sized input would overflow)
+            big = float(np.max(np.abs(g)))
+            if big > MAX_GRAVITY or float(np.linalg.norm(g)) > MAX_GRAVITY:
+                size = f"{float(np.linalg.norm(g)):.6g}" if big <= MAX_GRAVITY else f"≥ {big:.6g}"
                 raise InvalidInputError(f"gravity_hand must be at most {MAX_GRAVITY:g} m/s², "
-                                        f"got |g| = {float(np.linalg.norm(g)):.6g}")
+                                        f"got |g| = {size}")
             self.gravity_hand = g.copy()
             for f in self.contacts:
                 fi = self._modules[f].finger
@@ -425,9 +428,11 @@ def _contact(c, finger: str) -> GraspContact:
     point = as_vector(c.point, 3, f"contacts[{finger!r}].point", "m")
     normal = as_vector(c.normal, 3, f"contacts[{finger!r}].normal")
     force = as_vector(c.force, 3, f"contacts[{finger!r}].force", "N")
-    if abs(float(np.linalg.norm(normal)) - 1.0) > 1e-6:
+    # a component past 2 is no unit vector (and |n| of 1e308-sized input would overflow)
+    n = float(np.linalg.norm(normal)) if float(np.max(np.abs(normal))) <= 2.0 else math.inf
+    if abs(n - 1.0) > 1e-6:
         raise InvalidInputError(f"contacts[{finger!r}].normal must be a unit vector, got "
-                                f"|n| = {float(np.linalg.norm(normal)):.6g}")
+                                f"|n| = {n:.6g}")
     if float(np.max(np.abs(point))) > 1.0 or float(np.max(np.abs(force))) > MAX_FORCE:
         raise InvalidInputError(f"contacts[{finger!r}]: point within 1 m and force within "
                                 f"±{MAX_FORCE:g} N, got {point.tolist()} m, {force.tolist()} N")
