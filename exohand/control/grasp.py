@@ -238,7 +238,15 @@ class HandGraspController:
 
     def exo_torques(self, finger: str, qf: np.ndarray, force: np.ndarray) -> np.ndarray:
         """Exo torques [N·m] for a pad force on the object (hand frame) [N] at finger angles."""
-        module = self._modules[check_name(finger, self.contacts, "finger")]
+        return self._exo_torques(check_name(finger, self.contacts, "finger"), qf, force)
+
+    def _exo_torques(self, finger: str, qf: np.ndarray, force: np.ndarray,
+                     J: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`exo_torques` on a checked finger; ``J``: J_fe at ``qf`` if the caller has it.
+
+        (A step needs J_fe twice: the contact force and the links' weight.)
+        """
+        module = self._modules[finger]
         fi = module.finger
         if finger not in self._offset:  # the force at the pad: forces_to_motors' own chain
             if self.interaction:
@@ -248,15 +256,19 @@ class HandGraspController:
             return module.coupling.T @ tau_f
         tau_f = self.contact_jacobian(finger, qf).T @ (fi.T_hand_base[:3, :3].T @ force)
         if self.interaction:
-            _, J = module.exo_angles_and_jacobian(qf)
+            if J is None:
+                _, J = module.exo_angles_and_jacobian(qf)
             return J.T @ tau_f  # τ_exo = J_feᵀ τ_f, as forces_to_motors
         return module.coupling.T @ tau_f
 
-    def _to_exo(self, finger: str, qf: np.ndarray, tau_f: np.ndarray) -> np.ndarray:
+    def _to_exo(self, finger: str, qf: np.ndarray, tau_f: np.ndarray,
+                J: np.ndarray | None = None) -> np.ndarray:
         """Exo torques [N·m] that carry finger joint torques ``tau_f`` (J_feᵀ, or Cᵀ)."""
         module = self._modules[finger]
         if self.interaction:
-            return module.exo_angles_and_jacobian(qf)[1].T @ tau_f
+            if J is None:
+                _, J = module.exo_angles_and_jacobian(qf)
+            return J.T @ tau_f
         return module.coupling.T @ tau_f
 
     def contact_jacobian(self, finger: str, qf: np.ndarray) -> np.ndarray:
@@ -279,11 +291,20 @@ class HandGraspController:
         The dead-band side blends from c_l to c_r with the torque's sign (a sigmoid over
         ``branch_width``); for |τ| ≫ width it is :meth:`JointDrive.command`'s branch.
         """
+        check_name(finger, self.contacts, "finger")
+        n = len(self._drives[finger])
+        return self._motor_feedforward(finger, as_vector(tau, n, "tau", "N·m"),
+                                       as_vector(qe, n, "qe", "rad"))
+
+    def _motor_feedforward(self, finger: str, tau: np.ndarray, qe: np.ndarray) -> np.ndarray:
+        """:meth:`motor_feedforward` on checked inputs (the step's path)."""
         out = []
-        for d, t, e in zip(self._drives[finger], tau, qe, strict=True):
-            g = 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, 4.0 * float(t) / self.width))))
+        for d, t, e in zip(self._drives[finger], tau.tolist(), qe.tolist(), strict=True):
+            g = 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, 4.0 * t / self.width))))
             c_r, c_l = d.backlash
-            out.append(float(d.sea.motor_angle(float(t), float(e))) + c_r * g + c_l * (1.0 - g))
+            s = d.sea  # SEA.motor_angle (Eq. 7 inverted) in plain floats: the same operations
+            m = (t / (2.0 * s.k * s.r_j) + s.r_j * (e - s.theta_j0)) / s.r_m
+            out.append(m + c_r * g + c_l * (1.0 - g))
         return np.array(out)
 
     def sea_torques(self, finger: str, motor: np.ndarray, qe: np.ndarray) -> np.ndarray:
@@ -355,17 +376,21 @@ class HandGraspController:
                 self._force_integral[f] += self.force_ki * e * self.dt
                 f_d = f_d + self._force_integral[f] * c.normal
             F = blend * f_d
-            tau = tau_post + self.exo_torques(f, qf, F)
+            # J_fe once a step: the contact force and the links' weight both go down it
+            J = (module.exo_angles_and_jacobian(qf)[1]
+                 if self.interaction and f in self._offset else None)
+            tau = tau_post + self._exo_torques(f, qf, F, J)
             if f in self._weight:  # the links' weight, held down the same chain
                 model, data = self._weight[f]
-                tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf))
+                tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf),
+                                         J)
             tau_hat = self.sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt
             integral = self._integral[f] + inc
             gain = np.array([1.0 / (2.0 * d.sea.k * d.sea.r_j * d.sea.r_m)
                              for d in self._drives[f]])  # [rad/(N·m)] motor angle per torque
-            cmd = (self.motor_feedforward(f, tau, qe) + self._zero[f]
+            cmd = (self._motor_feedforward(f, tau, qe) + self._zero[f]
                    + gain * (self.kp * err + integral))
             clipped = np.clip(cmd, lo, hi)
             self._integral[f] = np.where(clipped != cmd, self._integral[f], integral)
