@@ -1,7 +1,9 @@
 """Why a hand pinch loses a plate: contact, force and motor limits per finger.
 
 Per finger, the share of scored samples on its plate and its mean plate force; per exo joint,
-the share of steps with its motor at a limit.
+the share of steps with its motor at a limit; and where the thumb touches its plate when the
+force phase starts (MuJoCo's contact points in the plate's frame: y, z in its face, each
+within ± the plate's half width, 10 mm — a contact at ±10 is on the plate's rim).
 
 Run: python benchmarks/diagnose_pinch.py [SEED ...]   (default: seeds 1-10, subject "testbed")
 The run is `hand_experiments.pinch_run`'s "chain" variant (the interaction model, the links'
@@ -19,6 +21,20 @@ from exohand.control.grasp import HandGraspController
 from exohand.testbed import hand_experiments as he
 
 
+def _plate_contacts(plant, finger: str) -> list[tuple[float, float]]:
+    """(y, z) [mm] of every contact on ``finger``'s plate, in the plate's frame."""
+    geom, site = plant._layout.plates[finger]
+    d = plant.data
+    R, p = d.site_xmat[site].reshape(3, 3), d.site_xpos[site]
+    out = []
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if geom in (c.geom1, c.geom2):
+            y, z = (1e3 * (R.T @ (c.pos - p)))[1:].tolist()
+            out.append((round(y, 1), round(z, 1)))
+    return out
+
+
 def diagnose(hand_exo, posture, seed: int, subject: str = "testbed") -> dict:
     """One chain run: contact share and mean force per finger, motor-limit shares per joint."""
     plant, contacts, pp = he.pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture)
@@ -31,12 +47,15 @@ def diagnose(hand_exo, posture, seed: int, subject: str = "testbed") -> dict:
     touch = {c: [] for c in he.PINCH_FINGERS}
     at_limit: dict[str, int] = {}
     n = 0
+    first = None
     for k in range(int(round((start + he.PINCH_DURATION) / plant.timestep))):
         t = k * plant.timestep
         f = he.pinch_reference(max(0.0, t - start))
         cmd = ctrl.step(m, forces={c: f * contacts[c].normal for c in he.PINCH_FINGERS})
         cmd["middle"] = hold
         m = plant.step(cmd)
+        if first is None and t >= start:
+            first = _plate_contacts(plant, "thumb")
         if t < start + he.PINCH_SCORE_FROM:
             continue
         n += 1
@@ -49,7 +68,8 @@ def diagnose(hand_exo, posture, seed: int, subject: str = "testbed") -> dict:
     return {"on_plate": {c: float(np.mean(np.array(v) > he.CONTACT_FORCE))
                          for c, v in touch.items()},
             "mean_force_N": {c: float(np.mean(v)) for c, v in touch.items()},
-            "at_limit": {k: v / n for k, v in sorted(at_limit.items())}}
+            "at_limit": {k: v / n for k, v in sorted(at_limit.items())},
+            "thumb_contacts_mm": first}
 
 
 def main() -> None:
@@ -57,13 +77,14 @@ def main() -> None:
     hx = eh.HandExo.maestro(eh.Hand.default())
     posture = he.pinch_posture(hx)
     print("| seed | thumb on plate | index on plate | thumb / index mean force [N] | motors at a "
-          "limit (share of steps) |")
-    print("| ---: | ---: | ---: | --- | --- |")
+          "limit (share of steps) | thumb's contacts at the force phase, plate (y, z) [mm] |")
+    print("| ---: | ---: | ---: | --- | --- | --- |")
     for seed in seeds:
         d = diagnose(hx, posture, seed)
         limits = ", ".join(f"{k} {v:.2f}" for k, v in d["at_limit"].items()) or "none"
         print(f"| {seed} | {d['on_plate']['thumb']:.2f} | {d['on_plate']['index']:.2f} | "
-              f"{d['mean_force_N']['thumb']:.2f} / {d['mean_force_N']['index']:.2f} | {limits} |")
+              f"{d['mean_force_N']['thumb']:.2f} / {d['mean_force_N']['index']:.2f} | {limits} | "
+              f"{d['thumb_contacts_mm'] or 'none'} |")
 
 
 if __name__ == "__main__":
