@@ -5,7 +5,10 @@ the share of steps with its motor at a limit; and where the thumb touches its pl
 force phase starts (MuJoCo's contact points in the plate's frame: y, z in its face, each
 within ± the plate's half width, 10 mm — a contact at ±10 is on the plate's rim).
 
-Run: python benchmarks/diagnose_pinch.py [SEED ...]   (default: seeds 1-10, subject "testbed")
+Run: python benchmarks/diagnose_pinch.py [SEED ...] [--no-feedforward] [--gravity-off]
+(default: seeds 1-10, subject "testbed"; --no-feedforward: the controller not told the hand's
+orientation, as before the links' weight was fed forward; --gravity-off: the plant without
+gravity; both print each seed's RMSE over a 1.5 s tracking, the regression test's window).
 The run is `hand_experiments.pinch_run`'s "chain" variant (the interaction model, the links'
 weight fed forward), its commands logged; the same plant, controller and scoring window.
 """
@@ -33,6 +36,33 @@ def _plate_contacts(plant, finger: str) -> list[tuple[float, float]]:
             y, z = (1e3 * (R.T @ (c.pos - p)))[1:].tolist()
             out.append((round(y, 1), round(z, 1)))
     return out
+
+
+def weight_cases(hand_exo, posture, seeds, *, feedforward: bool, gravity: bool) -> None:
+    """The pinch RMSE over 1.5 s with or without the weight's feed-forward / the plant's gravity."""
+    from exohand.testbed import hand_plant
+
+    init, controller = hand_plant.HandPlant.__init__, he.HandGraspController
+
+    def plant_init(self, **kw):
+        if not gravity:
+            kw["gravity_hand"] = (0.0, 0.0, 0.0)
+        init(self, **kw)
+
+    def control(*args, **kw):
+        if not feedforward:
+            kw.pop("gravity_hand", None)
+        return controller(*args, **kw)
+
+    hand_plant.HandPlant.__init__, he.HandGraspController = plant_init, control
+    try:
+        for seed in seeds:
+            r = he.pinch_run(hand_exo, seed=seed, variant="chain", duration=1.5,
+                             posture=posture)
+            print(f"seed {seed}: feed-forward {feedforward}, gravity {gravity}: RMSE "
+                  f"{r['rmse']:.3f} N, in contact {r['contact']:.2f}")
+    finally:
+        hand_plant.HandPlant.__init__, he.HandGraspController = init, controller
 
 
 def diagnose(hand_exo, posture, seed: int, subject: str = "testbed") -> dict:
@@ -73,9 +103,14 @@ def diagnose(hand_exo, posture, seed: int, subject: str = "testbed") -> dict:
 
 
 def main() -> None:
-    seeds = [int(a) for a in sys.argv[1:]] or list(range(1, 11))
+    flags = {a for a in sys.argv[1:] if a.startswith("--")}
+    seeds = [int(a) for a in sys.argv[1:] if not a.startswith("--")] or list(range(1, 11))
     hx = eh.HandExo.maestro(eh.Hand.default())
     posture = he.pinch_posture(hx)
+    if flags:
+        weight_cases(hx, posture, seeds, feedforward="--no-feedforward" not in flags,
+                     gravity="--gravity-off" not in flags)
+        return
     print("| seed | thumb on plate | index on plate | thumb / index mean force [N] | motors at a "
           "limit (share of steps) | thumb's contacts at the force phase, plate (y, z) [mm] |")
     print("| ---: | ---: | ---: | --- | --- | --- |")
