@@ -145,11 +145,12 @@ def test_phase_one_of_the_grasp_ik_ends_when_it_stalls(hand, monkeypatch):
         return out
 
     monkeypatch.setattr(S.GraspIK, "solve", counted)
-    golf = grasp.objects.load("golf_ball")
+    egg = grasp.objects.load("egg")  # (the golf ball's four no longer reach the cap: the
+    # phalanges' cores changed its solves' paths)
     for stall in (False, True):
         monkeypatch.setattr(S, "STALL_ONE", stall)
         steps.clear()
-        grasp.plan_grasps(hand, golf, grasp="tripod", mass=0.03, mu=0.8, samples=4, seed=0)
+        grasp.plan_grasps(hand, egg, grasp="tripod", mass=0.03, mu=0.8, samples=4, seed=0)
         capped = sum(s >= 200 for s in steps)
         if stall:
             assert capped == 0 and max(steps) < 200

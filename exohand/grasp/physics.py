@@ -107,6 +107,7 @@ from .forces import (
 )
 from .objects import GraspObject
 from .planner import GraspPlan
+from .types import PALM
 
 __all__ = ["FACTORS", "CapacityAgreement", "DirectionCheck", "GraspCheck", "capacity_agreement",
            "check_grasp"]
@@ -342,11 +343,14 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
     if budget is not None and budget is not DEFAULT_BUDGET:
         budget = as_float(budget, "human_budget", "N·m", lo=0.0, hi=1e3)
     contacts = plan.contacts
-    if set(plan.q) - set(hand.finger_names) or any(c.finger not in plan.q for c in contacts):
+    if set(plan.q) - set(hand.finger_names) or any(c.finger not in plan.q and c.finger != PALM
+                                                   for c in contacts):
         raise InvalidInputError(f"hand has no finger of the plan's ({', '.join(plan.q)}): "
                                 "give the hand the plan is for")
     T = np.asarray(plan.T_hand_object, dtype=float)
     for c in contacts:  # the plan's pads are on its contacts: the hand is the plan's
+        if c.finger == PALM:  # (the palm's contact is where the object rests on its face)
+            continue
         pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point="pad")
         gap = float(np.linalg.norm(pad - (T[:3, :3] @ c.point + T[:3, 3])))
         if gap > 1e-3:
@@ -435,6 +439,7 @@ class _Scene:
         model = spec.compile()
         self.model, self.data = model, mujoco.MjData(model)
         self.hand, self.fingers = hand, [c.finger for c in contacts]
+        self.bodies = [_root(hand) if f == PALM else f"{f}_" for f in self.fingers]
         self.T = T
         # joint addresses, the planned posture, and the open one closing starts from
         preshape = getattr(plan, "preshape", None)
@@ -511,7 +516,7 @@ class _Scene:
             mj.mj_step(model, data)
             self._hold_object()
         mj.mj_forward(model, data)
-        closed_forces = _normal_forces(model, data, self.fingers)
+        closed_forces = _normal_forces(model, data, self.bodies)
         state = np.zeros(mj.mj_stateSize(model, self.sig))
         mj.mj_getState(model, data, state, self.sig)
         every = max(1, int(round(SAMPLE_SECONDS / TIMESTEP)))
@@ -540,7 +545,7 @@ class _Scene:
                 disp, rot = math.inf, math.pi
             out[name] = DirectionCheck(disp, rot, disp < MAX_DISPLACEMENT and rot < MAX_ROTATION,
                                        label, np.asarray(a, dtype=float).copy(),
-                                       _normal_forces(model, data, self.fingers),
+                                       _normal_forces(model, data, self.bodies),
                                        np.array(positions))
         return GraspCheck(out, all(d.success for d in out.values()), float(mass),
                           self.T.copy(), closed_forces, self.model_name)
@@ -613,6 +618,8 @@ def _add_pulps(spec, hand, plan, contacts, T) -> None:
             data.qpos[model.joint(name).qposadr[0]] = value
     mujoco.mj_kinematics(model, data)
     for c in contacts:
+        if c.finger == PALM:  # the palm's own box touches the object (it rests on its face)
+            continue
         link = _distal_link(model, hand, c.finger)
         body = spec.body(link)
         for geom in body.geoms:
@@ -658,8 +665,19 @@ def _shape(spec, geom, shape, mujoco) -> None:
         geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, "object_mesh"
 
 
+def _root(hand) -> str:
+    """The hand URDF's root link: the palm, a MuJoCo body of that name."""
+    import re
+
+    return re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
+
+
 def _normal_forces(model, data, fingers) -> np.ndarray:
-    """Total normal force between each finger (its bodies ``<finger>_*``) and the object [N]."""
+    """Total normal force between each contact's bodies and the object [N].
+
+    ``fingers``: per contact a body-name prefix (``<finger>_``: every body of that finger) or
+    the palm's body name.
+    """
     import mujoco
 
     obj = model.body("object").id
@@ -671,8 +689,8 @@ def _normal_forces(model, data, fingers) -> np.ndarray:
         if obj not in (b1, b2):
             continue
         other = model.body(b2 if b1 == obj else b1).name
-        for k, finger in enumerate(fingers):
-            if other.startswith(f"{finger}_"):
+        for k, prefix in enumerate(fingers):
+            if other == prefix or (prefix.endswith("_") and other.startswith(prefix)):
                 mujoco.mj_contactForce(model, data, i, force)
                 out[k] += force[0]
     return out

@@ -389,7 +389,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
     from . import search as S
 
     fingers = gtype.fingers
-    ik = S.GraspIK(hand, obj, point=gtype.point, palm=gtype.palm)
+    ik = S.GraspIK(hand, obj, point=gtype.point, palm=gtype.palm, soft_tissue=SOFT_TISSUE)
     checker = HandCollisions(hand, obj, np.eye(4), fingers, hand_exo, soft_tissue=SOFT_TISSUE,
                              palm=gtype.palm)
     palm = S._Palm(hand) if gtype.palm else None

@@ -19,15 +19,19 @@ position task, so that a target stays on the object while it moves):
 
 A hard placo collision constraint keeps links of different fingers, and the object with every
 link but the touching distal phalanges (and the palm, for a palm grasp), ``margin`` apart: a
-start inside the object pushes it out. Two phases: every task until the contacts are within
-0.1 mm and the pads within 1° of their facing targets, or neither the largest gap nor the
-largest facing error shrank by 1 % over 20 steps (it stalled: the limits, the collision
-constraint and the tasks balance; before this rule 32-34 % of phase ones ran to the 200-step
-cap, ``python benchmarks/grasp_ik_iterations.py``), or the posture stops moving; then, the
-object pinned where phase one left it, the contacts alone until they are on the surface
-(:data:`POSITION_TOL`) or stop getting nearer. The exoskeleton is not in this IK (its closed
-loops are not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and collisions on
-the answer. Deterministic: the same start gives the same answer.
+start inside the object pushes it out. The touching distal phalanges press in no deeper than
+the planner's soft-tissue allowance: each has a core (its shapes that much thinner, a link of
+its own) that the constraint keeps ``margin`` off the object (:func:`_cores`). Two phases:
+every task until the contacts are within 0.1 mm and the pads within 1° of their facing targets,
+or neither the largest gap nor the largest facing error shrank by 1 % over 20 steps (it
+stalled: the limits, the collision constraint and the tasks balance; before this rule 32-34 %
+of phase ones ran to the 200-step cap, ``python benchmarks/grasp_ik_iterations.py``), or the
+posture stops moving; then, the object pinned where phase one left it, the contacts alone until
+they are on the surface (:data:`POSITION_TOL`) or stop getting nearer. A palm grasp's object is
+laid on the palm's face exactly before phase two (the pinned object cannot close phase one's
+last gap there); its palm contact is where the face touches it. The exoskeleton is not in this
+IK (its closed loops are not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and
+collisions on the answer. Deterministic: the same start gives the same answer.
 """
 
 from __future__ import annotations
@@ -54,6 +58,10 @@ _ANCHOR_WEIGHT = 1e-6  # the object's start pose against the contact tasks (phas
 _DRIFT = 0.1  # [m] an object moved this far from its start ends the solve (failed)
 _PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
 STALL_ONE = True  # phase one ends when it stalls too
+PALM_REST = True  # a palm grasp's object laid on the palm's face exactly before phase two
+CORE = True  # the touching phalanges' cores kept off the object (:func:`_cores`)
+_CORE, _CORE_SLACK = "_core", 1e-4  # the core links' suffix; [m] kept below the allowance (the
+# collision constraint is linearised per step)
 
 
 class GraspIKResult(NamedTuple):
@@ -102,10 +110,15 @@ class GraspIK:
         The palm touches too (a palm-opposed grasp).
     margin : float
         Distance the avoided pairs keep [m].
+    soft_tissue : float
+        How far a touching distal phalanx may press into the object [m] (the planner's
+        check, :data:`~exohand.grasp.planner.SOFT_TISSUE`): its core, the phalanx's shapes
+        that much (plus ``margin``, less :data:`_CORE_SLACK`) thinner, is kept ``margin``
+        off the object.
     """
 
     def __init__(self, hand, obj, *, point: str = "pad", palm: bool = False,
-                 margin: float = 1e-3):
+                 margin: float = 1e-3, soft_tissue: float = 2e-3):
         import placo
 
         from ..hand import hand_ik as H
@@ -129,7 +142,11 @@ class GraspIK:
                       f'    <child link="{PALM_FRAME}_in"/>\n'
                       f'    <origin xyz="{face[0]!r} {face[1] + H.INWARD!r} {face[2]!r}" '
                       f'rpy="0 0 0"/>\n  </joint>\n  <link name="{PALM_FRAME}_in"/>\n')
+        if CORE:
+            extra += _cores(text, [H._pad_link(hand, f, text, point) for f in hand.finger_names],
+                            soft_tissue + margin - _CORE_SLACK)
         text = text.replace("</robot>", extra + "</robot>")
+        self._palm_shape = _Palm(hand) if self._palm and PALM_REST else None
         self._robot = H._robot_with_pairs(text, self._pairs(text, H))
         for g in self._robot.collision_model.geometryObjects:
             if g.name.startswith(f"{H.OBSTACLE}_"):
@@ -163,6 +180,26 @@ class GraspIK:
         self._iq = int(model.idx_qs[j])
         self._joints = [n for f in hand.finger_names for n in hand.finger(f).joint_names]
 
+    def _palm_contact(self, T) -> tuple[float, np.ndarray]:
+        """(signed gap palm → object [m], the object's point nearest the palm, object frame)."""
+        gap, _, point = self._palm_shape.nearest(self._obj, T[:3, 3], T[:3, :3])
+        # coal's witness lies on its shape to its GJK tolerance (5e-9 m off a cylinder,
+        # measured): the contact is the surface's point nearest it
+        return gap, self._obj.closest(T[:3, :3].T @ (point - T[:3, 3]))[0]
+
+    def _rest_on_palm(self) -> None:
+        """Move the object along coal's normal until it touches the palm's face (to 1e-12 m)."""
+        robot = self._robot
+        for _ in range(4):
+            Tob = np.array(robot.get_T_world_frame(self._obstacle), dtype=float)
+            gap, n, _ = self._palm_shape.nearest(self._obj, Tob[:3, 3], Tob[:3, :3])
+            if abs(gap) <= 1e-12:
+                break
+            q = np.array(robot.state.q, dtype=float)
+            q[self._iq:self._iq + 3] -= gap * n
+            robot.state.q = q
+            robot.update_kinematics()
+
     def _facing_error(self) -> float:
         """The largest angle between a pad's palmar direction and its pad_in target's [rad]."""
         robot = self._robot
@@ -181,7 +218,7 @@ class GraspIK:
         """Finger links of different fingers; the object with every link but the pads'."""
         hand = self._hand
         pairs = [p for p in H._collision_pairs(hand, text, self._point)
-                 if H.OBSTACLE not in p]
+                 if H.OBSTACLE not in p and not any(x.endswith(_CORE) for x in p)]
         colliding = re.findall(r'<link name="([^"]+)">(?:(?!</link>).)*?<collision>', text,
                                re.S)
         pads = {H._pad_link(hand, f, text, self._point) for f in hand.finger_names}
@@ -243,13 +280,15 @@ class GraspIK:
         cos_f, sin_f = math.cos(facing), math.sin(facing)
         L = self._inward_length
 
+        active = list(names)  # the contacts aimed (phase two: the palm's is exact, below)
+
         def aim():
             Tob = robot.get_T_world_frame(self._obstacle)
             R, t = Tob[:3, :3], Tob[:3, 3]
             if not np.isfinite(Tob).all() or float(np.linalg.norm(t - T0[:3, 3])) > _DRIFT:
                 raise RuntimeError("the object drifted away")  # reported as a failed solve
             out = {}
-            for n in names:
+            for n in active:
                 here = R.T @ (robot.get_T_world_frame(frames[n])[:3, 3] - t)
                 p, nrm = self._obj.closest(here)
                 u = R.T @ (robot.get_T_world_frame(inwards[n])[:3, 3]
@@ -277,6 +316,19 @@ class GraspIK:
             # Phase 2: the object pinned where phase one left it (the anchor, strong), the
             # contacts alone onto the surface, as HandIK.touch's second phase: a free object
             # would let the pads roll off their facing.
+            if self._palm_shape is not None:
+                # The palm is fixed and the object pinned in phase two: where phase one left
+                # a gap of tens of µm between the palm's contact point and the surface it
+                # would stay (measured: 20-90 µm on a 50 mm cylinder, every candidate refused
+                # as "does not rest on the palm"). The object is laid on the palm's face
+                # exactly, along coal's normal; its contact with the palm is then where the
+                # face touches it, not the fixed point phase one aimed at. (Phase two's pin
+                # is soft: where a pad cannot reach, its pull still moves the object off the
+                # palm by up to 2 µm — measured — and the candidate is refused for the pad.)
+                self._rest_on_palm()
+                active.remove(PALM_FRAME)
+                self._pos[PALM_FRAME].configure(f"{PALM_FRAME}_position", "soft", 0.0)
+                self._inw[PALM_FRAME].configure(f"{PALM_FRAME}_direction", "soft", 0.0)
             self._anchor.T_world_frame = np.array(robot.get_T_world_frame(self._obstacle))
             self._anchor.configure("object_anchor", "soft", _PIN_WEIGHT)
             for n, task in self._inw.items():
@@ -300,9 +352,13 @@ class GraspIK:
             finger = hand.finger(f)
             qd[f] = np.clip(np.array([robot.get_joint(j) for j in finger.joint_names]),
                             finger.lower, finger.upper)
+        if self._palm_shape is not None and PALM_FRAME not in contacts:
+            gap, point = self._palm_contact(T)
+            contacts[PALM_FRAME] = (point, self._obj.closest(point)[1], point)
+            errors["palm"] = abs(gap)
         for n, (p, nrm, here) in contacts.items():
             key = "palm" if n == PALM_FRAME else n
-            errors[key] = float(np.linalg.norm(here - p))
+            errors.setdefault(key, float(np.linalg.norm(here - p)))
             points[key], normals[key] = p, nrm
             if n != PALM_FRAME:
                 finger = hand.finger(n)
@@ -352,6 +408,42 @@ class GraspIK:
 
 def _angle(a, b) -> float:
     return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+
+
+def _cores(text: str, links: list[str], shrink: float) -> str:
+    """URDF links ``<link>_core``: each link's cylinders and spheres ``shrink`` thinner.
+
+    The pad's own phalanx touches the object, so the IK cannot keep it off; without a bound
+    its far end pressed 2.2-3.6 mm into a flat face (a cylinder's end, the thumb pad tilted
+    13-20°), past the planner's soft-tissue allowance, and every such candidate was refused.
+    The IK keeps the core ``margin`` off the object instead: the phalanx presses in at most
+    ``shrink − margin``, anywhere along it, while its pad touches (the pad is on the phalanx's
+    surface, ``shrink`` outside its core). Other shapes are left out of the core.
+    """
+    out = ""
+    for link in links:
+        body = re.search(rf'<link name="{re.escape(link)}">(.*?)</link>', text, re.S)
+        shapes = []
+        for col in re.findall(r"<collision>(.*?)</collision>", body.group(1) if body else "",
+                              re.S):
+            origin = re.search(r"<origin[^>]*/>", col)
+            cyl = re.search(r'<cylinder radius="([^"]+)" length="([^"]+)"/>', col)
+            sph = re.search(r'<sphere radius="([^"]+)"/>', col)
+            if cyl and float(cyl.group(1)) > shrink:
+                geom = f'<cylinder radius="{float(cyl.group(1)) - shrink!r}" ' \
+                       f'length="{cyl.group(2)}"/>'
+            elif sph and float(sph.group(1)) > shrink:
+                geom = f'<sphere radius="{float(sph.group(1)) - shrink!r}"/>'
+            else:
+                continue
+            shapes.append(f"    <collision>{origin.group(0) if origin else ''}"
+                          f"<geometry>{geom}</geometry></collision>\n")
+        if shapes:
+            out += (f'  <joint name="{link}{_CORE}_joint" type="fixed">\n'
+                    f'    <parent link="{link}"/>\n    <child link="{link}{_CORE}"/>\n'
+                    f'    <origin xyz="0 0 0" rpy="0 0 0"/>\n  </joint>\n'
+                    f'  <link name="{link}{_CORE}">\n{"".join(shapes)}  </link>\n')
+    return out
 
 
 def _palm_face(hand) -> np.ndarray:
@@ -813,12 +905,18 @@ class _Palm:
 
     def distance(self, obj, c, R) -> tuple[float, np.ndarray]:
         """Signed distance palm → object at pose (R, c) [m], and its normal (palm to object)."""
+        gap, normal, _ = self.nearest(obj, c, R)
+        return gap, normal
+
+    def nearest(self, obj, c, R) -> tuple[float, np.ndarray, np.ndarray]:
+        """(signed distance [m], normal palm → object, the object's nearest point), hand frame."""
         coal = self._coal
         req, res = coal.DistanceRequest(), coal.DistanceResult()
         req.enable_signed_distance = True
         coal.distance(self.shape, self.placement, obj.collision_geometry(),
                       coal.Transform3s(R, c), req, res)
-        return float(res.min_distance), np.asarray(res.normal, dtype=float)
+        return (float(res.min_distance), np.asarray(res.normal, dtype=float),
+                np.asarray(res.getNearestPoint2(), dtype=float))
 
 
 def _damped_step(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
