@@ -8,7 +8,10 @@ fixed mass; prints the markdown tables and the wall time. Seeded (seed 0), on a 
 of ``--workers`` processes.
 
     python benchmarks/grasp_sweep.py [--samples 24] [--mass 0.03] [--workers 2] [--types ...]
-                                     [--objects ...]
+                                     [--objects ...] [--settings "S.CORE = False"]
+
+``--settings``: Python statements run in every worker before it plans, with ``S`` the module
+:mod:`exohand.grasp.search` (its switches: a change's "before").
 """
 
 from __future__ import annotations
@@ -21,6 +24,13 @@ from exohand.grasp import sweep as sw
 from exohand.grasp.types import GRASP_TYPES
 
 
+def _setting(statements: str) -> None:
+    """Run ``statements`` in this worker with ``S`` the search module (the pool's initializer)."""
+    from exohand.grasp import search as S
+
+    exec(statements, {"S": S})  # noqa: S102 (a benchmark's own command line)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=24)
@@ -30,15 +40,20 @@ def main() -> None:
                         help="comma-separated grasp types (default: all)")
     parser.add_argument("--objects", default="",
                         help="comma-separated object names (default: every one)")
+    parser.add_argument("--settings", default="",
+                        help='statements on S = exohand.grasp.search, e.g. "S.CORE = False"')
     args = parser.parse_args()
     objects = sw.sweep_objects()
     if args.objects:
         objects = {n: o for n, o in objects.items() if n in args.objects.split(",")}
     settings = {"samples": args.samples, "mass": args.mass, "mu": 0.8, "seed": 0}
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
+    with ProcessPoolExecutor(args.workers, initializer=_setting,
+                             initargs=(args.settings,)) as pool:
         rows = sw.plan_sweep(objects, grasps=args.types.split(","), samples=args.samples,
                              mass=args.mass, mu=0.8, seed=0, executor=pool)
+    if args.settings:
+        print(f"settings: {args.settings}\n")
     print(sw.markdown(rows, settings))
     seconds = sum(c.seconds for c in rows.values())
     print(f"(total {time.perf_counter() - t0:.0f} s on {args.workers} workers; "
