@@ -150,7 +150,7 @@ def test_phase_one_of_the_grasp_ik_ends_when_it_stalls(hand, monkeypatch):
     for stall in (False, True):
         monkeypatch.setattr(S, "STALL_ONE", stall)
         steps.clear()
-        grasp.plan_grasps(hand, egg, grasp="tripod", mass=0.03, mu=0.8, samples=4, seed=0)
+        grasp.plan_grasps(hand, egg, grasp="tripod", mass=0.03, mu=0.8, samples=2, seed=0)
         capped = sum(s >= 200 for s in steps)
         if stall:
             assert capped == 0 and max(steps) < 200

@@ -91,11 +91,18 @@ def test_a_wrap_on_a_cylinder_rests_it_on_the_palm_and_holds_it(hand, cylinder, 
         # touches the object (coal: the box and the object at distance 0 to 1e-9 m, the
         # contact within 1e-7 m of its witness point — GJK's tolerance along a line contact)
         c = contact["palm"]
-        assert abs(cylinder.signed_distance(c.point)) < 1e-12
-        assert np.allclose(cylinder.closest(c.point)[1], c.normal, atol=1e-12)
         gap, _, point = palm.nearest(cylinder, T[:3, 3], T[:3, :3])
         assert abs(gap) < 1e-9
         assert np.linalg.norm(T[:3, :3].T @ (point - T[:3, 3]) - c.point) < 1e-7
+        # ... and the contact lies on the palm box's palmar (+y) face, inside its edges
+        R_p = np.asarray(palm.placement.getRotation())
+        local = R_p.T @ (T[:3, :3] @ c.point + T[:3, 3] - np.asarray(
+            palm.placement.getTranslation()))
+        half = np.asarray(palm.shape.halfSide)
+        assert abs(local[1] - half[1]) < 1e-7
+        assert abs(local[0]) <= half[0] and abs(local[2]) <= half[2]
+        # its inward normal (into the object) is the face's outward normal, +y of the palm
+        assert float((R_p.T @ T[:3, :3] @ c.normal)[1]) > 0.999
         for f in WRAP.fingers:  # the pads by forward kinematics, on the surface
             pad = hand.fingertip_in_hand(f, plan.q[f], point="pad")
             assert abs(cylinder.signed_distance(T[:3, :3].T @ (pad - T[:3, 3]))) < 1e-6
@@ -120,8 +127,8 @@ def test_a_touching_phalanx_presses_in_no_deeper_than_the_soft_tissue(hand, cyli
     _, solved = fixed
     deepest = max(max(_distal_depths(hand, cylinder, a).values()) for a in solved
                   if not a.failed and max(a.position_errors.values()) < 1e-6)
-    # the core kept `margin` (1 mm) off the object: at most 2 - 0.5 mm in, less the
-    # linearised constraint's overshoot (measured: 1.5 mm, to 1e-6)
+    # the core kept `margin` (1 mm) off the object: at most 2 - 0.1 mm in, and the
+    # linearised constraint's overshoot (measured: 1.5 mm deepest, 0.4 mm inside the bound)
     assert deepest <= P.SOFT_TISSUE - S._CORE_SLACK + 1e-5
     _, before = _search(hand, cylinder, CORE=False)
     deepest = max(max(_distal_depths(hand, cylinder, a).values()) for a in before

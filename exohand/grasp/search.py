@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from typing import NamedTuple
 
 import numpy as np
@@ -76,7 +77,9 @@ class GraspIKResult(NamedTuple):
     points, normals : dict of str to ndarray
         Contact points and inward normals by finger (and ``"palm"``), object frame.
     position_errors : dict of str to float
-        Distance of each contact point of the hand from the surface [m].
+        Distance of each contact point of the hand from the surface [m]; for the palm (with
+        :data:`PALM_REST`) the magnitude of the palm box's signed distance from the object
+        (a gap or a penetration).
     normal_angles : dict of str to float
         Angle between each pad's palmar direction and the inward normal [rad].
     iterations : tuple of int
@@ -438,6 +441,12 @@ def _cores(text: str, links: list[str], shrink: float) -> str:
                 continue
             shapes.append(f"    <collision>{origin.group(0) if origin else ''}"
                           f"<geometry>{geom}</geometry></collision>\n")
+        if not shapes:  # the IK then has no bound on how deep this phalanx presses in
+            warnings.warn(f"the hand URDF's pad link '{link}' has no cylinder or sphere "
+                          f"thicker than {1e3 * shrink:.1f} mm: the grasp IK cannot bound how "
+                          "far it presses into the object (the planner's check still does)",
+                          UserWarning, stacklevel=4)
+            continue
         if shapes:
             out += (f'  <joint name="{link}{_CORE}_joint" type="fixed">\n'
                     f'    <parent link="{link}"/>\n    <child link="{link}{_CORE}"/>\n'
