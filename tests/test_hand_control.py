@@ -185,6 +185,27 @@ def test_at_the_pinch_posture_only_the_distal_segments_touch_the_block():
         assert min(x for b, x in dist if b == f"{f}_distal") <= 0.5
 
 
+def test_each_plate_is_square_to_its_finger_and_the_contact_on_its_centre_line():
+    """Square to the index's axis (as before) the thumb's plate met its segment at an angle:
+    the planned thumb contact sat 5.0 mm off the plate's centre line and the thumb slid off
+    the rim on 5 of 10 testbed seeds."""
+    exo = {f: HX.modules[f].exo_angles(PP.q[f]) for f in ("thumb", "index")}
+    plant = he.pinch_plant(HX, PP, exo, seed=101)
+    d = plant.data
+    for f in ("thumb", "index"):
+        fi = HX.modules[f].finger
+        axis = (fi.T_hand_base @ fi.pose(PP.q[f], f"{f}_distal"))[:3, 0]
+        axis = axis - (axis @ PP.normal) * PP.normal
+        site = plant._layout.plates[f][1]
+        R, p = d.site_xmat[site].reshape(3, 3), d.site_xpos[site]
+        np.testing.assert_allclose(abs(R[:, 0] @ PP.normal), 1.0, atol=1e-12)  # faces n
+        np.testing.assert_allclose(R[:, 2], axis / np.linalg.norm(axis), atol=1e-12)
+        local = R.T @ (PP.points[f] - p)  # the planned contact in the plate's frame
+        assert abs(local[1]) < 1e-9  # on its centre line (the old thumb plate: 5.0 mm off)
+        assert abs(local[0] - 0.5 * he.PLATE_THICKNESS) < 1e-9  # on its face
+        assert abs(local[2]) < he.PLATE_HALF_WIDTH  # and within it
+
+
 def test_the_pinch_starts_off_the_plates():
     plant, _, _ = he.pinch_setup(HX, seed=101, posture=PP)
     assert min(x for _, x in _finger_distances(plant)) >= 1e3 * he.START_GAP
@@ -202,7 +223,8 @@ def test_the_held_block_stays_put_with_nothing_touching_it():
 
 
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
-    """Measured: 0.253 / 0.254 N with the links' weight fed forward; 1.24 / 1.25 N without it
+    """Measured: 0.276 / 0.278 N with the links' weight fed forward (0.253 / 0.254 N with both
+    plates square to the index, before 2026-12-24); 1.24 / 1.25 N without it
     (the thumb's CMC ab/ad sagged 14° and it never reached its plate), 0.30 / 0.29 N without
     it on a plant with gravity off — the weight was the cause."""
     runs = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)

@@ -272,6 +272,13 @@ def test_a_revolute_braced_joint_is_held_at_the_brace(monkeypatch):
     ({"exo": {"ring": [0.1]}}, "unknown finger"),
     ({"values": {"nope": 1.0}}, "unknown hand-plant parameter"),
     ({"seed": -1}, "seed"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (1.0, 0, 0))}},
+     "must lie in the plate's face"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 0, 0))}},
+     "must lie in the plate's face"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 9, 0))}},
+     "at most unit length"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0),)}}, r"\(point, normal\)"),
 ])
 def test_bad_inputs_raise_typed_errors(kwargs, match):
     with pytest.raises(InvalidInputError, match=match):

@@ -27,7 +27,8 @@ least squares from the grasp planner's pinch) where
 
 The object is a thin block between those two lines: a core and two load-cell plates
 (``HandPlant(force_sensor=...)``), each face through its finger's contact point, each plate's
-centre towards the fingertip (:func:`_plate_shift`) so that the last joint's ball clears it.
+centre towards the fingertip (:func:`_plate_shift`) so that the last joint's ball clears it,
+each square to its own finger's distal axis.
 The search keeps every other phalanx (the URDF's collision shapes) :data:`CLEARANCE` off the
 block (:func:`_clearances`). It is held there (grounded, as the seed's force sensor is on its
 breadboard). The capsule radii come from the hand model (the pad points sit on the capsule
@@ -151,12 +152,12 @@ def _links(hand_exo) -> dict[str, list]:
 def _plate_shift(hand_exo, links: dict) -> dict[str, float]:
     """How far each plate's centre sits from its contact towards the fingertip [m].
 
-    The plate's proximal edge is put where the last joint's ball (the previous link's largest
-    shape, radius r_j, its centre on the distal axis r_d above the face) clears it by
-    :data:`CLEARANCE`: from the joint, √((r_j + CLEARANCE)² − r_d²) along the face (its edge:
-    the thumb's, whose axis is not square to the plate's edges, its corner). A plate
-    centred on the contact leaves the index's DIP ball (8.5 mm over a 7.65 mm capsule, 11 mm
-    from the pad) over the plate and inside it at any flexion.
+    Each plate is square to its own finger's distal axis (:func:`_block`). Its proximal edge is
+    put where the last joint's ball (the previous link's largest shape, radius r_j, its centre
+    on the distal axis r_d above the face) clears it by :data:`CLEARANCE`: from the joint,
+    √((r_j + CLEARANCE)² − r_d²) along the face. A plate centred on the contact leaves the
+    index's DIP ball (8.5 mm over a 7.65 mm capsule, 11 mm from the pad) over the plate and
+    inside it at any flexion.
     """
     out = {}
     for f in PINCH_FINGERS:
@@ -165,21 +166,20 @@ def _plate_shift(hand_exo, links: dict) -> dict[str, float]:
         last = max((fi.model.getFrameId(name) for name, _, _, _ in links[f]))
         r_j = max(r for name, _, _, r in links[f] if fi.model.getFrameId(name) == last)
         edge = math.sqrt((r_j + CLEARANCE) ** 2 - r_d ** 2)
-        # The block's z is the index's axis, so the index's plate edge is square to it; the
-        # thumb's axis is at some angle in the face, so its edge is taken as the square's
-        # farthest (its corner, √2 half widths).
-        reach = PLATE_HALF_WIDTH * (1.0 if f == "index" else math.sqrt(2.0))
-        out[f] = max(0.0, reach - s + edge)
+        out[f] = max(0.0, PLATE_HALF_WIDTH - s + edge)
     return out
 
 
 def _block(hand_exo, q: dict, n: np.ndarray, points: dict, shift: dict) -> tuple:
-    """The block's pose (hand frame, 4×4) and each plate's face centre (hand frame) [m].
+    """``(T, centres, axes)``: the block's pose, each plate's face centre and edge axis (hand).
 
     The block's x is the normal n, its z the index's distal axis (in the face plane), its
-    origin halfway between the faces under the index's plate centre; each plate's face centre
-    lies ``shift[finger]`` from its contact along that finger's distal axis (in the face
-    plane, towards the tip).
+    origin halfway between the faces under the index's plate centre; each plate is square to
+    its own finger's distal axis (``axes[finger]``, in the face plane: two of its edges along
+    it), its face centre ``shift[finger]`` from its contact along that axis (towards the
+    tip), so the contact lies on the plate's centre line. (Square to the index's axis, as
+    before, the thumb's plate met the thumb's segment at an angle: on 5 of 10 testbed seeds
+    its contacts at the force phase were all on the plate's rim, and it slid off.)
     """
     axis = {}
     for f in PINCH_FINGERS:
@@ -193,7 +193,7 @@ def _block(hand_exo, q: dict, n: np.ndarray, points: dict, shift: dict) -> tuple
     # the core under the index's plate: centred on the contacts, its DIP ball would clear the
     # core by less than the plate
     T[:3, 3] = 0.5 * (points["thumb"] + points["index"]) + shift["index"] * z
-    return T, {f: points[f] + shift[f] * axis[f] for f in PINCH_FINGERS}
+    return T, {f: points[f] + shift[f] * axis[f] for f in PINCH_FINGERS}, axis
 
 
 def _clearances(hand_exo, q: dict, links: dict, n: np.ndarray, points: dict,
@@ -205,13 +205,13 @@ def _clearances(hand_exo, q: dict, links: dict, n: np.ndarray, points: dict,
     :func:`_block`'s face centres); each shape's clearance is the least of the boxes' signed
     distances over :data:`CLEARANCE_SAMPLES` points along its axis, less its radius.
     """
-    T, centres = _block(hand_exo, q, n, points, shift)
-    R = T[:3, :3]
+    T, centres, axes = _block(hand_exo, q, n, points, shift)
     gap = float(n @ (points["index"] - points["thumb"]))
     t, w = PLATE_THICKNESS, PLATE_HALF_WIDTH
-    boxes = [(T[:3, 3], np.array([0.5 * gap - t, CORE_HALF_WIDTH, CORE_HALF_WIDTH]))]
+    boxes = [(T[:3, 3], T[:3, :3], np.array([0.5 * gap - t, CORE_HALF_WIDTH, CORE_HALF_WIDTH]))]
     for f, sign in (("thumb", -1.0), ("index", 1.0)):
-        boxes.append((centres[f] - sign * 0.5 * t * n, np.array([0.5 * t, w, w])))
+        R = np.column_stack([n, np.cross(axes[f], n), axes[f]])
+        boxes.append((centres[f] - sign * 0.5 * t * n, R, np.array([0.5 * t, w, w])))
     s = np.linspace(0.0, 1.0, CLEARANCE_SAMPLES)[:, None]
     out = []
     for f in PINCH_FINGERS:
@@ -223,7 +223,7 @@ def _clearances(hand_exo, q: dict, links: dict, n: np.ndarray, points: dict,
             P = poses[name]
             pts = (P[:3, :3] @ (a + s * (b - a)).T).T + P[:3, 3]  # hand frame
             best = math.inf
-            for c, half in boxes:
+            for c, R, half in boxes:
                 d = np.abs((pts - c) @ R) - half
                 sdf = (np.linalg.norm(np.maximum(d, 0.0), axis=1)
                        + np.minimum(np.max(d, axis=1), 0.0))
@@ -365,11 +365,13 @@ def pinch_plant(hand_exo, posture: PinchPosture, exo: dict, *, seed: int,
     pp = posture
     n = pp.normal
     gap = float(n @ (pp.points["index"] - pp.points["thumb"]))
-    T, centres = _block(hand_exo, pp.q, n, pp.points, _plate_shift(hand_exo, _links(hand_exo)))
-    # Object frame: x along n. Each plate's face through its contact, facing its finger, its
-    # centre :func:`_plate_shift` towards the fingertip.
-    plates = {"thumb": (T[:3, :3].T @ (centres["thumb"] - T[:3, 3]), np.array([-1.0, 0.0, 0.0])),
-              "index": (T[:3, :3].T @ (centres["index"] - T[:3, 3]), np.array([1.0, 0.0, 0.0]))}
+    T, centres, axes = _block(hand_exo, pp.q, n, pp.points,
+                              _plate_shift(hand_exo, _links(hand_exo)))
+    # Object frame: x along n. Each plate's face through its contact, facing its finger, square
+    # to its finger's distal axis, its centre :func:`_plate_shift` towards the fingertip.
+    R = T[:3, :3]
+    plates = {f: (R.T @ (centres[f] - T[:3, 3]), np.array([sign, 0.0, 0.0]), R.T @ axes[f])
+              for f, sign in (("thumb", -1.0), ("index", 1.0))}
     mass = 0.02
     half = (0.5 * gap - PLATE_THICKNESS, CORE_HALF_WIDTH, CORE_HALF_WIDTH)
     inertia = np.diag([half[1] ** 2 + half[2] ** 2, half[0] ** 2 + half[2] ** 2,

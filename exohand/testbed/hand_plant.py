@@ -30,10 +30,11 @@ seed). What it builds from the URDF:
   joints (quantised, noise and zero offsets applied here), ``framepos`` of the pads and
   ``framepos``/``framequat`` of the object (motion capture, marker noise); the pads' contact
   forces are MuJoCo's own (:func:`mujoco.mj_contactForce`), not a map of exohand's;
-* with ``force_sensor={finger: (point, normal), …}`` the object is **instrumented**: a thin
-  load-cell plate at each named contact (its face through ``point``, facing ``normal``, in the
-  object frame), each a rigid child body of the object reading, as a rigid load cell does in
-  statics, the contact forces on it (MuJoCo's own: the force each finger presses with). The
+* with ``force_sensor={finger: (point, normal[, axis]), …}`` the object is **instrumented**:
+  a thin load-cell plate at each named contact (its face through ``point``, facing ``normal``,
+  two of its edges along ``axis`` if given, in the object frame), each a rigid child body of
+  the object reading, as a rigid load cell does in statics, the contact forces on it
+  (MuJoCo's own: the force each finger presses with). The
   instrument is the task's *environment*, not a plant number: like ``Plant(force_sensor=True)``
   it changes nothing in the parameter table.
 
@@ -413,10 +414,12 @@ class HandPlant:
     values : dict, optional
         Override sampled values by name (tests).
     force_sensor : dict, optional
-        Finger name → (point (3,), outward normal (3,)) in the object frame [m]: a load-cell
-        plate per finger, its face through the point, facing along the normal
-        (:attr:`HandMeasurement.object_force`). Each plate is :data:`PLATE_THICKNESS` thick and
-        :data:`PLATE_HALF_WIDTH` wide (half), adds :data:`PLATE_MASS` to the object, touches the
+        Finger name → (point (3,), outward normal (3,)) or (point, normal, axis (3,)) in the
+        object frame [m]: a load-cell plate per finger, its face through the point, facing
+        along the normal, two of its edges along ``axis`` (its component in the face; default:
+        the object's z, or x where the normal is near z)
+        (:attr:`HandMeasurement.object_force`). Each plate is :data:`PLATE_THICKNESS` thick
+        and :data:`PLATE_HALF_WIDTH` wide (half), adds :data:`PLATE_MASS` to the object, touches the
         hand like the object does; readings carry :data:`FORCE_NOISE`.
     """
 
@@ -1029,7 +1032,11 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
 
 
 def _plates(force_sensor, obj: dict | None) -> dict | None:
-    """Check ``force_sensor``: finger name → (point, unit normal) in the object frame [m]."""
+    """Check ``force_sensor``: finger name → (point, unit normal, unit edge axis in the face).
+
+    In the object frame [m]; the edge axis is the given axis's component in the face, or
+    without one the object's z's (x's where the normal is within 26° of z).
+    """
     if force_sensor is None:
         return None
     if not isinstance(force_sensor, dict) or not force_sensor:
@@ -1040,8 +1047,9 @@ def _plates(force_sensor, obj: dict | None) -> dict | None:
     out = {}
     for f, where in force_sensor.items():
         check_name(f, FINGERS, "finger in force_sensor")
-        if not isinstance(where, (tuple, list)) or len(where) != 2:
-            raise InvalidInputError(f"force_sensor[{f!r}] must be (point, normal), got {where!r}")
+        if not isinstance(where, (tuple, list)) or len(where) not in (2, 3):
+            raise InvalidInputError(f"force_sensor[{f!r}] must be (point, normal) or (point, "
+                                    f"normal, axis), got {where!r}")
         point = as_vector(where[0], 3, f"force_sensor[{f!r}] point", "m")
         normal = as_vector(where[1], 3, f"force_sensor[{f!r}] normal")
         if np.max(np.abs(point)) > 0.2:
@@ -1051,7 +1059,20 @@ def _plates(force_sensor, obj: dict | None) -> dict | None:
         if abs(norm - 1.0) > 1e-6:
             raise InvalidInputError(f"force_sensor[{f!r}] normal must be a unit vector, got "
                                     f"|n| = {norm:.6g}")
-        out[f] = (point.copy(), normal / norm)
+        normal = normal / norm
+        if len(where) == 2:
+            helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0, 0])
+        else:
+            helper = as_vector(where[2], 3, f"force_sensor[{f!r}] axis")
+            if np.max(np.abs(helper)) > 2.0:  # (and |axis| of 1e308-sized input would overflow)
+                raise InvalidInputError(f"force_sensor[{f!r}] axis must be a direction of at "
+                                        f"most unit length per component, got {helper.tolist()}")
+        edge = helper - (helper @ normal) * normal  # its component in the face
+        if not float(np.linalg.norm(edge)) > 0.1 * float(np.linalg.norm(helper)):
+            raise InvalidInputError(f"force_sensor[{f!r}] axis must lie in the plate's face "
+                                    f"(at most 84° from it), got {helper.tolist()} for normal "
+                                    f"{normal.tolist()}")
+        out[f] = (point.copy(), normal, edge / np.linalg.norm(edge))
     return out
 
 
@@ -1080,13 +1101,11 @@ def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float,
         size = np.zeros(3)
         size[:obj["size"].size] = obj["size"]
         geom.size = size
-    for finger, (point, normal) in (plates or {}).items():
-        # The plate's x axis is the outward normal; its face (x = +t/2) passes through point.
+    for finger, (point, normal, edge) in (plates or {}).items():
+        # The plate's x axis is the outward normal, its z the edge direction; its face
+        # (x = +t/2) passes through point.
         t, w = PLATE_THICKNESS, PLATE_HALF_WIDTH
-        helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0, 0])
-        y = np.cross(helper, normal)
-        y /= np.linalg.norm(y)
-        R = np.column_stack([normal, y, np.cross(normal, y)])
+        R = np.column_stack([normal, np.cross(edge, normal), edge])
         q = np.zeros(4)
         mujoco.mju_mat2Quat(q, R.reshape(-1))
         plate = body.add_body(name=f"plate_{finger}", pos=point - 0.5 * t * normal, quat=q)
