@@ -1,5 +1,6 @@
 """The grasp controller through the exo (issue 22 point 3) and the hand_pinch_force run."""
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -223,18 +224,83 @@ def test_the_held_block_stays_put_with_nothing_touching_it():
 
 
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
-    """Measured: 0.276 / 0.278 N with the links' weight fed forward (0.253 / 0.254 N with both
-    plates square to the index, before 2026-12-24); 1.24 / 1.25 N without it
-    (the thumb's CMC ab/ad sagged 14° and it never reached its plate), 0.30 / 0.29 N without
-    it on a plant with gravity off — the weight was the cause."""
+    """Measured: 0.299 / 0.298 N with the finger and exo links' weight fed forward (0.276 /
+    0.278 N with the finger links' only; 0.253 / 0.254 N with both plates square to the index,
+    before 2026-12-24); 1.24 / 1.25 N without any (the thumb's CMC ab/ad sagged 14° and it
+    never reached its plate), 0.30 / 0.29 N without it on a plant with gravity off — the
+    weight was the cause. Over the task's full 4 s seed 2 gives 0.79 N (its index slips off
+    the plate at 3.25 s, after this window): the issue's ≤ 0.5 N holds on this window only."""
     runs = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)
             for seed in (1, 2)}
     print({k: round(r["rmse"], 3) for k, r in runs.items()})
     assert all(r["rmse"] <= 0.5 and r["contact"] == 1.0 for r in runs.values())
 
 
+def test_the_exo_links_weight_is_the_gradient_of_their_potential_energy():
+    """Sᵀ g_exo against ∂V/∂θ_e by differences, V the worn hand's potential less the finger's
+    own (its model, its masses): no stripped model, no Sᵀ on this side."""
+    from exohand.control.grasp import ExoLinksWeight
+    from exohand.exo.urdf import worn_hand_urdf
+
+    g = np.array([0.3, 9.7, -1.2])
+    weight = ExoLinksWeight(HX, g, ("thumb", "index", "middle"))
+    worn = pin.buildModelFromXML(worn_hand_urdf(HX))
+    worn.gravity = pin.Motion(g, np.zeros(3))
+    wdata = worn.createData()
+    q = {"index": np.radians([5.0, 40.0, 45.0, 25.0]),
+         "middle": np.radians([-4.0, 35.0, 50.0, 25.0]),
+         "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
+    for f, qf in q.items():
+        module = HX.modules[f]
+        fi = module.finger
+        finger = pin.Model(fi.model)
+        finger.gravity = pin.Motion(fi.T_hand_base[:3, :3].T @ g, np.zeros(3))
+        fdata = finger.createData()
+
+        def V(qe, module=module, finger=finger, fdata=fdata):
+            v = pin.neutral(worn)
+            for name, x in module.urdf_configuration(qe).items():
+                v[worn.idx_qs[worn.getJointId(name)]] = x
+            return (pin.computePotentialEnergy(worn, wdata, v)
+                    - pin.computePotentialEnergy(finger, fdata, module.finger_angles(qe)))
+
+        qe = module.exo_angles(qf)
+        h = 1e-5
+        grad = np.array([(V(qe + h * e) - V(qe - h * e)) / (2 * h) for e in np.eye(qe.size)])
+        tau = weight.torques(f, qe)
+        assert float(np.max(np.abs(tau))) > 1e-3  # a weight of mN·m: not a vacuous zero
+        np.testing.assert_allclose(tau, grad, atol=1e-8)
+
+
+def test_the_exo_links_weight_fed_forward_holds_the_posture_in_free_space():
+    """Measured (seed 1, 0.6 s): the index MCP 2.7° off its set-point with only the finger
+    links' weight fed forward, 0.28° with the exo links' too."""
+    from exohand.control.grasp import GraspContact
+    from exohand.testbed.hand_plant import HandPlant
+
+    q = np.radians([0.0, 40.0, 45.0, 25.0])
+    exo = {"index": HX.modules["index"].exo_angles(q)}
+    g = np.array([0.0, 9.81, 0.0])
+    contact = {"index": GraspContact(HX.hand.fingertip_in_hand("index", q, point="pad"),
+                                     np.array([0.0, -1.0, 0.0]), np.zeros(3))}
+    errors = []
+    for exo_weight in (True, False):
+        plant = HandPlant(seed=1, subject="testbed", exo=exo, gravity_hand=g)
+        ctrl = HandGraspController(HX, contact, dt=plant.timestep, posture={"index": q},
+                                   gravity_hand=g, close_time=10.0)
+        if not exo_weight:
+            ctrl._exo_weight = None
+        m = plant.measure()
+        for _ in range(int(round(0.6 / plant.timestep))):
+            m = plant.step(ctrl.step(m))
+        errors.append(abs(math.degrees(m.true_exo["index"][1] - ctrl._posture_qe["index"][1])))
+    print(errors)
+    assert errors[0] < 1.0 < 2.0 < errors[1]
+
+
 def test_the_controller_holds_the_links_weight_only_when_told_the_orientation():
-    """gravity_hand feeds the fingers' weight forward down the force chain; refused if huge."""
+    """gravity_hand feeds the fingers' weight forward down the force chain (and the exo links'
+    own); refused if huge."""
     plant, contacts, pp = he.pinch_setup(HX, seed=1, posture=PP)
     m = plant.measure()
     bare = HandGraspController(HX, contacts, posture=pp.q)
@@ -250,7 +316,10 @@ def test_the_controller_holds_the_links_weight_only_when_told_the_orientation():
                                    np.zeros(3))
         tau_f = pin.computeGeneralizedGravity(model, model.createData(), qf)
         J = module.exo_angles_and_jacobian(qf)[1]
-        np.testing.assert_allclose(weight[f], J.T @ tau_f, rtol=0, atol=1e-12)
+        # the finger links' weight down J_feᵀ, the exo links' own (checked against their
+        # potential energy above)
+        exo_links = held._exo_weight.torques(f, module.exo_angles(qf))
+        np.testing.assert_allclose(weight[f], J.T @ tau_f + exo_links, rtol=0, atol=1e-12)
         assert float(np.max(np.abs(weight[f]))) > 1e-3  # the weight is not negligible [N·m]
     assert any(np.any(a[f] != b[f]) for f in contacts)
     with pytest.raises(InvalidInputError, match="gravity_hand must be at most 30"):

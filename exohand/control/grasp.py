@@ -58,7 +58,7 @@ from ..errors import InvalidInputError
 from ..exo.hand_exo import HandExo
 from .controllers import MOTOR_LIMITS
 
-__all__ = ["MODELS", "GraspContact", "HandGraspController"]
+__all__ = ["MODELS", "ExoLinksWeight", "GraspContact", "HandGraspController"]
 
 MODELS = ("nominal",)
 # SEA torque PI [-], [1/s]: a correction of τ_d − τ̂ in torque, turned into motor angle by the
@@ -137,8 +137,9 @@ class HandGraspController:
         Gravity in the hand frame [m/s²] (the hand's orientation, known as the single-finger
         tasks know theirs): each finger's links' weight at its estimated posture, from the
         models' own masses, is held by a feed-forward down the same chain as the contact
-        force (finger torques → exo torques). None: no compensation (the links' weight then
-        loads the joint impedance and the torque loop).
+        force (finger torques → exo torques); with the interaction model the exo links'
+        own weight too (:class:`ExoLinksWeight`, the worn URDF's masses). None: no
+        compensation (the weight then loads the joint impedance and the torque loop).
     """
 
     def __init__(self, hand_exo: HandExo, contacts: dict, *, dt: float = 1e-3,
@@ -195,6 +196,14 @@ class HandGraspController:
                 model = pin.Model(fi.model)  # a copy: the finger's own model keeps its gravity
                 model.gravity = pin.Motion(fi.T_hand_base[:3, :3].T @ g, np.zeros(3))
                 self._weight[f] = (model, model.createData())
+            # The exo links' weight: 1.7-4.8° of posture error in free space without it
+            # (the finger links' fed forward; 0.3° with gravity off), enough for a finger to
+            # stop 6 mm short of a ball or land on a plate's rim (issue 22).
+            self._exo_weight = (ExoLinksWeight(hand_exo, g, tuple(self.contacts))
+                                if self.interaction and hand_exo.hand.urdf_text is not None
+                                else None)
+        if gravity_hand is None:
+            self._exo_weight = None
         self._posture_qe: dict[str, np.ndarray] = {}
         self._offset: dict[str, np.ndarray] = {}  # contact point in the distal frame [m]
         self._pin: dict[str, tuple] = {}
@@ -384,6 +393,8 @@ class HandGraspController:
                 model, data = self._weight[f]
                 tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf),
                                          J)
+                if self._exo_weight is not None:
+                    tau = tau + self._exo_weight.torques(f, module.exo_angles(qf))
             tau_hat = self.sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt
@@ -439,6 +450,72 @@ class HandGraspController:
                                         f"{np.asarray(v).tolist()}")
             out[f] = np.asarray(v, dtype=float)
         return out
+
+
+class ExoLinksWeight:
+    """The exo links' weight on each module's actuated exo joints [N·m], by virtual work.
+
+    τ_e = Sᵀ g_exo(q): g_exo the generalized gravity (Pinocchio) of the worn hand's tree
+    (:func:`~exohand.exo.urdf.worn_hand_urdf`) with only the exo links' masses kept, at the
+    tree configuration the module's closed forms give (:meth:`urdf_configuration
+    <exohand.exo.modules.ExoModule.urdf_configuration>`: finger, exo and passive joints), and
+    S = ∂q/∂θ_e by central differences of those closed forms (step :data:`STEP`; one batched
+    call per finger). A finger's torques depend on its own chain only (a tree: the other
+    fingers hang from the palm), so each finger is evaluated alone. One evaluation costs
+    ≈ 0.6 ms (the closed forms on 2n + 1 exo vectors), so it is recomputed only when the exo
+    angles moved more than :data:`REUSE` since the last time: the torque moved ≤ 0.06 mN·m
+    over 0.01 rad (60 random steps about a grasp posture, of a 5-7 mN·m weight).
+
+    Parameters
+    ----------
+    hand_exo : HandExo
+        An exohand hand (with a URDF) and its modules.
+    gravity : array_like, shape (3,)
+        Gravity in the hand frame [m/s²].
+    fingers : tuple of str
+        The fingers evaluated.
+    """
+
+    STEP = 1e-6  # [rad] central-difference step of S
+    REUSE = 0.01  # [rad] largest exo-angle change before the torque is recomputed
+
+    def __init__(self, hand_exo: HandExo, gravity, fingers: tuple[str, ...]):
+        import re
+
+        from ..exo.urdf import worn_hand_urdf
+
+        def keep_exo(match) -> str:
+            name, body = match.group(1), match.group(2)
+            if "_exo_" not in name:  # a hand link: its mass and inertia zero
+                body = re.sub(r'<mass value="[^"]+"\s*/>', '<mass value="0.0"/>', body)
+                body = re.sub(r"<inertia [^>]*/>", '<inertia ixx="0" ixy="0" ixz="0" iyy="0" '
+                              'iyz="0" izz="0"/>', body)
+            return f'<link name="{name}">{body}</link>'
+
+        text = re.sub(r'<link name="([^"]+)">(.*?)</link>', keep_exo,
+                      worn_hand_urdf(hand_exo), flags=re.S)
+        self.model = pin.buildModelFromXML(text)
+        self.model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
+        self.data = self.model.createData()
+        self._modules = {f: hand_exo.modules[f] for f in fingers}
+        self._last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+    def torques(self, finger: str, qe: np.ndarray) -> np.ndarray:
+        """The exo links' weight on ``finger``'s exo joints at exo angles ``qe`` [N·m]."""
+        last = self._last.get(finger)
+        if last is not None and float(np.max(np.abs(qe - last[0]))) <= self.REUSE:
+            return last[1]
+        module, model = self._modules[finger], self.model
+        n, h = len(qe), self.STEP
+        batch = np.vstack([qe, qe + h * np.eye(n), qe - h * np.eye(n)])
+        values = module.urdf_configuration(batch)
+        Q = np.tile(pin.neutral(model), (2 * n + 1, 1))
+        for name, v in values.items():
+            Q[:, model.idx_qs[model.getJointId(name)]] = v
+        S = (Q[1:n + 1] - Q[n + 1:]).T / (2.0 * h)
+        tau = S.T @ pin.computeGeneralizedGravity(model, self.data, Q[0])
+        self._last[finger] = (np.array(qe, dtype=float), tau)
+        return tau
 
 
 def _finite(v: np.ndarray, name: str) -> np.ndarray:
