@@ -1,0 +1,114 @@
+"""A first look at the hand-hold task (issue 22, not built): a planned tripod held through the exo.
+
+The grasp planner's tripod on the 50 mm sphere of ``tasks/grasp_tripod.toml`` (through the
+exo, its pose given: ``grasp.plan_grasps(T_hand_object=...)``, samples 2, seed 1), then per
+testbed seed and hand orientation (palm up, sideways, down) the hand plant: the fingers start
+0.1 rad open on every flexion joint, :class:`~exohand.control.grasp.HandGraspController`
+closes them onto the plan's posture and blends in the planned forces for that orientation
+(``grasp.distribute_forces``, the ball's mass), the ball is released when the blend ends and
+the run goes on for ``--hold`` seconds. Printed per run: the ball's drift and rotation from its
+pose at the release (the grasp planner's check counts < 20 mm and < 15° as held), each
+finger's pad normal force just before the release against the plan's, and the share of the
+steps after the release with each pad in contact (> 0.05 N).
+
+    python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
+
+``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
+plant's test does it: the URDF's capsules are fatter than the planner's pad points).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+import exohand as eh
+from exohand import grasp
+from exohand.control.grasp import GraspContact, HandGraspController
+from exohand.testbed.hand_plant import HandPlant
+
+FLEXION = {"thumb": (1, 3, 4), "index": (1, 2, 3), "middle": (1, 2, 3)}
+ORIENTATIONS = {"palm up": (0.0, -9.81, 0.0), "palm sideways": (0.0, 0.0, -9.81),
+                "palm down": (0.0, 9.81, 0.0)}
+OPENING = 0.1  # [rad] on every flexion joint at the start
+CONTACT = 0.05  # [N]
+
+
+def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
+        hold_stiffness: float | None = None) -> dict:
+    """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
+    R, p = T[:3, :3], T[:3, 3]
+    fd = grasp.distribute_forces(plan.contacts, mass=mass, gravity=gravity, com=obj.com,
+                                 hand_exo=hx, q=plan.q, T_hand_object=T,
+                                 disturbances=False)["gravity"]
+    contacts = {c.finger: GraspContact(R @ c.point + p, R @ c.normal, R @ f[:3])
+                for c, f in zip(plan.contacts, fd.forces, strict=True)}
+    start = {}
+    for f, q in plan.q.items():
+        q = q.copy()
+        q[list(FLEXION[f])] -= OPENING
+        start[f] = hx.modules[f].exo_angles(hx.modules[f].finger.clip(q))
+    ball = grasp.Sphere(radius=obj.radius - shrink, mass=mass).spec(friction=0.8)
+    plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
+                      gravity_hand=gravity)
+    options = {} if hold_stiffness is None else {"hold_stiffness": hold_stiffness}
+    ctrl = HandGraspController(hx, contacts, dt=plant.timestep, posture=plan.q,
+                               gravity_hand=np.asarray(gravity, dtype=float), **options)
+    release = ctrl.close_time + ctrl.blend_time
+    m = plant.measure()
+    before, after, P0 = None, [], None
+    for k in range(int(round((release + hold) / plant.timestep))):
+        m = plant.step(ctrl.step(m))
+        if P0 is None and k * plant.timestep >= release:
+            before = {f: float(c.normal @ m.pad_forces[f]) for f, c in contacts.items()}
+            plant.release_object()
+            P0 = m.true_object_pose.copy()
+        elif P0 is not None:
+            after.append([float(c.normal @ m.pad_forces[f]) > CONTACT
+                          for f, c in contacts.items()])
+    P = m.true_object_pose
+    cos = (np.trace(P0[:3, :3].T @ P[:3, :3]) - 1.0) / 2.0
+    return {"drift_mm": 1e3 * float(np.linalg.norm(P[:3, 3] - P0[:3, 3])),
+            "rotation_deg": math.degrees(math.acos(float(np.clip(cos, -1.0, 1.0)))),
+            "before_N": before,
+            "planned_N": {f: float(c.normal @ c.force) for f, c in contacts.items()},
+            "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("seeds", nargs="*", type=int, default=[1])
+    parser.add_argument("--mass", type=float, default=0.02, help="the ball's [kg]")
+    parser.add_argument("--hold", type=float, default=2.0, help="[s] after the release")
+    parser.add_argument("--shrink", type=float, default=0.0, help="[m] off the plant's ball")
+    parser.add_argument("--hold-stiffness", type=float, default=None,
+                        help="[N·m/rad] the force phase's posture term (default: the "
+                             "controller's HOLD_STIFFNESS)")
+    args = parser.parse_args()
+    hand = eh.Hand.default()
+    hx = eh.HandExo.maestro(hand)
+    obj = grasp.Sphere(radius=0.025, mass=args.mass)
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]  # tasks/grasp_tripod.toml's pose
+    plan = grasp.plan_grasps(hand, obj, grasp="tripod", T_hand_object=T, hand_exo=hx, mu=0.8,
+                             samples=2, seed=1, keep=1)[0]
+    print(f"plan: tripod, capacity {1e3 * plan.capacity.mass:.1f} g, ball {1e3 * args.mass:g} g"
+          f", hold {args.hold:g} s after the release\n")
+    print("| seed | orientation | drift [mm] | rotation [°] | pad normal force before the "
+          "release / planned [N] | in contact after the release |")
+    print("| ---: | --- | ---: | ---: | --- | --- |")
+    for seed in args.seeds:
+        for name, g in ORIENTATIONS.items():
+            r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
+                    args.hold_stiffness)
+            forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
+                               for f in r["planned_N"])
+            touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())
+            print(f"| {seed} | {name} | {r['drift_mm']:.0f} | {r['rotation_deg']:.0f} | "
+                  f"{forces} | {touch} |")
+
+
+if __name__ == "__main__":
+    main()
