@@ -12,6 +12,7 @@ finger's pad normal force just before the release against the plan's, and the sh
 steps after the release with each pad in contact (> 0.05 N).
 
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
+                                       [--hold-stiffness K] [--freeze-motors]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -37,7 +38,7 @@ CONTACT = 0.05  # [N]
 
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
-        hold_stiffness: float | None = None) -> dict:
+        hold_stiffness: float | None = None, freeze: bool = False) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
     R, p = T[:3, :3], T[:3, 3]
     fd = grasp.distribute_forces(plan.contacts, mass=mass, gravity=gravity, com=obj.com,
@@ -59,8 +60,11 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
     release = ctrl.close_time + ctrl.blend_time
     m = plant.measure()
     before, after, P0 = None, [], None
+    cmd = None
     for k in range(int(round((release + hold) / plant.timestep))):
-        m = plant.step(ctrl.step(m))
+        if not (freeze and P0 is not None):  # --freeze-motors: the release's set-points kept
+            cmd = ctrl.step(m)
+        m = plant.step(cmd)
         if P0 is None and k * plant.timestep >= release:
             before = {f: float(c.normal @ m.pad_forces[f]) for f, c in contacts.items()}
             plant.release_object()
@@ -86,6 +90,9 @@ def main() -> None:
     parser.add_argument("--hold-stiffness", type=float, default=None,
                         help="[N·m/rad] the force phase's posture term (default: the "
                              "controller's HOLD_STIFFNESS)")
+    parser.add_argument("--freeze-motors", action="store_true",
+                        help="after the release, hold the motors at their last set-points "
+                             "(no torque loop)")
     args = parser.parse_args()
     hand = eh.Hand.default()
     hx = eh.HandExo.maestro(hand)
@@ -102,7 +109,7 @@ def main() -> None:
     for seed in args.seeds:
         for name, g in ORIENTATIONS.items():
             r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
-                    args.hold_stiffness)
+                    args.hold_stiffness, args.freeze_motors)
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())
