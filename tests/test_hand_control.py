@@ -236,45 +236,80 @@ def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
     assert all(r["rmse"] <= 0.5 and r["contact"] == 1.0 for r in runs.values())
 
 
-def test_the_exo_links_weight_is_the_gradient_of_their_potential_energy():
-    """Sᵀ g_exo against ∂V/∂θ_e by differences, V the worn hand's potential less the finger's
-    own (its model, its masses): no stripped model, no Sᵀ on this side."""
-    from exohand.control.grasp import ExoLinksWeight
+def _exo_links_gradient(g, f, qe):
+    """∂V/∂θ_e by differences, V the worn hand's potential less the finger's own (its model,
+    its masses): the exo links' weight on ``f``'s exo joints without a stripped model or Sᵀ."""
     from exohand.exo.urdf import worn_hand_urdf
+
+    worn = pin.buildModelFromXML(worn_hand_urdf(HX))
+    worn.gravity = pin.Motion(np.asarray(g, dtype=float), np.zeros(3))
+    wdata = worn.createData()
+    module = HX.modules[f]
+    fi = module.finger
+    finger = pin.Model(fi.model)
+    finger.gravity = pin.Motion(fi.T_hand_base[:3, :3].T @ g, np.zeros(3))
+    fdata = finger.createData()
+
+    def V(x):
+        v = pin.neutral(worn)
+        for name, value in module.urdf_configuration(x).items():
+            v[worn.idx_qs[worn.getJointId(name)]] = value
+        return (pin.computePotentialEnergy(worn, wdata, v)
+                - pin.computePotentialEnergy(finger, fdata, module.finger_angles(x)))
+
+    h = 1e-5
+    return np.array([(V(qe + h * e) - V(qe - h * e)) / (2 * h) for e in np.eye(qe.size)])
+
+
+def test_the_exo_links_weight_is_the_gradient_of_their_potential_energy():
+    from exohand.control.grasp import ExoLinksWeight
 
     g = np.array([0.3, 9.7, -1.2])
     weight = ExoLinksWeight(HX, g, ("thumb", "index", "middle"))
-    worn = pin.buildModelFromXML(worn_hand_urdf(HX))
-    worn.gravity = pin.Motion(g, np.zeros(3))
-    wdata = worn.createData()
     q = {"index": np.radians([5.0, 40.0, 45.0, 25.0]),
          "middle": np.radians([-4.0, 35.0, 50.0, 25.0]),
          "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
     for f, qf in q.items():
-        module = HX.modules[f]
-        fi = module.finger
-        finger = pin.Model(fi.model)
-        finger.gravity = pin.Motion(fi.T_hand_base[:3, :3].T @ g, np.zeros(3))
-        fdata = finger.createData()
-
-        def V(qe, module=module, finger=finger, fdata=fdata):
-            v = pin.neutral(worn)
-            for name, x in module.urdf_configuration(qe).items():
-                v[worn.idx_qs[worn.getJointId(name)]] = x
-            return (pin.computePotentialEnergy(worn, wdata, v)
-                    - pin.computePotentialEnergy(finger, fdata, module.finger_angles(qe)))
-
-        qe = module.exo_angles(qf)
-        h = 1e-5
-        grad = np.array([(V(qe + h * e) - V(qe - h * e)) / (2 * h) for e in np.eye(qe.size)])
+        qe = HX.modules[f].exo_angles(qf)
         tau = weight.torques(f, qe)
         assert float(np.max(np.abs(tau))) > 1e-3  # a weight of mN·m: not a vacuous zero
-        np.testing.assert_allclose(tau, grad, atol=1e-8)
+        np.testing.assert_allclose(tau, _exo_links_gradient(g, f, qe), atol=1e-8)
+        tau[:] = 0.0  # a copy: the kept value is not the caller's
+        assert np.all(weight.torques(f, qe) != 0.0)
+
+
+def test_the_exo_links_weight_refuses_bad_input_and_a_reset_forgets_it():
+    from exohand.control.grasp import ExoLinksWeight
+
+    for args, match in (((HX, [0.0, np.nan, 0.0], ("index",)), "gravity"),
+                        ((HX, [0.0, 1e308, 0.0], ("index",)), "at most 30"),
+                        ((HX, [0.0, 9.81], ("index",)), "gravity"),
+                        ((HX, [0.0, 9.81, 0.0], ("ring",)), "unknown finger"),
+                        ((HX, [0.0, 9.81, 0.0], "index"), "tuple of finger names")):
+        with pytest.raises(InvalidInputError, match=match):
+            ExoLinksWeight(*args)
+    weight = ExoLinksWeight(HX, [0.0, 9.81, 0.0], ("index",))
+    with pytest.raises(InvalidInputError, match="unknown finger"):
+        weight.torques("middle", np.zeros(4))
+    with pytest.raises(InvalidInputError, match="qe"):
+        weight.torques("index", np.zeros(3))
+    # reset(): the controller's next step is a fresh controller's (the reuse cache cleared)
+    plant, contacts, pp = he.pinch_setup(HX, seed=1, posture=PP)
+    m = plant.measure()
+    used = HandGraspController(HX, contacts, posture=pp.q, gravity_hand=plant.gravity_hand)
+    used.step(m)
+    used.reset()
+    moved = SimpleNamespace(motor=m.motor, exo={f: v + 0.008 for f, v in m.exo.items()})
+    fresh = HandGraspController(HX, contacts, posture=pp.q, gravity_hand=plant.gravity_hand)
+    a, b = used.step(moved), fresh.step(moved)
+    assert all(np.array_equal(a[f], b[f]) for f in a)
 
 
 def test_the_exo_links_weight_fed_forward_holds_the_posture_in_free_space():
-    """Measured (seed 1, 0.6 s): the index MCP 2.7° off its set-point with only the finger
-    links' weight fed forward, 0.28° with the exo links' too."""
+    """The index MCP, the joint that carries the exo links' weight (7.1 mN·m here, 3.4° under
+    the close phase's stiffness). Measured (seed 1, 0.6 s): 2.7° off its set-point with only
+    the finger links' weight fed forward, 0.28° with the exo links' too; the PIP's 1.7° is not
+    theirs (their 1.05 mN·m there would be 0.5°) and stays."""
     from exohand.control.grasp import GraspContact
     from exohand.testbed.hand_plant import HandPlant
 
@@ -295,7 +330,7 @@ def test_the_exo_links_weight_fed_forward_holds_the_posture_in_free_space():
             m = plant.step(ctrl.step(m))
         errors.append(abs(math.degrees(m.true_exo["index"][1] - ctrl._posture_qe["index"][1])))
     print(errors)
-    assert errors[0] < 1.0 < 2.0 < errors[1]
+    assert errors[0] < 1.0 and errors[1] > 2.0
 
 
 def test_the_controller_holds_the_links_weight_only_when_told_the_orientation():
@@ -316,10 +351,11 @@ def test_the_controller_holds_the_links_weight_only_when_told_the_orientation():
                                    np.zeros(3))
         tau_f = pin.computeGeneralizedGravity(model, model.createData(), qf)
         J = module.exo_angles_and_jacobian(qf)[1]
-        # the finger links' weight down J_feᵀ, the exo links' own (checked against their
-        # potential energy above)
-        exo_links = held._exo_weight.torques(f, module.exo_angles(qf))
-        np.testing.assert_allclose(weight[f], J.T @ tau_f + exo_links, rtol=0, atol=1e-12)
+        # the finger links' weight down J_feᵀ, and the exo links' own: their potential's
+        # gradient (the controller's is reused within 0.01 rad of where it was computed: 0.06
+        # mN·m at most, measured)
+        exo_links = _exo_links_gradient(plant.gravity_hand, f, module.exo_angles(qf))
+        np.testing.assert_allclose(weight[f], J.T @ tau_f + exo_links, rtol=0, atol=1e-7)
         assert float(np.max(np.abs(weight[f]))) > 1e-3  # the weight is not negligible [N·m]
     assert any(np.any(a[f] != b[f]) for f in contacts)
     with pytest.raises(InvalidInputError, match="gravity_hand must be at most 30"):

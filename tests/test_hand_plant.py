@@ -275,9 +275,15 @@ def test_a_revolute_braced_joint_is_held_at_the_brace(monkeypatch):
     ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (1.0, 0, 0))}},
      "must lie in the plate's face"),
     ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 0, 0))}},
-     "must lie in the plate's face"),
-    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 9, 0))}},
-     "at most unit length"),
+     "non-zero direction"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0),
+                                                    (0, 1e-200, 1e-200))}}, "non-zero"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 1e308, 0))}},
+     "within ±1e3"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0),
+                                                    (0, np.nan, 0))}}, "axis"),
+    ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 1))}},
+     "axis"),
     ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0),)}}, r"\(point, normal\)"),
 ])
 def test_bad_inputs_raise_typed_errors(kwargs, match):

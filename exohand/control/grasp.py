@@ -48,6 +48,8 @@ object, hand frame [N]). Every input is checked before any state changes; a bad 
 from __future__ import annotations
 
 import math
+import warnings
+import weakref
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -199,10 +201,14 @@ class HandGraspController:
             # The exo links' weight: 1.7-4.8° of posture error in free space without it
             # (the finger links' fed forward; 0.3° with gravity off), enough for a finger to
             # stop 6 mm short of a ball or land on a plate's rim (issue 22).
-            self._exo_weight = (ExoLinksWeight(hand_exo, g, tuple(self.contacts))
-                                if self.interaction and hand_exo.hand.urdf_text is not None
-                                else None)
-        if gravity_hand is None:
+            self._exo_weight = None
+            if self.interaction and hand_exo.hand.urdf_text is None:
+                warnings.warn("HandGraspController: the hand has no URDF of its own "
+                              "(Hand.from_model), so the exo links' weight is not fed forward",
+                              stacklevel=2)
+            elif self.interaction:
+                self._exo_weight = ExoLinksWeight(hand_exo, g, tuple(self.contacts))
+        else:
             self._exo_weight = None
         self._posture_qe: dict[str, np.ndarray] = {}
         self._offset: dict[str, np.ndarray] = {}  # contact point in the distal frame [m]
@@ -234,6 +240,8 @@ class HandGraspController:
         self._last: dict[str, np.ndarray] = {}
         self._vel = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
         self._target: dict[str, np.ndarray] = {}
+        if getattr(self, "_exo_weight", None) is not None:  # its reuse cache: afresh too
+            self._exo_weight.clear()
         self.time = 0.0
         self.tau_d: dict[str, np.ndarray] = {}
         self.tau_measured: dict[str, np.ndarray] = {}
@@ -386,15 +394,16 @@ class HandGraspController:
                 f_d = f_d + self._force_integral[f] * c.normal
             F = blend * f_d
             # J_fe once a step: the contact force and the links' weight both go down it
-            J = (module.exo_angles_and_jacobian(qf)[1]
-                 if self.interaction and f in self._offset else None)
+            qe_model, J = (module.exo_angles_and_jacobian(qf)
+                           if self.interaction and f in self._offset else (None, None))
             tau = tau_post + self._exo_torques(f, qf, F, J)
             if f in self._weight:  # the links' weight, held down the same chain
                 model, data = self._weight[f]
                 tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf),
                                          J)
                 if self._exo_weight is not None:
-                    tau = tau + self._exo_weight.torques(f, module.exo_angles(qf))
+                    tau = tau + self._exo_weight.torques(
+                        f, module.exo_angles(qf) if qe_model is None else qe_model)
             tau_hat = self.sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt
@@ -452,6 +461,11 @@ class HandGraspController:
         return out
 
 
+# The exo-links-only model of each HandExo in use (dropped with it). A HandExo does not change
+# after it is built (its hand and modules are exposed as copies).
+_EXO_LINKS_MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 class ExoLinksWeight:
     """The exo links' weight on each module's actuated exo joints [N·m], by virtual work.
 
@@ -484,28 +498,47 @@ class ExoLinksWeight:
 
         from ..exo.urdf import worn_hand_urdf
 
-        def keep_exo(match) -> str:
-            name, body = match.group(1), match.group(2)
-            if "_exo_" not in name:  # a hand link: its mass and inertia zero
-                body = re.sub(r'<mass value="[^"]+"\s*/>', '<mass value="0.0"/>', body)
-                body = re.sub(r"<inertia [^>]*/>", '<inertia ixx="0" ixy="0" ixz="0" iyy="0" '
-                              'iyz="0" izz="0"/>', body)
-            return f'<link name="{name}">{body}</link>'
+        instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo")
+        g = as_vector(gravity, 3, "gravity", "m/s²")
+        if float(np.max(np.abs(g))) > MAX_GRAVITY or float(np.linalg.norm(g)) > MAX_GRAVITY:
+            raise InvalidInputError(f"gravity must be at most {MAX_GRAVITY:g} m/s², got "
+                                    f"{g.tolist()}")
+        if isinstance(fingers, str) or not isinstance(fingers, (tuple, list)) or not fingers:
+            raise InvalidInputError(f"fingers must be a tuple of finger names, got {fingers!r}")
+        for f in fingers:
+            check_name(f, hand_exo.finger_names, "finger")
 
-        text = re.sub(r'<link name="([^"]+)">(.*?)</link>', keep_exo,
-                      worn_hand_urdf(hand_exo), flags=re.S)
-        self.model = pin.buildModelFromXML(text)
-        self.model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
+        model = _EXO_LINKS_MODELS.get(hand_exo)
+        if model is None:  # ≈ 0.3 s (the worn URDF written and parsed): once per HandExo
+            def keep_exo(match) -> str:
+                name, body = match.group(1), match.group(2)
+                if "_exo_" not in name:  # a hand link: its mass and inertia zero
+                    body = re.sub(r'<mass value="[^"]+"\s*/>', '<mass value="0.0"/>', body)
+                    body = re.sub(r"<inertia [^>]*/>", '<inertia ixx="0" ixy="0" ixz="0" '
+                                  'iyy="0" iyz="0" izz="0"/>', body)
+                return f'<link name="{name}">{body}</link>'
+
+            text = re.sub(r'<link name="([^"]+)">(.*?)</link>', keep_exo,
+                          worn_hand_urdf(hand_exo), flags=re.S)
+            model = _EXO_LINKS_MODELS[hand_exo] = pin.buildModelFromXML(text)
+        self.model = pin.Model(model)  # a copy: its own gravity
+        self.model.gravity = pin.Motion(g, np.zeros(3))
         self.data = self.model.createData()
         self._modules = {f: hand_exo.modules[f] for f in fingers}
         self._last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
+    def clear(self) -> None:
+        """Forget the kept torques (the next call of each finger computes afresh)."""
+        self._last.clear()
+
     def torques(self, finger: str, qe: np.ndarray) -> np.ndarray:
         """The exo links' weight on ``finger``'s exo joints at exo angles ``qe`` [N·m]."""
+        module = self._modules[check_name(finger, self._modules, "finger")]
+        qe = as_vector(qe, len(module.joint_names), "qe", "rad")
         last = self._last.get(finger)
         if last is not None and float(np.max(np.abs(qe - last[0]))) <= self.REUSE:
-            return last[1]
-        module, model = self._modules[finger], self.model
+            return last[1].copy()
+        model = self.model
         n, h = len(qe), self.STEP
         batch = np.vstack([qe, qe + h * np.eye(n), qe - h * np.eye(n)])
         values = module.urdf_configuration(batch)
@@ -514,8 +547,8 @@ class ExoLinksWeight:
             Q[:, model.idx_qs[model.getJointId(name)]] = v
         S = (Q[1:n + 1] - Q[n + 1:]).T / (2.0 * h)
         tau = S.T @ pin.computeGeneralizedGravity(model, self.data, Q[0])
-        self._last[finger] = (np.array(qe, dtype=float), tau)
-        return tau
+        self._last[finger] = (qe.copy(), tau)
+        return tau.copy()
 
 
 def _finite(v: np.ndarray, name: str) -> np.ndarray:

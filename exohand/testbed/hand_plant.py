@@ -1034,8 +1034,9 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
 def _plates(force_sensor, obj: dict | None) -> dict | None:
     """Check ``force_sensor``: finger name → (point, unit normal, unit edge axis in the face).
 
-    In the object frame [m]; the edge axis is the given axis's component in the face, or
-    without one the object's z's (x's where the normal is within 26° of z).
+    In the object frame [m]; the edge axis is the given axis's component in the face, or None
+    without one (:func:`_add_object` then takes the object's z, or x where the normal is
+    within 26° of z).
     """
     if force_sensor is None:
         return None
@@ -1060,17 +1061,20 @@ def _plates(force_sensor, obj: dict | None) -> dict | None:
             raise InvalidInputError(f"force_sensor[{f!r}] normal must be a unit vector, got "
                                     f"|n| = {norm:.6g}")
         normal = normal / norm
-        if len(where) == 2:
-            helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0, 0])
-        else:
-            helper = as_vector(where[2], 3, f"force_sensor[{f!r}] axis")
-            if np.max(np.abs(helper)) > 2.0:  # (and |axis| of 1e308-sized input would overflow)
-                raise InvalidInputError(f"force_sensor[{f!r}] axis must be a direction of at "
-                                        f"most unit length per component, got {helper.tolist()}")
-        edge = helper - (helper @ normal) * normal  # its component in the face
-        if not float(np.linalg.norm(edge)) > 0.1 * float(np.linalg.norm(helper)):
+        if len(where) == 2:  # the plate's edges from the object's z (x): _add_object
+            out[f] = (point.copy(), normal, None)
+            continue
+        axis = as_vector(where[2], 3, f"force_sensor[{f!r}] axis")
+        size = float(np.max(np.abs(axis)))
+        if not 1e-9 <= size <= 1e3:  # (|axis| of 1e308-sized input would overflow)
+            raise InvalidInputError(f"force_sensor[{f!r}] axis must be a non-zero direction, "
+                                    f"each component within ±1e3 and the largest at least "
+                                    f"1e-9, got {axis.tolist()}")
+        axis = axis / size
+        edge = axis - (axis @ normal) * normal  # its component in the face
+        if not float(np.linalg.norm(edge)) > 0.1 * float(np.linalg.norm(axis)):
             raise InvalidInputError(f"force_sensor[{f!r}] axis must lie in the plate's face "
-                                    f"(at most 84° from it), got {helper.tolist()} for normal "
+                                    f"(at most 84° from it), got {where[2]!r} for normal "
                                     f"{normal.tolist()}")
         out[f] = (point.copy(), normal, edge / np.linalg.norm(edge))
     return out
@@ -1102,10 +1106,16 @@ def _add_object(spec: mujoco.MjSpec, obj: dict, T: np.ndarray, ct: float,
         size[:obj["size"].size] = obj["size"]
         geom.size = size
     for finger, (point, normal, edge) in (plates or {}).items():
-        # The plate's x axis is the outward normal, its z the edge direction; its face
-        # (x = +t/2) passes through point.
+        # The plate's x axis is the outward normal, its z the edge direction (or the object's z,
+        # x where the normal is near z); its face (x = +t/2) passes through point.
         t, w = PLATE_THICKNESS, PLATE_HALF_WIDTH
-        R = np.column_stack([normal, np.cross(edge, normal), edge])
+        if edge is None:
+            helper = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0, 0])
+            y = np.cross(helper, normal)
+            y /= np.linalg.norm(y)
+            R = np.column_stack([normal, y, np.cross(normal, y)])
+        else:
+            R = np.column_stack([normal, np.cross(edge, normal), edge])
         q = np.zeros(4)
         mujoco.mju_mat2Quat(q, R.reshape(-1))
         plate = body.add_body(name=f"plate_{finger}", pos=point - 0.5 * t * normal, quat=q)
