@@ -8,11 +8,13 @@ closes them onto the plan's posture and blends in the planned forces for that or
 (``grasp.distribute_forces``, the ball's mass), the ball is released when the blend ends and
 the run goes on for ``--hold`` seconds. Printed per run: the ball's drift and rotation from its
 pose at the release (the grasp planner's check counts < 20 mm and < 15° as held), each
-finger's pad normal force just before the release against the plan's, and the share of the
-steps after the release with each pad in contact (> 0.05 N).
+finger's pad normal force just before the release against the plan's, the error of its
+tangential part, what the weld holding the ball carries then (the contact forces' sum plus
+the weight: what the fingers leave unbalanced), and the share of the steps after the release
+with each pad in contact (> 0.05 N).
 
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
-                                       [--hold-stiffness K] [--freeze-motors]
+                                       [--hold-stiffness K] [--freeze-motors] [--condim 4]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -38,7 +40,8 @@ CONTACT = 0.05  # [N]
 
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
-        hold_stiffness: float | None = None, freeze: bool = False) -> dict:
+        hold_stiffness: float | None = None, freeze: bool = False,
+        condim: int | None = None) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
     R, p = T[:3, :3], T[:3, 3]
     fd = grasp.distribute_forces(plan.contacts, mass=mass, gravity=gravity, com=obj.com,
@@ -54,6 +57,8 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
     ball = grasp.Sphere(radius=obj.radius - shrink, mass=mass).spec(friction=0.8)
     plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
                       gravity_hand=gravity)
+    if condim is not None:  # --condim: the compiled model's ball geom edited (a diagnostic)
+        plant.model.geom_condim[plant.model.geom("object").id] = condim
     options = {} if hold_stiffness is None else {"hold_stiffness": hold_stiffness}
     ctrl = HandGraspController(hx, contacts, dt=plant.timestep, posture=plan.q,
                                gravity_hand=np.asarray(gravity, dtype=float), **options)
@@ -67,6 +72,12 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
         m = plant.step(cmd)
         if P0 is None and k * plant.timestep >= release:
             before = {f: float(c.normal @ m.pad_forces[f]) for f, c in contacts.items()}
+            # what the weld carries: the contacts' sum plus the weight, off zero [N]
+            held_by_weld = float(np.linalg.norm(sum(m.pad_forces.values()) + m.other_force
+                                                + mass * np.asarray(gravity)))
+            tangential = {f: float(np.linalg.norm(
+                (np.eye(3) - np.outer(c.normal, c.normal)) @ (m.pad_forces[f] - c.force)))
+                for f, c in contacts.items()}
             plant.release_object()
             P0 = m.true_object_pose.copy()
         elif P0 is not None:
@@ -78,6 +89,7 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             "rotation_deg": math.degrees(math.acos(float(np.clip(cos, -1.0, 1.0)))),
             "before_N": before,
             "planned_N": {f: float(c.normal @ c.force) for f, c in contacts.items()},
+            "weld_N": held_by_weld, "tangential_error_N": tangential,
             "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
 
 
@@ -90,6 +102,9 @@ def main() -> None:
     parser.add_argument("--hold-stiffness", type=float, default=None,
                         help="[N·m/rad] the force phase's posture term (default: the "
                              "controller's HOLD_STIFFNESS)")
+    parser.add_argument("--condim", type=int, default=None, choices=(1, 3, 4, 6),
+                        help="MuJoCo's contact dimension on the ball (the plant's is 3: no "
+                             "torsional friction; 4 adds it, the plant's torsion length)")
     parser.add_argument("--freeze-motors", action="store_true",
                         help="after the release, hold the motors at their last set-points "
                              "(no torque loop)")
@@ -104,17 +119,19 @@ def main() -> None:
     print(f"plan: tripod, capacity {1e3 * plan.capacity.mass:.1f} g, ball {1e3 * args.mass:g} g"
           f", hold {args.hold:g} s after the release\n")
     print("| seed | orientation | drift [mm] | rotation [°] | pad normal force before the "
-          "release / planned [N] | in contact after the release |")
-    print("| ---: | --- | ---: | ---: | --- | --- |")
+          "release / planned [N] | tangential force error [N] | weld's share [N] | in contact "
+          "after the release |")
+    print("| ---: | --- | ---: | ---: | --- | --- | ---: | --- |")
     for seed in args.seeds:
         for name, g in ORIENTATIONS.items():
             r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
-                    args.hold_stiffness, args.freeze_motors)
+                    args.hold_stiffness, args.freeze_motors, args.condim)
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())
+            tangential = ", ".join(f"{f} {v:.2f}" for f, v in r["tangential_error_N"].items())
             print(f"| {seed} | {name} | {r['drift_mm']:.0f} | {r['rotation_deg']:.0f} | "
-                  f"{forces} | {touch} |")
+                  f"{forces} | {tangential} | {r['weld_N']:.2f} | {touch} |")
 
 
 if __name__ == "__main__":
