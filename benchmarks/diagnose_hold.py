@@ -15,6 +15,7 @@ with each pad in contact (> 0.05 N).
 
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
                                        [--hold-stiffness K] [--freeze-motors] [--condim 4]
+                                       [--tangential-stiffness 100]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -41,7 +42,7 @@ CONTACT = 0.05  # [N]
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
         hold_stiffness: float | None = None, freeze: bool = False,
-        condim: int | None = None) -> dict:
+        condim: int | None = None, tangential: float = 0.0) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
     R, p = T[:3, :3], T[:3, 3]
     fd = grasp.distribute_forces(plan.contacts, mass=mass, gravity=gravity, com=obj.com,
@@ -59,7 +60,9 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
                       gravity_hand=gravity)
     if condim is not None:  # --condim: the compiled model's ball geom edited (a diagnostic)
         plant.model.geom_condim[plant.model.geom("object").id] = condim
-    options = {} if hold_stiffness is None else {"hold_stiffness": hold_stiffness}
+    options = {"tangential_stiffness": tangential}
+    if hold_stiffness is not None:
+        options["hold_stiffness"] = hold_stiffness
     ctrl = HandGraspController(hx, contacts, dt=plant.timestep, posture=plan.q,
                                gravity_hand=np.asarray(gravity, dtype=float), **options)
     release = ctrl.close_time + ctrl.blend_time
@@ -105,6 +108,9 @@ def main() -> None:
     parser.add_argument("--condim", type=int, default=None, choices=(1, 3, 4, 6),
                         help="MuJoCo's contact dimension on the ball (the plant's is 3: no "
                              "torsional friction; 4 adds it, the plant's torsion length)")
+    parser.add_argument("--tangential-stiffness", type=float, default=0.0,
+                        help="[N/m] HandGraspController(tangential_stiffness=) (default 0; "
+                             "the pinch task uses hand_experiments.TANGENTIAL_STIFFNESS)")
     parser.add_argument("--freeze-motors", action="store_true",
                         help="after the release, hold the motors at their last set-points "
                              "(no torque loop)")
@@ -125,7 +131,8 @@ def main() -> None:
     for seed in args.seeds:
         for name, g in ORIENTATIONS.items():
             r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
-                    args.hold_stiffness, args.freeze_motors, args.condim)
+                    args.hold_stiffness, args.freeze_motors, args.condim,
+                    args.tangential_stiffness)
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())

@@ -207,6 +207,29 @@ def test_each_plate_is_square_to_its_finger_and_the_contact_on_its_centre_line()
         assert abs(local[2]) < he.PLATE_HALF_WIDTH  # and within it
 
 
+def test_the_tangential_stiffness_holds_the_planned_contact_point_across_its_normal():
+    plant, contacts, pp = he.pinch_setup(HX, seed=1, posture=PP)
+    ctrl = HandGraspController(HX, contacts, posture=pp.q, tangential_stiffness=100.0)
+    for f, c in contacts.items():
+        fi = HX.modules[f].finger
+        np.testing.assert_allclose(ctrl._tangential(f, fi, pp.q[f], c), 0.0, atol=1e-12)
+        q = pp.q[f] + np.radians([1.0, -1.0, 0.5, 0.5] if f == "index"
+                                 else [1.0, -1.0, 0.0, 0.5, 0.5])
+        F = ctrl._tangential(f, fi, q, c)
+        # the contact point moved with the distal frame (Pinocchio's frame placement here)
+        data = pin.Data(fi.model)
+        pin.framesForwardKinematics(fi.model, data, q)
+        M = data.oMf[fi.model.getFrameId(f"{f}_distal")]
+        T0 = fi.T_hand_base
+        p = T0[:3, :3] @ (M.rotation @ ctrl._offset[f] + M.translation) + T0[:3, 3]
+        d = c.point - p
+        assert float(np.linalg.norm(d)) > 1e-4  # the perturbation moved it
+        np.testing.assert_allclose(F, 100.0 * (d - (c.normal @ d) * c.normal), atol=1e-12)
+        assert abs(float(c.normal @ F)) < 1e-12  # across the normal only
+    with pytest.raises(InvalidInputError, match="tangential_stiffness"):
+        HandGraspController(HX, contacts, tangential_stiffness=-1.0)
+
+
 def test_the_pinch_starts_off_the_plates():
     plant, _, _ = he.pinch_setup(HX, seed=101, posture=PP)
     assert min(x for _, x in _finger_distances(plant)) >= 1e3 * he.START_GAP
@@ -224,12 +247,13 @@ def test_the_held_block_stays_put_with_nothing_touching_it():
 
 
 def test_pinch_force_rmse_through_the_chain_on_seeds_1_and_2():
-    """Measured: 0.299 / 0.298 N with the finger and exo links' weight fed forward (0.276 /
-    0.278 N with the finger links' only; 0.253 / 0.254 N with both plates square to the index,
-    before 2026-12-24); 1.24 / 1.25 N without any (the thumb's CMC ab/ad sagged 14° and it
-    never reached its plate), 0.30 / 0.29 N without it on a plant with gravity off — the
-    weight was the cause. Over the task's full 4 s seed 2 gives 0.79 N (its index slips off
-    the plate at 3.25 s, after this window): the issue's ≤ 0.5 N holds on this window only."""
+    """Measured: 0.282 / 0.272 N with the finger and exo links' weight fed forward and the
+    tangential stiffness (0.299 / 0.298 N without the tangential term — over the task's full
+    4 s seed 2 then lost its index at 3.25 s —, 0.276 / 0.278 N with the finger links' weight
+    only, 0.253 / 0.254 N with both plates square to the index, before 2026-12-24); 1.24 /
+    1.25 N with no weight fed forward (the thumb's CMC ab/ad sagged 14° and it never reached
+    its plate), 0.30 / 0.29 N so on a plant with gravity off — the weight was the cause. The
+    full 4 s runs: 0.220 / 0.218 N (docs/hand_results.json)."""
     runs = {seed: he.pinch_run(HX, seed=seed, variant="chain", duration=1.5, posture=PP)
             for seed in (1, 2)}
     print({k: round(r["rmse"], 3) for k, r in runs.items()})

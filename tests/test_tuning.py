@@ -37,6 +37,13 @@ def test_shipped_constants_are_the_committed_choices():
     tasks = {t.name: t for t in testbed_task.testbed_tasks()}
     surface = tasks["fingertip_surface"].reference
     assert surface["stiffness"][0] == _committed("surface_stiffness")["choice"]["k_t"]
+    # the hand pinch's tangential stiffness is the surface task's K_t (not tuned apart)
+    from exohand.testbed import hand_experiments
+
+    assert hand_experiments.TANGENTIAL_STIFFNESS == _committed("surface_stiffness")["choice"][
+        "k_t"]
+    assert all(v["tangential_stiffness"] == hand_experiments.TANGENTIAL_STIFFNESS
+               for v in hand_experiments.PINCH_VARIANTS.values())
     assert surface["surface_point"][1] == _committed("surface_plate")["choice"]["face_y_m"]
     for name, value in (("physics_step", experiments.PHYSICS_STEP),
                         ("surface_physics_step", experiments.SURFACE_PHYSICS_STEP)):

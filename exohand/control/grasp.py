@@ -15,6 +15,12 @@ in two phases (seed §IV.B.6 carried to the hand):
    → exo torques J_feᵀ τ_f → per SEA the spring deflection and motor angle; the joint
    stiffness falls to ``hold_stiffness`` over the blend, a weak posture term that keeps the
    finger's null space (and the model's length errors) from drifting.
+   With ``tangential_stiffness`` K_t > 0 the force also holds each contact point where it was
+   planned across the normal: f += K_t (I − n nᵀ)(p_c* − p̂_c), p̂_c the contact point at the
+   estimated posture (the models' forward kinematics from the exo encoders), blended in with
+   the force — the seed's surface task's hybrid (normal force, tangential stiffness) carried
+   to the hand. Without it a finger pressing at a rolled contact creeps sideways (the pinch's
+   index: its MCP ab/ad 1.2° → 3.8° in 2.5 s, then off its plate).
 
 Both phases end in the seed's per-joint **SEA torque loop**: the torque each spring carries is
 measured from the motor and exo encoders (Eq. 7 across the cable's dead band, Eq. 8's c_r, c_l),
@@ -133,6 +139,8 @@ class HandGraspController:
         SEA torque PI gains [-], [1/s].
     force_ki : float
         Outer force loop gain [1/s] (``force_sensor`` only).
+    tangential_stiffness : float
+        K_t [N/m]: the force phase holds each contact point across its normal (0: not).
     branch_width : float
         Torque over which the dead-band side blends from c_l to c_r [N·m].
     gravity_hand : array_like, shape (3,), optional
@@ -150,7 +158,8 @@ class HandGraspController:
                  joint_stiffness: float = JOINT_STIFFNESS,
                  hold_stiffness: float = HOLD_STIFFNESS, joint_damping: float = JOINT_DAMPING,
                  speed: float = SPEED, kp: float = KP, ki: float = KI,
-                 force_ki: float = FORCE_KI, branch_width: float = 2e-3,
+                 force_ki: float = FORCE_KI, tangential_stiffness: float = 0.0,
+                 branch_width: float = 2e-3,
                  gravity_hand: np.ndarray | None = None):
         self.hand_exo = instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo")
         if hand_exo.mode != "full":
@@ -179,6 +188,8 @@ class HandGraspController:
         self.kp = as_float(kp, "kp", lo=0.0, hi=100.0)
         self.ki = as_float(ki, "ki", "1/s", lo=0.0, hi=1e4)
         self.force_ki = as_float(force_ki, "force_ki", "1/s", lo=0.0, hi=1e4)
+        self.K_t = as_float(tangential_stiffness, "tangential_stiffness", "N/m", lo=0.0,
+                            hi=1e4)
         self.width = as_float(branch_width, "branch_width", "N·m", lo=1e-9, hi=1.0)
         self._modules = hand_exo.modules
         self._drives = hand_exo.drives
@@ -230,7 +241,8 @@ class HandGraspController:
     def __repr__(self) -> str:
         return (f"HandGraspController(fingers={tuple(self.contacts)}, interaction="
                 f"{self.interaction}, force_sensor={self.force_sensor}, model={self.model!r}, "
-                f"K_j={self.K:g} N·m/rad, close={self.close_time:g} s, dt={self.dt:g} s)")
+                f"K_j={self.K:g} N·m/rad, K_t={self.K_t:g} N/m, close={self.close_time:g} s, "
+                f"dt={self.dt:g} s)")
 
     def reset(self) -> None:
         """Forget the motor zeros, integrators and time (the next step starts afresh)."""
@@ -392,6 +404,8 @@ class HandGraspController:
                 e = float(c.normal @ (f_d - measured))
                 self._force_integral[f] += self.force_ki * e * self.dt
                 f_d = f_d + self._force_integral[f] * c.normal
+            if self.K_t > 0.0 and blend > 0.0 and f in self._offset:
+                f_d = f_d + self._tangential(f, fi, qf, c)
             F = blend * f_d
             # J_fe once a step: the contact force and the links' weight both go down it
             qe_model, J = (module.exo_angles_and_jacobian(qf)
@@ -418,6 +432,13 @@ class HandGraspController:
             out[f] = clipped
         self.time = t + self.dt
         return out
+
+    def _tangential(self, f: str, fi, qf: np.ndarray, c: GraspContact) -> np.ndarray:
+        """K_t (I − n nᵀ)(p_c* − p̂_c) [N]: the contact point held across its normal."""
+        T = fi.T_hand_base @ fi.pose(qf, f"{f}_distal")
+        p = T[:3, :3] @ self._offset[f] + T[:3, 3]  # the contact point at the estimate
+        d = c.point - p
+        return self.K_t * (d - (c.normal @ d) * c.normal)
 
     def _readings(self, meas: Any) -> dict[str, tuple]:
         out = {}

@@ -76,12 +76,19 @@ PINCH_DURATION = 4.0  # [s] of force tracking after the blend (two periods)
 PINCH_SCORE_FROM = 0.5  # [s] into the tracking: the blend's transient left out
 CONTACT_FORCE = 0.05  # [N] a plate reading above this is in contact (5 σ of its noise)
 CORE_HALF_WIDTH = 0.006  # [m] the core's half width across the faces (inside the plates')
+# [N/m] the force phase's tangential stiffness about each planned contact
+# (HandGraspController(tangential_stiffness=)): the seed's surface task's K_t, chosen on
+# held-out seeds by `python -m exohand.testbed.tuning surface_stiffness`
+# (docs/tuning/surface_stiffness.json; tests/test_tuning.py checks it), not tuned here.
+TANGENTIAL_STIFFNESS = 100.0
 PINCH_VARIANTS = {  # name → HandGraspController options
     "chain": {"interaction": True, "force_sensor": False},
     "no_interaction": {"interaction": False, "force_sensor": False},
     "chain_sensor": {"interaction": True, "force_sensor": True},
     "no_interaction_sensor": {"interaction": False, "force_sensor": True},
 }
+for _options in PINCH_VARIANTS.values():
+    _options["tangential_stiffness"] = TANGENTIAL_STIFFNESS
 
 
 class PinchPosture(NamedTuple):
