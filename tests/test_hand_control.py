@@ -228,6 +228,32 @@ def test_the_tangential_stiffness_holds_the_planned_contact_point_across_its_nor
         assert abs(float(c.normal @ F)) < 1e-12  # across the normal only
     with pytest.raises(InvalidInputError, match="tangential_stiffness"):
         HandGraspController(HX, contacts, tangential_stiffness=-1.0)
+    with pytest.raises(InvalidInputError, match="needs a posture for every contact"):
+        HandGraspController(HX, contacts, posture={"index": pp.q["index"]},
+                            tangential_stiffness=100.0)
+
+
+def test_the_tangential_term_reaches_the_step_blended_in_with_the_force():
+    """A step's force (``F``) with K_t against one without, from readings at a perturbed
+    posture: nothing in the close phase, half mid-blend, all of it after."""
+    plant, contacts, pp = he.pinch_setup(HX, seed=1, posture=PP)
+    m = plant.measure()
+    exo = {f: HX.modules[f].exo_angles(pp.q[f] + np.radians(
+        [1.0, -1.0, 0.5, 0.5] if f == "index" else [1.0, -1.0, 0.0, 0.5, 0.5])) for f in contacts}
+    reading = SimpleNamespace(motor=m.motor, exo=exo)
+    ctrls = [HandGraspController(HX, contacts, posture=pp.q, tangential_stiffness=k, dt=0.05)
+             for k in (100.0, 0.0)]
+    for t in (0.0, 0.6, 1.0):  # close (0.5 s), mid-blend (0.2 s), force
+        for c in ctrls:
+            c.time = t
+            c.step(reading)
+        blend = min(1.0, max(0.0, (t - 0.5) / 0.2))
+        for f, c in contacts.items():
+            fi = HX.modules[f].finger
+            qf = fi.clip(HX.modules[f].finger_angles(exo[f]))
+            expected = blend * ctrls[0]._tangential(f, fi, qf, c)
+            assert blend == 0.0 or float(np.linalg.norm(expected)) > 0.01  # not vacuous [N]
+            np.testing.assert_allclose(ctrls[0].F[f] - ctrls[1].F[f], expected, atol=1e-12)
 
 
 def test_the_pinch_starts_off_the_plates():

@@ -140,7 +140,8 @@ class HandGraspController:
     force_ki : float
         Outer force loop gain [1/s] (``force_sensor`` only).
     tangential_stiffness : float
-        K_t [N/m]: the force phase holds each contact point across its normal (0: not).
+        K_t [N/m]: the force phase holds each contact point across its normal (0: not); needs
+        ``posture`` for every contact (it places the contact points).
     branch_width : float
         Torque over which the dead-band side blends from c_l to c_r [N·m].
     gravity_hand : array_like, shape (3,), optional
@@ -236,6 +237,11 @@ class HandGraspController:
                 T = fi.T_hand_base @ fi.pose(qv, f"{f}_distal")
                 self._offset[f] = T[:3, :3].T @ (self.contacts[f].point - T[:3, 3])
                 self._pin[f] = (pin.Data(fi.model), fi.model.getFrameId(f"{f}_distal"))
+        if self.K_t > 0.0 and set(self.contacts) - set(self._offset):
+            missing = sorted(set(self.contacts) - set(self._offset))
+            raise InvalidInputError(f"tangential_stiffness > 0 needs a posture for every "
+                                    f"contact (it places the contact points); none for "
+                                    f"{', '.join(missing)}")
         self.reset()
 
     def __repr__(self) -> str:
@@ -359,7 +365,8 @@ class HandGraspController:
             ``meas.motor``, ``meas.exo`` (finger → readings [rad]); with ``force_sensor``,
             ``meas.object_force`` (finger → force on the object, hand frame [N]).
         forces : dict, optional
-            Finger → the force to hold this step, hand frame [N] (default: the contacts').
+            Finger → the force to hold this step, hand frame [N] (default: the contacts');
+            the tangential stiffness's term (``tangential_stiffness``) is added to it.
 
         Returns
         -------

@@ -81,14 +81,13 @@ CORE_HALF_WIDTH = 0.006  # [m] the core's half width across the faces (inside th
 # held-out seeds by `python -m exohand.testbed.tuning surface_stiffness`
 # (docs/tuning/surface_stiffness.json; tests/test_tuning.py checks it), not tuned here.
 TANGENTIAL_STIFFNESS = 100.0
+_K_T = {"tangential_stiffness": TANGENTIAL_STIFFNESS}
 PINCH_VARIANTS = {  # name → HandGraspController options
-    "chain": {"interaction": True, "force_sensor": False},
-    "no_interaction": {"interaction": False, "force_sensor": False},
-    "chain_sensor": {"interaction": True, "force_sensor": True},
-    "no_interaction_sensor": {"interaction": False, "force_sensor": True},
+    "chain": {"interaction": True, "force_sensor": False, **_K_T},
+    "no_interaction": {"interaction": False, "force_sensor": False, **_K_T},
+    "chain_sensor": {"interaction": True, "force_sensor": True, **_K_T},
+    "no_interaction_sensor": {"interaction": False, "force_sensor": True, **_K_T},
 }
-for _options in PINCH_VARIANTS.values():
-    _options["tangential_stiffness"] = TANGENTIAL_STIFFNESS
 
 
 class PinchPosture(NamedTuple):
