@@ -961,7 +961,8 @@ def t_grasp_controller(rng):
                                   {"index": vec(rng, 4, -0.5, 1.5)}, "q"),
                   "joint_stiffness": num(rng, 0.0, 1.0), "speed": num(rng, 0.01, 2.0),
                   "close_time": num(rng, 0.0, 2.0), "force_sensor": pick(rng, False, True, 1),
-                  "interaction": pick(rng, True, False, "no"), "dt": num(rng, 1e-4, 1e-2)}
+                  "interaction": pick(rng, True, False, "no"), "dt": num(rng, 1e-4, 1e-2),
+                  "tangential_stiffness": num(rng, 0.0, 200.0)}
         bad_contact = dict(contacts, index=contacts["index"]._replace(
             normal=vec(rng, 3, -1, 1, 0.3)))
         return Call(HandGraspController,
