@@ -27,6 +27,8 @@ from . import __version__, assets
 from .errors import ExohandError
 
 DEFAULT_OUT = Path("exohand-results")
+# Testbed protocols whose runs record replay frames (experiments.REPLAY_FPS): --view replays them
+REPLAYS = frozenset({"hand_pinch_force"})
 # Bounds of the sizes a command line can ask for, checked when it is parsed (issue 19), with
 # what they cost here (2 cores): a plant seed is ≈ 29 jobs, ≈ 4 min of computing.
 MAX_SEEDS = 100
@@ -305,7 +307,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="override the duration [s] (default: the task's duration_s; testbed "
                           "tasks: up to 120 s, long enough to score)")
     _output_options(run, "animate finger and exo along the path in meshcat (fingertip-path "
-                         "tasks), or show the best grasp (grasp tasks)")
+                         "tasks), show the best grasp (grasp tasks), or replay the hand "
+                         "plant's run (hand_pinch_force: its first variant)")
     run.set_defaults(func=_run)
 
     grasp = sub.add_parser(
@@ -614,9 +617,11 @@ def _run_testbed(task, args: argparse.Namespace) -> int:
         raise CommandLineError(
             f"--samples applies to fingertip-path tasks; '{task.name}' is a testbed task that "
             "runs for its duration_s at 1 kHz (use --duration)")
-    if args.view:
+    replay = task.protocol in REPLAYS
+    if args.view and not replay:
         raise CommandLineError(
-            f"--view animates fingertip-path tasks; '{task.name}' is a testbed task")
+            f"--view animates fingertip-path tasks and replays the hand plant's runs "
+            f"({', '.join(sorted(REPLAYS))}); '{task.name}' is a single-finger testbed task")
     if args.duration is not None:  # long enough to score, checked before any output
         from .tasks.testbed import check_duration
 
@@ -635,6 +640,13 @@ def _run_testbed(task, args: argparse.Namespace) -> int:
                   for k, v in result.metrics.items()]))
     files = "metrics.json" + (", traces.npz" if result.traces else "")
     print(f"wrote {files}{'' if args.no_figures else ' and figures'} in {out.resolve()}")
+    if args.view:
+        from .viz.viewer import view_hand_run
+
+        variant = result.run.jobs[0].variant
+        print(f"replaying variant {variant!r} (seed {task.seed})")
+        view_hand_run(result.traces, prefix=f"{variant}/", seconds=args.seconds,
+                      host=args.host)
     return 0
 
 

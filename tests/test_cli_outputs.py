@@ -71,6 +71,9 @@ def test_unwritable_out_folders(command, tmp_path, capsys):
      "--samples applies to fingertip-path tasks; 'motor_tracking' is a testbed task that runs "
      "for its duration_s at 1 kHz (use --duration)"),
     (["run", "nope"], "unknown task 'nope'; expected one of: " + ", ".join(tasks.names())),
+    (["run", "motor_tracking", "--view"],
+     "--view animates fingertip-path tasks and replays the hand plant's runs "
+     "(hand_pinch_force); 'motor_tracking' is a single-finger testbed task"),
     (["view", "pinky"], "unknown model 'pinky'; expected one of: hand, hand_exo, index, "
                         "index_exo, middle, middle_exo, thumb, thumb_exo"),
 ])

@@ -52,7 +52,12 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
     for meas, match in ((SimpleNamespace(motor=zero), "'exo'"),
                         (reading({"thumb": np.zeros(4)}), "finger 'index'"),
                         (reading({"thumb": np.zeros(4), "index": [0, 0, np.nan, 0]}), "finite"),
-                        (reading({"thumb": np.zeros(3), "index": np.zeros(4)}), "thumb")):
+                        (reading({"thumb": np.zeros(3), "index": np.zeros(4)}), "thumb"),
+                        # float64 arrays (the fast path) with an inf, and past the range
+                        (reading({"thumb": np.zeros(4), "index": np.array([0, np.inf, 0, 0])}),
+                         "finite"),
+                        (reading({"thumb": np.zeros(4), "index": np.array([0, 2e3, 0, 0])}),
+                         r"meas.motor\['index'\] must lie within ±1000")):
         with pytest.raises(InvalidInputError, match=match):
             ctrl.step(meas)
     assert ctrl.time == 0.0 and ctrl._zero is None
@@ -60,6 +65,35 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
         HandGraspController(HX, contacts(), force_sensor=True).step(reading(zero))
     with pytest.raises(InvalidInputError, match="within"):
         ctrl.step(reading(zero), forces={"index": [100.0, 0.0, 0.0]})
+    with pytest.raises(InvalidInputError, match=r"forces\['index'\] must lie within ±50"):
+        ctrl.step(reading(zero), forces={"index": np.array([0.0, -60.0, 0.0])})
+    # lists and arrays are the same readings
+    a = HandGraspController(HX, contacts()).step(reading({f: np.full(4, 0.01) for f in Q}),
+                                                 forces={"index": [0.1, 0.0, 0.0]})
+    b = HandGraspController(HX, contacts()).step(reading({f: [0.01] * 4 for f in Q}),
+                                                 forces={"index": np.array([0.1, 0.0, 0.0])})
+    assert all(np.array_equal(a[f], b[f]) for f in a)
+
+
+def test_urdf_values_are_urdf_configuration_bit_for_bit():
+    """The plain-float URDF values (ExoLinksWeight's central differences) equal the general
+    single path's, joint by joint, on random postures of two hands' modules."""
+    rng = np.random.default_rng(4)
+    for hx in (HX, eh.HandExo.maestro(eh.Hand.from_dimensions(hand_length=0.17, side="left"))):
+        for module in hx.modules.values():
+            done = 0
+            for qf in module.finger.random_configurations(40, rng=rng):
+                qf[list(module._held)] = list(module._held.values())
+                try:
+                    qe = module.exo_angles(qf)
+                except eh.errors.ExohandError:  # outside the module's ROM
+                    continue
+                want = module.urdf_configuration(qe)
+                got = module.urdf_values(qe)
+                assert set(module.urdf_joint_names) == set(want)
+                assert [want[n] for n in module.urdf_joint_names] == got
+                done += 1
+            assert done >= 10
 
 
 def test_the_force_chain_commands_equal_forces_to_motors_in_a_static_case():
@@ -410,3 +444,17 @@ def test_the_controller_holds_the_links_weight_only_when_told_the_orientation():
     assert any(np.any(a[f] != b[f]) for f in contacts)
     with pytest.raises(InvalidInputError, match="gravity_hand must be at most 30"):
         HandGraspController(HX, contacts, gravity_hand=(0.0, 100.0, 0.0))
+
+
+def test_the_contact_state_places_the_distal_frame_as_finger_pose():
+    """The step's one Pinocchio pass (contact Jacobian and distal frame together) gives the
+    distal frame's placement that Finger.pose gives, bit for bit, on random postures."""
+    ctrl = HandGraspController(HX, {f: GraspContact(PP.points[f], PP.normal, np.zeros(3))
+                                    for f in ("thumb", "index")}, posture=PP.q)
+    rng = np.random.default_rng(7)
+    for f in ("thumb", "index"):
+        fi = HX.modules[f].finger
+        for q in fi.random_configurations(100, rng=rng):
+            Jc, T = ctrl._contact_state(f, q)
+            assert np.array_equal(T, fi.pose(q, f"{f}_distal"))
+            assert np.array_equal(Jc, ctrl.contact_jacobian(f, q))

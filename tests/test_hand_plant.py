@@ -304,3 +304,111 @@ def test_bad_commands_raise_typed_errors():
     # set-points beyond the motor limits are clamped, as the lab's code does
     plant.step({"thumb": [10.0, -10.0, 0.0, 0.0]})
     assert plant._command[4] == plant.values["motor_upper"]
+
+
+def _read_one_by_one(plant, rng):
+    """The plant's read as it was written first: one noise draw per sensor, each contact read
+    by ``data.contact[i]`` in two loops (object, plates). The check of the one-pass read."""
+    v, d, lay = plant.values, plant.data, plant._layout
+    sd = d.sensordata
+    out = {}
+    for field in ("motor", "exo", "finger"):
+        raw = np.concatenate([sd[lay.sensor[field][f]] for f in hp.FINGERS])
+        if field == "motor":
+            out[field] = np.round(raw / v["motor_encoder_step"]) * v["motor_encoder_step"]
+        else:
+            noisy = (raw + plant._errors[field]
+                     + v["joint_sensor_noise"] * rng.normal(size=raw.size))
+            out[field] = np.round(noisy / v["joint_sensor_step"]) * v["joint_sensor_step"]
+    out["pads"] = [sd[lay.sensor["pad"][f]] + v["mocap_noise"] * rng.normal(size=3)
+                   for f in hp.FINGERS]
+    pads, plates = {f: np.zeros(3) for f in hp.FINGERS}, {f: np.zeros(3) for f in lay.plates}
+    owner = {b: f for f, b in lay.pad_bodies.items()}
+    plate_owner = {g: f for f, (g, _) in lay.plates.items()}
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        con = d.contact[i]
+        mujoco.mj_contactForce(plant.model, d, i, f6)
+        world = con.frame.reshape(3, 3).T @ f6[:3]
+        g1, g2 = con.geom1 in lay.object_geoms, con.geom2 in lay.object_geoms
+        if g1 or g2:
+            finger = owner.get(int(plant.model.geom_bodyid[con.geom1 if g2 else con.geom2]))
+            if finger is not None:
+                pads[finger] += world if g2 else -world
+        p = plate_owner.get(con.geom2, plate_owner.get(con.geom1))
+        if p is not None:
+            plates[p] += world if con.geom2 in plate_owner else -world
+    out["plates"] = [x + hp.FORCE_NOISE * rng.normal(size=3) for x in plates.values()]
+    out["object"] = sd[lay.sensor["object_pos"]] + v["mocap_noise"] * rng.normal(size=3)
+    return out, pads, plates
+
+
+def test_one_pass_read_equals_the_sensors_read_one_by_one():
+    """The plant's read (one noise draw, sensors by one index each, contacts in one pass) gives
+    the numbers of the sensors read one at a time, bit for bit, with the plates touched."""
+    from exohand.control.grasp import HandGraspController
+    from exohand.testbed import hand_experiments as he
+
+    hx = eh.HandExo.maestro(eh.Hand.default())
+    plant, contacts, pp = he.pinch_setup(hx, seed=3)
+    ctrl = HandGraspController(hx, contacts, dt=plant.timestep, posture=pp.q,
+                               gravity_hand=plant.gravity_hand, close_time=0.3)
+    m = plant.measure()
+    touched = 0
+    for k in range(600):
+        m = plant.step(ctrl.step(m, forces={f: 1.0 * contacts[f].normal for f in contacts}))
+        if k % 100 == 99:
+            state = plant._noise.bit_generator.state
+            rng = np.random.Generator(type(plant._noise.bit_generator)())
+            rng.bit_generator.state = state
+            want, pads, plates = _read_one_by_one(plant, rng)
+            got = plant._read()
+            for field in ("motor", "exo", "finger"):
+                assert np.array_equal(np.concatenate([getattr(got, field)[f]
+                                                      for f in hp.FINGERS]), want[field])
+            assert all(np.array_equal(got.pads[f], p)
+                       for f, p in zip(hp.FINGERS, want["pads"], strict=True))
+            assert all(np.array_equal(got.pad_forces[f], pads[f]) for f in hp.FINGERS)
+            assert all(np.array_equal(got.true_object_force[f], plates[f]) for f in plates)
+            assert all(np.array_equal(got.object_force[f], x)
+                       for f, x in zip(plates, want["plates"], strict=True))
+            assert np.array_equal(got.object_pose[:3, 3], want["object"])
+            # the next draw continues where the one-by-one reads stopped
+            assert plant._noise.bit_generator.state == rng.bit_generator.state
+            touched += sum(float(np.linalg.norm(x)) > 0.05 for x in plates.values())
+    assert touched >= 4  # both plates were pressed in most of the compared reads
+
+
+def test_a_recorded_frame_puts_the_urdf_model_where_the_plant_is():
+    """The replay's frame (joint positions by name, object geoms) on urdf/hand_exo.urdf: with
+    the plant's segment-length errors zeroed, Pinocchio's pads land on MuJoCo's pad sites, and
+    the object's core geom is where the object's pose sensor says."""
+    import pinocchio as pin
+
+    from exohand import assets
+    from exohand.testbed import hand_experiments as he
+
+    exact = {f"{part}_error_{f}": 0.0 for part in ("proximal", "middle") for f in hp.FINGERS}
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.05, 0.01]
+    plant = hp.HandPlant(seed=2, subject="testbed", obj=ball(0.012), obj_pose=T, values=exact)
+    m = plant.step(plant.motor_centers())
+    for _ in range(30):  # the motors move the fingers: not the assembly pose
+        m = plant.step({f: c + 0.2 for f, c in plant.motor_centers().items()})
+    frame = he.record_frame(plant, m)
+    model = pin.buildModelFromUrdf(str(assets.urdf_path("hand_exo")))
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, value in zip(plant.urdf_joints, frame["q"], strict=True):
+        q[model.idx_qs[model.getJointId(name)]] = value
+    assert len(plant.urdf_joints) == model.njoints - 1  # every URDF joint, no other
+    pin.framesForwardKinematics(model, data, q)
+    for f, p in zip(hp.FINGERS, frame["pads"], strict=True):
+        np.testing.assert_allclose(data.oMf[model.getFrameId(f"{f}_pad")].translation, p,
+                                   atol=1e-9)
+    assert frame["object"].shape == (1, 4, 4)
+    np.testing.assert_allclose(frame["object"][0], m.true_object_pose, atol=1e-12)
+    frames = he.stack_frames(plant, [frame, frame])
+    assert frames["frames_q"].shape == (2, len(plant.urdf_joints))
+    assert list(frames["frames_object_kind"]) == ["sphere"]
+    np.testing.assert_allclose(frames["frames_object_size_m"][0, 0], 0.012)

@@ -66,3 +66,33 @@ def test_task_scene_draws_and_animates_a_task():
             scene.show(k)
     clm = ClosedLoopModel(viewer.model)
     assert max(float(np.max(np.abs(clm.residual(q)))) for q in scene.frames) < 1e-12
+
+
+def test_hand_run_scene_replays_a_recorded_pinch():
+    """A pinch run recorded for its replay (the frames `exohand run hand_pinch_force --view`
+    shows) draws on hand_exo: every frame displays, the block's geoms and the force arrows are
+    in the scene; a run without frames is refused by name."""
+    import pytest
+
+    import exohand as eh
+    from exohand.errors import InvalidInputError
+    from exohand.testbed import hand_experiments as he
+
+    hx = eh.HandExo.maestro(eh.Hand.default())
+    for bad in (0.0, -1.0, float("nan"), "30"):
+        with pytest.raises(InvalidInputError, match="frames"):
+            he.pinch_run(hx, seed=1, frames=bad)
+    r = he.pinch_run(hx, seed=1, duration=0.05, score_from=0.0, frames=30.0)
+    frames = r["frames"]
+    n = int(round((0.5 + 0.2 + 0.05) * 30.0))  # close, blend, tracking: 30 frames a second
+    assert abs(len(frames["frames_t_s"]) - n) <= 1
+    assert list(frames["frames_object_kind"]) == ["box", "box", "box"]  # core, two plates
+    with viz.Viewer("hand_exo") as viewer:
+        scene = viz.HandRunScene(viewer, frames)
+        assert len(scene.frames) == len(frames["frames_t_s"])
+        for k in range(len(scene.frames)):
+            scene.show(k)
+        with pytest.raises(InvalidInputError, match="no replay frames"):
+            viz.HandRunScene(viewer, {"t_s": np.zeros(3)})
+        with pytest.raises(InvalidInputError, match="do not fit"):
+            viz.HandRunScene(viewer, dict(frames, frames_joints=np.array(["index_pip"])))

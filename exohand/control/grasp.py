@@ -194,6 +194,10 @@ class HandGraspController:
         self.width = as_float(branch_width, "branch_width", "N·m", lo=1e-9, hi=1.0)
         self._modules = hand_exo.modules
         self._drives = hand_exo.drives
+        self._n = {f: len(self._modules[f].joint_names) for f in self.contacts}
+        # [rad/(N·m)] motor angle per torque of each drive: the torque loop's gain
+        self._gain = {f: np.array([1.0 / (2.0 * d.sea.k * d.sea.r_j * d.sea.r_m)
+                                   for d in self._drives[f]]) for f in self.contacts}
         self.gravity_hand = None
         self._weight: dict[str, tuple] = {}  # finger → (model copy with gravity, its data)
         if gravity_hand is not None:
@@ -236,7 +240,8 @@ class HandGraspController:
                 self._posture_qe[f] = self._modules[f].exo_angles(qv)
                 T = fi.T_hand_base @ fi.pose(qv, f"{f}_distal")
                 self._offset[f] = T[:3, :3].T @ (self.contacts[f].point - T[:3, 3])
-                self._pin[f] = (pin.Data(fi.model), fi.model.getFrameId(f"{f}_distal"))
+                model = fi.model  # (a copy: the property copies; kept, not taken each step)
+                self._pin[f] = (model, model.createData(), model.getFrameId(f"{f}_distal"))
         if self.K_t > 0.0 and set(self.contacts) - set(self._offset):
             missing = sorted(set(self.contacts) - set(self._offset))
             raise InvalidInputError(f"tangential_stiffness > 0 needs a posture for every "
@@ -276,10 +281,11 @@ class HandGraspController:
         return self._exo_torques(check_name(finger, self.contacts, "finger"), qf, force)
 
     def _exo_torques(self, finger: str, qf: np.ndarray, force: np.ndarray,
-                     J: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`exo_torques` on a checked finger; ``J``: J_fe at ``qf`` if the caller has it.
+                     J: np.ndarray | None = None, Jc: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`exo_torques` on a checked finger, with what the caller has at ``qf``.
 
-        (A step needs J_fe twice: the contact force and the links' weight.)
+        ``J``: J_fe there, ``Jc``: the contact Jacobian there (a step needs J_fe twice: the
+        contact force and the links' weight).
         """
         module = self._modules[finger]
         fi = module.finger
@@ -289,7 +295,9 @@ class HandGraspController:
                 return c[finger].tau_exo
             tau_f = fi.jacobian(qf, point="pad").T @ (fi.T_hand_base[:3, :3].T @ force)
             return module.coupling.T @ tau_f
-        tau_f = self.contact_jacobian(finger, qf).T @ (fi.T_hand_base[:3, :3].T @ force)
+        if Jc is None:
+            Jc = self.contact_jacobian(finger, qf)
+        tau_f = Jc.T @ (fi.T_hand_base[:3, :3].T @ force)
         if self.interaction:
             if J is None:
                 _, J = module.exo_angles_and_jacobian(qf)
@@ -312,13 +320,21 @@ class HandGraspController:
         J_c = J_o − [p_c − o]ₓ J_ω from the distal frame's Jacobian (origin o); needs
         ``posture`` (which places the contact on the segment).
         """
-        data, fid = self._pin[check_name(finger, self._offset, "finger with a posture")]
-        model = self._modules[finger].finger.model
-        J = pin.computeFrameJacobian(model, data, np.asarray(qf, dtype=float), fid,
-                                     pin.LOCAL_WORLD_ALIGNED)
-        r = data.oMf[fid].rotation @ self._offset[finger]
+        check_name(finger, self._offset, "finger with a posture")
+        return self._contact_state(finger, np.asarray(qf, dtype=float))[0]
+
+    def _contact_state(self, finger: str, qf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(J_c, T_base_distal) at ``qf``, from one Pinocchio pass.
+
+        The Jacobian's forward kinematics places the distal frame as ``Finger.pose`` does, bit
+        for bit (a test checks it).
+        """
+        model, data, fid = self._pin[finger]
+        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL_WORLD_ALIGNED)
+        placement = data.oMf[fid]
+        r = placement.rotation @ self._offset[finger]
         skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-        return J[:3] - skew @ J[3:]
+        return J[:3] - skew @ J[3:], placement.homogeneous
 
     def motor_feedforward(self, finger: str, tau: np.ndarray, qe: np.ndarray) -> np.ndarray:
         """Spring-law motor angles [rad] (model zero) carrying ``tau`` at exo angles ``qe``.
@@ -411,13 +427,15 @@ class HandGraspController:
                 e = float(c.normal @ (f_d - measured))
                 self._force_integral[f] += self.force_ki * e * self.dt
                 f_d = f_d + self._force_integral[f] * c.normal
+            Jc, T_distal = (self._contact_state(f, qf) if f in self._offset
+                            else (None, None))
             if self.K_t > 0.0 and blend > 0.0 and f in self._offset:
-                f_d = f_d + self._tangential(f, fi, qf, c)
+                f_d = f_d + self._tangential(f, fi, qf, c, T_distal)
             F = blend * f_d
             # J_fe once a step: the contact force and the links' weight both go down it
             qe_model, J = (module.exo_angles_and_jacobian(qf)
                            if self.interaction and f in self._offset else (None, None))
-            tau = tau_post + self._exo_torques(f, qf, F, J)
+            tau = tau_post + self._exo_torques(f, qf, F, J, Jc)
             if f in self._weight:  # the links' weight, held down the same chain
                 model, data = self._weight[f]
                 tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf),
@@ -429,8 +447,7 @@ class HandGraspController:
             err = tau - tau_hat
             inc = self.ki * err * self.dt
             integral = self._integral[f] + inc
-            gain = np.array([1.0 / (2.0 * d.sea.k * d.sea.r_j * d.sea.r_m)
-                             for d in self._drives[f]])  # [rad/(N·m)] motor angle per torque
+            gain = self._gain[f]
             cmd = (self._motor_feedforward(f, tau, qe) + self._zero[f]
                    + gain * (self.kp * err + integral))
             clipped = np.clip(cmd, lo, hi)
@@ -440,9 +457,13 @@ class HandGraspController:
         self.time = t + self.dt
         return out
 
-    def _tangential(self, f: str, fi, qf: np.ndarray, c: GraspContact) -> np.ndarray:
-        """K_t (I − n nᵀ)(p_c* − p̂_c) [N]: the contact point held across its normal."""
-        T = fi.T_hand_base @ fi.pose(qf, f"{f}_distal")
+    def _tangential(self, f: str, fi, qf: np.ndarray, c: GraspContact,
+                    T_distal: np.ndarray | None = None) -> np.ndarray:
+        """K_t (I − n nᵀ)(p_c* − p̂_c) [N]: the contact point held across its normal.
+
+        ``T_distal``: the distal frame in the base frame at ``qf``, if the caller has it.
+        """
+        T = fi.T_hand_base @ (fi.pose(qf, f"{f}_distal") if T_distal is None else T_distal)
         p = T[:3, :3] @ self._offset[f] + T[:3, 3]  # the contact point at the estimate
         d = c.point - p
         return self.K_t * (d - (c.normal @ d) * c.normal)
@@ -455,19 +476,17 @@ class HandGraspController:
                 raise InvalidInputError(f"meas must have a '{field}' reading: a dict of finger "
                                         f"name to values, got {type(value).__name__}")
         for f in self.contacts:
-            n = len(self._modules[f].joint_names)
+            n = self._n[f]
             if f not in meas.motor or f not in meas.exo:
                 raise InvalidInputError(f"meas has no motor or exo reading for finger {f!r}")
-            motor = _finite(as_vector(meas.motor[f], n, f"meas.motor[{f!r}]", "rad"),
-                            f"meas.motor[{f!r}]")
-            qe = _finite(as_vector(meas.exo[f], n, f"meas.exo[{f!r}]", "rad"),
-                         f"meas.exo[{f!r}]")
+            motor = _reading(meas.motor[f], n, "meas.motor", f, "rad", MAX_READING)
+            qe = _reading(meas.exo[f], n, "meas.exo", f, "rad", MAX_READING)
             force = None
             if self.force_sensor:
                 if f not in meas.object_force:
                     raise InvalidInputError(f"meas.object_force has no reading for finger {f!r}")
-                force = _finite(as_vector(meas.object_force[f], 3, f"meas.object_force[{f!r}]",
-                                          "N"), f"meas.object_force[{f!r}]")
+                force = _reading(meas.object_force[f], 3, "meas.object_force", f, "N",
+                                 MAX_READING)
             out[f] = (qe, motor, force)
         return out
 
@@ -481,11 +500,8 @@ class HandGraspController:
             check_name(f, self.contacts, "finger in forces")
         out = {}
         for f, c in self.contacts.items():
-            v = c.force if f not in forces else as_vector(forces[f], 3, f"forces[{f!r}]", "N")
-            if float(np.max(np.abs(v))) > MAX_FORCE:
-                raise InvalidInputError(f"forces[{f!r}] must be within ±{MAX_FORCE:g} N, got "
-                                        f"{np.asarray(v).tolist()}")
-            out[f] = np.asarray(v, dtype=float)
+            out[f] = c.force if f not in forces else _reading(forces[f], 3, "forces", f, "N",
+                                                               MAX_FORCE)
         return out
 
 
@@ -501,10 +517,11 @@ class ExoLinksWeight:
     (:func:`~exohand.exo.urdf.worn_hand_urdf`) with only the exo links' masses kept, at the
     tree configuration the module's closed forms give (:meth:`urdf_configuration
     <exohand.exo.modules.ExoModule.urdf_configuration>`: finger, exo and passive joints), and
-    S = ∂q/∂θ_e by central differences of those closed forms (step :data:`STEP`; one batched
-    call per finger). A finger's torques depend on its own chain only (a tree: the other
-    fingers hang from the palm), so each finger is evaluated alone. One evaluation costs
-    ≈ 0.6 ms (the closed forms on 2n + 1 exo vectors), so it is recomputed only when the exo
+    S = ∂q/∂θ_e by central differences of those closed forms (step :data:`STEP`; one
+    closed-form pass per exo vector, :meth:`~exohand.exo.modules.ExoModule.urdf_values`). A
+    finger's torques depend on its own chain only (a tree: the other fingers hang from the
+    palm), so each finger is evaluated alone. One evaluation costs ≈ 0.2 ms (the closed forms
+    on 2n + 1 exo vectors), so it is recomputed only when the exo
     angles moved more than :data:`REUSE` since the last time: the torque moved ≤ 0.06 mN·m
     over 0.01 rad (60 random steps about a grasp posture, of a 5-7 mN·m weight).
 
@@ -553,7 +570,8 @@ class ExoLinksWeight:
         self.model.gravity = pin.Motion(g, np.zeros(3))
         self.data = self.model.createData()
         self._modules = {f: hand_exo.modules[f] for f in fingers}
-        self._last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._last: dict[str, tuple[list, np.ndarray]] = {}
+        self._cols: dict[str, np.ndarray] = {}
 
     def clear(self) -> None:
         """Forget the kept torques (the next call of each finger computes afresh)."""
@@ -563,26 +581,51 @@ class ExoLinksWeight:
         """The exo links' weight on ``finger``'s exo joints at exo angles ``qe`` [N·m]."""
         module = self._modules[check_name(finger, self._modules, "finger")]
         qe = as_vector(qe, len(module.joint_names), "qe", "rad")
+        ql = qe.tolist()
         last = self._last.get(finger)
-        if last is not None and float(np.max(np.abs(qe - last[0]))) <= self.REUSE:
+        if last is not None and max(abs(a - b) for a, b in zip(ql, last[0], strict=True)
+                                    ) <= self.REUSE:
             return last[1].copy()
         model = self.model
-        n, h = len(qe), self.STEP
-        batch = np.vstack([qe, qe + h * np.eye(n), qe - h * np.eye(n)])
-        values = module.urdf_configuration(batch)
-        Q = np.tile(pin.neutral(model), (2 * n + 1, 1))
-        for name, v in values.items():
-            Q[:, model.idx_qs[model.getJointId(name)]] = v
-        S = (Q[1:n + 1] - Q[n + 1:]).T / (2.0 * h)
-        tau = S.T @ pin.computeGeneralizedGravity(model, self.data, Q[0])
-        self._last[finger] = (qe.copy(), tau)
+        n, h = len(ql), self.STEP
+        cols = self._cols.get(finger)
+        if cols is None:  # where each of the module's URDF joints sits in the model's q
+            cols = self._cols[finger] = np.array(
+                [model.idx_qs[model.getJointId(name)] for name in module.urdf_joint_names])
+        # the closed forms on 2n + 1 exo vectors, one at a time in plain floats (≈ 20 µs
+        # each, 170 µs in all: numpy's batch path took 830 µs on these nine rows)
+        rows = [module.urdf_values(qe)]
+        for sign in (1.0, -1.0):
+            for i in range(n):
+                shifted = list(ql)
+                shifted[i] += sign * h
+                rows.append(module.urdf_values(shifted))
+        V = np.array(rows)
+        q0 = pin.neutral(model)
+        q0[cols] = V[0]
+        S = np.zeros((model.nq, n))
+        S[cols] = (V[1:n + 1] - V[n + 1:]).T / (2.0 * h)
+        tau = S.T @ pin.computeGeneralizedGravity(model, self.data, q0)
+        self._last[finger] = (ql, tau)
         return tau.copy()
 
 
-def _finite(v: np.ndarray, name: str) -> np.ndarray:
-    if float(np.max(np.abs(v))) > MAX_READING:
-        raise InvalidInputError(f"{name} must lie within ±{MAX_READING:g}, got {v.tolist()}")
-    return v
+def _reading(v, n: int, field: str, finger: str, unit: str, bound: float) -> np.ndarray:
+    """``v`` as a float vector of shape (n,) within ±``bound``, or a typed error naming it.
+
+    The usual case (a float64 array of in-range values) is one pass over plain floats and
+    returns ``v`` itself, as ``as_vector`` does; anything else (NaN, a list, a wrong shape, a
+    value out of range) takes the full checks and their messages.
+    """
+    if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,) and all(
+            -bound <= x <= bound for x in v.tolist()):
+        return v
+    name = f"{field}[{finger!r}]"
+    a = as_vector(v, n, name, unit)
+    if float(np.max(np.abs(a))) > bound:
+        raise InvalidInputError(f"{name} must lie within ±{bound:g} [{unit}], got "
+                                f"{a.tolist()}")
+    return np.asarray(a, dtype=float)
 
 
 def _contact(c, finger: str) -> GraspContact:

@@ -574,6 +574,35 @@ class ExoModule:
         values.update(zip(couplers, np.moveaxis(st.couplers, -1, 0), strict=True))
         return {k: (float(v) if np.ndim(v) == 0 else v) for k, v in values.items()}
 
+    @property
+    def urdf_joint_names(self) -> tuple[str, ...]:
+        """The joints :meth:`urdf_configuration` gives, in :meth:`urdf_values`' order."""
+        slide, *couplers = self.passive_joint_names
+        return (tuple(n for n in self.finger_joint_names if n not in self.held)
+                + tuple(self.joint_names) + (slide, *couplers))
+
+    def urdf_values(self, qe) -> list[float]:
+        """:meth:`urdf_configuration` of one exo vector, as plain floats in a fixed order.
+
+        In :attr:`urdf_joint_names` order: the forward closed form once, no loop-state record.
+        The same formulas as :meth:`urdf_configuration`'s single path (a test compares them),
+        for callers that evaluate many single configurations (central differences:
+        ``control.grasp.ExoLinksWeight``).
+
+        Parameters
+        ----------
+        qe : array_like, shape (m,)
+            Exo angles [rad].
+        """
+        ql = as_vector(qe, self._ne, "qe", "rad").tolist()
+        r = self._forward(ql, _MATH)
+        out = [v for i, v in enumerate(r.qf) if i not in self._held]
+        out += ql
+        out.append(float(r.slide) - self._k.slide0)
+        out += [_wrap_float(p.coupler - p.input - kq.coupler_zero)
+                for p, kq in zip(r.poses, self._k.quads, strict=True)]
+        return out
+
     def finger_angles_from_urdf(self, values) -> np.ndarray:
         """The finger vector from the module's URDF joint values by name [rad].
 

@@ -114,6 +114,7 @@ def pct_rmse(measured: np.ndarray, desired: np.ndarray) -> float:
 
 # ---------------------------------------------------------------------- plants
 DT = 1e-3  # [s] the seed's 1 kHz control loop
+REPLAY_FPS = 30.0  # [1/s] frames a hand-plant run records for its replay (--view)
 # "mujoco": the testbed on the seed's instrumented finger (every seed experiment's default);
 # "mujoco_human": the same on a human finger (the second results block); "ideal": wiring tests.
 PLANTS = ("mujoco", "mujoco_human", "ideal")
@@ -234,7 +235,12 @@ def _scored(n: int) -> slice:
 
 
 def _decimate(traces: dict[str, np.ndarray], every: int = 10) -> dict[str, np.ndarray]:
-    return {k: np.asarray(v)[::every].copy() for k, v in traces.items()}
+    """Every ``every``-th sample of each trace; a replay's ``frames_*`` are kept whole.
+
+    They are recorded at their own rate (:data:`REPLAY_FPS`) and carry per-run constants.
+    """
+    return {k: np.asarray(v).copy() if k.startswith("frames_") else np.asarray(v)[::every].copy()
+            for k, v in traces.items()}
 
 
 # ---------------------------------------------------------------------- calibration
@@ -898,13 +904,15 @@ def _hand_pinch_force(task, variant, seed, plant, T, vector=None):
     score_from = ref["score_from_s"] * min(1.0, T / task.duration)
     r = pinch_run(hand_exo, seed=seed, subject=_SUBJECT[plant], variant=variant, duration=T,
                   posture=posture, mean=ref["mean"], amplitude=ref["amplitude"],
-                  period=ref["period_s"], score_from=score_from)
+                  period=ref["period_s"], score_from=score_from, frames=REPLAY_FPS)
     metrics = {f"hand_pinch_force_rmse_n_{variant}": r["rmse"],
                f"hand_pinch_force_bias_n_{variant}": r["bias"],
                f"hand_pinch_force_contact_pct_{variant}": 100.0 * r["contact"],
                f"hand_pinch_force_saturated_pct_{variant}": 100.0 * r["saturation"]}
     desired = np.repeat(r["desired"][:, None], 2, axis=1)
-    return metrics, {"t_s": r["t"], "desired_N": desired, "force_N": r["measured"]}
+    # the run recorded for a replay (``exohand run hand_pinch_force --view``): ≈ 150 frames
+    return metrics, {"t_s": r["t"], "desired_N": desired, "force_N": r["measured"],
+                     **r["frames"]}
 
 
 def _motor_tracking(task, variant, seed, plant, T, vector=None):

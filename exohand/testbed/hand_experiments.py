@@ -46,10 +46,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._validate import positive
 from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
 from ..errors import AssemblyError, InvalidInputError, ModelError
-from .hand_plant import PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
+from .hand_plant import FINGERS, PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
 
 __all__ = ["PINCH_VARIANTS", "PinchPosture", "hand_pinch_force", "pinch_plant", "pinch_posture",
            "pinch_setup", "start_gaps"]
@@ -476,18 +477,22 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
 def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "chain",
               duration: float = PINCH_DURATION, posture: PinchPosture | None = None,
               mean: float = PINCH_MEAN, amplitude: float = PINCH_AMPLITUDE,
-              period: float = PINCH_PERIOD, score_from: float = PINCH_SCORE_FROM) -> dict:
+              period: float = PINCH_PERIOD, score_from: float = PINCH_SCORE_FROM,
+              frames: float | None = None) -> dict:
     """One pinch run, scored from ``score_from`` [s] into the tracking.
 
     ``mean``, ``amplitude`` [N] and ``period`` [s] shape the commanded force
     (:func:`pinch_reference`); ``duration`` [s] is the tracking's length (after the close
-    and the blend).
+    and the blend). ``frames`` [1/s]: also record the run for a replay at that rate
+    (:func:`record_frame`; None: not).
 
     Returns a dict: ``rmse``, ``bias`` [N] of the load cells' normal force against f_d (the two
     fingers pooled); ``contact``, the share of scored samples a plate reads more than
     :data:`CONTACT_FORCE` (fingers pooled); ``saturation``, the share of scored steps with a
-    thumb or index motor command at its limit; traces ``t``, ``desired``, ``measured``.
+    thumb or index motor command at its limit; traces ``t``, ``desired``, ``measured``; with
+    ``frames``, ``frames``: the recording (:func:`stack_frames`).
     """
+    rate = None if frames is None else positive(frames, "frames", "1/s")  # before the set-up
     plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture)
     # the hand's orientation is known (as the single-finger tasks know theirs): the links'
     # weight is fed forward
@@ -498,6 +503,8 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     n = int(round((start + duration) / plant.timestep))
     m = plant.measure()
     t_log, desired, measured, saturated = [], [], [], []
+    every = None if rate is None else max(1, int(round(1.0 / (rate * plant.timestep))))
+    recorded = []
     lo, hi = MOTOR_LIMITS
     for k in range(n):
         t = k * plant.timestep
@@ -506,6 +513,8 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
         cmd = ctrl.step(m, forces=forces)
         cmd["middle"] = hold
         m = plant.step(cmd)
+        if every is not None and k % every == 0:
+            recorded.append(record_frame(plant, m))
         if t >= start + score_from:
             t_log.append(t)
             desired.append(f)
@@ -516,6 +525,45 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     d = np.array(desired)[:, None]
     y = np.array(measured)
     err = y - d
-    return {"rmse": float(np.sqrt(np.mean(err ** 2))), "bias": float(np.mean(err)),
-            "contact": float(np.mean(y > CONTACT_FORCE)), "saturation": float(np.mean(saturated)),
-            "t": np.array(t_log), "desired": d[:, 0], "measured": y}
+    out = {"rmse": float(np.sqrt(np.mean(err ** 2))), "bias": float(np.mean(err)),
+           "contact": float(np.mean(y > CONTACT_FORCE)), "saturation": float(np.mean(saturated)),
+           "t": np.array(t_log), "desired": d[:, 0], "measured": y}
+    if every is not None:
+        out["frames"] = stack_frames(plant, recorded)
+    return out
+
+
+def record_frame(plant: HandPlant, m) -> dict:
+    """One replay frame of a hand-plant run: what a viewer draws (plain data, hand frame).
+
+    ``t`` [s]; ``q``: :attr:`HandPlant.urdf_joints`' positions [rad, m]
+    (:meth:`HandPlant.urdf_positions`, the sensors' instant); ``object``: each
+    object geom's pose (n_geoms, 4, 4) [m]; ``pads``: each finger's pad point (MuJoCo's pad
+    site, true) and ``pad_forces``: the contact force its distal segment puts on the object
+    (MuJoCo's contacts), (3, 3) each, fingers in :data:`~exohand.testbed.hand_plant.FINGERS`
+    order [m, N]. ``m``: the plant's measurement this step.
+    """
+    return {"t": m.time, "q": plant.urdf_positions(),
+            "object": np.array([g.pose for g in plant.object_geoms()]).reshape(-1, 4, 4),
+            "pads": np.array([m.true_pads[f] for f in FINGERS]),
+            "pad_forces": np.array([m.pad_forces[f] for f in FINGERS])}
+
+
+def stack_frames(plant: HandPlant, frames: list) -> dict:
+    """Frames of :func:`record_frame` as arrays, with what does not change (the traces' keys).
+
+    ``frames_t_s`` (k,), ``frames_q`` (k, n_joints), ``frames_joints`` (n_joints,) the joint
+    names, ``frames_object_T`` (k, n_geoms, 4, 4), ``frames_object_kind`` (n_geoms,) and
+    ``frames_object_size_m`` (n_geoms, 3) (:class:`~exohand.testbed.hand_plant.SceneGeom`),
+    ``frames_pads_m`` and ``frames_pad_forces_N`` (k, 3, 3), ``frames_fingers`` (3,).
+    """
+    geoms = plant.object_geoms()
+    return {"frames_t_s": np.array([f["t"] for f in frames]),
+            "frames_q": np.array([f["q"] for f in frames]),
+            "frames_joints": np.array(plant.urdf_joints),
+            "frames_object_T": np.array([f["object"] for f in frames]),
+            "frames_object_kind": np.array([g.kind for g in geoms], dtype="<U10"),
+            "frames_object_size_m": np.array([g.size for g in geoms]).reshape(-1, 3),
+            "frames_pads_m": np.array([f["pads"] for f in frames]),
+            "frames_pad_forces_N": np.array([f["pad_forces"] for f in frames]),
+            "frames_fingers": np.array(FINGERS)}

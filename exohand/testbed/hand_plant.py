@@ -61,7 +61,8 @@ from ..errors import AssemblyError, InvalidInputError, ModelError
 from .plant import Parameter, override_values
 
 __all__ = ["ACTUATED", "FINGERS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
-           "SUBJECTS", "hand_parameter_table", "object_spec_fields", "sample_hand_parameters"]
+           "SUBJECTS", "SceneGeom", "hand_parameter_table", "object_spec_fields",
+           "sample_hand_parameters"]
 
 FINGERS = ("index", "middle", "thumb")
 MODES = ("full", "built")
@@ -272,6 +273,29 @@ def sample_hand_parameters(seed: int, *, subject: str = "human") -> dict[str, fl
 
 
 # ---------------------------------------------------------------------- plain data
+class SceneGeom(NamedTuple):
+    """One of the object's collision geoms as MuJoCo simulates it (:meth:`HandPlant.object_geoms`).
+
+    Attributes
+    ----------
+    kind : str
+        ``"box"``, ``"sphere"``, ``"capsule"``, ``"cylinder"``, ``"ellipsoid"`` or ``"mesh"``.
+    size : ndarray, shape (3,)
+        MuJoCo's geom size [m]: half sizes (box), radii (ellipsoid), radius (sphere), radius
+        and half length (capsule, cylinder; along the geom's z).
+    pose : ndarray, shape (4, 4)
+        ``T_hand_geom`` now [m].
+    vertices, faces : ndarray or None
+        A mesh geom's triangles in the geom frame [m] (None for the others).
+    """
+
+    kind: str
+    size: np.ndarray
+    pose: np.ndarray
+    vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None
+
+
 class HandMeasurement(NamedTuple):
     """Sensor readings after one step, and the truth (for scoring only).
 
@@ -468,6 +492,8 @@ class HandPlant:
         self._dadr = {mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j):
                       int(self.model.jnt_dofadr[j]) for j in range(self.model.njnt)}
         self._layout = _layout(self.model, self._names)
+        self._reader = None  # what each read indexes (_Reader), built on the first
+        self._urdf_sensors = None  # the URDF joints' position sensors (urdf_positions)
         self._motors = [f"motor_{f}_{k}" for f in FINGERS for k in ACTUATED[self.mode][f]]
         self._sea = [f"{f}_{k}" for f in FINGERS for k in ACTUATED[self.mode][f]]
         w = 2.0 * math.pi * v["motor_bandwidth_hz"]
@@ -648,6 +674,62 @@ class HandPlant:
         """The sensor readings now, without stepping (fresh noise)."""
         return self._read()
 
+    @property
+    def urdf_joints(self) -> tuple[str, ...]:
+        """The joints of ``urdf/hand_exo.urdf`` in the plant, in MuJoCo's order.
+
+        Finger, exo and passive loop joints (the names the URDF gives them; the braced thumb
+        joint is ``fixed`` there); the motors and the object's free joint are the plant's own.
+        :meth:`urdf_positions` gives their positions as a viewer shows them on the URDF.
+        """
+        m = self.model
+        own = {*self._motors, "object"}
+        names = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt))
+        return tuple(n for n in names if n not in own)
+
+    def urdf_positions(self) -> np.ndarray:
+        """:attr:`urdf_joints`' positions [rad, m] at the instant the sensors read (true).
+
+        MuJoCo's joint-position sensors, computed with the pads' motion capture and the
+        geoms' poses at the start of the last physics step, so a frame made of them is one
+        instant (``data.qpos`` is one integration step later: 0.3 mm apart at the index pad
+        when the fingers move, measured).
+        """
+        if self._urdf_sensors is None:
+            m = self.model
+            self._urdf_sensors = np.array([int(m.sensor(f"q_{j}").adr[0])
+                                           for j in self.urdf_joints])
+        return self.data.sensordata[self._urdf_sensors].copy()
+
+    def object_geoms(self) -> list[SceneGeom]:
+        """The object's collision geoms now, hand frame (the load-cell plates among them).
+
+        Empty without an object. For a viewer: MuJoCo's own shapes at MuJoCo's own poses.
+        """
+        m, d = self.model, self.data
+        kinds = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+                 int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+                 int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+                 int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+                 int(mujoco.mjtGeom.mjGEOM_MESH): "mesh"}
+        out = []
+        for g in sorted(self._layout.object_geoms):
+            T = np.eye(4)
+            T[:3, :3] = d.geom_xmat[g].reshape(3, 3)
+            T[:3, 3] = d.geom_xpos[g]
+            kind = kinds.get(int(m.geom_type[g]))
+            if kind is None:  # (the plant builds none of the others)
+                continue
+            vertices = faces = None
+            if kind == "mesh":
+                mesh = int(m.geom_dataid[g])
+                va, vn = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+                fa, fn = int(m.mesh_faceadr[mesh]), int(m.mesh_facenum[mesh])
+                vertices = m.mesh_vert[va:va + vn].copy()
+                faces = m.mesh_face[fa:fa + fn].copy()
+            out.append(SceneGeom(kind, m.geom_size[g].copy(), T, vertices, faces))
+        return out
+
     # ------------------------------------------------------------------ internals
     def _start_posture(self, exo: dict | None) -> dict[str, float]:
         v, hold = self.values, {}
@@ -783,35 +865,42 @@ class HandPlant:
         mujoco.mj_forward(m, d)
 
     def _read(self) -> HandMeasurement:
-        v, d, lay, rng = self.values, self.data, self._layout, self._noise
+        """The sensors at this instant, with their noise and quantisation.
+
+        One noise draw per read (the same numbers as one draw per sensor: numpy's Generator
+        draws normals in sequence), the sensors read by one index array per field, and the
+        contacts summed in one pass over MuJoCo's contact array (each sum in contact order).
+        """
+        v, d, lay = self.values, self.data, self._layout
         sd = d.sensordata
-        out: dict[str, dict] = {"motor": {}, "exo": {}, "finger": {}}
-        true: dict[str, dict] = {"motor": {}, "exo": {}, "finger": {}}
+        r = self._reader
+        if r is None:
+            r = self._reader = _Reader(lay, self.force_sensor)
         enc, step, sigma = v["motor_encoder_step"], v["joint_sensor_step"], v["joint_sensor_noise"]
+        mocap = v["mocap_noise"]
+        pad_forces, other, plate_true = self._contact_sums()
+        z = self._noise.normal(size=r.draws)
+        out, true = {}, {}
         for field in ("motor", "exo", "finger"):
-            idx = lay.sensor[field]
-            raw = {f: sd[idx[f]].copy() for f in FINGERS}
-            allv = np.concatenate([raw[f] for f in FINGERS])
+            allv = sd[r.index[field]]
             if field == "motor":
                 meas = np.round(allv / enc) * enc
             else:
-                noisy = allv + self._errors[field] + sigma * rng.normal(size=allv.size)
+                a, b = r.noise[field]
+                noisy = allv + self._errors[field] + sigma * z[a:b]
                 meas = np.round(noisy / step) * step
-            i = 0
-            for f in FINGERS:
-                n = raw[f].size
-                out[field][f], true[field][f] = meas[i:i + n], raw[f]
-                i += n
-        mocap = v["mocap_noise"]
-        true_pads = {f: sd[lay.sensor["pad"][f]].copy() for f in FINGERS}
-        pads = {f: p + mocap * rng.normal(size=3) for f, p in true_pads.items()}
-        pad_forces, other = self._contact_forces()
-        raw = self._plate_forces()
-        if raw is None:
-            plate_true = plate_noisy = None
+            out[field] = {f: meas[i:j] for f, i, j in r.cuts[field]}
+            true[field] = {f: allv[i:j] for f, i, j in r.cuts[field]}
+        pads_all = sd[r.index["pad"]]
+        true_pads = {f: pads_all[i:j] for f, i, j in r.cuts["pad"]}
+        a = r.noise["pad"][0]
+        pads = {f: true_pads[f] + mocap * z[a + i:a + j] for f, i, j in r.cuts["pad"]}
+        if plate_true is None:
+            plate_noisy = None
         else:
-            plate_true = raw
-            plate_noisy = {f: x + FORCE_NOISE * rng.normal(size=3) for f, x in plate_true.items()}
+            a = r.noise["plates"][0]
+            plate_noisy = {f: x + FORCE_NOISE * z[a + 3 * k:a + 3 * k + 3]
+                           for k, (f, x) in enumerate(plate_true.items())}
         if lay.object_body >= 0:
             T = np.eye(4)
             T[:3, 3] = sd[lay.sensor["object_pos"]]
@@ -820,7 +909,8 @@ class HandPlant:
             mujoco.mju_quat2Mat(R, quat)
             T[:3, :3] = R.reshape(3, 3)
             Tm = T.copy()
-            Tm[:3, 3] += mocap * rng.normal(size=3)
+            a = r.noise["object"][0]
+            Tm[:3, 3] += mocap * z[a:a + 3]
         else:
             T = Tm = None
         return HandMeasurement(
@@ -838,50 +928,87 @@ class HandPlant:
         (MuJoCo's ``force`` sensor on the jointless plate read tens of newtons with nothing
         touching it, so it is not used.)
         """
-        plates = self._layout.plates
-        if plates is None:
-            return None
-        m, d = self.model, self.data
-        out = {f: np.zeros(3) for f in plates}
-        owner = {geom: f for f, (geom, _) in plates.items()}
-        f6 = np.zeros(6)
-        for i in range(d.ncon):
-            con = d.contact[i]
-            f = owner.get(con.geom2, owner.get(con.geom1))
-            if f is None:
-                continue
-            mujoco.mj_contactForce(m, d, i, f6)
-            world = con.frame.reshape(3, 3).T @ f6[:3]  # geom1 on geom2
-            out[f] += world if con.geom2 in owner else -world
-        return out
+        return self._contact_sums()[2]
 
     def _contact_forces(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """MuJoCo's contact forces on the object: from each distal segment, and the rest [N]."""
+        pads, other, _ = self._contact_sums()
+        return pads, other
+
+    def _contact_sums(self):
+        """(forces on the object from each distal segment, from the rest, on each plate) [N].
+
+        One pass over MuJoCo's contacts (their geoms and frames read as arrays), each
+        contact's force (:func:`mujoco.mj_contactForce`, the force geom1 exerts on geom2 in
+        the contact frame, whose first row is the normal from geom1 to geom2) computed once
+        and added, in contact order, to the sums it belongs to.
+        """
         m, d, lay = self.model, self.data, self._layout
         pads = {f: np.zeros(3) for f in FINGERS}
         other = np.zeros(3)
+        plates = lay.plates
+        plate = None if plates is None else {f: np.zeros(3) for f in plates}
         geoms = lay.object_geoms
-        if not geoms:
-            return pads, other
-        owner = {b: f for f, b in lay.pad_bodies.items()}
+        ncon = d.ncon
+        if not ncon or (not geoms and plates is None):
+            return pads, other, plate
+        r = self._reader
+        if r is None:
+            r = self._reader = _Reader(lay, self.force_sensor)
+        contact = d.contact
+        g1, g2 = contact.geom1.tolist(), contact.geom2.tolist()
+        frames = contact.frame
+        owner, plate_owner, body = r.pad_owner, r.plate_owner, m.geom_bodyid
         f6 = np.zeros(6)
-        for i in range(d.ncon):
-            con = d.contact[i]
-            g1, g2 = con.geom1 in geoms, con.geom2 in geoms
-            if not (g1 or g2):
+        for i in range(ncon):
+            a, b = g1[i], g2[i]
+            on1, on2 = a in geoms, b in geoms
+            p = None if plate_owner is None else plate_owner.get(b, plate_owner.get(a))
+            if not (on1 or on2) and p is None:
                 continue
             mujoco.mj_contactForce(m, d, i, f6)
-            # The contact force in world axes: the force geom1 exerts on geom2 (the frame's
-            # first row is the normal, pointing from geom1 to geom2).
-            world = con.frame.reshape(3, 3).T @ f6[:3]
-            other_geom = con.geom1 if g2 else con.geom2
-            on_object = world if g2 else -world
-            finger = owner.get(int(m.geom_bodyid[other_geom]))
-            if finger is None:
-                other += on_object
-            else:
-                pads[finger] += on_object
-        return pads, other
+            world = frames[i].reshape(3, 3).T @ f6[:3]  # the force geom1 exerts on geom2
+            if on1 or on2:
+                on_object = world if on2 else -world
+                finger = owner.get(int(body[a if on2 else b]))
+                if finger is None:
+                    other += on_object
+                else:
+                    pads[finger] += on_object
+            if p is not None:
+                plate[p] += world if b in plate_owner else -world
+        return pads, other, plate
+
+
+class _Reader:
+    """What :meth:`HandPlant._read` indexes each step, built on the first read.
+
+    Per sensor field one index array into ``sensordata`` (the fingers in :data:`FINGERS`
+    order) and each finger's slice of it; where each noise's numbers sit in the step's one
+    draw (the order the sensors were drawn one by one: exo, finger, pads, plates, object).
+    """
+
+    def __init__(self, lay: _Layout, force_sensor: bool):
+        self.index, self.cuts, self.noise = {}, {}, {}
+        n = 0
+        for field in ("motor", "exo", "finger", "pad"):
+            idx = [np.asarray(lay.sensor[field][f]).reshape(-1) for f in FINGERS]
+            self.index[field] = np.concatenate(idx)
+            ends = np.cumsum([0] + [len(i) for i in idx]).tolist()
+            self.cuts[field] = list(zip(FINGERS, ends[:-1], ends[1:], strict=True))
+            if field != "motor":
+                self.noise[field] = (n, n + ends[-1])
+                n += ends[-1]
+        if lay.plates is not None:
+            self.noise["plates"] = (n, n + 3 * len(lay.plates))
+            n += 3 * len(lay.plates)
+        if lay.object_body >= 0:
+            self.noise["object"] = (n, n + 3)
+            n += 3
+        self.draws = n
+        self.pad_owner = {b: f for f, b in lay.pad_bodies.items()}
+        self.plate_owner = (None if lay.plates is None
+                            else {geom: f for f, (geom, _) in lay.plates.items()})
 
 
 # ---------------------------------------------------------------------- model building

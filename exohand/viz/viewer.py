@@ -28,8 +28,8 @@ from .. import assets
 from .._validate import nonnegative, positive
 from ..errors import ModelError
 
-__all__ = ["GraspScene", "TaskScene", "Viewer", "exo_sweep", "flexion_sweep", "sweep_frames",
-           "view", "view_grasp", "view_task"]
+__all__ = ["GraspScene", "HandRunScene", "TaskScene", "Viewer", "exo_sweep", "flexion_sweep",
+           "sweep_frames", "view", "view_grasp", "view_hand_run", "view_task"]
 
 
 class Viewer:
@@ -383,15 +383,8 @@ def view_task(result, *, seconds: float | None = None, fps: float = 30.0,
     str
         The meshcat URL that was served.
     """
-    seconds = None if seconds is None else nonnegative(seconds, "seconds", "s")
-    fps = positive(fps, "fps", "1/s")
-    with (_sigterm_as_interrupt(),
-          Viewer(f"{result.task.finger}_exo", open_browser=open_browser, host=host) as viewer):
-        scene = TaskScene(viewer, result)
-        viewer.frame_camera(scene.frames[:: max(len(scene.frames) // 24, 1)])
-        print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
-        _animate(scene.show, seconds, fps)
-        return viewer.url
+    return _play(f"{result.task.finger}_exo", lambda viewer: TaskScene(viewer, result),
+                 seconds=seconds, fps=fps, open_browser=open_browser, host=host)
 
 
 class GraspScene:
@@ -481,6 +474,140 @@ def view_grasp(result, *, rank: int = 0, seconds: float | None = None,
         viewer.frame_camera([scene.q])
         print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
         _animate(lambda k: None, seconds, 10.0)
+        return viewer.url
+
+
+class HandRunScene:
+    """A recorded hand-plant run drawn in a :class:`Viewer` of ``hand_exo``, frame by frame.
+
+    The hand and exo at the plant's joint positions (on ``urdf/hand_exo.urdf``'s nominal
+    dimensions: a seeded plant's segments are up to a few mm longer or shorter, so the pads
+    can sit that far from where MuJoCo had them), the object's geoms at MuJoCo's poses, and
+    each distal segment's contact force on the object (MuJoCo's contacts) as an arrow from
+    its pad, ``force_scale`` [m/N] long.
+
+    Parameters
+    ----------
+    viewer : Viewer
+        Showing ``hand_exo``.
+    traces : mapping
+        The recording (``frames_*`` keys: :func:`exohand.testbed.hand_experiments.stack_frames`),
+        with or without a ``<variant>/`` prefix (``prefix``).
+    prefix : str
+        The keys' prefix, e.g. ``"chain/"``.
+    force_scale : float
+        Arrow length per newton [m/N].
+    """
+
+    COLORS = {"index": 0x00AA00, "middle": 0x0077CC, "thumb": 0xCC6600}
+
+    def __init__(self, viewer: Viewer, traces, *, prefix: str = "", force_scale: float = 0.02):
+        import meshcat.geometry as g
+        import meshcat.transformations as tf
+
+        from ..errors import InvalidInputError
+
+        def get(key):
+            try:
+                return np.asarray(traces[prefix + key])
+            except KeyError:
+                raise InvalidInputError(f"the run has no replay frames ({prefix + key!r} "
+                                        "missing): record it with frames=") from None
+
+        names = [str(n) for n in get("frames_joints")]
+        Q = get("frames_q")
+        model = viewer.model
+        missing = [n for n in names if not model.existJointName(n)]
+        if missing or Q.ndim != 2 or Q.shape[1] != len(names) or not len(Q):
+            raise InvalidInputError(f"the replay frames do not fit {model.name}: joints "
+                                    f"{missing[:3]} unknown, or q of shape {Q.shape}")
+        index = [model.idx_qs[model.getJointId(n)] for n in names]
+        self.frames = []
+        for row in Q:
+            q = pin.neutral(model)
+            q[index] = row
+            self.frames.append(q)
+        self.times = get("frames_t_s")
+        self._objects = get("frames_object_T")
+        self._pads, self._forces = get("frames_pads_m"), get("frames_pad_forces_N")
+        self._fingers = [str(f) for f in get("frames_fingers")]
+        self._viewer, self._g, self._tf, self._scale = viewer, g, tf, force_scale
+        scene = viewer.scene["run"]
+        kinds = [str(k) for k in get("frames_object_kind")]
+        # meshcat's cylinders run along their y, MuJoCo's along z
+        turn = tf.rotation_matrix(math.pi / 2, [1.0, 0.0, 0.0])
+        self._turn = [turn if k in ("cylinder", "capsule") else np.eye(4) for k in kinds]
+        self._drawn = [k != "mesh" for k in kinds]
+        for i, (kind, size) in enumerate(zip(kinds, get("frames_object_size_m"), strict=True)):
+            shape = _scene_shape(g, kind, [float(x) for x in size])
+            if shape is None:  # a mesh: its triangles are not recorded, so it is left out
+                continue
+            scene[f"object_{i}"].set_object(shape, g.MeshLambertMaterial(
+                color=0x3366CC, opacity=0.5, transparent=True))
+
+    def show(self, k: int) -> None:
+        """Show frame ``k`` (modulo the number of frames), with the contact-force arrows."""
+        g, scene = self._g, self._viewer.scene["run"]
+        i = k % len(self.frames)
+        self._viewer.display(self.frames[i])
+        for j, T in enumerate(self._objects[i]):
+            if self._drawn[j]:
+                scene[f"object_{j}"].set_transform(T @ self._turn[j])
+        for f, p, force in zip(self._fingers, self._pads[i], self._forces[i], strict=True):
+            seg = np.stack([p, p + self._scale * force]).T
+            scene[f"force_{f}"].set_object(g.Line(g.PointsGeometry(seg.astype(np.float32)),
+                                                  g.LineBasicMaterial(
+                                                      color=self.COLORS.get(f, 0x00AA00))))
+
+
+def _scene_shape(g, kind: str, size: list[float]):
+    """The meshcat shape of a MuJoCo geom kind and size (half sizes, radii); None: a mesh."""
+    r, h = size[0], size[1]
+    if kind == "box":
+        return g.Box([2.0 * x for x in size])
+    if kind == "sphere":
+        return g.Sphere(r)
+    if kind == "ellipsoid":
+        return g.Ellipsoid(size)
+    if kind in ("cylinder", "capsule"):  # a capsule drawn as its cylinder (no capsule in 0.3)
+        return g.Cylinder(2.0 * h, r)
+    return None
+
+
+def view_hand_run(traces, *, prefix: str = "", seconds: float | None = None, fps: float = 30.0,
+                  open_browser: bool = False, host: str = "127.0.0.1") -> str:
+    """Replay a recorded hand-plant run in meshcat: hand, exo, object and contact forces.
+
+    Parameters
+    ----------
+    traces : mapping
+        A run's traces with its replay frames (``exohand run hand_pinch_force`` records them;
+        :class:`HandRunScene`).
+    prefix : str
+        The frames' key prefix (a protocol run's ``"<variant>/"``).
+    seconds : float, optional
+        How long to keep the viewer open [s]; ``None`` runs until Ctrl-C.
+    fps : float
+        Frames per second shown.
+
+    Returns
+    -------
+    str
+        The meshcat URL that was served.
+    """
+    return _play("hand_exo", lambda viewer: HandRunScene(viewer, traces, prefix=prefix),
+                 seconds=seconds, fps=fps, open_browser=open_browser, host=host)
+
+
+def _play(model: str, make_scene, *, seconds, fps, open_browser: bool, host: str) -> str:
+    """Serve ``model``, draw ``make_scene(viewer)`` and animate its frames; the URL served."""
+    seconds = None if seconds is None else nonnegative(seconds, "seconds", "s")
+    fps = positive(fps, "fps", "1/s")
+    with _sigterm_as_interrupt(), Viewer(model, open_browser=open_browser, host=host) as viewer:
+        scene = make_scene(viewer)
+        viewer.frame_camera(scene.frames[:: max(len(scene.frames) // 24, 1)])
+        print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
+        _animate(scene.show, seconds, fps)
         return viewer.url
 
 
