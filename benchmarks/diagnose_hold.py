@@ -15,7 +15,7 @@ with each pad in contact (> 0.05 N).
 
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
                                        [--hold-stiffness K] [--freeze-motors] [--condim 4]
-                                       [--tangential-stiffness 100]
+                                       [--tangential-stiffness 100] [--squeeze 2]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -42,10 +42,11 @@ CONTACT = 0.05  # [N]
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
         hold_stiffness: float | None = None, freeze: bool = False,
-        condim: int | None = None, tangential: float = 0.0) -> dict:
+        condim: int | None = None, tangential: float = 0.0, squeeze: float = 1.0) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
     R, p = T[:3, :3], T[:3, 3]
-    fd = grasp.distribute_forces(plan.contacts, mass=mass, gravity=gravity, com=obj.com,
+    fd = grasp.distribute_forces(plan.contacts, mass=squeeze * mass, gravity=gravity,
+                                 com=obj.com,
                                  hand_exo=hx, q=plan.q, T_hand_object=T,
                                  disturbances=False)["gravity"]
     contacts = {c.finger: GraspContact(R @ c.point + p, R @ c.normal, R @ f[:3])
@@ -111,6 +112,9 @@ def main() -> None:
     parser.add_argument("--tangential-stiffness", type=float, default=0.0,
                         help="[N/m] HandGraspController(tangential_stiffness=) (default 0; "
                              "the pinch task uses hand_experiments.TANGENTIAL_STIFFNESS)")
+    parser.add_argument("--squeeze", type=float, default=1.0,
+                        help="plan the forces for this many times the ball's mass (a grip "
+                             "safety margin; default 1)")
     parser.add_argument("--freeze-motors", action="store_true",
                         help="after the release, hold the motors at their last set-points "
                              "(no torque loop)")
@@ -132,7 +136,7 @@ def main() -> None:
         for name, g in ORIENTATIONS.items():
             r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
                     args.hold_stiffness, args.freeze_motors, args.condim,
-                    args.tangential_stiffness)
+                    args.tangential_stiffness, args.squeeze)
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())

@@ -89,7 +89,7 @@ def test_out_of_range_values_exit_2_with_one_line(argv, message, capsys, tmp_pat
 
 
 @pytest.mark.parametrize("name", tasks.names())
-def test_every_shipped_task_runs(name, tmp_path, capsys):
+def test_every_shipped_task_runs(name, tmp_path, capsys, monkeypatch):
     task = tasks.load(name)
     grasp = type(task).__name__ == "GraspTask"
     short = ["--samples", "8"] if isinstance(task, tasks.FingertipPathTask) else (
@@ -97,7 +97,20 @@ def test_every_shipped_task_runs(name, tmp_path, capsys):
     timed = [] if grasp else ["--duration", "1.2"]
     figures = [] if name in ("touchscreen_circle", "exo_joint_tracking") else ["--no-figures"]
     out = tmp_path / name
-    assert main(["run", name, *timed, *short, *figures, "--out", str(out)]) == 0
+    replayed = []
+    view = []
+    if getattr(task, "protocol", None) == "hand_pinch_force":
+        # --view replays the first variant's recorded frames (the viewer stubbed: no server)
+        from exohand.viz import viewer
+
+        monkeypatch.setattr(viewer, "view_hand_run",
+                            lambda traces, **kw: replayed.append((traces, kw)))
+        view = ["--view", "--seconds", "0"]
+    assert main(["run", name, *timed, *short, *figures, *view, "--out", str(out)]) == 0
+    if view:
+        (traces, kw), = replayed
+        assert kw["prefix"] == "chain/" and kw["seconds"] == 0.0
+        assert traces["chain/frames_q"].shape[0] == len(traces["chain/frames_t_s"]) > 40
     metrics = json.loads((out / ("grasps.json" if grasp else "metrics.json"))
                          .read_text(encoding="utf-8"))
     assert metrics

@@ -57,7 +57,7 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
                         (reading({"thumb": np.zeros(4), "index": np.array([0, np.inf, 0, 0])}),
                          "finite"),
                         (reading({"thumb": np.zeros(4), "index": np.array([0, 2e3, 0, 0])}),
-                         r"meas.motor\['index'\] must lie within ±1000")):
+                         r"meas.motor\['index'\] must lie within ±1000, got")):
         with pytest.raises(InvalidInputError, match=match):
             ctrl.step(meas)
     assert ctrl.time == 0.0 and ctrl._zero is None
@@ -65,7 +65,7 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
         HandGraspController(HX, contacts(), force_sensor=True).step(reading(zero))
     with pytest.raises(InvalidInputError, match="within"):
         ctrl.step(reading(zero), forces={"index": [100.0, 0.0, 0.0]})
-    with pytest.raises(InvalidInputError, match=r"forces\['index'\] must lie within ±50"):
+    with pytest.raises(InvalidInputError, match=r"forces\['index'\] must be within ±50 N"):
         ctrl.step(reading(zero), forces={"index": np.array([0.0, -60.0, 0.0])})
     # lists and arrays are the same readings
     a = HandGraspController(HX, contacts()).step(reading({f: np.full(4, 0.01) for f in Q}),
@@ -454,7 +454,12 @@ def test_the_contact_state_places_the_distal_frame_as_finger_pose():
     rng = np.random.default_rng(7)
     for f in ("thumb", "index"):
         fi = HX.modules[f].finger
+        model = fi.model
+        data, fid = pin.Data(model), model.getFrameId(f"{f}_distal")
         for q in fi.random_configurations(100, rng=rng):
             Jc, T = ctrl._contact_state(f, q)
             assert np.array_equal(T, fi.pose(q, f"{f}_distal"))
-            assert np.array_equal(Jc, ctrl.contact_jacobian(f, q))
+            # the contact point's Jacobian from a fresh Pinocchio pass: J_o − [r]ₓ J_ω
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            r = data.oMf[fid].rotation @ ctrl._offset[f]
+            np.testing.assert_allclose(Jc, J[:3] + np.cross(J[3:].T, r).T, atol=1e-15)

@@ -314,6 +314,7 @@ def _read_one_by_one(plant, rng):
     out = {}
     for field in ("motor", "exo", "finger"):
         raw = np.concatenate([sd[lay.sensor[field][f]] for f in hp.FINGERS])
+        out[f"true_{field}"] = raw
         if field == "motor":
             out[field] = np.round(raw / v["motor_encoder_step"]) * v["motor_encoder_step"]
         else:
@@ -322,7 +323,9 @@ def _read_one_by_one(plant, rng):
             out[field] = np.round(noisy / v["joint_sensor_step"]) * v["joint_sensor_step"]
     out["pads"] = [sd[lay.sensor["pad"][f]] + v["mocap_noise"] * rng.normal(size=3)
                    for f in hp.FINGERS]
+    out["true_pads"] = [sd[lay.sensor["pad"][f]] for f in hp.FINGERS]
     pads, plates = {f: np.zeros(3) for f in hp.FINGERS}, {f: np.zeros(3) for f in lay.plates}
+    other = np.zeros(3)
     owner = {b: f for f, b in lay.pad_bodies.items()}
     plate_owner = {g: f for f, (g, _) in lay.plates.items()}
     f6 = np.zeros(6)
@@ -335,11 +338,16 @@ def _read_one_by_one(plant, rng):
             finger = owner.get(int(plant.model.geom_bodyid[con.geom1 if g2 else con.geom2]))
             if finger is not None:
                 pads[finger] += world if g2 else -world
+            else:
+                other += world if g2 else -world
         p = plate_owner.get(con.geom2, plate_owner.get(con.geom1))
         if p is not None:
             plates[p] += world if con.geom2 in plate_owner else -world
     out["plates"] = [x + hp.FORCE_NOISE * rng.normal(size=3) for x in plates.values()]
     out["object"] = sd[lay.sensor["object_pos"]] + v["mocap_noise"] * rng.normal(size=3)
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, sd[lay.sensor["object_quat"]])
+    out["object_R"], out["other"] = R.reshape(3, 3), other
     return out, pads, plates
 
 
@@ -354,7 +362,7 @@ def test_one_pass_read_equals_the_sensors_read_one_by_one():
     ctrl = HandGraspController(hx, contacts, dt=plant.timestep, posture=pp.q,
                                gravity_hand=plant.gravity_hand, close_time=0.3)
     m = plant.measure()
-    touched = 0
+    touched = dict.fromkeys(("thumb", "index"), 0)
     for k in range(600):
         m = plant.step(ctrl.step(m, forces={f: 1.0 * contacts[f].normal for f in contacts}))
         if k % 100 == 99:
@@ -364,8 +372,14 @@ def test_one_pass_read_equals_the_sensors_read_one_by_one():
             want, pads, plates = _read_one_by_one(plant, rng)
             got = plant._read()
             for field in ("motor", "exo", "finger"):
-                assert np.array_equal(np.concatenate([getattr(got, field)[f]
-                                                      for f in hp.FINGERS]), want[field])
+                for key in (field, f"true_{field}"):
+                    assert np.array_equal(np.concatenate([getattr(got, key)[f]
+                                                          for f in hp.FINGERS]), want[key])
+            assert all(np.array_equal(got.true_pads[f], p)
+                       for f, p in zip(hp.FINGERS, want["true_pads"], strict=True))
+            assert np.array_equal(got.other_force, want["other"])
+            assert np.array_equal(got.object_pose[:3, :3], want["object_R"])
+            assert np.array_equal(got.true_object_pose[:3, :3], want["object_R"])
             assert all(np.array_equal(got.pads[f], p)
                        for f, p in zip(hp.FINGERS, want["pads"], strict=True))
             assert all(np.array_equal(got.pad_forces[f], pads[f]) for f in hp.FINGERS)
@@ -375,8 +389,9 @@ def test_one_pass_read_equals_the_sensors_read_one_by_one():
             assert np.array_equal(got.object_pose[:3, 3], want["object"])
             # the next draw continues where the one-by-one reads stopped
             assert plant._noise.bit_generator.state == rng.bit_generator.state
-            touched += sum(float(np.linalg.norm(x)) > 0.05 for x in plates.values())
-    assert touched >= 4  # both plates were pressed in most of the compared reads
+            for f, x in plates.items():
+                touched[f] += float(np.linalg.norm(x)) > 0.05
+    assert min(touched.values()) >= 3  # each plate pressed in half of the compared reads
 
 
 def test_a_recorded_frame_puts_the_urdf_model_where_the_plant_is():
@@ -412,3 +427,29 @@ def test_a_recorded_frame_puts_the_urdf_model_where_the_plant_is():
     assert frames["frames_q"].shape == (2, len(plant.urdf_joints))
     assert list(frames["frames_object_kind"]) == ["sphere"]
     np.testing.assert_allclose(frames["frames_object_size_m"][0, 0], 0.012)
+
+
+def test_a_mesh_object_is_recorded_with_its_triangles():
+    """A mesh object's replay keeps MuJoCo's own triangles (geom frame): placed at the geom's
+    recorded pose they are the triangles MuJoCo collides, where MuJoCo has them."""
+    from exohand.models.objects import mesh_path
+    from exohand.testbed import hand_experiments as he
+
+    spec = grasp.Mesh.from_file(mesh_path("egg"), mass=0.06).spec(friction=0.8)
+    T = np.eye(4)
+    T[:3, 3] = [0.09, 0.06, 0.01]
+    plant = hp.HandPlant(seed=1, subject="testbed", obj=spec, obj_pose=T)
+    m = plant.step(plant.motor_centers())
+    frames = he.stack_frames(plant, [he.record_frame(plant, m)])
+    assert list(frames["frames_object_kind"]) == ["mesh"]
+    V = frames["frames_object_vertices_m"][frames["frames_object_vertex_cuts"][0]:
+                                          frames["frames_object_vertex_cuts"][1]]
+    F = frames["frames_object_faces"]
+    assert len(V) > 20 and F.max() < len(V)
+    G = frames["frames_object_T"][0, 0]
+    # the vertices in the hand frame span the egg where the object sits (its pose sensor)
+    world = V @ G[:3, :3].T + G[:3, 3]
+    centre = m.true_object_pose[:3, 3]
+    assert np.linalg.norm(world.mean(axis=0) - centre) < 5e-3
+    extent = np.ptp(world, axis=0)
+    assert 0.03 < extent.max() < 0.08  # an egg: tens of millimetres, not metres or microns

@@ -96,3 +96,77 @@ def test_hand_run_scene_replays_a_recorded_pinch():
             viz.HandRunScene(viewer, {"t_s": np.zeros(3)})
         with pytest.raises(InvalidInputError, match="do not fit"):
             viz.HandRunScene(viewer, dict(frames, frames_joints=np.array(["index_pip"])))
+
+
+def test_hand_run_scene_puts_each_geom_and_arrow_where_the_frames_say():
+    """show(k) without a server: a stand-in viewer records what the scene sends — the model at
+    the frame's joint positions, each object geom at its recorded pose (a cylinder turned from
+    MuJoCo's z onto meshcat's y), each finger's force arrow from its pad along its force."""
+    import pinocchio as pin
+
+    from exohand import assets
+
+    class Node:
+        def __init__(self, log, path):
+            self.log, self.path = log, path
+
+        def __getitem__(self, name):
+            return Node(self.log, f"{self.path}/{name}")
+
+        def set_object(self, geometry, material=None):
+            self.log[self.path + ":object"] = geometry
+
+        def set_transform(self, T):
+            self.log[self.path + ":T"] = np.array(T)
+
+    class Stand:
+        def __init__(self):
+            self.model = pin.buildModelFromUrdf(str(assets.urdf_path("hand_exo")))
+            self.log, self.shown = {}, []
+            self.scene = Node(self.log, "")
+
+        def display(self, q):
+            self.shown.append(np.array(q))
+
+    viewer = Stand()
+    model = viewer.model
+    names = [model.names[j] for j in range(1, model.njoints)]
+    rng = np.random.default_rng(3)
+    k, T = 4, np.tile(np.eye(4), (4, 2, 1, 1))
+    T[:, :, :3, 3] = rng.normal(size=(4, 2, 3))
+    frames = {"frames_t_s": np.arange(k) / 30.0, "frames_q": rng.normal(size=(k, len(names))),
+              "frames_joints": np.array(names), "frames_object_T": T,
+              "frames_object_kind": np.array(["box", "cylinder"]),
+              "frames_object_size_m": np.array([[0.01, 0.02, 0.03], [0.005, 0.01, 0.0]]),
+              "frames_object_vertices_m": np.zeros((0, 3)),
+              "frames_object_vertex_cuts": np.zeros(3, dtype=int),
+              "frames_object_faces": np.zeros((0, 3), dtype=int),
+              "frames_object_face_cuts": np.zeros(3, dtype=int),
+              "frames_pads_m": rng.normal(size=(k, 3, 3)),
+              "frames_pad_forces_N": rng.normal(size=(k, 3, 3)),
+              "frames_fingers": np.array(["index", "middle", "thumb"])}
+    scene = viz.HandRunScene(viewer, {f"chain/{key}": v for key, v in frames.items()},
+                             prefix="chain/", force_scale=0.02)
+    assert scene.fps == 30.0
+    scene.show(6)  # modulo the frames: frame 2
+    i = 2
+    q = viewer.shown[-1]
+    for name, value in zip(names, frames["frames_q"][i], strict=True):
+        assert q[model.idx_qs[model.getJointId(name)]] == value
+    assert viewer.log["/run/object_0:object"].lengths == [0.02, 0.04, 0.06]  # of half sizes
+    np.testing.assert_array_equal(viewer.log["/run/object_0:T"], T[i, 0])
+    turned = viewer.log["/run/object_1:T"]
+    np.testing.assert_allclose(turned[:3, 3], T[i, 1, :3, 3])
+    np.testing.assert_allclose(turned[:3, 1], T[i, 1, :3, 2], atol=1e-15)  # its y: MuJoCo's z
+    for j, f in enumerate(("index", "middle", "thumb")):
+        line = viewer.log[f"/run/force_{f}:object"].geometry.position
+        p, F = frames["frames_pads_m"][i, j], frames["frames_pad_forces_N"][i, j]
+        np.testing.assert_allclose(line[:, 0], p, rtol=1e-6)
+        np.testing.assert_allclose(line[:, 1], p + 0.02 * F, rtol=1e-6, atol=1e-7)
+    # a plant without some of hand_exo's joints (the as-built mode) is refused, not misdrawn
+    short = dict(frames, frames_joints=np.array(names[:-2]), frames_q=frames["frames_q"][:, :-2])
+    import pytest
+
+    from exohand.errors import InvalidInputError
+    with pytest.raises(InvalidInputError, match="leave out 2 joints"):
+        viz.HandRunScene(viewer, short)

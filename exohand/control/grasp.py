@@ -479,14 +479,14 @@ class HandGraspController:
             n = self._n[f]
             if f not in meas.motor or f not in meas.exo:
                 raise InvalidInputError(f"meas has no motor or exo reading for finger {f!r}")
-            motor = _reading(meas.motor[f], n, "meas.motor", f, "rad", MAX_READING)
-            qe = _reading(meas.exo[f], n, "meas.exo", f, "rad", MAX_READING)
+            motor = _reading(meas.motor[f], n, "meas.motor", f, "rad", MAX_READING, _RANGE)
+            qe = _reading(meas.exo[f], n, "meas.exo", f, "rad", MAX_READING, _RANGE)
             force = None
             if self.force_sensor:
                 if f not in meas.object_force:
                     raise InvalidInputError(f"meas.object_force has no reading for finger {f!r}")
                 force = _reading(meas.object_force[f], 3, "meas.object_force", f, "N",
-                                 MAX_READING)
+                                 MAX_READING, _RANGE)
             out[f] = (qe, motor, force)
         return out
 
@@ -501,7 +501,7 @@ class HandGraspController:
         out = {}
         for f, c in self.contacts.items():
             out[f] = c.force if f not in forces else _reading(forces[f], 3, "forces", f, "N",
-                                                               MAX_FORCE)
+                                                               MAX_FORCE, _FORCE_RANGE)
         return out
 
 
@@ -520,8 +520,8 @@ class ExoLinksWeight:
     S = ∂q/∂θ_e by central differences of those closed forms (step :data:`STEP`; one
     closed-form pass per exo vector, :meth:`~exohand.exo.modules.ExoModule.urdf_values`). A
     finger's torques depend on its own chain only (a tree: the other fingers hang from the
-    palm), so each finger is evaluated alone. One evaluation costs ≈ 0.2 ms (the closed forms
-    on 2n + 1 exo vectors), so it is recomputed only when the exo
+    palm), so each finger is evaluated alone. One evaluation costs ≈ 0.25 ms (the closed
+    forms on 2n + 1 exo vectors), so it is recomputed only when the exo
     angles moved more than :data:`REUSE` since the last time: the torque moved ≤ 0.06 mN·m
     over 0.01 rad (60 random steps about a grasp posture, of a 5-7 mN·m weight).
 
@@ -593,7 +593,7 @@ class ExoLinksWeight:
             cols = self._cols[finger] = np.array(
                 [model.idx_qs[model.getJointId(name)] for name in module.urdf_joint_names])
         # the closed forms on 2n + 1 exo vectors, one at a time in plain floats (≈ 20 µs
-        # each, 170 µs in all: numpy's batch path took 830 µs on these nine rows)
+        # each, ≈ 170 µs in all: numpy's batch path took 420-450 µs on these nine rows)
         rows = [module.urdf_values(qe)]
         for sign in (1.0, -1.0):
             for i in range(n):
@@ -610,12 +610,17 @@ class ExoLinksWeight:
         return tau.copy()
 
 
-def _reading(v, n: int, field: str, finger: str, unit: str, bound: float) -> np.ndarray:
+_RANGE = "{name} must lie within ±{bound:g}, got {values}"  # a reading past its range
+_FORCE_RANGE = "{name} must be within ±{bound:g} N, got {values}"  # a force asked of a pad
+
+
+def _reading(v, n: int, field: str, finger: str, unit: str, bound: float,
+             message: str) -> np.ndarray:
     """``v`` as a float vector of shape (n,) within ±``bound``, or a typed error naming it.
 
     The usual case (a float64 array of in-range values) is one pass over plain floats and
     returns ``v`` itself, as ``as_vector`` does; anything else (NaN, a list, a wrong shape, a
-    value out of range) takes the full checks and their messages.
+    value out of range) takes ``as_vector``'s checks, then the range's (``message``).
     """
     if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,) and all(
             -bound <= x <= bound for x in v.tolist()):
@@ -623,8 +628,7 @@ def _reading(v, n: int, field: str, finger: str, unit: str, bound: float) -> np.
     name = f"{field}[{finger!r}]"
     a = as_vector(v, n, name, unit)
     if float(np.max(np.abs(a))) > bound:
-        raise InvalidInputError(f"{name} must lie within ±{bound:g} [{unit}], got "
-                                f"{a.tolist()}")
+        raise InvalidInputError(message.format(name=name, bound=bound, values=a.tolist()))
     return np.asarray(a, dtype=float)
 
 

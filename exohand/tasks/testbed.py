@@ -37,7 +37,8 @@ class TestbedResult:
         The protocol's metrics (see :func:`exohand.testbed.experiments.run_protocol`).
     traces : dict of str to ndarray
         Time series, SI, units in the names (arrays of different lengths, so saved as
-        ``traces.npz``).
+        ``traces.npz``); a hand-plant run's also holds its replay (``<variant>/frames_*``:
+        :func:`exohand.testbed.hand_experiments.stack_frames`, joint names as strings).
     run : exohand.testbed.experiments.ProtocolResult
         The protocol result itself (for :func:`exohand.testbed.experiments.write_figures`).
     """

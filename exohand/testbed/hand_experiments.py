@@ -50,7 +50,7 @@ from .._validate import positive
 from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
 from ..errors import AssemblyError, InvalidInputError, ModelError
-from .hand_plant import FINGERS, PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
+from .hand_plant import CONTROL_DT, FINGERS, PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
 
 __all__ = ["PINCH_VARIANTS", "PinchPosture", "hand_pinch_force", "pinch_plant", "pinch_posture",
            "pinch_setup", "start_gaps"]
@@ -492,7 +492,7 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     thumb or index motor command at its limit; traces ``t``, ``desired``, ``measured``; with
     ``frames``, ``frames``: the recording (:func:`stack_frames`).
     """
-    rate = None if frames is None else positive(frames, "frames", "1/s")  # before the set-up
+    rate = None if frames is None else _frame_rate(frames)  # checked before the set-up
     plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture)
     # the hand's orientation is known (as the single-finger tasks know theirs): the links'
     # weight is fed forward
@@ -533,14 +533,24 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     return out
 
 
+def _frame_rate(frames) -> float:
+    """A replay's frame rate [1/s]: > 0 and at most one frame a control step."""
+    rate = positive(frames, "frames", "1/s")
+    if rate > 1.0 / CONTROL_DT:
+        raise InvalidInputError(f"frames must be at most {1.0 / CONTROL_DT:g} per second (one "
+                                f"a control step), got {rate:g}")
+    return rate
+
+
 def record_frame(plant: HandPlant, m) -> dict:
     """One replay frame of a hand-plant run: what a viewer draws (plain data, hand frame).
 
     ``t`` [s]; ``q``: :attr:`HandPlant.urdf_joints`' positions [rad, m]
     (:meth:`HandPlant.urdf_positions`, the sensors' instant); ``object``: each
-    object geom's pose (n_geoms, 4, 4) [m]; ``pads``: each finger's pad point (MuJoCo's pad
-    site, true) and ``pad_forces``: the contact force its distal segment puts on the object
-    (MuJoCo's contacts), (3, 3) each, fingers in :data:`~exohand.testbed.hand_plant.FINGERS`
+    object geom's pose (n_geoms, 4, 4) [m]; ``pads``: each finger's pad point (MuJoCo's
+    ``<finger>_pad`` body frame, true) and ``pad_forces``: the contact force its distal segment
+    puts on the object (MuJoCo's contacts), (3, 3) each, fingers in
+    :data:`~exohand.testbed.hand_plant.FINGERS`
     order [m, N]. ``m``: the plant's measurement this step.
     """
     return {"t": m.time, "q": plant.urdf_positions(),
@@ -555,15 +565,26 @@ def stack_frames(plant: HandPlant, frames: list) -> dict:
     ``frames_t_s`` (k,), ``frames_q`` (k, n_joints), ``frames_joints`` (n_joints,) the joint
     names, ``frames_object_T`` (k, n_geoms, 4, 4), ``frames_object_kind`` (n_geoms,) and
     ``frames_object_size_m`` (n_geoms, 3) (:class:`~exohand.testbed.hand_plant.SceneGeom`),
-    ``frames_pads_m`` and ``frames_pad_forces_N`` (k, 3, 3), ``frames_fingers`` (3,).
+    mesh geoms' triangles (geom frame) stacked in ``frames_object_vertices_m`` and
+    ``frames_object_faces`` with each geom's rows from ``frames_object_vertex_cuts`` and
+    ``frames_object_face_cuts`` (n_geoms + 1,), ``frames_pads_m`` and ``frames_pad_forces_N``
+    (k, 3, 3), ``frames_fingers`` (3,).
     """
     geoms = plant.object_geoms()
+    vertices = [np.zeros((0, 3)) if g.vertices is None else g.vertices for g in geoms]
+    faces = [np.zeros((0, 3), dtype=int) if g.faces is None else g.faces for g in geoms]
     return {"frames_t_s": np.array([f["t"] for f in frames]),
             "frames_q": np.array([f["q"] for f in frames]),
             "frames_joints": np.array(plant.urdf_joints),
             "frames_object_T": np.array([f["object"] for f in frames]),
             "frames_object_kind": np.array([g.kind for g in geoms], dtype="<U10"),
             "frames_object_size_m": np.array([g.size for g in geoms]).reshape(-1, 3),
+            "frames_object_vertices_m": np.concatenate(vertices).reshape(-1, 3) if geoms
+            else np.zeros((0, 3)),
+            "frames_object_vertex_cuts": np.cumsum([0] + [len(v) for v in vertices]),
+            "frames_object_faces": np.concatenate(faces).reshape(-1, 3) if geoms
+            else np.zeros((0, 3), dtype=int),
+            "frames_object_face_cuts": np.cumsum([0] + [len(f) for f in faces]),
             "frames_pads_m": np.array([f["pads"] for f in frames]),
             "frames_pad_forces_N": np.array([f["pad_forces"] for f in frames]),
             "frames_fingers": np.array(FINGERS)}

@@ -875,7 +875,7 @@ class HandPlant:
         sd = d.sensordata
         r = self._reader
         if r is None:
-            r = self._reader = _Reader(lay, self.force_sensor)
+            r = self._reader = _Reader(lay)
         enc, step, sigma = v["motor_encoder_step"], v["joint_sensor_step"], v["joint_sensor_noise"]
         mocap = v["mocap_noise"]
         pad_forces, other, plate_true = self._contact_sums()
@@ -954,7 +954,7 @@ class HandPlant:
             return pads, other, plate
         r = self._reader
         if r is None:
-            r = self._reader = _Reader(lay, self.force_sensor)
+            r = self._reader = _Reader(lay)
         contact = d.contact
         g1, g2 = contact.geom1.tolist(), contact.geom2.tolist()
         frames = contact.frame
@@ -988,7 +988,7 @@ class _Reader:
     draw (the order the sensors were drawn one by one: exo, finger, pads, plates, object).
     """
 
-    def __init__(self, lay: _Layout, force_sensor: bool):
+    def __init__(self, lay: _Layout):
         self.index, self.cuts, self.noise = {}, {}, {}
         n = 0
         for field in ("motor", "exo", "finger", "pad"):

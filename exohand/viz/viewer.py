@@ -480,11 +480,14 @@ def view_grasp(result, *, rank: int = 0, seconds: float | None = None,
 class HandRunScene:
     """A recorded hand-plant run drawn in a :class:`Viewer` of ``hand_exo``, frame by frame.
 
-    The hand and exo at the plant's joint positions (on ``urdf/hand_exo.urdf``'s nominal
-    dimensions: a seeded plant's segments are up to a few mm longer or shorter, so the pads
-    can sit that far from where MuJoCo had them), the object's geoms at MuJoCo's poses, and
-    each distal segment's contact force on the object (MuJoCo's contacts) as an arrow from
-    its pad, ``force_scale`` [m/N] long.
+    The hand and exo at the plant's joint positions, on ``urdf/hand_exo.urdf``'s nominal
+    dimensions: a seeded plant's segments are up to 0.9 mm longer or shorter and its exo
+    mounts up to 1.5 mm off (on the human hand its straps give too), so the drawn pads can
+    sit up to a millimetre from where MuJoCo had them and the drawn exo loops look open by up
+    to ~2 mm. The object's geoms at MuJoCo's poses (a capsule drawn as its cylinder: meshcat
+    0.3 has none; meshes as their triangles), and each distal segment's contact force on the
+    object (MuJoCo's contacts) as an arrow from its pad, ``force_scale`` [m/N] long. A plant
+    in mode ``"full"`` only: the as-built one lacks joints of ``hand_exo``'s (refused).
 
     Parameters
     ----------
@@ -502,8 +505,10 @@ class HandRunScene:
     COLORS = {"index": 0x00AA00, "middle": 0x0077CC, "thumb": 0xCC6600}
 
     def __init__(self, viewer: Viewer, traces, *, prefix: str = "", force_scale: float = 0.02):
-        import meshcat.geometry as g
-        import meshcat.transformations as tf
+        with warnings.catch_warnings():  # meshcat 0.3's zmq import (see Viewer.__enter__)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat.geometry as g
+            import meshcat.transformations as tf
 
         from ..errors import InvalidInputError
 
@@ -521,6 +526,14 @@ class HandRunScene:
         if missing or Q.ndim != 2 or Q.shape[1] != len(names) or not len(Q):
             raise InvalidInputError(f"the replay frames do not fit {model.name}: joints "
                                     f"{missing[:3]} unknown, or q of shape {Q.shape}")
+        # every joint of the model recorded: a plant without some (mode "built" has no DIP
+        # drives, its finger ab/ad held) would be drawn with those links at their zero
+        absent = [model.names[j] for j in range(1, model.njoints)
+                  if model.names[j] not in set(names)]
+        if absent:
+            raise InvalidInputError(f"the replay frames leave out {len(absent)} joints of "
+                                    f"{model.name} ({', '.join(absent[:3])}, ...): only a plant "
+                                    "in mode 'full' is replayed on it")
         index = [model.idx_qs[model.getJointId(n)] for n in names]
         self.frames = []
         for row in Q:
@@ -528,20 +541,27 @@ class HandRunScene:
             q[index] = row
             self.frames.append(q)
         self.times = get("frames_t_s")
+        # the rate the frames were recorded at [1/s] (what view_hand_run plays them at)
+        self.fps = (float((len(self.times) - 1) / (self.times[-1] - self.times[0]))
+                    if len(self.times) > 1 and self.times[-1] > self.times[0] else 30.0)
         self._objects = get("frames_object_T")
         self._pads, self._forces = get("frames_pads_m"), get("frames_pad_forces_N")
         self._fingers = [str(f) for f in get("frames_fingers")]
         self._viewer, self._g, self._tf, self._scale = viewer, g, tf, force_scale
         scene = viewer.scene["run"]
         kinds = [str(k) for k in get("frames_object_kind")]
+        vertices, vcuts = get("frames_object_vertices_m"), get("frames_object_vertex_cuts")
+        faces, fcuts = get("frames_object_faces"), get("frames_object_face_cuts")
         # meshcat's cylinders run along their y, MuJoCo's along z
         turn = tf.rotation_matrix(math.pi / 2, [1.0, 0.0, 0.0])
         self._turn = [turn if k in ("cylinder", "capsule") else np.eye(4) for k in kinds]
-        self._drawn = [k != "mesh" for k in kinds]
         for i, (kind, size) in enumerate(zip(kinds, get("frames_object_size_m"), strict=True)):
-            shape = _scene_shape(g, kind, [float(x) for x in size])
-            if shape is None:  # a mesh: its triangles are not recorded, so it is left out
-                continue
+            if kind == "mesh":  # its triangles, recorded once in the geom's frame
+                shape = g.TriangularMeshGeometry(
+                    np.asarray(vertices[vcuts[i]:vcuts[i + 1]], dtype=np.float32),
+                    np.asarray(faces[fcuts[i]:fcuts[i + 1]], dtype=np.uint32))
+            else:
+                shape = _scene_shape(g, kind, [float(x) for x in size])
             scene[f"object_{i}"].set_object(shape, g.MeshLambertMaterial(
                 color=0x3366CC, opacity=0.5, transparent=True))
 
@@ -551,8 +571,7 @@ class HandRunScene:
         i = k % len(self.frames)
         self._viewer.display(self.frames[i])
         for j, T in enumerate(self._objects[i]):
-            if self._drawn[j]:
-                scene[f"object_{j}"].set_transform(T @ self._turn[j])
+            scene[f"object_{j}"].set_transform(T @ self._turn[j])
         for f, p, force in zip(self._fingers, self._pads[i], self._forces[i], strict=True):
             seg = np.stack([p, p + self._scale * force]).T
             scene[f"force_{f}"].set_object(g.Line(g.PointsGeometry(seg.astype(np.float32)),
@@ -561,7 +580,7 @@ class HandRunScene:
 
 
 def _scene_shape(g, kind: str, size: list[float]):
-    """The meshcat shape of a MuJoCo geom kind and size (half sizes, radii); None: a mesh."""
+    """The meshcat shape of a MuJoCo primitive's kind and size (half sizes, radii)."""
     r, h = size[0], size[1]
     if kind == "box":
         return g.Box([2.0 * x for x in size])
@@ -569,13 +588,14 @@ def _scene_shape(g, kind: str, size: list[float]):
         return g.Sphere(r)
     if kind == "ellipsoid":
         return g.Ellipsoid(size)
-    if kind in ("cylinder", "capsule"):  # a capsule drawn as its cylinder (no capsule in 0.3)
-        return g.Cylinder(2.0 * h, r)
-    return None
+    # cylinder, or a capsule drawn as its cylinder (meshcat 0.3 has no capsule: the ends'
+    # hemispheres are left out)
+    return g.Cylinder(2.0 * h, r)
 
 
-def view_hand_run(traces, *, prefix: str = "", seconds: float | None = None, fps: float = 30.0,
-                  open_browser: bool = False, host: str = "127.0.0.1") -> str:
+def view_hand_run(traces, *, prefix: str = "", seconds: float | None = None,
+                  fps: float | None = None, open_browser: bool = False,
+                  host: str = "127.0.0.1") -> str:
     """Replay a recorded hand-plant run in meshcat: hand, exo, object and contact forces.
 
     Parameters
@@ -587,8 +607,8 @@ def view_hand_run(traces, *, prefix: str = "", seconds: float | None = None, fps
         The frames' key prefix (a protocol run's ``"<variant>/"``).
     seconds : float, optional
         How long to keep the viewer open [s]; ``None`` runs until Ctrl-C.
-    fps : float
-        Frames per second shown.
+    fps : float, optional
+        Frames per second shown (default: the rate they were recorded at, real time).
 
     Returns
     -------
@@ -600,11 +620,15 @@ def view_hand_run(traces, *, prefix: str = "", seconds: float | None = None, fps
 
 
 def _play(model: str, make_scene, *, seconds, fps, open_browser: bool, host: str) -> str:
-    """Serve ``model``, draw ``make_scene(viewer)`` and animate its frames; the URL served."""
+    """Serve ``model``, draw ``make_scene(viewer)`` and animate its frames; the URL served.
+
+    ``fps`` None: the scene's own ``fps``.
+    """
     seconds = None if seconds is None else nonnegative(seconds, "seconds", "s")
-    fps = positive(fps, "fps", "1/s")
+    fps = None if fps is None else positive(fps, "fps", "1/s")
     with _sigterm_as_interrupt(), Viewer(model, open_browser=open_browser, host=host) as viewer:
         scene = make_scene(viewer)
+        fps = scene.fps if fps is None else fps
         viewer.frame_camera(scene.frames[:: max(len(scene.frames) // 24, 1)])
         print(f"meshcat: {viewer.url}  (Ctrl-C to quit)", flush=True)
         _animate(scene.show, seconds, fps)
