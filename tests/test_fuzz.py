@@ -146,6 +146,8 @@ def test_exo_modules(qe, qf, tau, qe2, tau2, cap):
     check(EXO.finger_torques, qe, tau, max_condition=cap)
     check(EXO.exo_torques, qe, tau)
     check(EXO.state, qe)
+    if not (isinstance(qe, np.ndarray) and qe.ndim == 2):  # urdf_values takes no batch
+        check(EXO.urdf_values, qe)
     check(REDUCED.finger_angles_and_jacobian, qe2)
     check(REDUCED.exo_angles, qe2)
     check(REDUCED.finger_torques, qe2, tau2)

@@ -170,3 +170,12 @@ def test_hand_run_scene_puts_each_geom_and_arrow_where_the_frames_say():
     from exohand.errors import InvalidInputError
     with pytest.raises(InvalidInputError, match="leave out 2 joints"):
         viz.HandRunScene(viewer, short)
+    # malformed recordings: a typed error naming the key, never a raw numpy one
+    for key, bad, match in (("frames_object_T", T[:, :1], "frames_object_T"),
+                            ("frames_pads_m", np.full((k, 3, 3), np.nan), "frames_pads_m"),
+                            ("frames_t_s", np.array(["a"] * k), "frames_t_s"),
+                            ("frames_object_kind", np.array(["box", "torus"]), "kinds"),
+                            ("frames_object_vertex_cuts", np.array([0, 5, 9]), "mesh rows"),
+                            ("frames_q", np.full((k, len(names)), np.inf), "frames_q")):
+        with pytest.raises(InvalidInputError, match=match):
+            viz.HandRunScene(viewer, dict(frames, **{key: bad}))

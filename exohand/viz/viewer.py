@@ -523,7 +523,8 @@ class HandRunScene:
         Q = get("frames_q")
         model = viewer.model
         missing = [n for n in names if not model.existJointName(n)]
-        if missing or Q.ndim != 2 or Q.shape[1] != len(names) or not len(Q):
+        if (missing or Q.ndim != 2 or Q.shape[1] != len(names) or not len(Q)
+                or not np.issubdtype(Q.dtype, np.number)):
             raise InvalidInputError(f"the replay frames do not fit {model.name}: joints "
                                     f"{missing[:3]} unknown, or q of shape {Q.shape}")
         # every joint of the model recorded: a plant without some (mode "built" has no DIP
@@ -541,21 +542,41 @@ class HandRunScene:
             q[index] = row
             self.frames.append(q)
         self.times = get("frames_t_s")
-        # the rate the frames were recorded at [1/s] (what view_hand_run plays them at)
-        self.fps = (float((len(self.times) - 1) / (self.times[-1] - self.times[0]))
-                    if len(self.times) > 1 and self.times[-1] > self.times[0] else 30.0)
         self._objects = get("frames_object_T")
         self._pads, self._forces = get("frames_pads_m"), get("frames_pad_forces_N")
         self._fingers = [str(f) for f in get("frames_fingers")]
-        self._viewer, self._g, self._tf, self._scale = viewer, g, tf, force_scale
-        scene = viewer.scene["run"]
         kinds = [str(k) for k in get("frames_object_kind")]
+        sizes = get("frames_object_size_m")
         vertices, vcuts = get("frames_object_vertices_m"), get("frames_object_vertex_cuts")
         faces, fcuts = get("frames_object_faces"), get("frames_object_face_cuts")
+        k, ng, nf = len(Q), len(kinds), len(self._fingers)
+        shapes = {"frames_t_s": (self.times, (k,)), "frames_object_T": (self._objects,
+                                                                        (k, ng, 4, 4)),
+                  "frames_object_size_m": (sizes, (ng, 3)),
+                  "frames_pads_m": (self._pads, (k, nf, 3)),
+                  "frames_pad_forces_N": (self._forces, (k, nf, 3)),
+                  "frames_object_vertex_cuts": (vcuts, (ng + 1,)),
+                  "frames_object_face_cuts": (fcuts, (ng + 1,))}
+        for key, (a, shape) in shapes.items():
+            if a.shape != shape or not np.issubdtype(a.dtype, np.number) or not np.all(
+                    np.isfinite(a)):
+                raise InvalidInputError(f"replay frames: {prefix + key} must be finite numbers "
+                                        f"of shape {shape}, got {a.dtype} {a.shape}")
+        if (np.any(np.diff(vcuts) < 0) or vcuts[-1] > len(vertices) or np.any(np.diff(fcuts) < 0)
+                or fcuts[-1] > len(faces) or not set(kinds) <= set(_SHAPES)):
+            raise InvalidInputError("replay frames: the object's kinds (one of "
+                                    f"{', '.join(_SHAPES)}) or its mesh rows do not fit")
+        if not np.all(np.isfinite(Q)):
+            raise InvalidInputError(f"replay frames: {prefix}frames_q must be finite")
+        # the rate the frames were recorded at [1/s] (what view_hand_run plays them at)
+        self.fps = (float((len(self.times) - 1) / (self.times[-1] - self.times[0]))
+                    if len(self.times) > 1 and self.times[-1] > self.times[0] else 30.0)
+        self._viewer, self._g, self._tf, self._scale = viewer, g, tf, force_scale
+        scene = viewer.scene["run"]
         # meshcat's cylinders run along their y, MuJoCo's along z
         turn = tf.rotation_matrix(math.pi / 2, [1.0, 0.0, 0.0])
         self._turn = [turn if k in ("cylinder", "capsule") else np.eye(4) for k in kinds]
-        for i, (kind, size) in enumerate(zip(kinds, get("frames_object_size_m"), strict=True)):
+        for i, (kind, size) in enumerate(zip(kinds, sizes, strict=True)):
             if kind == "mesh":  # its triangles, recorded once in the geom's frame
                 shape = g.TriangularMeshGeometry(
                     np.asarray(vertices[vcuts[i]:vcuts[i + 1]], dtype=np.float32),
@@ -577,6 +598,9 @@ class HandRunScene:
             scene[f"force_{f}"].set_object(g.Line(g.PointsGeometry(seg.astype(np.float32)),
                                                   g.LineBasicMaterial(
                                                       color=self.COLORS.get(f, 0x00AA00))))
+
+
+_SHAPES = ("box", "sphere", "ellipsoid", "cylinder", "capsule", "mesh")  # SceneGeom kinds
 
 
 def _scene_shape(g, kind: str, size: list[float]):
