@@ -10,12 +10,13 @@ the run goes on for ``--hold`` seconds. Printed per run: the ball's drift and ro
 pose at the release (the grasp planner's check counts < 20 mm and < 15° as held), each
 finger's pad normal force just before the release against the plan's, the error of its
 tangential part, what the weld holding the ball carries then (the contact forces' sum plus
-the weight: what the fingers leave unbalanced), and the share of the steps after the release
-with each pad in contact (> 0.05 N).
+the weight: what the fingers leave unbalanced), the share of the steps after the release
+with each pad in contact (> 0.05 N), and how far MuJoCo's contact points sit from the planned
+ones at the release.
 
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
                                        [--hold-stiffness K] [--freeze-motors] [--condim 4]
-                                       [--tangential-stiffness 100] [--squeeze 2]
+                                       [--tangential-stiffness 100] [--squeeze 2] [--exact]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -42,7 +43,8 @@ CONTACT = 0.05  # [N]
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
         hold_stiffness: float | None = None, freeze: bool = False,
-        condim: int | None = None, tangential: float = 0.0, squeeze: float = 1.0) -> dict:
+        condim: int | None = None, tangential: float = 0.0, squeeze: float = 1.0,
+        exact: bool = False) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
     R, p = T[:3, :3], T[:3, 3]
     fd = grasp.distribute_forces(plan.contacts, mass=squeeze * mass, gravity=gravity,
@@ -57,8 +59,13 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
         q[list(FLEXION[f])] -= OPENING
         start[f] = hx.modules[f].exo_angles(hx.modules[f].finger.clip(q))
     ball = grasp.Sphere(radius=obj.radius - shrink, mass=mass).spec(friction=0.8)
+    # --exact: the plant's geometry as the controller's model has it (segment-length errors
+    # and exo mount offsets zeroed; a diagnostic of what the model's geometry error costs)
+    values = ({f"{k}_{f}": 0.0 for k in ("proximal_error", "middle_error", "mount_dx",
+                                          "mount_dy") for f in ("index", "middle", "thumb")}
+              if exact else None)
     plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
-                      gravity_hand=gravity)
+                      gravity_hand=gravity, values=values)
     if condim is not None:  # --condim: the compiled model's ball geom edited (a diagnostic)
         plant.model.geom_condim[plant.model.geom("object").id] = condim
     options = {"tangential_stiffness": tangential}
@@ -82,6 +89,7 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             tangential = {f: float(np.linalg.norm(
                 (np.eye(3) - np.outer(c.normal, c.normal)) @ (m.pad_forces[f] - c.force)))
                 for f, c in contacts.items()}
+            offsets = _contact_offsets(plant, contacts)
             plant.release_object()
             P0 = m.true_object_pose.copy()
         elif P0 is not None:
@@ -94,7 +102,32 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             "before_N": before,
             "planned_N": {f: float(c.normal @ c.force) for f, c in contacts.items()},
             "weld_N": held_by_weld, "tangential_error_N": tangential,
+            "contact_offset_mm": offsets,
             "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
+
+
+def _contact_offsets(plant, contacts) -> dict:
+    """Per finger: how far MuJoCo's contact points with the ball sit from the planned one [mm].
+
+    The force-weighted mean of the finger's distal-segment contacts; None if none.
+    """
+    import mujoco
+
+    m, d, lay = plant.model, plant.data, plant._layout
+    owner = {b: f for f, b in lay.pad_bodies.items()}
+    sums = {f: [np.zeros(3), 0.0] for f in contacts}
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        con = d.contact[i]
+        other = con.geom2 if con.geom1 in lay.object_geoms else (
+            con.geom1 if con.geom2 in lay.object_geoms else None)
+        finger = None if other is None else owner.get(int(m.geom_bodyid[other]))
+        if finger in sums:
+            mujoco.mj_contactForce(m, d, i, f6)
+            sums[finger][0] += f6[0] * con.pos
+            sums[finger][1] += f6[0]
+    return {f: (None if w <= 0.0 else 1e3 * float(np.linalg.norm(p / w - contacts[f].point)))
+            for f, (p, w) in sums.items()}
 
 
 def main() -> None:
@@ -115,6 +148,9 @@ def main() -> None:
     parser.add_argument("--squeeze", type=float, default=1.0,
                         help="plan the forces for this many times the ball's mass (a grip "
                              "safety margin; default 1)")
+    parser.add_argument("--exact", action="store_true",
+                        help="the plant's segment-length errors and exo mount offsets zeroed "
+                             "(its geometry the controller's model)")
     parser.add_argument("--freeze-motors", action="store_true",
                         help="after the release, hold the motors at their last set-points "
                              "(no torque loop)")
@@ -130,19 +166,21 @@ def main() -> None:
           f", hold {args.hold:g} s after the release\n")
     print("| seed | orientation | drift [mm] | rotation [°] | pad normal force before the "
           "release / planned [N] | tangential force error [N] | weld's share [N] | in contact "
-          "after the release |")
-    print("| ---: | --- | ---: | ---: | --- | --- | ---: | --- |")
+          "after the release | contact point off the plan [mm] |")
+    print("| ---: | --- | ---: | ---: | --- | --- | ---: | --- | --- |")
     for seed in args.seeds:
         for name, g in ORIENTATIONS.items():
             r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
                     args.hold_stiffness, args.freeze_motors, args.condim,
-                    args.tangential_stiffness, args.squeeze)
+                    args.tangential_stiffness, args.squeeze, args.exact)
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())
             tangential = ", ".join(f"{f} {v:.2f}" for f, v in r["tangential_error_N"].items())
+            offset = ", ".join(f"{f} " + ("—" if v is None else f"{v:.1f}")
+                               for f, v in r["contact_offset_mm"].items())
             print(f"| {seed} | {name} | {r['drift_mm']:.0f} | {r['rotation_deg']:.0f} | "
-                  f"{forces} | {tangential} | {r['weld_N']:.2f} | {touch} |")
+                  f"{forces} | {tangential} | {r['weld_N']:.2f} | {touch} | {offset} |")
 
 
 if __name__ == "__main__":
