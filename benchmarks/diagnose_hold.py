@@ -17,6 +17,7 @@ ones at the release.
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
                                        [--hold-stiffness K] [--freeze-motors] [--condim 4]
                                        [--tangential-stiffness 100] [--squeeze 2] [--exact]
+                                       [--contact-from-run]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -44,8 +45,12 @@ CONTACT = 0.05  # [N]
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
         hold_stiffness: float | None = None, freeze: bool = False,
         condim: int | None = None, tangential: float = 0.0, squeeze: float = 1.0,
-        exact: bool = False) -> dict:
-    """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares."""
+        exact: bool = False, at: dict | None = None) -> dict:
+    """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares.
+
+    ``at``: finger → a point fixed on its distal segment (distal frame) [m] where the
+    controller puts the contact instead of the plan's (``--contact-from-run``).
+    """
     R, p = T[:3, :3], T[:3, 3]
     fd = grasp.distribute_forces(plan.contacts, mass=squeeze * mass, gravity=gravity,
                                  com=obj.com,
@@ -53,6 +58,11 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
                                  disturbances=False)["gravity"]
     contacts = {c.finger: GraspContact(R @ c.point + p, R @ c.normal, R @ f[:3])
                 for c, f in zip(plan.contacts, fd.forces, strict=True)}
+    for f, offset in (at or {}).items():  # that point where the planned posture puts it
+        fi = hx.modules[f].finger
+        D = fi.T_hand_base @ fi.pose(plan.q[f], f"{f}_distal")
+        c = contacts[f]
+        contacts[f] = GraspContact(D[:3, :3] @ offset + D[:3, 3], c.normal, c.force)
     start = {}
     for f, q in plan.q.items():
         q = q.copy()
@@ -90,6 +100,7 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
                 (np.eye(3) - np.outer(c.normal, c.normal)) @ (m.pad_forces[f] - c.force)))
                 for f, c in contacts.items()}
             offsets = _contact_offsets(plant, contacts)
+            touch = _contact_points(plant, hx, m)
             plant.release_object()
             P0 = m.true_object_pose.copy()
         elif P0 is not None:
@@ -102,7 +113,7 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             "before_N": before,
             "planned_N": {f: float(c.normal @ c.force) for f, c in contacts.items()},
             "weld_N": held_by_weld, "tangential_error_N": tangential,
-            "contact_offset_mm": offsets,
+            "contact_offset_mm": offsets, "contact_points": touch,
             "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
 
 
@@ -130,6 +141,40 @@ def _contact_offsets(plant, contacts) -> dict:
             for f, (p, w) in sums.items()}
 
 
+def _contact_points(plant, hx, m) -> dict:
+    """Per finger touching the ball: where its contacts are on its distal segment [m].
+
+    Their force-weighted mean point, in the distal frame at the plant's true finger angles
+    (the controller's model of the segment; a braced joint at its brace).
+    """
+    import mujoco
+
+    mm, d, lay = plant.model, plant.data, plant._layout
+    owner = {b: f for f, b in lay.pad_bodies.items()}
+    sums: dict = {}
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        con = d.contact[i]
+        other = con.geom2 if con.geom1 in lay.object_geoms else (
+            con.geom1 if con.geom2 in lay.object_geoms else None)
+        finger = None if other is None else owner.get(int(mm.geom_bodyid[other]))
+        if finger is not None:
+            mujoco.mj_contactForce(mm, d, i, f6)
+            s = sums.setdefault(finger, [np.zeros(3), 0.0])
+            s[0] += f6[0] * con.pos
+            s[1] += f6[0]
+    out = {}
+    for f, (p, w) in sums.items():
+        if w > 0.0:
+            module = hx.modules[f]
+            fi = module.finger
+            read = dict(zip(plant.joint_names["finger"][f], m.true_finger[f], strict=True))
+            q = np.array([read.get(j, module.held.get(j, 0.0)) for j in fi.joint_names])
+            D = fi.T_hand_base @ fi.pose(fi.clip(q), f"{f}_distal")
+            out[f] = D[:3, :3].T @ (p / w - D[:3, 3])
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("seeds", nargs="*", type=int, default=[1])
@@ -151,6 +196,9 @@ def main() -> None:
     parser.add_argument("--exact", action="store_true",
                         help="the plant's segment-length errors and exo mount offsets zeroed "
                              "(its geometry the controller's model)")
+    parser.add_argument("--contact-from-run", action="store_true",
+                        help="run twice: the second puts each finger's contact where MuJoCo's "
+                             "contacts were on its segment at the first run's release")
     parser.add_argument("--freeze-motors", action="store_true",
                         help="after the release, hold the motors at their last set-points "
                              "(no torque loop)")
@@ -170,9 +218,12 @@ def main() -> None:
     print("| ---: | --- | ---: | ---: | --- | --- | ---: | --- | --- |")
     for seed in args.seeds:
         for name, g in ORIENTATIONS.items():
-            r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink,
-                    args.hold_stiffness, args.freeze_motors, args.condim,
-                    args.tangential_stiffness, args.squeeze, args.exact)
+            options = (args.hold_stiffness, args.freeze_motors, args.condim,
+                       args.tangential_stiffness, args.squeeze, args.exact)
+            r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink, *options)
+            if args.contact_from_run:
+                r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink, *options,
+                        at=r["contact_points"])
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())
