@@ -117,39 +117,14 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
 
 
-def _contact_offsets(plant, contacts) -> dict:
-    """Per finger: how far MuJoCo's contact points with the ball sit from the planned one [mm].
+def _touch_points(plant) -> dict:
+    """Per finger touching the ball: its distal-segment contacts' mean point, hand frame [m].
 
-    The force-weighted mean of the finger's distal-segment contacts; None if none.
+    Weighted by MuJoCo's normal forces.
     """
     import mujoco
 
     m, d, lay = plant.model, plant.data, plant._layout
-    owner = {b: f for f, b in lay.pad_bodies.items()}
-    sums = {f: [np.zeros(3), 0.0] for f in contacts}
-    f6 = np.zeros(6)
-    for i in range(d.ncon):
-        con = d.contact[i]
-        other = con.geom2 if con.geom1 in lay.object_geoms else (
-            con.geom1 if con.geom2 in lay.object_geoms else None)
-        finger = None if other is None else owner.get(int(m.geom_bodyid[other]))
-        if finger in sums:
-            mujoco.mj_contactForce(m, d, i, f6)
-            sums[finger][0] += f6[0] * con.pos
-            sums[finger][1] += f6[0]
-    return {f: (None if w <= 0.0 else 1e3 * float(np.linalg.norm(p / w - contacts[f].point)))
-            for f, (p, w) in sums.items()}
-
-
-def _contact_points(plant, hx, m) -> dict:
-    """Per finger touching the ball: where its contacts are on its distal segment [m].
-
-    Their force-weighted mean point, in the distal frame at the plant's true finger angles
-    (the controller's model of the segment; a braced joint at its brace).
-    """
-    import mujoco
-
-    mm, d, lay = plant.model, plant.data, plant._layout
     owner = {b: f for f, b in lay.pad_bodies.items()}
     sums: dict = {}
     f6 = np.zeros(6)
@@ -157,21 +132,39 @@ def _contact_points(plant, hx, m) -> dict:
         con = d.contact[i]
         other = con.geom2 if con.geom1 in lay.object_geoms else (
             con.geom1 if con.geom2 in lay.object_geoms else None)
-        finger = None if other is None else owner.get(int(mm.geom_bodyid[other]))
+        finger = None if other is None else owner.get(int(m.geom_bodyid[other]))
         if finger is not None:
-            mujoco.mj_contactForce(mm, d, i, f6)
+            mujoco.mj_contactForce(m, d, i, f6)
             s = sums.setdefault(finger, [np.zeros(3), 0.0])
             s[0] += f6[0] * con.pos
             s[1] += f6[0]
+    return {f: p / w for f, (p, w) in sums.items() if w > 0.0}
+
+
+def _contact_offsets(plant, contacts) -> dict:
+    """Per finger: how far MuJoCo's contact points with the ball sit from the planned one [mm].
+
+    None where the finger does not touch.
+    """
+    touch = _touch_points(plant)
+    return {f: (1e3 * float(np.linalg.norm(touch[f] - c.point)) if f in touch else None)
+            for f, c in contacts.items()}
+
+
+def _contact_points(plant, hx, m) -> dict:
+    """Per finger touching the ball: where its contacts are on its distal segment [m].
+
+    :func:`_touch_points` in the distal frame at the plant's true finger angles (the
+    controller's model of the segment; a braced joint at its brace).
+    """
     out = {}
-    for f, (p, w) in sums.items():
-        if w > 0.0:
-            module = hx.modules[f]
-            fi = module.finger
-            read = dict(zip(plant.joint_names["finger"][f], m.true_finger[f], strict=True))
-            q = np.array([read.get(j, module.held.get(j, 0.0)) for j in fi.joint_names])
-            D = fi.T_hand_base @ fi.pose(fi.clip(q), f"{f}_distal")
-            out[f] = D[:3, :3].T @ (p / w - D[:3, 3])
+    for f, p in _touch_points(plant).items():
+        module = hx.modules[f]
+        fi = module.finger
+        read = dict(zip(plant.joint_names["finger"][f], m.true_finger[f], strict=True))
+        q = np.array([read.get(j, module.held.get(j, 0.0)) for j in fi.joint_names])
+        D = fi.T_hand_base @ fi.pose(fi.clip(q), f"{f}_distal")
+        out[f] = D[:3, :3].T @ (p - D[:3, 3])
     return out
 
 
