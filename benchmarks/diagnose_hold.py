@@ -17,7 +17,9 @@ ones at the release.
     python benchmarks/diagnose_hold.py [SEED ...] [--mass 0.02] [--hold 2.0] [--shrink 0.0]
                                        [--hold-stiffness K] [--freeze-motors] [--condim 4]
                                        [--tangential-stiffness 100] [--squeeze 2] [--exact]
-                                       [--contact-from-run]
+                                       [--contact-from-run] [--frictionless] [--weightless]
+                                       [--midpoint all|PREFIX,...] [--object-stiffness K]
+                                       [--no-creep] [--drives] [--trace]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -33,19 +35,23 @@ import numpy as np
 import exohand as eh
 from exohand import grasp
 from exohand.control.grasp import GraspContact, HandGraspController
-from exohand.testbed.hand_plant import HandPlant
+from exohand.grasp import physics
+from exohand.testbed.hand_plant import HandPlant, hand_parameter_table
 
 FLEXION = {"thumb": (1, 3, 4), "index": (1, 2, 3), "middle": (1, 2, 3)}
 ORIENTATIONS = {"palm up": (0.0, -9.81, 0.0), "palm sideways": (0.0, 0.0, -9.81),
                 "palm down": (0.0, 9.81, 0.0)}
 OPENING = 0.1  # [rad] on every flexion joint at the start
 CONTACT = 0.05  # [N]
+OBJECT_DAMPING = 1.0  # [N s/m] with --object-stiffness
 
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
         hold_stiffness: float | None = None, freeze: bool = False,
         condim: int | None = None, tangential: float = 0.0, squeeze: float = 1.0,
-        exact: bool = False, at: dict | None = None) -> dict:
+        exact: bool = False, at: dict | None = None, frictionless: bool = False,
+        midpoint: tuple = (), weightless: bool = False, object_stiffness: float = 0.0,
+        no_creep: bool = False, trace: bool = False) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares.
 
     ``at``: finger → a point fixed on its distal segment (distal frame) [m] where the
@@ -74,22 +80,48 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
     values = ({f"{k}_{f}": 0.0 for k in ("proximal_error", "middle_error", "mount_dx",
                                           "mount_dy") for f in ("index", "middle", "thumb")}
               if exact else None)
+    if frictionless:  # --frictionless: no sheath friction, no finger-joint dry friction
+        names = hand_parameter_table("testbed")
+        values = dict(values or {}, **{k: 0.0 for k in names
+                                       if k.startswith(("sheath_mu_", "finger_friction_"))})
+    if midpoint:  # --midpoint: those parameters at their range's middle (the model's value)
+        table = hand_parameter_table("testbed")
+        values = dict(values or {}, **{k: 0.5 * (p.low + p.high) for k, p in table.items()
+                                       if "all" in midpoint or k.startswith(midpoint)})
     plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
                       gravity_hand=gravity, values=values)
+    if weightless:  # --weightless: hand and exo links at 1e-3 of their mass (motors kept)
+        model = plant.model
+        for b in range(1, model.nbody):
+            if b != plant._layout.object_body and not model.body(b).name.startswith("motor_"):
+                model.body_mass[b] *= 1e-3
+                model.body_inertia[b] *= 1e-3
+    if no_creep:  # --no-creep: the grasp physics check's contact options on the compiled model
+        plant.model.opt.impratio = physics.IMPRATIO
+        plant.model.opt.noslip_iterations = physics.NOSLIP_ITERATIONS
     if condim is not None:  # --condim: the compiled model's ball geom edited (a diagnostic)
         plant.model.geom_condim[plant.model.geom("object").id] = condim
     options = {"tangential_stiffness": tangential}
     if hold_stiffness is not None:
         options["hold_stiffness"] = hold_stiffness
+    g_model = np.zeros(3) if weightless else np.asarray(gravity, dtype=float)
     ctrl = HandGraspController(hx, contacts, dt=plant.timestep, posture=plan.q,
-                               gravity_hand=np.asarray(gravity, dtype=float), **options)
+                               gravity_hand=g_model, **options)
     release = ctrl.close_time + ctrl.blend_time
     m = plant.measure()
     before, after, P0 = None, [], None
     cmd = None
+    goal = np.mean([c.point for c in contacts.values()], axis=0)
+    centroid, velocity = None, np.zeros(3)
     for k in range(int(round((release + hold) / plant.timestep))):
         if not (freeze and P0 is not None):  # --freeze-motors: the release's set-points kept
-            cmd = ctrl.step(m)
+            forces = None
+            if object_stiffness > 0.0:  # --object-stiffness: the pads' centroid held
+                centroid, velocity = _centroid(ctrl, hx, contacts, m, centroid, velocity,
+                                               plant.timestep)
+                push = object_stiffness * (goal - centroid) - OBJECT_DAMPING * velocity
+                forces = {f: c.force + push / len(contacts) for f, c in contacts.items()}
+            cmd = ctrl.step(m, forces=forces)
         m = plant.step(cmd)
         if P0 is None and k * plant.timestep >= release:
             before = {f: float(c.normal @ m.pad_forces[f]) for f, c in contacts.items()}
@@ -100,10 +132,21 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
                 (np.eye(3) - np.outer(c.normal, c.normal)) @ (m.pad_forces[f] - c.force)))
                 for f, c in contacts.items()}
             offsets = _contact_offsets(plant, contacts)
+            delivery = {f: _delivery_error(plant, ctrl, hx, f, m) for f in contacts}
+            force_error = {f: float(np.linalg.norm(m.pad_forces[f] - c.force))
+                           for f, c in contacts.items()}
             touch = _contact_points(plant, hx, m)
             plant.release_object()
             P0 = m.true_object_pose.copy()
         elif P0 is not None:
+            if trace and len(after) % 10 == 0 and len(after) <= 150:  # --trace, every 10 ms
+                moved = 1e3 * (m.true_object_pose[:3, 3] - P0[:3, 3])
+                normal = {f: float(c.normal @ m.pad_forces[f]) for f, c in contacts.items()}
+                print(f"t + {len(after)} ms: ball moved {np.round(moved, 2).tolist()} mm; "
+                      "pad normal / tangential [N]: " + ", ".join(
+                          f"{f} {normal[f]:.2f} / "
+                          f"{np.linalg.norm(m.pad_forces[f] - normal[f] * c.normal):.2f}"
+                          for f, c in contacts.items()))
             after.append([float(c.normal @ m.pad_forces[f]) > CONTACT
                           for f, c in contacts.items()])
     P = m.true_object_pose
@@ -114,7 +157,54 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             "planned_N": {f: float(c.normal @ c.force) for f, c in contacts.items()},
             "weld_N": held_by_weld, "tangential_error_N": tangential,
             "contact_offset_mm": offsets, "contact_points": touch,
+            "delivery_N": delivery, "force_error_N": force_error,
             "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
+
+
+def _centroid(ctrl, hx, contacts, m, last, velocity, dt):
+    """(The contact points' centroid [m], its 20 Hz low-passed velocity [m/s]).
+
+    The contact points at the posture the exo encoders give (the controller's estimate);
+    ``last``: the previous step's centroid (None at the first).
+    """
+    points = []
+    for f in contacts:
+        module = hx.modules[f]
+        fi = module.finger
+        _, D = ctrl._contact_state(f, fi.clip(module.finger_angles(m.exo[f])))
+        T = fi.T_hand_base @ D
+        points.append(T[:3, :3] @ ctrl._offset[f] + T[:3, 3])
+    c = np.mean(points, axis=0)
+    if last is not None:
+        a = 1.0 - math.exp(-2.0 * math.pi * 20.0 * dt)
+        velocity = velocity + a * ((c - last) / dt - velocity)
+    return c, velocity
+
+
+def _delivery_error(plant, ctrl, hx, f: str, m) -> float:
+    """How far the springs' torques miss the controller's, as a pad force [N].
+
+    Each SEA's true torque (the plant's own spring law, dead band and offsets, at the true motor
+    and exo angles) less the controller's demand, mapped to a force on the object by the
+    model's chain at the true posture (least squares over the finger's four exo joints).
+    """
+    v, module = plant.values, hx.modules[f]
+    tau = []
+    for i, name in enumerate(module.joint_names):
+        j = f"{f}_{name.split('_exo_')[1]}"
+        rm, rj = v["pulley_motor"], v[f"pulley_{j}"]
+        c, a = v[f"backlash_{j}"], v[f"backlash_asymmetry_{j}"]
+        x = (rm * (m.true_motor[f][i] - v[f"motor_offset_{j}"])
+             - rj * (m.true_exo[f][i] - v[f"sea_rest_{j}"]))
+        hi, lo = rm * c * (1.0 + a), -rm * c * (1.0 - a)
+        x = x - hi if x > hi else (x - lo if x < lo else 0.0)
+        tau.append(2.0 * v[f"spring_{j}"] * rj * x)
+    qf = module.finger.clip(module.finger_angles(m.true_exo[f]))
+    Jc, _ = ctrl._contact_state(f, qf)
+    _, J = module.exo_angles_and_jacobian(qf)
+    A = J.T @ Jc.T @ module.finger.T_hand_base[:3, :3].T
+    df = np.linalg.lstsq(A, np.array(tau) - ctrl.tau_d[f], rcond=None)[0]
+    return float(np.linalg.norm(df))
 
 
 def _touch_points(plant) -> dict:
@@ -192,6 +282,27 @@ def main() -> None:
     parser.add_argument("--contact-from-run", action="store_true",
                         help="run twice: the second puts each finger's contact where MuJoCo's "
                              "contacts were on its segment at the first run's release")
+    parser.add_argument("--midpoint", default="",
+                        help="comma-separated parameter-name prefixes (or 'all') set to their "
+                             "range's middle, the controller's nominal value")
+    parser.add_argument("--weightless", action="store_true",
+                        help="the plant's hand and exo links at 1e-3 of their mass, the "
+                             "controller's weight terms off")
+    parser.add_argument("--object-stiffness", type=float, default=0.0,
+                        help="[N/m] hold the pads' estimated centroid where the plan puts it: "
+                             "each pad's force += K (c* - c^)/n - D v^/n, D = OBJECT_DAMPING")
+    parser.add_argument("--no-creep", action="store_true",
+                        help="the grasp physics check's contact options (impratio "
+                             "physics.IMPRATIO, MuJoCo's no-slip pass) instead of the plant's "
+                             "(impratio 1, no no-slip pass)")
+    parser.add_argument("--trace", action="store_true",
+                        help="print the ball's motion and the pad forces every 10 ms for the "
+                             "first 150 ms after the release")
+    parser.add_argument("--drives", action="store_true",
+                        help="also print, per finger at the release, the springs' torque error "
+                             "as a pad force and the pad force's error [N]")
+    parser.add_argument("--frictionless", action="store_true",
+                        help="the plant's sheath friction and finger-joint dry friction zeroed")
     parser.add_argument("--freeze-motors", action="store_true",
                         help="after the release, hold the motors at their last set-points "
                              "(no torque loop)")
@@ -211,12 +322,17 @@ def main() -> None:
     print("| ---: | --- | ---: | ---: | --- | --- | ---: | --- | --- |")
     for seed in args.seeds:
         for name, g in ORIENTATIONS.items():
+            extra = {"frictionless": args.frictionless, "weightless": args.weightless,
+                     "object_stiffness": args.object_stiffness, "no_creep": args.no_creep,
+                     "trace": args.trace,
+                     "midpoint": tuple(p for p in args.midpoint.split(",") if p)}
             options = (args.hold_stiffness, args.freeze_motors, args.condim,
                        args.tangential_stiffness, args.squeeze, args.exact)
-            r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink, *options)
+            r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink, *options,
+                    **extra)
             if args.contact_from_run:
                 r = run(hx, plan, T, obj, seed, g, args.mass, args.hold, args.shrink, *options,
-                        at=r["contact_points"])
+                        at=r["contact_points"], **extra)
             forces = ", ".join(f"{f} {r['before_N'][f]:.2f} / {r['planned_N'][f]:.2f}"
                                for f in r["planned_N"])
             touch = ", ".join(f"{f} {v:.2f}" for f, v in r["contact"].items())
@@ -225,6 +341,10 @@ def main() -> None:
                                for f, v in r["contact_offset_mm"].items())
             print(f"| {seed} | {name} | {r['drift_mm']:.0f} | {r['rotation_deg']:.0f} | "
                   f"{forces} | {tangential} | {r['weld_N']:.2f} | {touch} | {offset} |")
+            if args.drives:
+                print("|  | springs' error as a pad force / the pad force's error [N]: "
+                      + ", ".join(f"{f} {r['delivery_N'][f]:.2f} / {r['force_error_N'][f]:.2f}"
+                                  for f in r["planned_N"]) + " |")
 
 
 if __name__ == "__main__":

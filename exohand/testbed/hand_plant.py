@@ -920,28 +920,16 @@ class HandPlant:
             true_pads=true_pads, true_object_pose=T, object_force=plate_noisy,
             true_object_force=plate_true)
 
-    def _plate_forces(self) -> dict[str, np.ndarray] | None:
-        """The load cells: the contact force the hand exerts on each plate, hand frame [N].
-
-        A rigid load cell in statics reads the contact forces on its plate: they are summed
-        from MuJoCo's own contact forces (:func:`mujoco.mj_contactForce`) on the plate's geom.
-        (MuJoCo's ``force`` sensor on the jointless plate read tens of newtons with nothing
-        touching it, so it is not used.)
-        """
-        return self._contact_sums()[2]
-
-    def _contact_forces(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """MuJoCo's contact forces on the object: from each distal segment, and the rest [N]."""
-        pads, other, _ = self._contact_sums()
-        return pads, other
-
     def _contact_sums(self):
         """(forces on the object from each distal segment, from the rest, on each plate) [N].
 
         One pass over MuJoCo's contacts (their geoms and frames read as arrays), each
         contact's force (:func:`mujoco.mj_contactForce`, the force geom1 exerts on geom2 in
         the contact frame, whose first row is the normal from geom1 to geom2) computed once
-        and added, in contact order, to the sums it belongs to.
+        and added, in contact order, to the sums it belongs to. A rigid load cell in statics
+        reads the contact forces on its plate, so the plates' sums are the load cells (MuJoCo's
+        ``force`` sensor on the jointless plate read tens of newtons with nothing touching it,
+        so it is not used).
         """
         m, d, lay = self.model, self.data, self._layout
         pads = {f: np.zeros(3) for f in FINGERS}
