@@ -19,7 +19,7 @@ ones at the release.
                                        [--tangential-stiffness 100] [--squeeze 2] [--exact]
                                        [--contact-from-run] [--frictionless] [--weightless]
                                        [--midpoint all|PREFIX,...] [--object-stiffness K]
-                                       [--no-creep] [--drives] [--trace]
+                                       [--no-creep] [--drives] [--statics] [--trace]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -44,6 +44,7 @@ ORIENTATIONS = {"palm up": (0.0, -9.81, 0.0), "palm sideways": (0.0, 0.0, -9.81)
 OPENING = 0.1  # [rad] on every flexion joint at the start
 CONTACT = 0.05  # [N]
 OBJECT_DAMPING = 1.0  # [N s/m] with --object-stiffness
+OBJECT_PUSH = 1.0  # [N] the largest push --object-stiffness adds (a fallen ball is metres off)
 
 
 def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: float,
@@ -51,7 +52,8 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
         condim: int | None = None, tangential: float = 0.0, squeeze: float = 1.0,
         exact: bool = False, at: dict | None = None, frictionless: bool = False,
         midpoint: tuple = (), weightless: bool = False, object_stiffness: float = 0.0,
-        no_creep: bool = False, trace: bool = False) -> dict:
+        no_creep: bool = False, trace: bool = False, source: str = "pads",
+        finger_damping: float | None = None) -> dict:
     """One close–release–hold run; its drift [mm], rotation [°], forces and contact shares.
 
     ``at``: finger → a point fixed on its distal segment (distal frame) [m] where the
@@ -88,6 +90,10 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
         table = hand_parameter_table("testbed")
         values = dict(values or {}, **{k: 0.5 * (p.low + p.high) for k, p in table.items()
                                        if "all" in midpoint or k.startswith(midpoint)})
+    if finger_damping is not None:  # --finger-damping: every finger joint's, N m s/rad
+        table = hand_parameter_table("testbed")
+        values = dict(values or {}, **{k: finger_damping for k in table
+                                       if k.startswith("finger_damping_")})
     plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
                       gravity_hand=gravity, values=values)
     if weightless:  # --weightless: hand and exo links at 1e-3 of their mass (motors kept)
@@ -111,16 +117,18 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
     m = plant.measure()
     before, after, P0 = None, [], None
     cmd = None
-    goal = np.mean([c.point for c in contacts.values()], axis=0)
-    centroid, velocity = None, np.zeros(3)
+    goal, centroid, velocity = None, None, np.zeros(3)
     for k in range(int(round((release + hold) / plant.timestep))):
         if not (freeze and P0 is not None):  # --freeze-motors: the release's set-points kept
             forces = None
-            if object_stiffness > 0.0:  # --object-stiffness: the pads' centroid held
-                centroid, velocity = _centroid(ctrl, hx, contacts, m, centroid, velocity,
-                                               plant.timestep)
-                push = object_stiffness * (goal - centroid) - OBJECT_DAMPING * velocity
-                forces = {f: c.force + push / len(contacts) for f, c in contacts.items()}
+            if object_stiffness > 0.0:  # --object-stiffness: held where it was at the release
+                centroid, velocity = _object_position(ctrl, hx, contacts, m, centroid,
+                                                      velocity, plant.timestep, source)
+                if P0 is not None:
+                    goal = centroid if goal is None else goal
+                    push = object_stiffness * (goal - centroid) - OBJECT_DAMPING * velocity
+                    push *= min(1.0, OBJECT_PUSH / max(float(np.linalg.norm(push)), 1e-12))
+                    forces = {f: c.force + push / len(contacts) for f, c in contacts.items()}
             cmd = ctrl.step(m, forces=forces)
         m = plant.step(cmd)
         if P0 is None and k * plant.timestep >= release:
@@ -133,6 +141,7 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
                 for f, c in contacts.items()}
             offsets = _contact_offsets(plant, contacts)
             delivery = {f: _delivery_error(plant, ctrl, hx, f, m) for f in contacts}
+            statics = {f: _statics(plant, ctrl, hx, f, m, contacts[f]) for f in contacts}
             force_error = {f: float(np.linalg.norm(m.pad_forces[f] - c.force))
                            for f, c in contacts.items()}
             touch = _contact_points(plant, hx, m)
@@ -157,16 +166,23 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             "planned_N": {f: float(c.normal @ c.force) for f, c in contacts.items()},
             "weld_N": held_by_weld, "tangential_error_N": tangential,
             "contact_offset_mm": offsets, "contact_points": touch,
-            "delivery_N": delivery, "force_error_N": force_error,
+            "delivery_N": delivery, "force_error_N": force_error, "statics": statics,
             "contact": dict(zip(contacts, np.mean(after, axis=0).tolist(), strict=True))}
 
 
-def _centroid(ctrl, hx, contacts, m, last, velocity, dt):
-    """(The contact points' centroid [m], its 20 Hz low-passed velocity [m/s]).
+def _object_position(ctrl, hx, contacts, m, last, velocity, dt, source: str):
+    """(The object's position estimate [m], its 20 Hz low-passed velocity [m/s]).
 
-    The contact points at the posture the exo encoders give (the controller's estimate);
-    ``last``: the previous step's centroid (None at the first).
+    ``source`` ``"pads"``: the contact points' centroid at the posture the exo encoders give
+    (the controller's models); ``"mocap"``: the object's motion-capture marker. ``last``: the
+    previous step's estimate (None at the first).
     """
+    if source == "mocap":
+        c = m.object_pose[:3, 3].copy()
+        if last is not None:
+            a = 1.0 - math.exp(-2.0 * math.pi * 20.0 * dt)
+            velocity = velocity + a * ((c - last) / dt - velocity)
+        return c, velocity
     points = []
     for f in contacts:
         module = hx.modules[f]
@@ -205,6 +221,63 @@ def _delivery_error(plant, ctrl, hx, f: str, m) -> float:
     A = J.T @ Jc.T @ module.finger.T_hand_base[:3, :3].T
     df = np.linalg.lstsq(A, np.array(tau) - ctrl.tau_d[f], rcond=None)[0]
     return float(np.linalg.norm(df))
+
+
+def _statics(plant, ctrl, hx, f: str, m, c) -> tuple[float, float, float, float]:
+    """The contact's torques on finger ``f``'s joints in the plant against the plan's.
+
+    Returns (|τ_c − τ_plan| [N·m], the smallest singular value of the map from the pad force
+    to those torques [m], the force error that torque error alone makes through the map (least
+    squares) [N], the pad force's error [N]). τ_c: MuJoCo's contact forces on the finger's
+    links through their joint Jacobians (``mujoco.mj_jac``) at the true angles; τ_plan: the
+    planned force at the planned contact point through the controller's contact Jacobian at
+    the same angles. What the torque error leaves of the force error is the contact's place.
+    """
+    import mujoco
+
+    model, data, lay = plant.model, plant.data, plant._layout
+    names = plant.joint_names["finger"][f]
+    dofs = [int(model.joint(j).dofadr[0]) for j in names]
+    bodies = {b for b in range(model.nbody) if any(
+        int(model.jnt_bodyid[model.joint(j).id]) == b for j in names)}
+    tau = np.zeros(model.nv)
+    f6, jacp = np.zeros(6), np.zeros((3, model.nv))
+    for i in range(data.ncon):
+        con = data.contact[i]
+        if con.geom1 in lay.object_geoms:
+            hand_geom, sign = con.geom2, 1.0  # the object (geom1) pushes the hand (geom2)
+        elif con.geom2 in lay.object_geoms:
+            hand_geom, sign = con.geom1, -1.0
+        else:
+            continue
+        body = int(model.geom_bodyid[hand_geom])
+        if not _descends(model, body, bodies):
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        force = sign * (con.frame.reshape(3, 3).T @ f6[:3])
+        mujoco.mj_jac(model, data, jacp, None, con.pos, body)
+        tau += jacp.T @ force
+    module = hx.modules[f]
+    fi = module.finger
+    read = {j: float(data.qpos[model.joint(j).qposadr[0]]) for j in names}
+    qf = np.array([read.get(j, module.held.get(j, 0.0)) for j in fi.joint_names])
+    Jc, _ = ctrl._contact_state(f, qf)
+    rows = [fi.joint_names.index(j) for j in names]  # the plant's joints (no braced one)
+    A = -(Jc.T @ fi.T_hand_base[:3, :3].T)[rows]  # force on the object -> finger torques
+    error = tau[dofs] - A @ c.force
+    df = np.linalg.lstsq(A, error, rcond=None)[0]
+    sigma = np.linalg.svd(A, compute_uv=False)[-1]
+    return (float(np.linalg.norm(error)), float(sigma), float(np.linalg.norm(df)),
+            float(np.linalg.norm(m.pad_forces[f] - c.force)))
+
+
+def _descends(model, body: int, roots: set) -> bool:
+    """Whether ``body`` is one of ``roots`` or below one of them in MuJoCo's tree."""
+    while body > 0:
+        if body in roots:
+            return True
+        body = int(model.body_parentid[body])
+    return False
 
 
 def _touch_points(plant) -> dict:
@@ -289,8 +362,14 @@ def main() -> None:
                         help="the plant's hand and exo links at 1e-3 of their mass, the "
                              "controller's weight terms off")
     parser.add_argument("--object-stiffness", type=float, default=0.0,
-                        help="[N/m] hold the pads' estimated centroid where the plan puts it: "
-                             "each pad's force += K (c* - c^)/n - D v^/n, D = OBJECT_DAMPING")
+                        help="[N/m] after the release, hold the object where it was then: each "
+                             "pad's force += K (x0 - x^)/n - D v^/n, D = OBJECT_DAMPING")
+    parser.add_argument("--object-source", choices=("pads", "mocap"), default="pads",
+                        help="--object-stiffness's position: the pads' centroid from the exo "
+                             "encoders, or the object's motion capture")
+    parser.add_argument("--finger-damping", type=float, default=None,
+                        help="[N·m·s/rad] every finger joint's damping (the testbed's: "
+                             "1e-4-5e-4 sampled; the human's 1e-3-5e-3)")
     parser.add_argument("--no-creep", action="store_true",
                         help="the grasp physics check's contact options (impratio "
                              "physics.IMPRATIO, MuJoCo's no-slip pass) instead of the plant's "
@@ -298,6 +377,10 @@ def main() -> None:
     parser.add_argument("--trace", action="store_true",
                         help="print the ball's motion and the pad forces every 10 ms for the "
                              "first 150 ms after the release")
+    parser.add_argument("--statics", action="store_true",
+                        help="also print, per finger at the release, how far the contact's "
+                             "torques on the finger joints are from the plan's and what force "
+                             "error that makes")
     parser.add_argument("--drives", action="store_true",
                         help="also print, per finger at the release, the springs' torque error "
                              "as a pad force and the pad force's error [N]")
@@ -324,7 +407,8 @@ def main() -> None:
         for name, g in ORIENTATIONS.items():
             extra = {"frictionless": args.frictionless, "weightless": args.weightless,
                      "object_stiffness": args.object_stiffness, "no_creep": args.no_creep,
-                     "trace": args.trace,
+                     "trace": args.trace, "source": args.object_source,
+                     "finger_damping": args.finger_damping,
                      "midpoint": tuple(p for p in args.midpoint.split(",") if p)}
             options = (args.hold_stiffness, args.freeze_motors, args.condim,
                        args.tangential_stiffness, args.squeeze, args.exact)
@@ -341,6 +425,12 @@ def main() -> None:
                                for f, v in r["contact_offset_mm"].items())
             print(f"| {seed} | {name} | {r['drift_mm']:.0f} | {r['rotation_deg']:.0f} | "
                   f"{forces} | {tangential} | {r['weld_N']:.2f} | {touch} | {offset} |")
+            if args.statics:
+                print("|  | the contact's finger-joint torques off the plan's [mN·m] / the "
+                      "map's weakest singular value [mm] / the force error they make / the "
+                      "pad force's error [N]: " + ", ".join(
+                          f"{f} {1e3 * a:.2f} / {1e3 * b:.1f} / {x:.3f} / {y:.3f}"
+                          for f, (a, b, x, y) in r["statics"].items()) + " |")
             if args.drives:
                 print("|  | springs' error as a pad force / the pad force's error [N]: "
                       + ", ".join(f"{f} {r['delivery_N'][f]:.2f} / {r['force_error_N'][f]:.2f}"
