@@ -3,10 +3,9 @@
 Run: python benchmarks/bench_hand_plant.py [--calls 2000]
 Prints a Markdown table (paste it into benchmarks/README.md). Both plants run four MuJoCo steps
 of 0.25 ms per control step plus their sensor read-out; the hand plant's rows also read the
-contact forces on the object. Rows marked "no creep" set the grasp physics check's contact
-options (``grasp.physics.IMPRATIO`` and its no-slip pass) on the compiled model, the hand
-plant's own being impratio 1 and no no-slip pass (issue 22's hold, ``diagnose_hold.py
---no-creep``).
+contact forces on the object. Rows marked "no creep" are ``HandPlant(friction="no_slip")``
+(the grasp physics check's impratio and no-slip pass), the others the default ``"soft"``
+(impratio 1, no no-slip pass).
 """
 
 from __future__ import annotations
@@ -20,7 +19,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import per_call_us  # noqa: E402
 
-from exohand.grasp import physics  # noqa: E402
 from exohand.testbed.hand_plant import HandPlant  # noqa: E402
 from exohand.testbed.plant import Plant  # noqa: E402
 
@@ -43,10 +41,8 @@ def main() -> None:
             ("testbed", "built", None, False), ("testbed", "full", None, False),
             ("testbed", "full", None, True), ("human", "full", None, False),
             ("human", "full", _Ball(), False), ("human", "full", _Ball(), True)):
-        plant = HandPlant(seed=1, subject=subject, mode=mode, obj=obj)
-        if no_creep:
-            plant.model.opt.impratio = physics.IMPRATIO
-            plant.model.opt.noslip_iterations = physics.NOSLIP_ITERATIONS
+        plant = HandPlant(seed=1, subject=subject, mode=mode, obj=obj,
+                          friction="no_slip" if no_creep else "soft")
         cmd = plant.motor_centers()
         label = (f"HandPlant ({subject}, {mode}{', ball held' if obj else ''}"
                  f"{', no creep' if no_creep else ''})")

@@ -35,7 +35,6 @@ import numpy as np
 import exohand as eh
 from exohand import grasp
 from exohand.control.grasp import GraspContact, HandGraspController
-from exohand.grasp import physics
 from exohand.testbed.hand_plant import HandPlant, hand_parameter_table
 
 FLEXION = {"thumb": (1, 3, 4), "index": (1, 2, 3), "middle": (1, 2, 3)}
@@ -95,16 +94,14 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
         values = dict(values or {}, **{k: finger_damping for k in table
                                        if k.startswith("finger_damping_")})
     plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
-                      gravity_hand=gravity, values=values)
+                      gravity_hand=gravity, values=values,
+                      friction="no_slip" if no_creep else "soft")
     if weightless:  # --weightless: hand and exo links at 1e-3 of their mass (motors kept)
         model = plant.model
         for b in range(1, model.nbody):
             if b != plant._layout.object_body and not model.body(b).name.startswith("motor_"):
                 model.body_mass[b] *= 1e-3
                 model.body_inertia[b] *= 1e-3
-    if no_creep:  # --no-creep: the grasp physics check's contact options on the compiled model
-        plant.model.opt.impratio = physics.IMPRATIO
-        plant.model.opt.noslip_iterations = physics.NOSLIP_ITERATIONS
     if condim is not None:  # --condim: the compiled model's ball geom edited (a diagnostic)
         plant.model.geom_condim[plant.model.geom("object").id] = condim
     options = {"tangential_stiffness": tangential}
@@ -371,9 +368,9 @@ def main() -> None:
                         help="[N·m·s/rad] every finger joint's damping (the testbed's: "
                              "1e-4-5e-4 sampled; the human's 1e-3-5e-3)")
     parser.add_argument("--no-creep", action="store_true",
-                        help="the grasp physics check's contact options (impratio "
-                             "physics.IMPRATIO, MuJoCo's no-slip pass) instead of the plant's "
-                             "(impratio 1, no no-slip pass)")
+                        help="HandPlant(friction='no_slip'): the grasp physics check's "
+                             "friction (impratio 10, MuJoCo's no-slip pass) instead of the "
+                             "plant's default 'soft' (impratio 1, no no-slip pass)")
     parser.add_argument("--trace", action="store_true",
                         help="print the ball's motion and the pad forces every 10 ms for the "
                              "first 150 ms after the release")

@@ -8,6 +8,7 @@ import pytest
 import exohand as eh
 from exohand import grasp
 from exohand.errors import ExohandError, InvalidInputError
+from exohand.grasp import physics
 
 mujoco = pytest.importorskip("mujoco")
 from exohand.testbed import hand_plant as hp  # noqa: E402
@@ -177,6 +178,39 @@ def test_a_push_on_the_ball_is_measured_by_the_pads_contact_forces(held, tripod)
     assert np.linalg.norm(pads) > 0.5 * np.linalg.norm(push)  # the pads take most of it
 
 
+def test_no_slip_friction_stops_the_held_ball_creeping_where_soft_friction_lets_it(tripod):
+    """MuJoCo's default (soft) friction lets a ball held inside its friction cones slide slowly;
+    ``friction="no_slip"`` (the grasp check's impratio and no-slip pass) holds it still."""
+    exo, T, tau, gravity, obj = tripod
+    drift = {}
+    for friction in hp.FRICTIONS:
+        plant = hp.HandPlant(seed=1, subject="testbed", obj=obj, obj_pose=T, exo=exo,
+                             gravity_hand=gravity, friction=friction)
+        assert f"friction={friction!r}" in repr(plant)
+        cmd = squeeze(plant, tau)
+        for _ in range(300):
+            plant.step(cmd)
+        plant.release_object()
+        for _ in range(500):  # the ball rolls into the grasp (~13-15 mm), then ...
+            m = plant.step(cmd)
+        settled = m.true_object_pose[:3, 3].copy()
+        for _ in range(500):  # ... 0.5 s at rest in the grasp
+            m = plant.step(cmd)
+        drift[friction] = float(np.linalg.norm(m.true_object_pose[:3, 3] - settled))
+        assert all(np.linalg.norm(F) > 0.05 for F in m.pad_forces.values())  # still held
+    # measured: soft 0.68 mm in that 0.5 s, no-slip < 1 µm
+    assert drift["soft"] > 0.2e-3
+    assert drift["no_slip"] < 0.02e-3
+
+
+def test_the_no_slip_settings_are_the_grasp_physics_checks():
+    plant = hp.HandPlant(seed=1, subject="testbed", friction="no_slip")
+    assert (plant.model.opt.impratio, plant.model.opt.noslip_iterations) == (
+        physics.IMPRATIO, physics.NOSLIP_ITERATIONS)
+    soft = hp.HandPlant(seed=1, subject="testbed")
+    assert (soft.model.opt.impratio, soft.model.opt.noslip_iterations) == (1.0, 0)
+
+
 def test_the_testbed_has_no_passive_stiffness_or_strap_compliance_and_the_human_has_both():
     # palm down: gravity loads the loops (the links' weight; the human's stiffness too)
     bed = hp.HandPlant(seed=3, subject="testbed")
@@ -272,6 +306,7 @@ def test_a_revolute_braced_joint_is_held_at_the_brace(monkeypatch):
     ({"exo": {"ring": [0.1]}}, "unknown finger"),
     ({"values": {"nope": 1.0}}, "unknown hand-plant parameter"),
     ({"seed": -1}, "seed"),
+    ({"friction": "pyramidal"}, "friction.*soft.*no_slip"),
     ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (1.0, 0, 0))}},
      "must lie in the plate's face"),
     ({"obj": ball(0.01), "force_sensor": {"index": ((0.01, 0, 0), (1.0, 0, 0), (0, 0, 0))}},

@@ -318,10 +318,11 @@ def pinch_posture(hand_exo, *, gap: float = PINCH_GAP, cone: float = PINCH_CONE,
 
 
 def pinch_setup(hand_exo, *, seed: int, subject: str = "testbed",
-                posture: PinchPosture | None = None) -> tuple:
+                posture: PinchPosture | None = None, friction: str = "soft") -> tuple:
     """The pinch plant, its contacts (hand frame) and the posture: ``(plant, contacts, posture)``.
 
-    ``contacts`` maps finger → :class:`GraspContact` with a zero force (the run sets it).
+    ``contacts`` maps finger → :class:`GraspContact` with a zero force (the run sets it);
+    ``friction``: the plant's (``HandPlant(friction=)``).
     """
     pp = pinch_posture(hand_exo) if posture is None else posture
     n = pp.normal
@@ -333,7 +334,7 @@ def pinch_setup(hand_exo, *, seed: int, subject: str = "testbed",
     while True:
         exo = {f: hand_exo.modules[f].exo_angles(q)
                for f, q in _opened(pp.q, opening, hand_exo).items()}
-        plant = pinch_plant(hand_exo, pp, exo, seed=seed, subject=subject)
+        plant = pinch_plant(hand_exo, pp, exo, seed=seed, subject=subject, friction=friction)
         gaps = start_gaps(plant)
         short = [f for f in PINCH_FINGERS if gaps[f] < START_GAP]
         if not short:
@@ -348,7 +349,7 @@ def pinch_setup(hand_exo, *, seed: int, subject: str = "testbed",
 
 
 def pinch_plant(hand_exo, posture: PinchPosture, exo: dict, *, seed: int,
-                subject: str = "testbed") -> HandPlant:
+                subject: str = "testbed", friction: str = "soft") -> HandPlant:
     """The pinch plant: the instrumented block at ``posture``, the fingers at ``exo``.
 
     Parameters
@@ -363,6 +364,8 @@ def pinch_plant(hand_exo, posture: PinchPosture, exo: dict, *, seed: int,
         The plant's seed.
     subject : str
         ``"testbed"`` or ``"human"``.
+    friction : str
+        MuJoCo's friction, ``"soft"`` or ``"no_slip"`` (``HandPlant(friction=)``).
 
     Returns
     -------
@@ -385,7 +388,7 @@ def pinch_plant(hand_exo, posture: PinchPosture, exo: dict, *, seed: int,
                        half[0] ** 2 + half[1] ** 2]) * mass / 3.0
     core = _Core("box", half, None, mass, (0.0, 0.0, 0.0), inertia, 0.8)
     return HandPlant(seed=seed, subject=subject, mode="full", obj=core, obj_pose=T, exo=exo,
-                     force_sensor=plates)
+                     force_sensor=plates, friction=friction)
 
 
 def start_gaps(plant: HandPlant) -> dict[str, float]:
@@ -429,8 +432,12 @@ def pinch_reference(t: float, mean: float = PINCH_MEAN, amplitude: float = PINCH
 
 def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
                      variants: Iterable[str] = tuple(PINCH_VARIANTS),
-                     duration: float = PINCH_DURATION, hand_exo=None) -> dict[str, float]:
+                     duration: float = PINCH_DURATION, hand_exo=None,
+                     friction: str = "soft") -> dict[str, float]:
     """Run the pinch-force task per seed and variant; flat metrics, as in ``results.json``.
+
+    ``friction``: the plant's MuJoCo friction (``HandPlant(friction=)``; the task's is
+    ``"soft"``).
 
     Returns
     -------
@@ -458,7 +465,7 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
         rmses, biases, contact, sat = [], [], [], []
         for seed in seeds:
             r = pinch_run(hx, seed=seed, subject=subject, variant=v, duration=duration,
-                          posture=posture)
+                          posture=posture, friction=friction)
             out[f"hand_pinch_force_rmse_{v}_seed{seed}"] = r["rmse"]
             out[f"hand_pinch_force_bias_{v}_seed{seed}"] = r["bias"]
             out[f"hand_pinch_force_contact_{v}_seed{seed}"] = r["contact"]
@@ -478,13 +485,14 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
               duration: float = PINCH_DURATION, posture: PinchPosture | None = None,
               mean: float = PINCH_MEAN, amplitude: float = PINCH_AMPLITUDE,
               period: float = PINCH_PERIOD, score_from: float = PINCH_SCORE_FROM,
-              frames: float | None = None) -> dict:
+              frames: float | None = None, friction: str = "soft") -> dict:
     """One pinch run, scored from ``score_from`` [s] into the tracking.
 
     ``mean``, ``amplitude`` [N] and ``period`` [s] shape the commanded force
     (:func:`pinch_reference`); ``duration`` [s] is the tracking's length (after the close
     and the blend). ``frames`` [1/s]: also record the run for a replay at that rate
-    (:func:`record_frame`; None: not).
+    (:func:`record_frame`; None: not). ``friction``: the plant's MuJoCo friction
+    (``HandPlant(friction=)``; ``"soft"``, the default, is what the task runs).
 
     Returns a dict: ``rmse``, ``bias`` [N] of the load cells' normal force against f_d (the two
     fingers pooled); ``contact``, the share of scored samples a plate reads more than
@@ -493,7 +501,8 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     ``frames``, ``frames``: the recording (:func:`stack_frames`).
     """
     rate = None if frames is None else _frame_rate(frames)  # checked before the set-up
-    plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture)
+    plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture,
+                                      friction=friction)
     # the hand's orientation is known (as the single-finger tasks know theirs): the links'
     # weight is fed forward
     ctrl = HandGraspController(hand_exo, contacts, dt=plant.timestep, posture=pp.q,

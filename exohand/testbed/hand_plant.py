@@ -60,13 +60,21 @@ from .._validate import as_float, as_seed, as_vector, check_name, rigid_transfor
 from ..errors import AssemblyError, InvalidInputError, ModelError
 from .plant import Parameter, override_values
 
-__all__ = ["ACTUATED", "FINGERS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
+__all__ = ["ACTUATED", "FINGERS", "FRICTIONS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
            "SUBJECTS", "SceneGeom", "hand_parameter_table", "object_spec_fields",
            "sample_hand_parameters"]
 
 FINGERS = ("index", "middle", "thumb")
 MODES = ("full", "built")
 SUBJECTS = ("human", "testbed")
+# MuJoCo's friction, two ways (HandPlant(friction=)): "soft" as MuJoCo's defaults leave it (its
+# friction is a soft constraint, so a tangential load inside the cone slides slowly: a held
+# object creeps), "no_slip" with the grasp physics check's settings (grasp.physics.IMPRATIO and
+# NOSLIP_ITERATIONS; a test checks they agree): impratio 10 and MuJoCo's no-slip pass, which
+# removes that creep.
+FRICTIONS = ("soft", "no_slip")
+NO_SLIP_IMPRATIO = 10.0
+NO_SLIP_ITERATIONS = 20
 SHAPES = ("sphere", "cylinder", "box", "ellipsoid", "capsule", "mesh")
 # The exo joints of each module, in exo order (qe[i] mainly drives finger joint i).
 EXO_KINDS = {"index": ("mcp_abad", "mcp", "pip", "dip"),
@@ -445,6 +453,12 @@ class HandPlant:
         (:attr:`HandMeasurement.object_force`). Each plate is :data:`PLATE_THICKNESS` thick
         and :data:`PLATE_HALF_WIDTH` wide (half), adds :data:`PLATE_MASS` to the object, touches the
         hand like the object does; readings carry :data:`FORCE_NOISE`.
+    friction : str
+        MuJoCo's friction (:data:`FRICTIONS`): ``"soft"`` (default; MuJoCo's impratio 1 and no
+        no-slip pass: a tangential load inside the friction cone creeps, ≈ 1 mm in 50 ms for a
+        20 g ball held in a tripod, ``benchmarks/README.md``) or ``"no_slip"`` (the grasp
+        physics check's: impratio :data:`NO_SLIP_IMPRATIO` and :data:`NO_SLIP_ITERATIONS`
+        no-slip iterations; ≈ 25 % more time a step).
     """
 
     def __init__(self, *, seed: int = 0, subject: str = "human", mode: str = "full",
@@ -452,8 +466,9 @@ class HandPlant:
                  gravity_hand: tuple[float, float, float] = PALM_DOWN,
                  exo: dict | None = None, settle: float = 0.0,
                  values: dict[str, float] | None = None,
-                 force_sensor: dict | None = None):
+                 force_sensor: dict | None = None, friction: str = "soft"):
         self.seed = as_seed(seed)
+        self.friction = check_name(friction, FRICTIONS, "friction")
         self.subject = check_name(subject, SUBJECTS, "subject")
         self.mode = check_name(mode, MODES, "mode")
         g = as_vector(np.asarray(gravity_hand, dtype=float) if not isinstance(
@@ -485,6 +500,9 @@ class HandPlant:
 
         self.model, self.braced = _build(v, subject=self.subject, mode=self.mode, gravity=g,
                                          obj=self.object, T=T, plates=self.force_sensor)
+        if self.friction == "no_slip":
+            self.model.opt.impratio = NO_SLIP_IMPRATIO
+            self.model.opt.noslip_iterations = NO_SLIP_ITERATIONS
         self.data = mujoco.MjData(self.model)
         self._names = _joint_names(self.model, self.mode)
         self._qadr = {mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j):
@@ -517,7 +535,7 @@ class HandPlant:
                f"mu={self.object['friction']:g}")
         return (f"HandPlant(seed={self.seed}, subject={self.subject!r}, mode={self.mode!r}, "
                 f"motors={len(self._motors)}, loops={self.model.neq - self._n_other_eq}, "
-                f"{attach}, {obj}, timestep={v['timestep']:g} s)")
+                f"{attach}, {obj}, friction={self.friction!r}, timestep={v['timestep']:g} s)")
 
     @property
     def timestep(self) -> float:
