@@ -5,13 +5,15 @@ Prints a Markdown table (paste it into benchmarks/README.md). Both plants run fo
 of 0.25 ms per control step plus their sensor read-out; the hand plant's rows also read the
 contact forces on the object. Rows marked "no creep" are ``HandPlant(friction="no_slip")``
 (the grasp physics check's impratio and no-slip pass), the others the default ``"soft"``
-(impratio 1, no no-slip pass).
+(impratio 1, no no-slip pass); the two are also timed in alternating blocks (the last lines:
+the ratio of their times under the same load).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +54,40 @@ def main() -> None:
     print("| --- | --- | --- |")
     for label, nv, us in rows:
         print(f"| {label} | {nv} | {us:.0f} |")
+    print()
+    for subject, obj in (("testbed", None), ("human", _Ball())):
+        ratios = _paired(subject, obj)
+        q1, med, q3 = np.percentile(ratios, [25, 50, 75])
+        print(f"no creep / soft, {subject} full{', ball held' if obj else ''}: median "
+              f"x{med:.2f} (quartiles x{q1:.2f}-x{q3:.2f}) over {len(ratios)} interleaved "
+              f"blocks of {BLOCK} steps")
+
+
+BLOCK, BLOCKS = 100, 40
+
+
+def _paired(subject: str, obj) -> np.ndarray:
+    """Per block, the no-slip plant's time over the soft one's, the two timed in turn.
+
+    Alternating blocks of :data:`BLOCK` steps on the two plants (the same seed and posture)
+    puts both under the same machine load, which the separate rows above do not.
+    """
+    plants = [HandPlant(seed=1, subject=subject, obj=obj, friction=f)
+              for f in ("soft", "no_slip")]
+    cmds = [p.motor_centers() for p in plants]
+    for p, c in zip(plants, cmds, strict=True):  # warm up
+        for _ in range(BLOCK):
+            p.step(c)
+    ratios = []
+    for _ in range(BLOCKS):
+        t = []
+        for p, c in zip(plants, cmds, strict=True):
+            t0 = time.perf_counter_ns()
+            for _ in range(BLOCK):
+                p.step(c)
+            t.append(time.perf_counter_ns() - t0)
+        ratios.append(t[1] / t[0])
+    return np.array(ratios)
 
 
 if __name__ == "__main__":

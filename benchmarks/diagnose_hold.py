@@ -19,6 +19,7 @@ ones at the release.
                                        [--tangential-stiffness 100] [--squeeze 2] [--exact]
                                        [--contact-from-run] [--frictionless] [--weightless]
                                        [--midpoint all|PREFIX,...] [--object-stiffness K]
+                                       [--object-source pads|mocap] [--finger-damping B]
                                        [--no-creep] [--drives] [--statics] [--trace]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
@@ -30,12 +31,13 @@ from __future__ import annotations
 import argparse
 import math
 
+import mujoco
 import numpy as np
 
 import exohand as eh
 from exohand import grasp
 from exohand.control.grasp import GraspContact, HandGraspController
-from exohand.testbed.hand_plant import HandPlant, hand_parameter_table
+from exohand.testbed.hand_plant import BRACED, HandPlant, hand_parameter_table
 
 FLEXION = {"thumb": (1, 3, 4), "index": (1, 2, 3), "middle": (1, 2, 3)}
 ORIENTATIONS = {"palm up": (0.0, -9.81, 0.0), "palm sideways": (0.0, 0.0, -9.81),
@@ -76,23 +78,20 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
         q[list(FLEXION[f])] -= OPENING
         start[f] = hx.modules[f].exo_angles(hx.modules[f].finger.clip(q))
     ball = grasp.Sphere(radius=obj.radius - shrink, mass=mass).spec(friction=0.8)
-    # --exact: the plant's geometry as the controller's model has it (segment-length errors
-    # and exo mount offsets zeroed; a diagnostic of what the model's geometry error costs)
-    values = ({f"{k}_{f}": 0.0 for k in ("proximal_error", "middle_error", "mount_dx",
-                                          "mount_dy") for f in ("index", "middle", "thumb")}
-              if exact else None)
+    table = hand_parameter_table("testbed")
+    values = {}
+    if midpoint:  # --midpoint: those parameters at their range's middle (first: the options
+        # below override it)
+        values.update({k: 0.5 * (p.low + p.high) for k, p in table.items()
+                       if "all" in midpoint or k.startswith(midpoint)})
+    if exact:  # --exact: the plant's geometry as the controller's model has it (segment-length
+        # errors and exo mount offsets zeroed; what the model's geometry error costs)
+        kinds = ("proximal_error", "middle_error", "mount_dx", "mount_dy")
+        values.update({f"{k}_{f}": 0.0 for k in kinds for f in ("index", "middle", "thumb")})
     if frictionless:  # --frictionless: no sheath friction, no finger-joint dry friction
-        names = hand_parameter_table("testbed")
-        values = dict(values or {}, **{k: 0.0 for k in names
-                                       if k.startswith(("sheath_mu_", "finger_friction_"))})
-    if midpoint:  # --midpoint: those parameters at their range's middle (the model's value)
-        table = hand_parameter_table("testbed")
-        values = dict(values or {}, **{k: 0.5 * (p.low + p.high) for k, p in table.items()
-                                       if "all" in midpoint or k.startswith(midpoint)})
+        values.update({k: 0.0 for k in table if k.startswith(("sheath_mu_", "finger_friction_"))})
     if finger_damping is not None:  # --finger-damping: every finger joint's, N m s/rad
-        table = hand_parameter_table("testbed")
-        values = dict(values or {}, **{k: finger_damping for k in table
-                                       if k.startswith("finger_damping_")})
+        values.update({k: finger_damping for k in table if k.startswith("finger_damping_")})
     plant = HandPlant(seed=seed, subject="testbed", obj=ball, obj_pose=T, exo=start,
                       gravity_hand=gravity, values=values,
                       friction="no_slip" if no_creep else "soft")
@@ -102,6 +101,9 @@ def run(hx, plan, T, obj, seed: int, gravity, mass: float, hold: float, shrink: 
             if b != plant._layout.object_body and not model.body(b).name.startswith("motor_"):
                 model.body_mass[b] *= 1e-3
                 model.body_inertia[b] *= 1e-3
+        # the constants MuJoCo derives from the masses (the constraints' softness uses them),
+        # on a scratch MjData so that the plant's state is left as it is
+        mujoco.mj_setConst(model, mujoco.MjData(model))
     if condim is not None:  # --condim: the compiled model's ball geom edited (a diagnostic)
         plant.model.geom_condim[plant.model.geom("object").id] = condim
     options = {"tangential_stiffness": tangential}
@@ -199,7 +201,8 @@ def _delivery_error(plant, ctrl, hx, f: str, m) -> float:
 
     Each SEA's true torque (the plant's own spring law, dead band and offsets, at the true motor
     and exo angles) less the controller's demand, mapped to a force on the object by the
-    model's chain at the true posture (least squares over the finger's four exo joints).
+    model's chain at the finger posture the model gives for the true exo angles (least
+    squares over the finger's four exo joints).
     """
     v, module = plant.values, hx.modules[f]
     tau = []
@@ -227,13 +230,16 @@ def _statics(plant, ctrl, hx, f: str, m, c) -> tuple[float, float, float, float]
     to those torques [m], the force error that torque error alone makes through the map (least
     squares) [N], the pad force's error [N]). τ_c: MuJoCo's contact forces on the finger's
     links through their joint Jacobians (``mujoco.mj_jac``) at the true angles; τ_plan: the
-    planned force at the planned contact point through the controller's contact Jacobian at
-    the same angles. What the torque error leaves of the force error is the contact's place.
+    contact's planned force (without the tangential-stiffness term of
+    ``--tangential-stiffness``) at the controller's contact point (the plan's, or
+    ``--contact-from-run``'s) through the controller's contact Jacobian at the same angles. A
+    braced thumb joint (a revolute brace) is left out. What the torque error leaves of the
+    force error is the contact's place.
     """
     import mujoco
 
     model, data, lay = plant.model, plant.data, plant._layout
-    names = plant.joint_names["finger"][f]
+    names = tuple(j for j in plant.joint_names["finger"][f] if j != BRACED)
     dofs = [int(model.joint(j).dofadr[0]) for j in names]
     bodies = {b for b in range(model.nbody) if any(
         int(model.jnt_bodyid[model.joint(j).id]) == b for j in names)}

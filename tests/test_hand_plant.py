@@ -191,7 +191,8 @@ def test_no_slip_friction_stops_the_held_ball_creeping_where_soft_friction_lets_
         for _ in range(300):
             plant.step(cmd)
         plant.release_object()
-        for _ in range(500):  # the ball rolls into the grasp (~13-15 mm), then ...
+        for _ in range(500):  # the ball rolls into the grasp (13-15 mm from its planned place
+            # after these 0.5 s; ~12 mm in `held`, 1 s after a shorter squeeze), then ...
             m = plant.step(cmd)
         settled = m.true_object_pose[:3, 3].copy()
         for _ in range(500):  # ... 0.5 s at rest in the grasp

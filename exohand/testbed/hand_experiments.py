@@ -46,11 +46,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import positive
+from .._validate import check_name, positive
 from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
 from ..errors import AssemblyError, InvalidInputError, ModelError
-from .hand_plant import CONTROL_DT, FINGERS, PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
+from .hand_plant import CONTROL_DT, FINGERS, FRICTIONS, PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
 
 __all__ = ["PINCH_VARIANTS", "PinchPosture", "hand_pinch_force", "pinch_plant", "pinch_posture",
            "pinch_setup", "start_gaps"]
@@ -437,7 +437,7 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
     """Run the pinch-force task per seed and variant; flat metrics, as in ``results.json``.
 
     ``friction``: the plant's MuJoCo friction (``HandPlant(friction=)``; the task's is
-    ``"soft"``).
+    ``"soft"``). The keys do not name it: keep runs on different frictions apart.
 
     Returns
     -------
@@ -450,6 +450,7 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
     from ..exo.hand_exo import HandExo
     from ..hand.hand import Hand
 
+    check_name(friction, FRICTIONS, "friction")
     variants = tuple(variants)
     for v in variants:
         if v not in PINCH_VARIANTS:
@@ -501,6 +502,7 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     ``frames``, ``frames``: the recording (:func:`stack_frames`).
     """
     rate = None if frames is None else _frame_rate(frames)  # checked before the set-up
+    check_name(friction, FRICTIONS, "friction")
     plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture,
                                       friction=friction)
     # the hand's orientation is known (as the single-finger tasks know theirs): the links'

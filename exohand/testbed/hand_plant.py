@@ -61,8 +61,8 @@ from ..errors import AssemblyError, InvalidInputError, ModelError
 from .plant import Parameter, override_values
 
 __all__ = ["ACTUATED", "FINGERS", "FRICTIONS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
-           "SUBJECTS", "SceneGeom", "hand_parameter_table", "object_spec_fields",
-           "sample_hand_parameters"]
+           "NO_SLIP_IMPRATIO", "NO_SLIP_ITERATIONS", "SUBJECTS", "SceneGeom",
+           "hand_parameter_table", "object_spec_fields", "sample_hand_parameters"]
 
 FINGERS = ("index", "middle", "thumb")
 MODES = ("full", "built")
@@ -455,10 +455,11 @@ class HandPlant:
         hand like the object does; readings carry :data:`FORCE_NOISE`.
     friction : str
         MuJoCo's friction (:data:`FRICTIONS`): ``"soft"`` (default; MuJoCo's impratio 1 and no
-        no-slip pass: a tangential load inside the friction cone creeps, ≈ 1 mm in 50 ms for a
-        20 g ball held in a tripod, ``benchmarks/README.md``) or ``"no_slip"`` (the grasp
-        physics check's: impratio :data:`NO_SLIP_IMPRATIO` and :data:`NO_SLIP_ITERATIONS`
-        no-slip iterations; ≈ 25 % more time a step).
+        no-slip pass: a tangential load inside the friction cone creeps — a 20 g ball at rest
+        in a squeezed tripod drifts 0.68 mm in 0.5 s, ``tests/test_hand_plant.py``) or
+        ``"no_slip"`` (the grasp physics check's: impratio :data:`NO_SLIP_IMPRATIO` and
+        :data:`NO_SLIP_ITERATIONS` no-slip iterations; < 1 µm there, ≈ 25 % more time a step,
+        ``benchmarks/bench_hand_plant.py``).
     """
 
     def __init__(self, *, seed: int = 0, subject: str = "human", mode: str = "full",
