@@ -310,6 +310,26 @@ def test_holding_fit(exo, motor, n):
     check(HOLDING.deflection, *e)
 
 
+HX = eh.HandExo.maestro(HAND)
+
+
+@fuzz(80)
+@given(x=vector(4, st.floats(-1e-3, 1e-3)), tau=vector(4, st.floats(-0.1, 0.1)),
+       n=st.integers(0, 120), finger=st.sampled_from(["index", "thumb", "ring", 3, None]),
+       min_torque=scalar(st.floats(0.0, 0.05)))
+def test_drive_calibration_fit(x, tau, n, finger, min_torque):
+    from exohand.control.drive_calibration import fit_drives
+
+    if (isinstance(x, np.ndarray) and x.shape == (4,) and x.dtype == np.float64
+            and isinstance(tau, np.ndarray) and tau.shape == (4,) and tau.dtype == np.float64):
+        # Grow the (4,) draws into (n, 4) logs with a spread (a ramp), as a grasp's log has.
+        ramp = np.linspace(0.0, 1.0, n)[:, None]
+        x, tau = x + 1e-4 * ramp, tau * (0.2 + ramp)
+    out = check(fit_drives, HX, {finger: x}, {finger: tau}, min_torque=min_torque)
+    if out is not None:
+        assert all(np.isfinite([r.rate, r.edge, r.rms]).all() for r in out[1][finger])
+
+
 @fuzz(150)
 @given(cmd=vector(2, st.floats(-1.0, 1.0)), measured=vector(6), desired=vector(6))
 def test_testbed_and_metrics(cmd, measured, desired):

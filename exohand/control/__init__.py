@@ -3,10 +3,11 @@
 :mod:`.nominal` holds the controllers' nominal models (never the plant); :mod:`.controllers` the
 seed's PI, PI + backlash inverse, linear map, model-based position and fingertip force
 controllers and the fingertip impedance; :mod:`.calibration` identifies offsets and lengths from
-logged runs; :mod:`.holding` the free-space holding map (motor zeros + passive torque).
+logged runs; :mod:`.drive_calibration` the SEA drives' spring rates and dead-band edges from a
+logged grasp; :mod:`.holding` the free-space holding map (motor zeros + passive torque).
 """
 
-from . import calibration, controllers, holding, nominal
+from . import calibration, controllers, drive_calibration, holding, nominal
 from .controllers import (
     MOTOR_LIMITS,
     ExoFeedback,
@@ -25,5 +26,6 @@ from .nominal import ModelSet, nominal_models
 
 __all__ = ["MOTOR_LIMITS", "ExoFeedback", "ExoFeedbackBacklash", "ExoMaps", "FingertipForce",
            "FingertipImpedance", "FingertipPosition", "LinearFingerFeedback", "ModelBased",
-           "ModelSet", "MotorLimits", "calibration", "controllers", "holding", "nominal",
+           "ModelSet", "MotorLimits", "calibration", "controllers", "drive_calibration", "holding",
+           "nominal",
            "nominal_models", "planar_projection", "project_planar_ik"]

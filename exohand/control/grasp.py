@@ -41,8 +41,10 @@ Variants
     cell, ``meas.object_force``): f = f_d + n ∫ k_f n·(f_d − f̂) dt, in the force phase only.
 ``model``
     ``"nominal"`` only: the controller's models are the :class:`HandExo` it is given (its
-    drives' springs, pulleys, dead bands). No hand-level calibration exists yet (the
-    single-finger :mod:`.calibration` fits a 2-DOF finger); ``"calibrated"`` raises.
+    drives' springs, pulleys, dead bands). The calibrated variant is the same controller on a
+    :class:`HandExo` whose drives were fitted to a logged grasp
+    (:func:`exohand.control.drive_calibration.fit_drives`: each SEA's spring rate and the
+    dead-band edge it works on); ``"calibrated"`` as a ``model`` raises.
 
 Inputs are plain data (any object with the attributes named), never a plant: ``meas.motor``
 and ``meas.exo`` (finger name → readings [rad], in the module's :attr:`joint_names` order) and,
@@ -122,7 +124,9 @@ class HandGraspController:
     force_sensor : bool
         Close an integral loop on the measured normal force (``meas.object_force``).
     model : str
-        ``"nominal"`` (the only one available).
+        ``"nominal"`` (the only one): the controller's models are the :class:`HandExo` it is
+        given. A calibrated one is a :class:`HandExo` with fitted drives
+        (:func:`exohand.control.drive_calibration.fit_drives`).
     posture : dict, optional
         Finger name → finger angles [rad] at which its contact point touches the object: the
         close phase's target, and where the contact point sits on the distal segment (its
@@ -166,7 +170,8 @@ class HandGraspController:
         if hand_exo.mode != "full":
             raise InvalidInputError("HandGraspController needs a HandExo in mode 'full' (every "
                                     f"exo joint actuated), got mode {hand_exo.mode!r}")
-        check_name(model, MODELS, "model (no hand-level calibration exists yet)")
+        check_name(model, MODELS, "model (a calibrated model is a HandExo with fitted drives, "
+                                  "control.drive_calibration.fit_drives)")
         self.model = model
         if not isinstance(contacts, dict) or not contacts:
             raise InvalidInputError(f"contacts must be a dict of finger name to GraspContact, "
@@ -432,17 +437,7 @@ class HandGraspController:
             if self.K_t > 0.0 and blend > 0.0 and f in self._offset:
                 f_d = f_d + self._tangential(f, fi, qf, c, T_distal)
             F = blend * f_d
-            # J_fe once a step: the contact force and the links' weight both go down it
-            qe_model, J = (module.exo_angles_and_jacobian(qf)
-                           if self.interaction and f in self._offset else (None, None))
-            tau = tau_post + self._exo_torques(f, qf, F, J, Jc)
-            if f in self._weight:  # the links' weight, held down the same chain
-                model, data = self._weight[f]
-                tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf),
-                                         J)
-                if self._exo_weight is not None:
-                    tau = tau + self._exo_weight.torques(
-                        f, module.exo_angles(qf) if qe_model is None else qe_model)
+            tau = self._load(f, module, qf, F, Jc, tau_post)
             tau_hat = self.sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt
@@ -456,6 +451,56 @@ class HandGraspController:
             out[f] = clipped
         self.time = t + self.dt
         return out
+
+    def _load(self, f: str, module, qf: np.ndarray, F: np.ndarray, Jc: np.ndarray | None,
+              start: np.ndarray | float = 0.0) -> np.ndarray:
+        """``start`` + the exo torques [N·m] carrying the contact force and the links' weight.
+
+        The step's chain (forces → finger torques → exo torques) at ``qf`` for the force ``F``;
+        ``start`` is the step's posture term, added first (the order the step always used).
+        """
+        # J_fe once: the contact force and the links' weight both go down it
+        qe_model, J = (module.exo_angles_and_jacobian(qf)
+                       if self.interaction and f in self._offset else (None, None))
+        tau = start + self._exo_torques(f, qf, F, J, Jc)
+        if f in self._weight:  # the links' weight, held down the same chain
+            model, data = self._weight[f]
+            tau = tau + self._to_exo(f, qf, pin.computeGeneralizedGravity(model, data, qf), J)
+            if self._exo_weight is not None:
+                tau = tau + self._exo_weight.torques(
+                    f, module.exo_angles(qf) if qe_model is None else qe_model)
+        return tau
+
+    def load_torques(self, finger: str, qe: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """Exo torques [N·m] that statically carry a contact force and the links' weight.
+
+        What each SEA carries when the finger, at exo readings ``qe`` [rad], presses the object
+        with ``force`` (hand frame, on the object [N]; a load cell's reading) and holds its
+        links' weight: the step's own chain without its posture term. A drive calibration
+        (:func:`exohand.control.drive_calibration.fit_drives`) regresses the cable stretch on it.
+        """
+        check_name(finger, self.contacts, "finger")
+        module = self._modules[finger]
+        qe = as_vector(qe, self._n[finger], "qe", "rad")
+        force = as_vector(force, 3, "force", "N")
+        qf = module.finger.clip(module.finger_angles(qe))
+        Jc = self._contact_state(finger, qf)[0] if finger in self._offset else None
+        return self._load(finger, module, qf, force, Jc)
+
+    def sea_stretch(self, finger: str, motor: np.ndarray, qe: np.ndarray) -> np.ndarray:
+        """Each SEA's cable stretch [m] as :meth:`sea_torques` reads it, before the dead band.
+
+        x = r_m (θ_m − z) − r_j (θ_e − θ_j0), z the motor zeros read at the first step (zero
+        before it): 0 at the first step, where the springs are taken to be unloaded.
+        """
+        check_name(finger, self.contacts, "finger")
+        n = self._n[finger]
+        motor = as_vector(motor, n, "motor", "rad")
+        qe = as_vector(qe, n, "qe", "rad")
+        zero = np.zeros(n) if self._zero is None else self._zero[finger]
+        return np.array([d.sea.r_m * (m - z) - d.sea.r_j * (e - d.sea.theta_j0)
+                         for d, m, e, z in zip(self._drives[finger], motor, qe, zero,
+                                               strict=True)])
 
     def _tangential(self, f: str, fi, qf: np.ndarray, c: GraspContact,
                     T_distal: np.ndarray | None = None) -> np.ndarray:

@@ -449,7 +449,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "fingertip_surface": SURFACE_VARIANTS,
     "model_evaluation": ("nominal",),
     # the hand plant (exohand.testbed.hand_experiments): run by ``reproduce(hand=True)``
-    "hand_pinch_force": ("chain", "no_interaction", "chain_sensor", "no_interaction_sensor"),
+    "hand_pinch_force": ("chain", "no_interaction", "chain_sensor", "no_interaction_sensor",
+                         "chain_calibrated"),
     "motor_tracking": ("servo",),
 }
 # The fingertip metric without a variant suffix is this variant's (the seed's §VI remedy:
@@ -1358,7 +1359,8 @@ HAND_RESULT_METRICS = tuple(f"hand_pinch_force_{m}_{v}" for v in VARIANTS["hand_
 _HAND_VARIANTS = {"chain": "through the exo's force chain (the interaction model)",
                   "no_interaction": "exo torques = finger torques (no interaction model)",
                   "chain_sensor": "the chain + the load cells' integral loop",
-                  "no_interaction_sensor": "no interaction model + the load cells' loop"}
+                  "no_interaction_sensor": "no interaction model + the load cells' loop",
+                  "chain_calibrated": "the chain on drives fitted to a calibration run"}
 _HAND_MEASURES = {"rmse_n": "pinch force RMSE (plates' normal force vs commanded)",
                   "bias_n": "its constant part (mean error)",
                   "contact_pct": "samples with a plate in contact",

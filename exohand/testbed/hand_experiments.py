@@ -52,7 +52,8 @@ from ..control.grasp import GraspContact, HandGraspController
 from ..errors import AssemblyError, InvalidInputError, ModelError
 from .hand_plant import CONTROL_DT, FINGERS, FRICTIONS, PLATE_HALF_WIDTH, PLATE_THICKNESS, HandPlant
 
-__all__ = ["PINCH_VARIANTS", "PinchPosture", "hand_pinch_force", "pinch_plant", "pinch_posture",
+__all__ = ["CALIBRATED", "PINCH_VARIANTS", "PinchPosture", "calibration_reference",
+           "hand_pinch_force", "pinch_calibration", "pinch_plant", "pinch_posture",
            "pinch_setup", "start_gaps"]
 
 PINCH_FINGERS = ("thumb", "index")
@@ -88,7 +89,13 @@ PINCH_VARIANTS = {  # name → HandGraspController options
     "no_interaction": {"interaction": False, "force_sensor": False, **_K_T},
     "chain_sensor": {"interaction": True, "force_sensor": True, **_K_T},
     "no_interaction_sensor": {"interaction": False, "force_sensor": True, **_K_T},
+    # the chain on drives fitted to a calibration run first (pinch_calibration)
+    "chain_calibrated": {"interaction": True, "force_sensor": False, **_K_T},
 }
+CALIBRATED = frozenset({"chain_calibrated"})  # the variants that calibrate the drives first
+# The calibration run's reference (pinch_calibration): a slow triangle CAL_LOW → CAL_HIGH →
+# CAL_LOW over CAL_DURATION, wider than the task's 0.5–2 N and not its sinusoid [N], [N], [s]
+CAL_LOW, CAL_HIGH, CAL_DURATION = 0.3, 2.5, 2.0
 
 
 class PinchPosture(NamedTuple):
@@ -499,10 +506,18 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     fingers pooled); ``contact``, the share of scored samples a plate reads more than
     :data:`CONTACT_FORCE` (fingers pooled); ``saturation``, the share of scored steps with a
     thumb or index motor command at its limit; traces ``t``, ``desired``, ``measured``; with
-    ``frames``, ``frames``: the recording (:func:`stack_frames`).
+    ``frames``, ``frames``: the recording (:func:`stack_frames`); for a calibrated variant
+    (:data:`CALIBRATED`), ``drive_fits``: what :func:`pinch_calibration` fitted.
     """
     rate = None if frames is None else _frame_rate(frames)  # checked before the set-up
     check_name(friction, FRICTIONS, "friction")
+    check_name(variant, PINCH_VARIANTS, "pinch variant")
+    fits = None
+    if variant in CALIBRATED:  # the drives fitted on a calibration run of the same set-up
+        pp = pinch_posture(hand_exo) if posture is None else posture
+        hand_exo, fits = pinch_calibration(hand_exo, seed=seed, subject=subject, posture=pp,
+                                           friction=friction)
+        posture = pp
     plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture,
                                       friction=friction)
     # the hand's orientation is known (as the single-finger tasks know theirs): the links'
@@ -541,7 +556,53 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
            "t": np.array(t_log), "desired": d[:, 0], "measured": y}
     if every is not None:
         out["frames"] = stack_frames(plant, recorded)
+    if fits is not None:
+        out["drive_fits"] = fits
     return out
+
+
+def calibration_reference(t: float) -> float:
+    """The calibration run's commanded normal force at ``t`` [s] into it [N]: a triangle."""
+    u = min(max(t / CAL_DURATION, 0.0), 1.0)
+    return CAL_LOW + (CAL_HIGH - CAL_LOW) * (1.0 - abs(2.0 * u - 1.0))
+
+
+def pinch_calibration(hand_exo, *, seed: int, subject: str = "testbed",
+                      posture: PinchPosture | None = None, friction: str = "soft") -> tuple:
+    """Fit the pinch fingers' SEA drives on a calibration run: ``(HandExo, fits)``.
+
+    The task's set-up (:func:`pinch_setup`, the same seed: the lab calibrating its own device
+    before the experiment) and controller (variant ``"chain"``, nominal models) tracking its
+    own slow reference (:func:`calibration_reference`, 0.3–2.5–0.3 N over
+    :data:`CAL_DURATION`, 2 s) instead of the task's. After the close and the blend every
+    step logs each drive's cable stretch (:meth:`HandGraspController.sea_stretch`) and the
+    torque the load cell's reading puts on it through the model's chain
+    (:meth:`HandGraspController.load_torques`); then
+    :func:`exohand.control.drive_calibration.fit_drives`. The middle finger is not logged (it
+    does not touch). ``fits``: finger → each drive's :class:`DriveFit`.
+    """
+    from ..control.drive_calibration import fit_drives
+
+    plant, contacts, pp = pinch_setup(hand_exo, seed=seed, subject=subject, posture=posture,
+                                      friction=friction)
+    ctrl = HandGraspController(hand_exo, contacts, dt=plant.timestep, posture=pp.q,
+                               gravity_hand=plant.gravity_hand, **PINCH_VARIANTS["chain"])
+    hold = plant.motor_centers()["middle"]
+    start = ctrl.close_time + ctrl.blend_time
+    m = plant.measure()
+    stretch = {c: [] for c in PINCH_FINGERS}
+    torque = {c: [] for c in PINCH_FINGERS}
+    for k in range(int(round((start + CAL_DURATION) / plant.timestep))):
+        t = k * plant.timestep
+        f = calibration_reference(t - start) if t >= start else CAL_LOW
+        cmd = ctrl.step(m, forces={c: f * contacts[c].normal for c in PINCH_FINGERS})
+        cmd["middle"] = hold
+        m = plant.step(cmd)
+        if t >= start:
+            for c in PINCH_FINGERS:
+                stretch[c].append(ctrl.sea_stretch(c, m.motor[c], m.exo[c]))
+                torque[c].append(ctrl.load_torques(c, m.exo[c], m.object_force[c]))
+    return fit_drives(hand_exo, stretch, torque)
 
 
 def _frame_rate(frames) -> float:

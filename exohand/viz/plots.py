@@ -120,7 +120,8 @@ def testbed_figures(job_results, out_dir: Path) -> list[Path]:
               "feedback_no_model": "force-sensor loop, no model",
               "chain": "force chain (interaction model)", "no_interaction": "no interaction model",
               "chain_sensor": "chain + load-cell loop",
-              "no_interaction_sensor": "no interaction model + load-cell loop"}
+              "no_interaction_sensor": "no interaction model + load-cell loop",
+              "chain_calibrated": "chain, drives calibrated"}
     for task, key, joints, title, name in (
             ("exo_joint_tracking", "exo_rad", ("exo MCP", "exo PIP"),
              "exo joint tracking (seed Fig. 13)", "fig13_exo_tracking.png"),
