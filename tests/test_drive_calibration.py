@@ -9,6 +9,11 @@ from exohand.control.grasp import GraspContact, HandGraspController
 from exohand.errors import InvalidInputError
 
 
+class _Meas:
+    def __init__(self, motor, exo):
+        self.motor, self.exo = motor, exo
+
+
 @pytest.fixture(scope="module")
 def hx():
     return eh.HandExo.maestro(eh.Hand.default())
@@ -49,7 +54,6 @@ def test_known_rates_and_edges_are_recovered_and_used_by_the_controller(hx):
         qe = np.zeros(4)
         motor = np.array([(xi + d.sea.r_j * (0.0 - d.sea.theta_j0)) / d.sea.r_m
                           for xi, d in zip(x[k], cal.drives["index"], strict=True)])
-        np.testing.assert_allclose(ctrl.sea_stretch("index", motor, qe), x[k], atol=1e-15)
         np.testing.assert_allclose(ctrl.sea_torques("index", motor, qe), tau[k], atol=1e-12)
     # the nominal HandExo reads them wrong (the fit changed something)
     nominal_ctrl = HandGraspController(hx, contacts)
@@ -130,3 +134,48 @@ def test_bad_thresholds_raise_typed_errors(hx):
             fit_drives(hx, log, log, **kwargs)
     with pytest.raises(InvalidInputError, match="HandExo"):
         fit_drives("hx", log, log)
+
+
+def _controller(hx, hand, q):
+    p = hand.fingertip_in_hand("index", q, point="pad")
+    contacts = {"index": GraspContact(p, np.array([0.0, 1.0, 0.0]), np.zeros(3))}
+    return HandGraspController(hx, contacts, posture={"index": q}, close_time=0.0,
+                               blend_time=0.0, gravity_hand=np.array([0.0, -9.81, 0.0]))
+
+
+def test_load_torques_are_the_steps_chain_bit_for_bit(hx):
+    """At the first step the posture term is exactly zero (set-point = reading, no velocity)
+    and the blend complete, so the demand is the chain alone: what load_torques gives."""
+    hand = hx.hand
+    q = np.radians([5.0, 40.0, 45.0, 25.0])
+    qe = hx.modules["index"].exo_angles(q)
+    force = np.array([0.2, -0.9, 0.1])
+    ctrl = _controller(hx, hand, q)
+    ctrl.step(_Meas({"index": np.zeros(4)}, {"index": qe}), forces={"index": force})
+    tau = ctrl.load_torques("index", qe, force)
+    assert np.array_equal(ctrl.tau_d["index"], tau)
+    assert np.max(np.abs(tau)) > 1e-3  # a real load (the force and the links' weight)
+
+
+def test_the_motor_zeros_do_not_depend_on_the_fitted_drives_and_the_fit_reads_back(hx):
+    rng = np.random.default_rng(7)
+    nominal = hx.drives["index"]
+    rates = [1.3 * 2 * d.sea.k * d.sea.r_j for d in nominal]
+    edges = [0.6 * d.sea.r_m * d.backlash[0] for d in nominal]
+    x, tau = _log(hx, "index", rates, edges, rng)
+    cal, fits = fit_drives(hx, {"index": x}, {"index": tau})
+    assert all(r.fitted for r in fits["index"])
+    hand = hx.hand
+    q = np.radians([5.0, 40.0, 45.0, 25.0])
+    qe = hx.modules["index"].exo_angles(q)
+    first = _Meas({"index": np.array([0.01, -0.02, 0.03, 0.005])}, {"index": qe})
+    a, b = _controller(hx, hand, q), _controller(cal, hand, q)
+    a.step(first, forces={"index": np.zeros(3)})
+    b.step(first, forces={"index": np.zeros(3)})
+    assert np.array_equal(a._zero["index"], b._zero["index"])
+    # after the zero: the calibrated controller reads K (x − e) on the fitted side
+    motor = first.motor["index"] + np.array([0.05, 0.04, 0.06, 0.05])
+    stretch = b.sea_stretch("index", motor, qe)
+    assert np.all(stretch > np.array(edges))  # beyond each fitted edge: engaged
+    np.testing.assert_allclose(b.sea_torques("index", motor, qe),
+                               np.array(rates) * (stretch - np.array(edges)), rtol=1e-12)

@@ -311,6 +311,7 @@ def test_holding_fit(exo, motor, n):
 
 
 HX = eh.HandExo.maestro(HAND)
+FITTED = {"n": 0}  # drives fit_drives fitted in the fuzz (checked below: the fits are reached)
 
 
 @fuzz(80)
@@ -323,11 +324,13 @@ def test_drive_calibration_fit(x, tau, n, finger, min_torque):
     if (isinstance(x, np.ndarray) and x.shape == (4,) and x.dtype == np.float64
             and isinstance(tau, np.ndarray) and tau.shape == (4,) and tau.dtype == np.float64):
         # Grow the (4,) draws into (n, 4) logs with a spread (a ramp), as a grasp's log has.
+        # (slope 1e3·τ_i N·m/m: inside the fit's accepted rates for |τ_i| of 0.01-0.17 N·m)
         ramp = np.linspace(0.0, 1.0, n)[:, None]
-        x, tau = x + 1e-4 * ramp, tau * (0.2 + ramp)
+        x, tau = x + 1e-3 * ramp, tau * (0.2 + ramp)
     out = check(fit_drives, HX, {finger: x}, {finger: tau}, min_torque=min_torque)
     if out is not None:
         assert all(np.isfinite([r.rate, r.edge, r.rms]).all() for r in out[1][finger])
+        FITTED["n"] += sum(r.fitted for r in out[1][finger])
 
 
 @fuzz(150)
@@ -445,6 +448,10 @@ def test_issue19_native_calls_in_a_subprocess():
     CALLS["n"] += len(results)
     bad = [(call, r) for call, r in zip(todo, results, strict=True) if r[0] not in ("ok", "typed")]
     assert not bad, bad[:5]
+
+
+def test_the_drive_fuzz_reached_fitted_drives():
+    assert FITTED["n"] > 0
 
 
 def test_enough_calls_were_made():

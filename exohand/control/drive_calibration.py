@@ -24,6 +24,14 @@ gives a rate outside [1/4, 4]× the nominal one or an edge on the wrong side of 
 nominal values; :class:`DriveFit` says which and why. The other side of a fitted band keeps
 its nominal edge (a grasp loads one side). Written here by hand: a straight-line fit per drive,
 no library does this model.
+
+What a fitted edge is relative to: x is measured from the motor zeros the controller reads at
+its first step (``z = θ_m − r_j (θ_e − θ_j0) / r_m``, which no fitted number changes: k enters
+only through the torque). So the edge holds for a run that starts as the logged one did — the
+same device and set-up, its springs unloaded at the first reading (the pinch's calibration and
+task runs: the same seed and start). The unfitted side keeps its nominal edge relative to that
+same zero, as wrong as it was. A fitted rate also changes the torque loop's gain and the
+spring-law feed-forward, which use k.
 """
 
 from __future__ import annotations

@@ -476,8 +476,11 @@ class HandGraspController:
 
         What each SEA carries when the finger, at exo readings ``qe`` [rad], presses the object
         with ``force`` (hand frame, on the object [N]; a load cell's reading) and holds its
-        links' weight: the step's own chain without its posture term. A drive calibration
+        links' weight: the step's own chain without its posture term (bit for bit, a test
+        checks it). A drive calibration
         (:func:`exohand.control.drive_calibration.fit_drives`) regresses the cable stretch on it.
+        Like a step, it may move :class:`ExoLinksWeight`'s reuse anchor (its 0.01 rad cache):
+        call it at the exo angles of the step it logs.
         """
         check_name(finger, self.contacts, "finger")
         module = self._modules[finger]
