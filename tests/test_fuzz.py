@@ -314,19 +314,29 @@ HX = eh.HandExo.maestro(HAND)
 FITTED = {"n": 0}  # drives fit_drives fitted in the fuzz (checked below: the fits are reached)
 
 
+# well-formed logs more often than vector()'s mix gives them (to reach the fits), and its junk
+_GOOD_X = hnp.arrays(np.float64, 4, elements=st.floats(-1e-3, 1e-3))
+_GOOD_TAU = hnp.arrays(np.float64, 4, elements=st.floats(0.02, 0.1))
+
+
 @fuzz(80)
-@given(x=vector(4, st.floats(-1e-3, 1e-3)), tau=vector(4, st.floats(-0.1, 0.1)),
-       n=st.integers(0, 120), finger=st.sampled_from(["index", "thumb", "ring", 3, None]),
-       min_torque=scalar(st.floats(0.0, 0.05)))
+@given(x=st.one_of(_GOOD_X, _GOOD_X, vector(4, st.floats(-1e-3, 1e-3))),
+       tau=st.one_of(_GOOD_TAU, _GOOD_TAU, vector(4, st.floats(-0.1, 0.1))),
+       n=st.one_of(st.integers(50, 200), st.integers(0, 49)),  # a fit needs 50 samples
+       finger=st.sampled_from(["index", "thumb", "index", "thumb", "ring", 3, None]),
+       min_torque=st.one_of(st.floats(0.0, 0.004), scalar(st.floats(0.0, 0.05))))
 def test_drive_calibration_fit(x, tau, n, finger, min_torque):
     from exohand.control.drive_calibration import fit_drives
 
     if (isinstance(x, np.ndarray) and x.shape == (4,) and x.dtype == np.float64
             and isinstance(tau, np.ndarray) and tau.shape == (4,) and tau.dtype == np.float64):
         # Grow the (4,) draws into (n, 4) logs with a spread (a ramp), as a grasp's log has.
-        # (slope 1e3·τ_i N·m/m: inside the fit's accepted rates for |τ_i| of 0.01-0.17 N·m)
+        # (slope 1e3·|τ_i| N·m/m, inside the fit's accepted rates for |τ_i| of 0.01-0.17 N·m;
+        # edge |x_i| + 0.1 mm > 0: a c_r; the sign flipped on odd draws, a c_l)
         ramp = np.linspace(0.0, 1.0, n)[:, None]
-        x, tau = x + 1e-3 * ramp, tau * (0.2 + ramp)
+        sign = -1.0 if n % 2 else 1.0
+        x = sign * (np.abs(x) + 3e-4 + 1e-3 * ramp)
+        tau = sign * np.abs(tau) * (0.2 + ramp)
     out = check(fit_drives, HX, {finger: x}, {finger: tau}, min_torque=min_torque)
     if out is not None:
         assert all(np.isfinite([r.rate, r.edge, r.rms]).all() for r in out[1][finger])
