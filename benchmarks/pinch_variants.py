@@ -7,7 +7,8 @@ shipped options, and prints each seed's RMSE and contact share:
     python benchmarks/pinch_variants.py --option tangential_stiffness --values 100 0 \
         --seeds 101 102 103 104
 
-(the comparison `docs/hand_results.md` quotes for the tangential stiffness on held-out seeds).
+(the comparison `docs/hand_results.md` quotes for the tangential stiffness on held-out seeds);
+``--friction no_slip`` runs it on ``HandPlant(friction="no_slip")``.
 """
 
 from __future__ import annotations
@@ -18,14 +19,15 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 
-def _run(option: str, value: float, seed: int, duration: float) -> tuple[float, float]:
+def _run(option: str, value: float, seed: int, duration: float,
+         friction: str = "soft") -> tuple[float, float]:
     import exohand as eh
     from exohand.testbed import hand_experiments as he
 
     he.PINCH_VARIANTS["chain"] = dict(he.PINCH_VARIANTS["chain"], **{option: value})
     hx = eh.HandExo.maestro(eh.Hand.default())
     r = he.pinch_run(hx, seed=seed, variant="chain", duration=duration,
-                     posture=he.pinch_posture(hx))
+                     posture=he.pinch_posture(hx), friction=friction)
     return r["rmse"], r["contact"]
 
 
@@ -37,8 +39,11 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[101, 102, 103, 104])
     parser.add_argument("--duration", type=float, default=4.0, help="[s] of tracking")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--friction", choices=("soft", "no_slip"), default="soft",
+                        help="the plant's MuJoCo friction (HandPlant(friction=); default soft)")
     args = parser.parse_args()
-    jobs = [(args.option, v, s, args.duration) for v in args.values for s in args.seeds]
+    jobs = [(args.option, v, s, args.duration, args.friction)
+            for v in args.values for s in args.seeds]
     with ProcessPoolExecutor(args.workers) as pool:
         out = list(pool.map(_run, *zip(*jobs, strict=True)))
     print(f"| {args.option} | " + " | ".join(f"seed {s}" for s in args.seeds)
