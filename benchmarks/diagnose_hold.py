@@ -1,6 +1,8 @@
-"""A first look at the hand-hold task (issue 22, not built): a planned tripod held through the exo.
+"""A diagnosis of the hand-hold task (issue 22): a planned tripod held through the exo.
 
-The grasp planner's tripod on the 50 mm sphere of ``tasks/grasp_tripod.toml`` (through the
+The task itself is :mod:`exohand.testbed.hand_hold` (the ball at the plan's capacity); this
+script runs its core with diagnostics and options that change the plant. The grasp planner's
+tripod on the 50 mm sphere of ``tasks/grasp_tripod.toml`` (through the
 exo, its pose given: ``grasp.plan_grasps(T_hand_object=...)``, samples 2, seed 1), then per
 testbed seed and hand orientation (palm up, sideways, down) the hand plant: the fingers start
 0.1 rad open on every flexion joint, :class:`~exohand.control.grasp.HandGraspController`
@@ -21,6 +23,7 @@ ones at the release.
                                        [--midpoint all|PREFIX,...] [--object-stiffness K]
                                        [--object-source pads|mocap] [--finger-damping B]
                                        [--no-creep] [--drives] [--statics] [--trace]
+                                       [--grasp-check]
 
 ``--shrink``: the plant's ball that much smaller in radius than the planned one [m] (the hand
 plant's test does it: the URDF's capsules are fatter than the planner's pad points).
@@ -387,6 +390,11 @@ def main() -> None:
     parser.add_argument("--drives", action="store_true",
                         help="also print, per finger at the release, the springs' torque error "
                              "as a pad force and the pad force's error [N]")
+    parser.add_argument("--grasp-check", action="store_true",
+                        help="first, the same plan in the grasp planner's own MuJoCo check "
+                             "(grasp.check_grasp: finger joints held by servos plus the "
+                             "planned torques, no exo, its no-slip friction), palm up as "
+                             "planned, at --mass and at the plan's capacity")
     parser.add_argument("--frictionless", action="store_true",
                         help="the plant's sheath friction and finger-joint dry friction zeroed")
     parser.add_argument("--freeze-motors", action="store_true",
@@ -402,6 +410,15 @@ def main() -> None:
                              samples=2, seed=1, keep=1)[0]
     print(f"plan: tripod, capacity {1e3 * plan.capacity.mass:.1f} g, ball {1e3 * args.mass:g} g"
           f", hold {args.hold:g} s after the release\n")
+    if args.grasp_check:
+        for m in (args.mass, plan.capacity.mass):
+            check = grasp.check_grasp(plan, grasp.Sphere(radius=obj.radius, mass=m), hand=hand,
+                                      hand_exo=hx, mass=m)
+            print(f"grasp.check_grasp at {1e3 * m:.1f} g: held in "
+                  f"{sum(d.success for d in check.directions.values())} of 6 (" + ", ".join(
+                      f"{k} {1e3 * d.displacement:.1f} mm / {math.degrees(d.rotation):.0f}°"
+                      for k, d in check.directions.items()) + ")")
+        print()
     print("| seed | orientation | drift [mm] | rotation [°] | pad normal force before the "
           "release / planned [N] | tangential force error [N] | weld's share [N] | in contact "
           "after the release | contact point off the plan [mm] |")

@@ -28,7 +28,7 @@ from .errors import ExohandError
 
 DEFAULT_OUT = Path("exohand-results")
 # Testbed protocols whose runs record replay frames (experiments.REPLAY_FPS): --view replays them
-REPLAYS = frozenset({"hand_pinch_force"})
+REPLAYS = frozenset({"hand_pinch_force", "hand_grasp_hold"})
 # Bounds of the sizes a command line can ask for, checked when it is parsed (issue 19), with
 # what they cost here (2 cores): a plant seed is ≈ 29 jobs, ≈ 4 min of computing.
 MAX_SEEDS = 100
@@ -308,7 +308,8 @@ def _parser() -> argparse.ArgumentParser:
                           "tasks: up to 120 s, long enough to score)")
     _output_options(run, "animate finger and exo along the path in meshcat (fingertip-path "
                          "tasks), show the best grasp (grasp tasks), or replay the hand "
-                         "plant's run (hand_pinch_force: its first variant)")
+                         "plant's run (hand_pinch_force, hand_grasp_hold: its first "
+                         "variant)")
     run.set_defaults(func=_run)
 
     grasp = sub.add_parser(

@@ -73,7 +73,7 @@ def test_unwritable_out_folders(command, tmp_path, capsys):
     (["run", "nope"], "unknown task 'nope'; expected one of: " + ", ".join(tasks.names())),
     (["run", "motor_tracking", "--view"],
      "--view animates fingertip-path tasks and replays the hand plant's runs "
-     "(hand_pinch_force); 'motor_tracking' is a single-finger testbed task"),
+     "(hand_grasp_hold, hand_pinch_force); 'motor_tracking' is a single-finger testbed task"),
     (["view", "pinky"], "unknown model 'pinky'; expected one of: hand, hand_exo, index, "
                         "index_exo, middle, middle_exo, thumb, thumb_exo"),
 ])
@@ -99,7 +99,7 @@ def test_every_shipped_task_runs(name, tmp_path, capsys, monkeypatch):
     out = tmp_path / name
     replayed = []
     view = []
-    if getattr(task, "protocol", None) == "hand_pinch_force":
+    if getattr(task, "protocol", None) in ("hand_pinch_force", "hand_grasp_hold"):
         # --view replays the first variant's recorded frames (the viewer stubbed: no server)
         from exohand.viz import viewer
 
@@ -110,7 +110,8 @@ def test_every_shipped_task_runs(name, tmp_path, capsys, monkeypatch):
     if view:
         (traces, kw), = replayed
         assert kw["prefix"] == "chain/" and kw["seconds"] == 0.0
-        assert traces["chain/frames_q"].shape[0] == len(traces["chain/frames_t_s"]) > 40
+        # (≥ the close and the blend, 0.7 s at 30 frames a second: a hold stops once dropped)
+        assert traces["chain/frames_q"].shape[0] == len(traces["chain/frames_t_s"]) > 20
     metrics = json.loads((out / ("grasps.json" if grasp else "metrics.json"))
                          .read_text(encoding="utf-8"))
     assert metrics

@@ -59,12 +59,12 @@ __all__ = ["VARIANTS", "Job", "JobResult", "ProtocolResult", "TestbedTask",
 
 
 def _unit(metric: str) -> str:
-    """Unit of a metric from its name: ``*_pct*`` %, ``*_mm*`` mm, ``*_n*`` N."""
+    """Unit of a metric from its name: ``*_pct*`` %, ``*_mm*`` mm, ``*_n*`` N, ``*_s*`` s."""
     parts = metric.split("_")
-    for token, unit in (("pct", "%"), ("mm", "mm"), ("n", "N")):
+    for token, unit in (("pct", "%"), ("mm", "mm"), ("n", "N"), ("s", "s")):
         if token in parts:
             return unit
-    raise InvalidInputError(f"metric {metric!r} names no unit (pct, mm or n)")
+    raise InvalidInputError(f"metric {metric!r} names no unit (pct, mm, n or s)")
 
 
 
@@ -451,6 +451,9 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     # the hand plant (exohand.testbed.hand_experiments): run by ``reproduce(hand=True)``
     "hand_pinch_force": ("chain", "no_interaction", "chain_sensor", "no_interaction_sensor",
                          "chain_calibrated"),
+    # (exohand.testbed.hand_hold: no load cell in the ball, no calibration run of its own)
+    "hand_grasp_hold": ("chain", "no_interaction"),
+    "hand_disturbance": ("chain", "no_interaction"),
     "motor_tracking": ("servo",),
 }
 # The fingertip metric without a variant suffix is this variant's (the seed's §VI remedy:
@@ -496,7 +499,8 @@ def run_job(job: Job) -> JobResult:
               "fingertip_impedance": _fingertip_impedance,
               "fingertip_surface": _fingertip_surface,
               "model_evaluation": _model_evaluation, "motor_tracking": _motor_tracking,
-              "hand_pinch_force": _hand_pinch_force}
+              "hand_pinch_force": _hand_pinch_force, "hand_grasp_hold": _hand_grasp_hold,
+              "hand_disturbance": _hand_disturbance}
     vector = job.calibration
     if "calibrated" in job.variant and vector is None and job.duration is not None:
         # A shortened run calibrates on sweeps shortened alike (as reproduce --quick does).
@@ -916,6 +920,66 @@ def _hand_pinch_force(task, variant, seed, plant, T, vector=None):
                      **r["frames"]}
 
 
+def _hand_grasp_hold(task, variant, seed, plant, T, vector=None):
+    """Hold the planned tripod through the exo in three hand orientations (the hand plant).
+
+    :func:`exohand.testbed.hand_hold.hold_run` per orientation of
+    :data:`~exohand.testbed.hand_hold.HOLD_ORIENTATIONS`, the ball at ``mass_fraction`` × the
+    plan's capacity there, held ``T`` [s] after the release; scored by
+    :func:`~exohand.testbed.hand_hold.hold_metrics`. The palm-up run is recorded for a replay
+    (``exohand run hand_grasp_hold --view``).
+    """
+    from .hand_hold import HOLD_ORIENTATIONS, hold_capacity, hold_metrics, hold_plan, hold_run
+
+    if plant not in _SUBJECT:
+        raise InvalidInputError("hand_grasp_hold runs the hand plant: plant='mujoco' or "
+                                "'mujoco_human'")
+    hand_exo, plan, pose = hold_plan()
+    cases, traces = {}, {}
+    for i, (name, g) in enumerate(HOLD_ORIENTATIONS.items()):
+        mass = task.reference["mass_fraction"] * hold_capacity(hand_exo, plan, pose, g)
+        if mass <= 0.0:  # the plan holds nothing in this orientation: nothing to run
+            cases[name] = {"planned": False}
+            continue
+        cases[name] = r = hold_run(hand_exo, plan, pose, seed=seed, gravity=g, mass=mass,
+                                   subject=_SUBJECT[plant], variant=variant, hold=T,
+                                   frames=REPLAY_FPS if i == 0 else None)
+        if "frames" in r:
+            traces = r.pop("frames")
+    return hold_metrics("hand_grasp_hold", cases, variant), traces
+
+
+def _hand_disturbance(task, variant, seed, plant, T, vector=None):
+    """The six disturbances while holding the planned tripod, palm up (the hand plant).
+
+    :func:`exohand.testbed.hand_hold.hold_runs` over
+    :data:`~exohand.testbed.hand_hold.DIRECTIONS` from one close, the ball at
+    ``mass_fraction`` × the plan's capacity, each run ``T`` [s] after the release.
+    """
+    from .hand_hold import (
+        DIRECTIONS,
+        HOLD_ORIENTATIONS,
+        hold_capacity,
+        hold_metrics,
+        hold_plan,
+        hold_runs,
+    )
+
+    if plant not in _SUBJECT:
+        raise InvalidInputError("hand_disturbance runs the hand plant: plant='mujoco' or "
+                                "'mujoco_human'")
+    hand_exo, plan, pose = hold_plan()
+    g = HOLD_ORIENTATIONS["palm_up"]
+    mass = task.reference["mass_fraction"] * hold_capacity(hand_exo, plan, pose, g)
+    if mass <= 0.0:
+        cases = {d: {"planned": False} for d in DIRECTIONS}
+    else:
+        cases = hold_runs(hand_exo, plan, pose, seed=seed, gravity=g, mass=mass,
+                          disturbances=DIRECTIONS, subject=_SUBJECT[plant], variant=variant,
+                          hold=T)
+    return hold_metrics("hand_disturbance", cases, variant), {}
+
+
 def _motor_tracking(task, variant, seed, plant, T, vector=None):
     amp, off = task.reference["amplitude"], task.reference["offset"]
     metrics, per_speed = {}, []
@@ -996,7 +1060,8 @@ QUICK_HOLDING_SCALE = 0.5  # --quick: the holding run's moves and holds at this 
 
 
 
-HAND_PROTOCOLS = ("hand_pinch_force",)  # the hand plant's tasks: reproduce(hand=True) runs them
+# the hand plant's tasks: reproduce(hand=True) runs them
+HAND_PROTOCOLS = ("hand_pinch_force", "hand_grasp_hold", "hand_disturbance")
 
 
 def seed_tasks() -> list[TestbedTask]:
@@ -1354,17 +1419,35 @@ def markdown(results: dict[str, dict[str, Any]], *, headline: bool = False) -> s
     return "\n".join(lines) + "\n"
 
 
-HAND_RESULT_METRICS = tuple(f"hand_pinch_force_{m}_{v}" for v in VARIANTS["hand_pinch_force"]
-                            for m in ("rmse_n", "bias_n", "contact_pct", "saturated_pct"))
+# The hand results' tables: per task its measures (metric infix → what it is), in order
+_HAND_TABLES = {
+    "hand_pinch_force": {
+        "rmse_n": "pinch force RMSE (plates' normal force vs commanded)",
+        "bias_n": "its constant part (mean error)",
+        "contact_pct": "samples with a plate in contact",
+        "saturated_pct": "steps with a thumb or index motor at its limit"},
+    "hand_grasp_hold": {
+        "success_pct": "held the whole hold (< 2 cm, < 15°), of the three orientations",
+        "held_s": "time held after the release (mean of the three)",
+        "force_rmse_n": "pads' contact forces vs the plan's, 0.1 s before the release",
+        "contact_pct": "steps after the release with every pad in contact",
+        "saturated_pct": "steps with a motor at its limit after the release"},
+    "hand_disturbance": {
+        "success_pct": "held the whole run (< 2 cm, < 15°), of the six disturbances",
+        "held_s": "time held after the release (mean of the six)",
+        "force_rmse_n": "pads' contact forces vs the plan's, 0.1 s before the release",
+        "contact_pct": "steps after the release with every pad in contact",
+        "saturated_pct": "steps with a motor at its limit after the release"},
+}
+# name → (task, measure, variant) of every metric in the tables
+_HAND_ROWS = {f"{task}_{m}_{v}": (task, m, v) for task, measures in _HAND_TABLES.items()
+              for v in VARIANTS[task] for m in measures}
+HAND_RESULT_METRICS = tuple(_HAND_ROWS)
 _HAND_VARIANTS = {"chain": "through the exo's force chain (the interaction model)",
                   "no_interaction": "exo torques = finger torques (no interaction model)",
                   "chain_sensor": "the chain + the load cells' integral loop",
                   "no_interaction_sensor": "no interaction model + the load cells' loop",
                   "chain_calibrated": "the chain on drives fitted to a calibration run"}
-_HAND_MEASURES = {"rmse_n": "pinch force RMSE (plates' normal force vs commanded)",
-                  "bias_n": "its constant part (mean error)",
-                  "contact_pct": "samples with a plate in contact",
-                  "saturated_pct": "steps with a thumb or index motor at its limit"}
 
 
 def hand_markdown(results: dict[str, dict[str, Any]]) -> str:
@@ -1372,20 +1455,21 @@ def hand_markdown(results: dict[str, dict[str, Any]]) -> str:
     n = len(results[HAND_RESULT_METRICS[0]]["seeds"])
     lines = [f"Over {n} plant seeds (mean ± sd; min–max of the per-seed values), the testbed "
              "hand (mechanical finger joints, rigid attachments) beside the human hand "
-             "(straps, passive joint stiffness):", "",
-             "| metric | testbed hand | min–max | human hand | min–max | unit | what |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
-    for name in HAND_RESULT_METRICS:
-        r, h = results[name], results.get(f"human_{name}")
-        measure = next(m for m in _HAND_MEASURES if f"_{m}_" in name)
-        variant = name.split(f"_{measure}_", 1)[1]
-        cols = [f"{_g(r['exohand'])} ± {_g(r['sd'])}",
-                f"{_g(min(r['seeds']))}–{_g(max(r['seeds']))}"]
-        cols += (["—", "—"] if h is None else
-                 [f"{_g(h['exohand'])} ± {_g(h['sd'])}",
-                  f"{_g(min(h['seeds']))}–{_g(max(h['seeds']))}"])
-        lines.append(f"| `{name}` | {' | '.join(cols)} | {r['unit']} | "
-                     f"{_HAND_MEASURES[measure]}; {_HAND_VARIANTS[variant]} |")
+             "(straps, passive joint stiffness):"]
+    task = None
+    for name, (t, measure, variant) in _HAND_ROWS.items():
+        if t != task:
+            task = t
+            lines += ["", f"**`{task}`**", "",
+                      "| metric | testbed hand | min–max | human hand | min–max | unit | what |",
+                      "| --- | --- | --- | --- | --- | --- | --- |"]
+        cols = []
+        for r in (results.get(name), results.get(f"human_{name}")):  # (absent: no run made it)
+            cols += (["—", "—"] if r is None else
+                     [f"{_g(r['exohand'])} ± {_g(r['sd'])}",
+                      f"{_g(min(r['seeds']))}–{_g(max(r['seeds']))}"])
+        lines.append(f"| `{name}` | {' | '.join(cols)} | {_unit(name)} | "
+                     f"{_HAND_TABLES[task][measure]}; {_HAND_VARIANTS[variant]} |")
     return "\n".join(lines) + "\n"
 
 

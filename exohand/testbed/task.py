@@ -29,7 +29,7 @@ _SCORE_DELAY = 0.3  # [s] the surface task scores from this long after its appro
 
 PROTOCOLS = ("exo_joint_tracking", "finger_angle_tracking", "fingertip_path", "fingertip_force",
              "fingertip_impedance", "fingertip_surface", "model_evaluation", "motor_tracking",
-             "hand_pinch_force")
+             "hand_pinch_force", "hand_grasp_hold", "hand_disturbance")
 
 
 @dataclass(frozen=True)
@@ -229,6 +229,9 @@ _TESTBED_SCHEMA = {
                          "amplitude_N": ("number", -_FORCE, _FORCE),
                          "period_s": ("positive", 0.0, _TIME),
                          "score_from_s": ("number", 0.0, _TIME)},
+    # the ball's mass, times the plan's capacity in each orientation (1: at the capacity)
+    "hand_grasp_hold": {"mass_fraction": ("positive", 0.0, 10.0)},
+    "hand_disturbance": {"mass_fraction": ("positive", 0.0, 10.0)},
 }
 
 
