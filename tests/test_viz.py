@@ -98,6 +98,24 @@ def test_hand_run_scene_replays_a_recorded_pinch():
             viz.HandRunScene(viewer, dict(frames, frames_joints=np.array(["index_pip"])))
 
 
+def test_hand_run_scene_replays_a_recorded_hold():
+    """A hold run's frames (`exohand run hand_grasp_hold --view`: the ball, a sphere geom) draw
+    on hand_exo: one frame per 1/30 s of the close, blend, settle and the hold until the drop."""
+    from exohand.testbed import hand_hold as hh
+
+    hx, plan, T = hh.hold_plan()
+    r = hh.hold_run(hx, plan, T, seed=1, gravity=hh.HOLD_ORIENTATIONS["palm_up"], mass=0.02,
+                    hold=0.2, frames=30.0)
+    frames = r["frames"]
+    assert list(frames["frames_object_kind"]) == ["sphere"]
+    n = (0.5 + 0.2 + 0.1 + r["held_s"]) * 30.0  # the run stops once the ball has left
+    assert abs(len(frames["frames_t_s"]) - n) <= 1.5
+    with viz.Viewer("hand_exo") as viewer:
+        scene = viz.HandRunScene(viewer, frames)
+        for k in range(len(scene.frames)):
+            scene.show(k)
+
+
 def test_hand_run_scene_puts_each_geom_and_arrow_where_the_frames_say():
     """show(k) without a server: a stand-in viewer records what the scene sends — the model at
     the frame's joint positions, each object geom at its recorded pose (a cylinder turned from
