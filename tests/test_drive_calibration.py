@@ -179,3 +179,23 @@ def test_the_motor_zeros_do_not_depend_on_the_fitted_drives_and_the_fit_reads_ba
     assert np.all(stretch > np.array(edges))  # beyond each fitted edge: engaged
     np.testing.assert_allclose(b.sea_torques("index", motor, qe),
                                np.array(rates) * (stretch - np.array(edges)), rtol=1e-12)
+
+
+def test_the_pinchs_delivered_force_reads_a_known_press_back(hx):
+    """hand_experiments._delivered (the loop/model split of the pinch's error): springs that
+    read exactly the torques a press of 1.5 N along the normal and the links' weight need give
+    1.5 N; the weight's torques alone give 0 N; twice the press's share gives 3 N."""
+    from exohand.testbed.hand_experiments import _delivered
+
+    hand = hx.hand
+    q = np.radians([5.0, 40.0, 45.0, 25.0])
+    qe = hx.modules["index"].exo_angles(q)
+    n = np.array([0.0, 1.0, 0.0])
+    ctrl = _controller(hx, hand, q)
+    weight = ctrl.load_torques("index", qe, np.zeros(3))
+    assert np.max(np.abs(weight)) > 1e-4  # the links' weight is in the springs' load
+    for press in (1.5, 0.0):
+        ctrl.tau_measured["index"] = ctrl.load_torques("index", qe, press * n)
+        assert _delivered(ctrl, "index", qe, n) == pytest.approx(press, abs=1e-12)
+    ctrl.tau_measured["index"] = 2.0 * ctrl.load_torques("index", qe, 1.5 * n) - weight
+    assert _delivered(ctrl, "index", qe, n) == pytest.approx(3.0, rel=1e-12)

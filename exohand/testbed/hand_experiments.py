@@ -77,6 +77,10 @@ PINCH_MEAN, PINCH_AMPLITUDE, PINCH_PERIOD = 1.25, 0.75, 2.0  # [N], [N], [s]: 0.
 PINCH_DURATION = 4.0  # [s] of force tracking after the blend (two periods)
 PINCH_SCORE_FROM = 0.5  # [s] into the tracking: the blend's transient left out
 CONTACT_FORCE = 0.05  # [N] a plate reading above this is in contact (5 σ of its noise)
+# The error's split (pinch_run's loop_rmse, model_rmse) is read every this many scored steps:
+# at 100 Hz, 50 samples a period of the 2 s reference; every step would add 2 chain
+# evaluations a finger a step, ≈ 50 s to each block of `reproduce --hand` (measured)
+SPLIT_EVERY = 10
 CORE_HALF_WIDTH = 0.006  # [m] the core's half width across the faces (inside the plates')
 # [N/m] the force phase's tangential stiffness about each planned contact
 # (HandGraspController(tangential_stiffness=)): the seed's surface task's K_t, chosen on
@@ -451,8 +455,8 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
     dict of str to float
         ``hand_pinch_force_rmse_<variant>`` [N] (mean over seeds) and
         ``hand_pinch_force_rmse_<variant>_seed<k>`` per seed; ``..._bias_`` the mean error
-        [N], ``..._contact_`` and ``..._saturation_`` the shares of :func:`pinch_run`, the same
-        way.
+        [N], ``..._loop_rmse_`` and ``..._model_rmse_`` its split [N], ``..._contact_`` and
+        ``..._saturation_`` the shares of :func:`pinch_run`, the same way.
     """
     from ..exo.hand_exo import HandExo
     from ..hand.hand import Hand
@@ -470,22 +474,15 @@ def hand_pinch_force(*, seeds: Iterable[int] = (1, 2), subject: str = "testbed",
     out: dict[str, float] = {}
     seeds = tuple(seeds)
     for v in variants:
-        rmses, biases, contact, sat = [], [], [], []
+        per: dict[str, list] = {}
         for seed in seeds:
             r = pinch_run(hx, seed=seed, subject=subject, variant=v, duration=duration,
                           posture=posture, friction=friction)
-            out[f"hand_pinch_force_rmse_{v}_seed{seed}"] = r["rmse"]
-            out[f"hand_pinch_force_bias_{v}_seed{seed}"] = r["bias"]
-            out[f"hand_pinch_force_contact_{v}_seed{seed}"] = r["contact"]
-            out[f"hand_pinch_force_saturation_{v}_seed{seed}"] = r["saturation"]
-            rmses.append(r["rmse"])
-            biases.append(r["bias"])
-            contact.append(r["contact"])
-            sat.append(r["saturation"])
-        out[f"hand_pinch_force_rmse_{v}"] = float(np.mean(rmses))
-        out[f"hand_pinch_force_bias_{v}"] = float(np.mean(biases))
-        out[f"hand_pinch_force_contact_{v}"] = float(np.mean(contact))
-        out[f"hand_pinch_force_saturation_{v}"] = float(np.mean(sat))
+            for key in ("rmse", "bias", "loop_rmse", "model_rmse", "contact", "saturation"):
+                out[f"hand_pinch_force_{key}_{v}_seed{seed}"] = r[key]
+                per.setdefault(key, []).append(r[key])
+        out.update({f"hand_pinch_force_{key}_{v}": float(np.mean(vals))
+                    for key, vals in per.items()})
     return out
 
 
@@ -503,11 +500,15 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     (``HandPlant(friction=)``; ``"soft"``, the default, is what the task runs).
 
     Returns a dict: ``rmse``, ``bias`` [N] of the load cells' normal force against f_d (the two
-    fingers pooled); ``contact``, the share of scored samples a plate reads more than
-    :data:`CONTACT_FORCE` (fingers pooled); ``saturation``, the share of scored steps with a
-    thumb or index motor command at its limit; traces ``t``, ``desired``, ``measured``; with
-    ``frames``, ``frames``: the recording (:func:`stack_frames`); for a calibrated variant
-    (:data:`CALIBRATED`), ``drive_fits``: what :func:`pinch_calibration` fitted.
+    fingers pooled); the error split in two (:func:`_delivered`): ``loop_rmse`` [N], the force
+    the springs' measured torques deliver by the controller's model against f_d (the torque
+    loop's own error), and ``model_rmse`` [N], the load cells against that force (the model's
+    error on the plant), both at every :data:`SPLIT_EVERY`-th scored step; ``contact``, the
+    share of scored samples a plate reads more than :data:`CONTACT_FORCE` (fingers pooled);
+    ``saturation``, the share of scored steps with a thumb or index motor command at its
+    limit; traces ``t``, ``desired``, ``measured``; with ``frames``, ``frames``: the recording
+    (:func:`stack_frames`); for a calibrated variant (:data:`CALIBRATED`), ``drive_fits``:
+    what :func:`pinch_calibration` fitted.
     """
     rate = None if frames is None else _frame_rate(frames)  # checked before the set-up
     check_name(friction, FRICTIONS, "friction")
@@ -532,16 +533,22 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     every = None if rate is None else max(1, int(round(1.0 / (rate * plant.timestep))))
     recorded = []
     lo, hi = MOTOR_LIMITS
+    delivered = []
     for k in range(n):
         t = k * plant.timestep
         f = pinch_reference(max(0.0, t - start), mean, amplitude, period)
         forces = {c: f * contacts[c].normal for c in PINCH_FINGERS}
         cmd = ctrl.step(m, forces=forces)
         cmd["middle"] = hold
+        scored = t >= start + score_from
+        split = scored and len(t_log) % SPLIT_EVERY == 0
+        if split:  # at the readings this step used (the links' weight cache stays put)
+            delivered.append([_delivered(ctrl, c, m.exo[c], contacts[c].normal)
+                              for c in PINCH_FINGERS])
         m = plant.step(cmd)
         if every is not None and k % every == 0:
             recorded.append(record_frame(plant, m))
-        if t >= start + score_from:
+        if scored:
             t_log.append(t)
             desired.append(f)
             # the normal force each finger presses its plate with (load cell) [N]
@@ -551,7 +558,12 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     d = np.array(desired)[:, None]
     y = np.array(measured)
     err = y - d
+    f_hat = np.array(delivered)
+    sub = slice(None, None, SPLIT_EVERY)  # the samples the split was read at
     out = {"rmse": float(np.sqrt(np.mean(err ** 2))), "bias": float(np.mean(err)),
+           # the split: the SEA loop against its own demand, then the model against the cells
+           "loop_rmse": float(np.sqrt(np.mean((f_hat - d[sub]) ** 2))),
+           "model_rmse": float(np.sqrt(np.mean((y[sub] - f_hat) ** 2))),
            "contact": float(np.mean(y > CONTACT_FORCE)), "saturation": float(np.mean(saturated)),
            "t": np.array(t_log), "desired": d[:, 0], "measured": y}
     if every is not None:
@@ -559,6 +571,21 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     if fits is not None:
         out["drive_fits"] = fits
     return out
+
+
+def _delivered(ctrl: HandGraspController, finger: str, qe: np.ndarray,
+               normal: np.ndarray) -> float:
+    """The normal force [N] the springs' measured torques press with, by the controller's model.
+
+    τ̂ (the step's SEA reading, :attr:`HandGraspController.tau_measured`) less the links'
+    weight's share, projected on the exo torques one newton along ``normal`` needs
+    (:meth:`HandGraspController.load_torques` at the step's exo readings ``qe``; least squares
+    over the finger's exo joints): what the controller believes it delivers. Against the
+    command it is the torque loop's own error; the load cell against it is the model's.
+    """
+    weight = ctrl.load_torques(finger, qe, np.zeros(3))
+    unit = ctrl.load_torques(finger, qe, normal) - weight
+    return float(unit @ (ctrl.tau_measured[finger] - weight) / (unit @ unit))
 
 
 def calibration_reference(t: float) -> float:
