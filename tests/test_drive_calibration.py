@@ -182,9 +182,11 @@ def test_the_motor_zeros_do_not_depend_on_the_fitted_drives_and_the_fit_reads_ba
 
 
 def test_the_pinchs_delivered_force_reads_a_known_press_back(hx):
-    """hand_experiments._delivered (the loop/model split of the pinch's error): springs that
-    read exactly the torques a press of 1.5 N along the normal and the links' weight need give
-    1.5 N; the weight's torques alone give 0 N; twice the press's share gives 3 N."""
+    """hand_experiments._delivered (the pinch's error split): springs that read exactly the
+    torques a press of 1.5 N along the normal and the links' weight need give 1.5 N; the
+    weight's torques alone 0 N; a reading off the normal's span (a torque no normal force
+    makes, orthogonal to it) adds nothing: least squares keeps the normal part. The demand
+    (tau_d) is read the same way."""
     from exohand.testbed.hand_experiments import _delivered
 
     hand = hx.hand
@@ -193,9 +195,28 @@ def test_the_pinchs_delivered_force_reads_a_known_press_back(hx):
     n = np.array([0.0, 1.0, 0.0])
     ctrl = _controller(hx, hand, q)
     weight = ctrl.load_torques("index", qe, np.zeros(3))
+    unit = ctrl.load_torques("index", qe, n) - weight
     assert np.max(np.abs(weight)) > 1e-4  # the links' weight is in the springs' load
-    for press in (1.5, 0.0):
-        ctrl.tau_measured["index"] = ctrl.load_torques("index", qe, press * n)
-        assert _delivered(ctrl, "index", qe, n) == pytest.approx(press, abs=1e-12)
-    ctrl.tau_measured["index"] = 2.0 * ctrl.load_torques("index", qe, 1.5 * n) - weight
-    assert _delivered(ctrl, "index", qe, n) == pytest.approx(3.0, rel=1e-12)
+    off = np.random.default_rng(3).normal(size=unit.size)
+    off -= (off @ unit) / (unit @ unit) * unit  # orthogonal to the normal's torques
+    for press, demand in ((1.5, 0.0), (0.0, 2.0)):
+        ctrl.tau_measured["index"] = ctrl.load_torques("index", qe, press * n) + 0.01 * off
+        ctrl.tau_d["index"] = ctrl.load_torques("index", qe, demand * n)
+        got = _delivered(ctrl, "index", qe, n)
+        assert got == pytest.approx((press, demand), abs=1e-9)
+
+
+def test_the_pinchs_split_leaves_the_run_as_it_was(monkeypatch):
+    """Reading the split (two load_torques calls a finger every 10th step) changes nothing in
+    the run: the same run with it stubbed out scores the same, bit for bit."""
+    from exohand.testbed import hand_experiments as he
+
+    hx = eh.HandExo.maestro(eh.Hand.default())
+    pp = he.pinch_posture(hx)
+    a = he.pinch_run(hx, seed=1, duration=0.2, score_from=0.0, posture=pp)
+    monkeypatch.setattr(he, "_delivered", lambda *args: (0.0, 0.0))
+    b = he.pinch_run(hx, seed=1, duration=0.2, score_from=0.0, posture=pp)
+    for key in ("rmse", "bias", "contact", "saturation"):
+        assert a[key] == b[key]
+    assert np.array_equal(a["measured"], b["measured"])
+    assert a["loop_rmse"] != b["loop_rmse"]  # the stub did replace the split

@@ -59,6 +59,8 @@ def test_metrics_count_an_unplanned_case_as_dropped_and_never_give_nan():
     assert out["hand_grasp_hold_saturated_pct_chain"] == 0.0
     assert out["hand_grasp_hold_success_pct_chain_a"] == 100.0
     assert out["hand_grasp_hold_success_pct_chain_b"] == 0.0
+    assert (out["hand_grasp_hold_held_s_chain_a"], out["hand_grasp_hold_held_s_chain_b"]) == (
+        5.0, 0.0)
     none = hh.hold_metrics("hand_disturbance", {"+x": {"planned": False}}, "chain")
     assert "hand_disturbance_force_rmse_n_chain" not in none
     assert all(math.isfinite(v) for v in none.values())
@@ -77,6 +79,7 @@ def test_metrics_count_an_unplanned_case_as_dropped_and_never_give_nan():
     ({"subject": "robot"}, "subject"),
     ({"T_hand_object": np.eye(3)}, "T_hand_object"),
     ({"mass": 1e3, "seed": "abc"}, "seed"),  # checked before the forces say "not planned"
+    ({"release": "no"}, "release"),
 ])
 def test_bad_hold_inputs_are_refused_by_name(planned, kwargs, match):
     hx, plan, T = planned

@@ -912,6 +912,7 @@ def _hand_pinch_force(task, variant, seed, plant, T, vector=None):
                   period=ref["period_s"], score_from=score_from, frames=REPLAY_FPS)
     metrics = {f"hand_pinch_force_rmse_n_{variant}": r["rmse"],
                f"hand_pinch_force_bias_n_{variant}": r["bias"],
+               f"hand_pinch_force_demand_rmse_n_{variant}": r["demand_rmse"],
                f"hand_pinch_force_loop_rmse_n_{variant}": r["loop_rmse"],
                f"hand_pinch_force_model_rmse_n_{variant}": r["model_rmse"],
                f"hand_pinch_force_contact_pct_{variant}": 100.0 * r["contact"],
@@ -1426,7 +1427,10 @@ _HAND_TABLES = {
     "hand_pinch_force": {
         "rmse_n": "pinch force RMSE (plates' normal force vs commanded)",
         "bias_n": "its constant part (mean error)",
-        "loop_rmse_n": "the springs' force by the model vs commanded: the loop's own error",
+        "demand_rmse_n": "the torque demand's force by the model vs commanded (its posture "
+                         "term; the cells' integral)",
+        "loop_rmse_n": "the springs' force by the model vs the demand's: the torque loop's "
+                       "own error",
         "model_rmse_n": "plates vs the springs' force by the model: the model's error",
         "contact_pct": "samples with a plate in contact",
         "saturated_pct": "steps with a thumb or index motor at its limit"},

@@ -46,7 +46,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import check_name, positive
+from .._validate import as_float, check_name, positive
 from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
 from ..errors import AssemblyError, InvalidInputError, ModelError
@@ -77,9 +77,9 @@ PINCH_MEAN, PINCH_AMPLITUDE, PINCH_PERIOD = 1.25, 0.75, 2.0  # [N], [N], [s]: 0.
 PINCH_DURATION = 4.0  # [s] of force tracking after the blend (two periods)
 PINCH_SCORE_FROM = 0.5  # [s] into the tracking: the blend's transient left out
 CONTACT_FORCE = 0.05  # [N] a plate reading above this is in contact (5 σ of its noise)
-# The error's split (pinch_run's loop_rmse, model_rmse) is read every this many scored steps:
-# at 100 Hz, 50 samples a period of the 2 s reference; every step would add 2 chain
-# evaluations a finger a step, ≈ 50 s to each block of `reproduce --hand` (measured)
+# The error's split (pinch_run's loop_rmse, model_rmse, demand_rmse) is read every this many
+# scored steps: at 100 Hz, 200 samples a period of the 2 s reference; every step would add 2
+# chain evaluations a finger a step, ≈ 50 s to each block of `reproduce --hand` (measured)
 SPLIT_EVERY = 10
 CORE_HALF_WIDTH = 0.006  # [m] the core's half width across the faces (inside the plates')
 # [N/m] the force phase's tangential stiffness about each planned contact
@@ -500,10 +500,13 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     (``HandPlant(friction=)``; ``"soft"``, the default, is what the task runs).
 
     Returns a dict: ``rmse``, ``bias`` [N] of the load cells' normal force against f_d (the two
-    fingers pooled); the error split in two (:func:`_delivered`): ``loop_rmse`` [N], the force
-    the springs' measured torques deliver by the controller's model against f_d (the torque
-    loop's own error), and ``model_rmse`` [N], the load cells against that force (the model's
-    error on the plant), both at every :data:`SPLIT_EVERY`-th scored step; ``contact``, the
+    fingers pooled); the error split in three (:func:`_delivered`), each at every
+    :data:`SPLIT_EVERY`-th scored step: ``demand_rmse`` [N], the normal force the controller's
+    torque demand asks for by its own model against f_d (its posture term, and with the load
+    cells their integral, move it off f_d); ``loop_rmse`` [N], the force the springs' measured
+    torques deliver by that model against the demand's (the torque loop's own error);
+    ``model_rmse`` [N], the load cells against the springs' force (the model's error on the
+    plant); ``contact``, the
     share of scored samples a plate reads more than :data:`CONTACT_FORCE` (fingers pooled);
     ``saturation``, the share of scored steps with a thumb or index motor command at its
     limit; traces ``t``, ``desired``, ``measured``; with ``frames``, ``frames``: the recording
@@ -511,6 +514,11 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     what :func:`pinch_calibration` fitted.
     """
     rate = None if frames is None else _frame_rate(frames)  # checked before the set-up
+    duration = as_float(duration, "duration", "s", lo=CONTROL_DT, hi=60.0)
+    score_from = as_float(score_from, "score_from", "s", lo=0.0)
+    if not duration - score_from >= CONTROL_DT:
+        raise InvalidInputError(f"score_from must be at least one control step before the "
+                                f"tracking's end (duration {duration:g} s), got {score_from:g} s")
     check_name(friction, FRICTIONS, "friction")
     check_name(variant, PINCH_VARIANTS, "pinch variant")
     fits = None
@@ -558,11 +566,14 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
     d = np.array(desired)[:, None]
     y = np.array(measured)
     err = y - d
-    f_hat = np.array(delivered)
+    split = np.array(delivered)  # (samples, fingers, 2): the springs' force, the demand's
+    f_hat, f_dem = split[..., 0], split[..., 1]
     sub = slice(None, None, SPLIT_EVERY)  # the samples the split was read at
     out = {"rmse": float(np.sqrt(np.mean(err ** 2))), "bias": float(np.mean(err)),
-           # the split: the SEA loop against its own demand, then the model against the cells
-           "loop_rmse": float(np.sqrt(np.mean((f_hat - d[sub]) ** 2))),
+           # the split: the demand against the command, the springs against the demand (the
+           # torque loop), the load cells against the springs (the model)
+           "demand_rmse": float(np.sqrt(np.mean((f_dem - d[sub]) ** 2))),
+           "loop_rmse": float(np.sqrt(np.mean((f_hat - f_dem) ** 2))),
            "model_rmse": float(np.sqrt(np.mean((y[sub] - f_hat) ** 2))),
            "contact": float(np.mean(y > CONTACT_FORCE)), "saturation": float(np.mean(saturated)),
            "t": np.array(t_log), "desired": d[:, 0], "measured": y}
@@ -574,18 +585,23 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
 
 
 def _delivered(ctrl: HandGraspController, finger: str, qe: np.ndarray,
-               normal: np.ndarray) -> float:
-    """The normal force [N] the springs' measured torques press with, by the controller's model.
+               normal: np.ndarray) -> tuple[float, float]:
+    """The normal forces [N] the springs' torques press with and the demand asks for, by the model.
 
-    τ̂ (the step's SEA reading, :attr:`HandGraspController.tau_measured`) less the links'
-    weight's share, projected on the exo torques one newton along ``normal`` needs
-    (:meth:`HandGraspController.load_torques` at the step's exo readings ``qe``; least squares
-    over the finger's exo joints): what the controller believes it delivers. Against the
-    command it is the torque loop's own error; the load cell against it is the model's.
+    Each of τ̂ (the step's SEA reading, :attr:`HandGraspController.tau_measured`) and τ_d (its
+    demand, :attr:`HandGraspController.tau_d`), less the links' weight's share, projected on
+    the exo torques one newton along ``normal`` needs (:meth:`HandGraspController.load_torques`
+    at the step's exo readings ``qe``, affine in the force; least squares over the finger's
+    exo joints): what the controller believes it delivers, and what it asks for.
     """
     weight = ctrl.load_torques(finger, qe, np.zeros(3))
     unit = ctrl.load_torques(finger, qe, normal) - weight
-    return float(unit @ (ctrl.tau_measured[finger] - weight) / (unit @ unit))
+    norm = float(unit @ unit)
+    if not norm > 0.0:  # (a posture where a normal force loads no exo joint)
+        raise ModelError(f"{finger}: a force along the contact normal puts no torque on the "
+                         "exo joints at this posture; the pinch's error cannot be split")
+    return (float(unit @ (ctrl.tau_measured[finger] - weight)) / norm,
+            float(unit @ (ctrl.tau_d[finger] - weight)) / norm)
 
 
 def calibration_reference(t: float) -> float:

@@ -42,7 +42,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._validate import as_float, as_seed, as_vector, check_name, positive, rigid_transform
+from .._validate import as_bool, as_float, as_seed, as_vector, check_name, positive, rigid_transform
 from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
 from ..errors import InvalidInputError
@@ -181,6 +181,7 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
     mass = positive(mass, "mass", "kg")
     seed = as_seed(seed)
     check_name(subject, SUBJECTS, "subject")
+    release = as_bool(release, "release")
     T_hand_object = rigid_transform(T_hand_object, "T_hand_object")
     hold = as_float(hold, "hold", "s", lo=CONTROL_DT, hi=MAX_HOLD)
     rate = None if frames is None else positive(frames, "frames", "1/s")
@@ -314,9 +315,10 @@ def hold_metrics(prefix: str, cases: dict, variant: str) -> dict[str, float]:
     ``<prefix>_success_pct_<variant>`` (share of the cases held), ``..._held_s_...`` (mean time
     held [s]), ``..._contact_pct_...`` (mean share of steps in contact), over every case;
     ``..._force_rmse_n_...`` and ``..._saturated_pct_...``, means over the cases that ran;
-    and ``<prefix>_success_pct_<variant>_<case>`` (0 or 100) per case. A case with no planned
-    forces counts as not held, 0 s and no contact, and is left out of the last two; a metric
-    no case ran is left out (never NaN).
+    and per case ``<prefix>_success_pct_<variant>_<case>`` (0 or 100) and
+    ``<prefix>_held_s_<variant>_<case>``. A case with no planned forces counts as not held,
+    0 s and no contact, and is left out of the force and saturation means; a metric no case
+    ran is left out (never NaN).
     """
     out: dict[str, float] = {}
     for key, value in _MEASURES.items():
@@ -327,6 +329,7 @@ def hold_metrics(prefix: str, cases: dict, variant: str) -> dict[str, float]:
     for case, r in cases.items():
         out[f"{prefix}_success_pct_{variant}_{case}"] = 100.0 * float(r["planned"] and
                                                                       r["success"])
+        out[f"{prefix}_held_s_{variant}_{case}"] = r["held_s"] if r["planned"] else 0.0
     return out
 
 
