@@ -130,3 +130,38 @@ def test_the_ball_weighs_the_plans_capacity_in_each_orientation(planned):
     assert all(c > 0.0 for c in caps)
     assert len({round(c, 9) for c in caps}) == 3
     assert np.isclose(caps[0], plan.capacity.mass, rtol=1e-9)  # planned palm up
+
+
+def test_a_plan_on_another_shape_runs_on_its_own_object(planned):
+    """Not only the tasks' ball: a thumb–index pinch planned on the shipped egg (an ellipsoid)
+    runs on the plant with that ellipsoid at the given mass (its frames show it), held while
+    the support stays; a plan with a palm contact is refused by name."""
+    import exohand as eh
+    from exohand import grasp
+
+    hx = planned[0]
+    egg = grasp.objects.load("egg_ellipsoid")
+    # the pose the pinch's pose search finds on the egg (samples=8, seed 0), rounded and made
+    # a rotation again; the posture is planned at it here
+    T0 = np.array([[-0.1206, -0.9391, -0.3218, 0.102], [0.7577, -0.2965, 0.5814, 0.0516],
+                   [-0.6414, -0.1737, 0.7473, 0.0313], [0.0, 0.0, 0.0, 1.0]])
+    U, _, Vt = np.linalg.svd(T0[:3, :3])
+    T = T0.copy()
+    T[:3, :3] = U @ Vt
+    plans = grasp.plan_grasps(eh.Hand.default(), egg, grasp="palmar_pinch", hand_exo=hx,
+                              mu=0.8, samples=2, seed=0, keep=1, T_hand_object=T)
+    assert len(plans) == 1
+    mass = 0.5 * plans[0].capacity.mass  # (this posture's capacity is a few grams)
+    r = hh.hold_run(hx, plans[0], T, seed=1, gravity=PALM_UP, mass=mass, obj=egg, hold=0.05,
+                    release=False, frames=30.0)
+    assert r["planned"] and r["success"] and r["drift_mm"] < 0.1
+    assert list(r["frames"]["frames_object_kind"]) == ["ellipsoid"]
+    np.testing.assert_allclose(r["frames"]["frames_object_size_m"][0], egg.spec(
+        friction=0.8).size, rtol=1e-12)
+    c = plans[0].contacts[1]
+    palm = plans[0]._replace(contacts=(plans[0].contacts[0],
+                                       grasp.Contact(c.point, c.normal, mu=0.8, finger="palm")))
+    with pytest.raises(InvalidInputError, match="palm"):
+        hh.hold_run(hx, palm, T, seed=1, gravity=PALM_UP, mass=0.02, obj=egg)
+    with pytest.raises(InvalidInputError, match="obj"):
+        hh.hold_run(hx, plans[0], T, seed=1, gravity=PALM_UP, mass=0.02, obj="egg")

@@ -121,12 +121,12 @@ def hold_run(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
 
 
 def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
-              disturbances: tuple[str, ...] = ("gravity",), radius: float = BALL_RADIUS,
+              disturbances: tuple[str, ...] = ("gravity",), obj=None,
               friction: float = BALL_FRICTION, subject: str = "testbed",
               variant: str = "chain", hold: float = HOLD_DURATION,
               plant_friction: str = "soft", release: bool = True,
               frames: float | None = None) -> dict[str, dict]:
-    """Close–release–hold runs of ``plan`` on a ball of ``mass`` [kg], one per disturbance.
+    """Close–release–hold runs of ``plan`` on ``obj`` of ``mass`` [kg], one per disturbance.
 
     The fingers close once (the close does not depend on the forces: the controller blends
     them in only after it); each disturbance's run goes on from a copy of the closed plant and
@@ -137,7 +137,8 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
     hand_exo : HandExo
         The exo the plan was made through (mode ``"full"``).
     plan : GraspPlan
-        A plan on a sphere of ``radius`` [m] (contacts in the object frame).
+        A plan on ``obj`` (contacts in the object frame) through ``hand_exo``'s fingers (no
+        palm contact: the palm is not driven through the exo).
     T_hand_object : ndarray, shape (4, 4)
         The plan's object pose in the hand frame [m].
     seed : int
@@ -145,13 +146,16 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
     gravity : array_like, shape (3,)
         Gravity in the hand frame [m/s²] (the hand's orientation).
     mass : float
-        The ball's mass [kg], > 0.
+        The object's mass [kg], > 0.
     disturbances : tuple of str
         ``"gravity"`` and/or ``"+x" … "-z"`` (``grasp.disturbance_set``): each run holds that
         disturbance's planned forces, and the plant pushes the ball with m (a − g) from the
         release on.
+    obj : GraspObject, optional
+        The object the plan was made on (any shape of ``exohand.grasp.objects``; its geometry
+        and mass distribution, scaled to ``mass``). Default: the tasks' 50 mm ball.
     friction : float
-        The ball's friction coefficient.
+        The object's friction coefficient.
     subject : str
         ``"testbed"`` or ``"human"``.
     variant : str
@@ -174,7 +178,6 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
         happen: not held, 0 s); ``frames`` with ``frames``.
     """
     from ..grasp.forces import distribute_forces, disturbance_set
-    from ..grasp.objects import Sphere
 
     check_name(variant, HOLD_VARIANTS, "hold variant")
     check_name(plant_friction, FRICTIONS, "plant friction")
@@ -199,8 +202,14 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
         raise InvalidInputError("frames records one run: give one disturbance")
     g = loads["gravity"]
     R, p = T_hand_object[:3, :3], T_hand_object[:3, 3]
-    ball = Sphere(radius=radius, mass=mass)
-    planned = distribute_forces(plan.contacts, mass=mass, gravity=g, com=ball.com,
+    spec = _spec(obj, mass, friction)
+    fingers = set(hand_exo.finger_names)
+    for c in plan.contacts:
+        if c.finger not in fingers:
+            raise InvalidInputError(f"hold_runs drives the fingers through the exo; the plan "
+                                    f"has a contact on {c.finger!r} (fingers: "
+                                    f"{', '.join(sorted(fingers))})")
+    planned = distribute_forces(plan.contacts, mass=mass, gravity=g, com=spec.com,
                                 hand_exo=hand_exo, q=plan.q, T_hand_object=T_hand_object,
                                 disturbances=disturbances != ("gravity",))
     # a run that does not happen: not held, 0 s, nothing else measured (None, never NaN)
@@ -218,7 +227,7 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
         q[list(FLEXION[f])] -= OPENING
         module = hand_exo.modules[f]
         start[f] = module.exo_angles(module.finger.clip(q))
-    plant = HandPlant(seed=seed, subject=subject, obj=ball.spec(friction=friction),
+    plant = HandPlant(seed=seed, subject=subject, obj=spec,
                       obj_pose=T_hand_object, exo=start, gravity_hand=g,
                       friction=plant_friction)
     ctrl = HandGraspController(hand_exo, contacts, dt=plant.timestep, posture=plan.q,
@@ -292,14 +301,36 @@ def _moved(P0: np.ndarray, P: np.ndarray) -> tuple[float, float]:
             math.acos(min(1.0, max(-1.0, cos))))
 
 
-def hold_capacity(hand_exo, plan, T, gravity, radius: float = BALL_RADIUS) -> float:
-    """The plan's capacity in the hand orientation ``gravity`` [kg] (``grasp.capacity``)."""
-    from ..grasp.forces import capacity
-    from ..grasp.objects import Sphere
+def hold_capacity(hand_exo, plan, T, gravity, obj=None) -> float:
+    """The plan's capacity in the hand orientation ``gravity`` [kg] (``grasp.capacity``).
 
-    com = Sphere(radius=radius, mass=1.0).com
-    return float(capacity(plan.contacts, com=com, gravity=gravity, hand_exo=hand_exo,
-                          q=plan.q, T_hand_object=T).mass)
+    ``obj``: the object the plan was made on (its centre of mass counts); default the tasks'
+    50 mm ball.
+    """
+    from ..grasp.forces import capacity
+
+    return float(capacity(plan.contacts, com=_spec(obj, 1.0, BALL_FRICTION).com,
+                          gravity=gravity, hand_exo=hand_exo, q=plan.q, T_hand_object=T).mass)
+
+
+def _spec(obj, mass: float, friction: float):
+    """``obj`` (default the tasks' ball) as the plant's plain data, its mass ``mass`` [kg].
+
+    The shape and centre of mass as they are, the inertia scaled with the mass (the same
+    distribution).
+    """
+    import dataclasses
+
+    from ..grasp.objects import GraspObject, Sphere
+
+    if obj is None:
+        obj = Sphere(radius=BALL_RADIUS, mass=mass)
+    elif not isinstance(obj, GraspObject):
+        raise InvalidInputError(f"obj must be an exohand.grasp object (Sphere, Box, Mesh, ...), "
+                                f"got {type(obj).__name__}")
+    spec = obj.spec(friction=friction)
+    return dataclasses.replace(spec, mass=mass,
+                               inertia=np.asarray(spec.inertia) * (mass / spec.mass))
 
 
 _MEASURES = {"success_pct": lambda r: 100.0 * r["success"], "held_s": lambda r: r["held_s"],
