@@ -32,6 +32,7 @@ def reading(motor, qe=None):
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"model": "calibrated"}, "unknown model"),
     ({"interaction": 1}, "interaction"),
+    ({"anti_windup": 1}, "anti_windup"),
     ({"dt": 0.0}, "dt"),
     ({"joint_stiffness": -1.0}, "joint_stiffness"),
     ({"posture": {"middle": np.zeros(4)}}, "unknown finger"),
@@ -73,6 +74,35 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
     b = HandGraspController(HX, contacts()).step(reading({f: [0.01] * 4 for f in Q}),
                                                  forces={"index": np.array([0.1, 0.0, 0.0])})
     assert all(np.array_equal(a[f], b[f]) for f in a)
+
+
+@pytest.mark.parametrize("measured", [0.0, 40.0])
+def test_anti_windup_stops_the_load_cells_integral_at_a_motor_limit(measured):
+    """Asked 20 N a pad (beyond the motors' reach: a command clips at its upper limit), the
+    load cells reading ``measured``: without the guard the integral grows every step; with
+    it, once a motor sits at its limit, only an increment that takes the motors back off it
+    (a reading above the demand) is integrated."""
+    qe = {k: HX.modules[k].exo_angles(PP.q[k]) for k in PP.q}
+    rest = {k: np.array([float(d.sea.motor_angle(0.0, e)) for d, e in
+                         zip(HX.drives[k], qe[k], strict=True)]) for k in PP.q}
+    normal = {"thumb": PP.normal, "index": -PP.normal}
+    cs = {k: GraspContact(PP.points[k], normal[k], 20.0 * normal[k]) for k in PP.q}
+    meas = SimpleNamespace(motor=rest, exo=qe,
+                           object_force={k: measured * normal[k] for k in PP.q})
+    integral = {}
+    for guard in (False, True):
+        ctrl = HandGraspController(HX, cs, force_sensor=True, anti_windup=guard, posture=PP.q,
+                                   close_time=0.0, blend_time=0.0)
+        for _ in range(3):
+            out = ctrl.step(meas)
+        assert any(np.any(out[k] >= np.pi / 5) for k in out)  # a motor at its upper limit
+        integral[guard] = dict(ctrl._force_integral)
+    step = ctrl.force_ki * (20.0 - measured) * ctrl.dt  # one step's increment [N]
+    for k in PP.q:
+        assert integral[False][k] == pytest.approx(3 * step, rel=1e-12)
+        # growing: only the first step's (no motor at a limit yet); shrinking: every step's
+        want = step if measured < 20.0 else 3 * step
+        assert integral[True][k] == pytest.approx(want, rel=1e-12)
 
 
 def test_urdf_values_are_urdf_configuration_bit_for_bit():

@@ -39,6 +39,14 @@ Variants
 ``force_sensor=True``
     An outer integral loop on the measured normal force at each contact (the object's load
     cell, ``meas.object_force``): f = f_d + n ∫ k_f n·(f_d − f̂) dt, in the force phase only.
+``anti_windup=True``
+    With ``force_sensor``: conditional integration — an increment of that integral whose exo
+    torques would push a motor that sat at its limit at the last step further is not
+    integrated (the SEA torque PI's own integral always stops at a clipped command). Off by
+    default: on the thumb–index pinch it stops the integral's growth (on the human hand it
+    reached 18-26 N, the motors at a limit in every step) but tracks worse on the testbed hand
+    (``python benchmarks/pinch_variants.py --variant chain_sensor --option anti_windup``), where
+    the wound-up integral keeps pushing the joints whose motors are not at a limit.
 ``model``
     ``"nominal"`` only: the controller's models are the :class:`HandExo` it is given (its
     drives' springs, pulleys, dead bands). The calibrated variant is the same controller on a
@@ -155,6 +163,9 @@ class HandGraspController:
         force (finger torques → exo torques); with the interaction model the exo links'
         own weight too (:class:`ExoLinksWeight`, the worn URDF's masses). None: no
         compensation (the weight then loads the joint impedance and the torque loop).
+    anti_windup : bool
+        Stop the load cells' integral where it would push a motor at its limit (module
+        docstring).
     """
 
     def __init__(self, hand_exo: HandExo, contacts: dict, *, dt: float = 1e-3,
@@ -165,7 +176,7 @@ class HandGraspController:
                  speed: float = SPEED, kp: float = KP, ki: float = KI,
                  force_ki: float = FORCE_KI, tangential_stiffness: float = 0.0,
                  branch_width: float = 2e-3,
-                 gravity_hand: np.ndarray | None = None):
+                 gravity_hand: np.ndarray | None = None, anti_windup: bool = False):
         self.hand_exo = instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo")
         if hand_exo.mode != "full":
             raise InvalidInputError("HandGraspController needs a HandExo in mode 'full' (every "
@@ -185,6 +196,7 @@ class HandGraspController:
             raise InvalidInputError(f"dt must be > 0 [s], got {dt!r}")
         self.interaction = as_bool(interaction, "interaction")
         self.force_sensor = as_bool(force_sensor, "force_sensor")
+        self.anti_windup = as_bool(anti_windup, "anti_windup")
         self.close_time = nonnegative(close_time, "close_time", "s")
         self.blend_time = nonnegative(blend_time, "blend_time", "s")
         self.K = as_float(joint_stiffness, "joint_stiffness", "N·m/rad", lo=0.0, hi=100.0)
@@ -265,6 +277,7 @@ class HandGraspController:
         self._zero: dict[str, np.ndarray] | None = None
         self._integral = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
         self._force_integral = {f: 0.0 for f in self.contacts}
+        self._at_limit = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
         self._last: dict[str, np.ndarray] = {}
         self._vel = {f: np.zeros(len(self._modules[f].joint_names)) for f in self.contacts}
         self._target: dict[str, np.ndarray] = {}
@@ -428,12 +441,15 @@ class HandGraspController:
             K = (1.0 - blend) * self.K + blend * self.K_hold
             tau_post = K * (self._target[f] - qe) - self.D * self._vel[f]
             f_d = targets[f]
-            if self.force_sensor and blend >= 1.0:
-                e = float(c.normal @ (f_d - measured))
-                self._force_integral[f] += self.force_ki * e * self.dt
-                f_d = f_d + self._force_integral[f] * c.normal
             Jc, T_distal = (self._contact_state(f, qf) if f in self._offset
                             else (None, None))
+            if self.force_sensor and blend >= 1.0:
+                e = float(c.normal @ (f_d - measured))
+                inc = self.force_ki * e * self.dt
+                if self.anti_windup and inc != 0.0 and self._winds_up(f, qf, c.normal, inc, Jc):
+                    inc = 0.0
+                self._force_integral[f] += inc
+                f_d = f_d + self._force_integral[f] * c.normal
             if self.K_t > 0.0 and blend > 0.0 and f in self._offset:
                 f_d = f_d + self._tangential(f, fi, qf, c, T_distal)
             F = blend * f_d
@@ -447,10 +463,27 @@ class HandGraspController:
                    + gain * (self.kp * err + integral))
             clipped = np.clip(cmd, lo, hi)
             self._integral[f] = np.where(clipped != cmd, self._integral[f], integral)
+            # each motor's side of its range it was held at (+1 upper, −1 lower, 0 inside)
+            self._at_limit[f] = np.sign(cmd - clipped)
             self.tau_d[f], self.tau_measured[f], self.F[f] = tau, tau_hat, F
             out[f] = clipped
         self.time = t + self.dt
         return out
+
+    def _winds_up(self, f: str, qf: np.ndarray, normal: np.ndarray, inc: float,
+                  Jc: np.ndarray | None) -> bool:
+        """Whether growing the force integral by ``inc`` [N] asks more of a motor at a limit.
+
+        ``anti_windup``'s test: a motor clipped at its upper (lower) limit at the last step
+        cannot add torque that way, so an increment whose exo torques (the chain's, for the
+        force ``inc`` along the normal) push it further is not integrated; one that takes it
+        back off the limit is.
+        """
+        at = self._at_limit[f]
+        if not at.any():
+            return False
+        push = self._exo_torques(f, qf, inc * normal, None, Jc)
+        return bool(np.any(at * push > 0.0))
 
     def _load(self, f: str, module, qf: np.ndarray, F: np.ndarray, Jc: np.ndarray | None,
               start: np.ndarray | float = 0.0) -> np.ndarray:
