@@ -76,6 +76,28 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
     assert all(np.array_equal(a[f], b[f]) for f in a)
 
 
+def test_a_reading_outside_the_rom_leaves_the_state_as_it_was():
+    """A reading the loops cannot close at raises before anything moves: the next good
+    step equals a fresh controller's, bit for bit (and a reading refilled in place is a
+    new reading: the velocity filter keeps its own copy)."""
+    qe = {f: HX.modules[f].exo_angles(Q[f]) for f in Q}
+    motor = {f: np.full(4, 0.01) for f in Q}
+    bad = dict(qe, index=np.full(4, 5.0))
+    ctrl = HandGraspController(HX, contacts())
+    with pytest.raises(eh.errors.ExohandError):
+        ctrl.step(reading(motor, bad))
+    assert ctrl._zero is None and ctrl.time == 0.0
+    fresh = HandGraspController(HX, contacts())
+    buffers = {f: v.copy() for f, v in qe.items()}
+    for k in range(3):
+        now = {f: v + 1e-3 * k for f, v in qe.items()}
+        for f in buffers:  # one buffer per finger, refilled in place as a hardware loop does
+            buffers[f][:] = now[f]
+        a, b = ctrl.step(reading(motor, buffers)), fresh.step(reading(motor, now))
+        assert all(np.array_equal(a[f], b[f]) for f in a)
+    assert np.all(ctrl._vel["index"] != 0.0)
+
+
 @pytest.mark.parametrize("measured", [0.0, 40.0])
 def test_anti_windup_stops_the_load_cells_integral_at_a_motor_limit(measured):
     """Asked 20 N a pad (beyond the motors' reach: a command clips at its upper limit), the

@@ -110,6 +110,24 @@ def test_every_parameter_is_sourced_or_estimated_and_sampled_within_its_range():
     assert hp.sample_hand_parameters(3) != hp.sample_hand_parameters(4)
 
 
+def test_the_springs_are_mounted_as_the_exos_design_says():
+    """Each SEA's rest angle is sampled about the design's (the model of hand_exo.urdf:
+    maestro_drives centres each zero-torque motor angle in the motor range over the ROM), to
+    the table's 0.01°, and every seed's differs from it (the ±3° mounting spread). Before,
+    estimates 0-25° up to 26.7° off it left the pinch's index DIP motor at its limit."""
+    hx = eh.HandExo.maestro(eh.Hand.default())
+    table = hp.hand_parameter_table("testbed")
+    samples = [hp.sample_hand_parameters(s) for s in (1, 2, 3)]
+    for drives in hx.drives.values():
+        for d in drives:
+            name = f"sea_rest_{d.joint.replace('_exo_', '_')}"
+            p = table[name]
+            assert np.degrees(0.5 * (p.low + p.high)) == pytest.approx(
+                np.degrees(d.sea.theta_j0), abs=0.005), name
+            assert np.degrees(p.high - p.low) == pytest.approx(6.0), name
+            assert all(v[name] != d.sea.theta_j0 for v in samples), name
+
+
 @pytest.mark.parametrize("subject", hp.SUBJECTS)
 @pytest.mark.parametrize("mode", hp.MODES)
 def test_builds_and_the_loops_stay_closed_while_the_motors_hold(subject, mode):
@@ -229,9 +247,14 @@ def test_the_testbed_has_no_passive_stiffness_or_strap_compliance_and_the_human_
     assert forces[name] > 0.05
     K = human.values[f"strap_stiffness_{name}"]
     assert gaps[name] == pytest.approx(forces[name] / K, rel=0.3)
-    # Testbed: the same load leaves the pins closed to ~µm (rigid: 100× stiffer than a strap)
+    # Testbed: the same load leaves the pins closed to ~µm. The pins are MuJoCo's stiff
+    # constraints (0.5 ms time constant): 165-440 kN/m on this plant's loops (F / gap,
+    # measured), 45-151× their strap; each loop carrying load must be ≥ 20× its strap.
     bed_forces, bed_gaps = bed.loop_forces(), bed.closure_residuals()
-    assert bed_gaps[name] < 0.01 * bed_forces[name] / K
+    loaded = [n for n in bed_forces if bed_forces[n] > 0.05]
+    assert len(loaded) >= 3
+    for n in loaded:
+        assert bed_gaps[n] < bed_forces[n] / (20.0 * human.values[f"strap_stiffness_{n}"]), n
 
 
 def test_gravity_and_object_pose_arrive_in_the_hand_frame():

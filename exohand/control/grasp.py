@@ -411,9 +411,17 @@ class HandGraspController:
         ------
         InvalidInputError
             A missing or non-finite reading or force; the state is unchanged.
+        AssemblyError
+            An exo reading at which a module's loops do not close (outside its ROM); the
+            state is unchanged.
         """
         readings = self._readings(meas)
         targets = self._forces(forces)
+        # every finger's posture before any state moves: a reading outside a module's ROM
+        # raises here (AssemblyError), not after the motor zeros or a finger's filters moved;
+        # within the finger's range (sensor offsets and noise read past a stop)
+        postures = {f: self._modules[f].finger.clip(self._modules[f].finger_angles(qe))
+                    for f, (qe, _, _) in readings.items()}
         first = self._zero is None
         if first:  # unloaded SEAs (mid dead band): the motor zeros, read once
             self._zero = {f: np.array([m - float(d.sea.motor_angle(0.0, float(e)))
@@ -427,12 +435,11 @@ class HandGraspController:
         for f, (qe, motor, measured) in readings.items():
             module, c = self._modules[f], self.contacts[f]
             fi = module.finger
-            # within the finger's range (sensor offsets and noise read past a stop)
-            qf = fi.clip(module.finger_angles(qe))
+            qf = postures[f]
             if f in self._last:
                 a = 1.0 - math.exp(-2.0 * math.pi * 20.0 * self.dt)  # 20 Hz low-pass
                 self._vel[f] += a * ((qe - self._last[f]) / self.dt - self._vel[f])
-            self._last[f] = qe
+            self._last[f] = qe.copy()  # (the caller may refill its reading in place)
             goal = self._posture_qe.get(f, qe if first else self._target[f])
             if first:
                 self._target[f] = qe.copy()

@@ -502,10 +502,12 @@ def run_job(job: Job) -> JobResult:
               "hand_pinch_force": _hand_pinch_force, "hand_grasp_hold": _hand_grasp_hold,
               "hand_disturbance": _hand_disturbance}
     vector = job.calibration
-    if "calibrated" in job.variant and vector is None and job.duration is not None:
+    # (a hand variant's calibration is its own run: hand_experiments.pinch_calibration)
+    finger_calibrated = "calibrated" in job.variant and task.protocol not in HAND_PROTOCOLS
+    if finger_calibrated and vector is None and job.duration is not None:
         # A shortened run calibrates on sweeps shortened alike (as reproduce --quick does).
         vector = _calibration_of(job.seed, job.plant, min(8.0, 2.0 * job.duration))
-    if "calibrated" in job.variant:
+    if finger_calibrated:
         calibrated_models(job.seed, job.plant, vector)  # warm the cache
     if job.holding is not None:
         _HOLDING_MAPS[(job.seed, job.plant, tuple(float(g) for g in task.gravity))] = job.holding
@@ -1138,7 +1140,7 @@ def reproduce(*, seeds: Iterable[int] = DEFAULT_SEEDS, quick: bool = False,
     first = []
     for j in todo:
         want = set()
-        if "calibrated" in j.variant:
+        if "calibrated" in j.variant and j.task.protocol not in HAND_PROTOCOLS:
             want.add(("calibration", j.seed, None))
         if "holding" in j.variant:
             want.add(("holding", j.seed, tuple(j.task.gravity)))

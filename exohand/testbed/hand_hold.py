@@ -179,6 +179,7 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
     """
     from ..grasp.forces import distribute_forces, disturbance_set
 
+    _checked_plan(plan)
     check_name(variant, HOLD_VARIANTS, "hold variant")
     check_name(plant_friction, FRICTIONS, "plant friction")
     mass = positive(mass, "mass", "kg")
@@ -309,8 +310,29 @@ def hold_capacity(hand_exo, plan, T, gravity, obj=None) -> float:
     """
     from ..grasp.forces import capacity
 
-    return float(capacity(plan.contacts, com=_spec(obj, 1.0, BALL_FRICTION).com,
-                          gravity=gravity, hand_exo=hand_exo, q=plan.q, T_hand_object=T).mass)
+    com = (0.0, 0.0, 0.0) if obj is None else _object(obj).com
+    return float(capacity(_checked_plan(plan).contacts, com=com, gravity=gravity, hand_exo=hand_exo,
+                          q=plan.q, T_hand_object=T).mass)
+
+
+def _object(obj):
+    """``obj`` if it is an exohand grasp object, else a typed error."""
+    from ..grasp.objects import GraspObject
+
+    if not isinstance(obj, GraspObject):
+        raise InvalidInputError(f"obj must be an exohand.grasp object (Sphere, Box, Mesh, ...), "
+                                f"got {type(obj).__name__}")
+    return obj
+
+
+def _checked_plan(plan):
+    """``plan`` if it is a grasp plan (contacts, posture), else a typed error."""
+    from ..grasp.planner import GraspPlan
+
+    if not isinstance(plan, GraspPlan):
+        raise InvalidInputError(f"plan must be an exohand.grasp.GraspPlan, got "
+                                f"{type(plan).__name__}")
+    return plan
 
 
 def _spec(obj, mass: float, friction: float):
@@ -321,16 +343,33 @@ def _spec(obj, mass: float, friction: float):
     """
     import dataclasses
 
-    from ..grasp.objects import GraspObject, Sphere
+    from ..grasp.objects import Sphere
 
-    if obj is None:
-        obj = Sphere(radius=BALL_RADIUS, mass=mass)
-    elif not isinstance(obj, GraspObject):
-        raise InvalidInputError(f"obj must be an exohand.grasp object (Sphere, Box, Mesh, ...), "
-                                f"got {type(obj).__name__}")
-    spec = obj.spec(friction=friction)
+    obj = Sphere(radius=BALL_RADIUS, mass=mass) if obj is None else _object(obj)
+    try:
+        spec = obj.spec(friction=friction)
+    except InvalidInputError:  # a mesh with no file of its object-frame vertices: write one
+        spec = obj.spec(friction=friction, mesh_path=_mesh_file(obj))
     return dataclasses.replace(spec, mass=mass,
                                inertia=np.asarray(spec.inertia) * (mass / spec.mass))
+
+
+def _mesh_file(obj) -> str:
+    """A file of ``obj``'s object-frame vertices for the plant (OBJ, kept per content).
+
+    In the temporary directory, named by a hash of the vertices and faces, so that the same
+    mesh is written once per machine and a replay can read it again.
+    """
+    import hashlib
+    import os
+    import tempfile
+
+    vertices, faces = obj.surface_mesh()
+    digest = hashlib.sha256(np.ascontiguousarray(vertices, dtype=float).tobytes()
+                            + np.ascontiguousarray(faces, dtype=np.int64).tobytes())
+    folder = os.path.join(tempfile.gettempdir(), "exohand-meshes")
+    os.makedirs(folder, exist_ok=True)
+    return os.path.join(folder, f"{digest.hexdigest()[:24]}.obj")
 
 
 _MEASURES = {"success_pct": lambda r: 100.0 * r["success"], "held_s": lambda r: r["held_s"],

@@ -48,6 +48,7 @@ distal, y palmar, z radial; ``gravity_hand`` is gravity in it [m/s²].
 from __future__ import annotations
 
 import math
+import os
 import re
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -59,6 +60,8 @@ from .. import assets
 from .._validate import as_float, as_seed, as_vector, check_name, rigid_transform
 from ..errors import AssemblyError, InvalidInputError, ModelError
 from .plant import Parameter, override_values
+
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)  # the warning a diverged step raises
 
 __all__ = ["ACTUATED", "FINGERS", "FRICTIONS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
            "NO_SLIP_IMPRATIO", "NO_SLIP_ITERATIONS", "SUBJECTS", "SceneGeom",
@@ -101,6 +104,9 @@ CONTROL_DT = 1e-3  # [s] one step(): the 1 kHz control loop
 MIN_TIMESTEP = 1e-5  # [s]
 MAX_GRAVITY = 100.0  # [m/s²] a hand on a centrifuge at most
 MAX_SETTLE = 10.0  # [s]
+# [N] largest push_object component: 100 × the weight of a 1 kg object — beyond it MuJoCo's
+# step diverges within a control period (1e12 N reset its state to the start)
+MAX_PUSH = 1e3
 PALM_DOWN = (0.0, 9.81, 0.0)  # [m/s²] gravity in the hand frame, y palmar pointing down
 ASSEMBLY_STEP = 0.05  # [rad] continuation step of the start-posture closure
 CONTACT_TORSION = 0.005  # [m] torsional friction length of the object geom (condim 3: unused)
@@ -121,24 +127,32 @@ _LEE_JUNG = ("Lee & Jung 2014, Int J Occup Saf Ergon 20(1):91-101 (resting finge
 _SEED_FINGER = "seed §IV.A.2: a mechanical testbed finger rigidly attached to the exo"
 
 # Drive data per exo joint kind: (spring k [N/m], joint pulley r_j [m], half dead band at the
-# motor [rad], SEA rest angle [deg], source). Index MCP/PIP and the backlash offsets are the
-# Maestro group's [R]; the joints it gives no numbers for take the nearest drive [E].
+# motor [rad], SEA rest angle [deg], source). Index MCP/PIP springs and pulleys and the backlash
+# offsets are the Maestro group's [R]; the joints it gives no numbers for take the nearest
+# drive [E]. The rest angle (exo angle where the springs relax with the motor at zero) is a
+# mounting choice, and this exo is mounted as its design says: each zero-torque motor angle
+# centred in the motor range over its module's ROM (exohand.exo.drives.maestro_drives on
+# HandExo.maestro(Hand.default()), the model of hand_exo.urdf; written here as numbers, to
+# 0.01°, and checked against it by tests/test_hand_plant.py). Until 2026-12-24 they were 0-25°
+# estimates, up to 26.7° off the design (thumb IP 0°), which left motors unable to relax their
+# springs at flexed postures: the pinch's index DIP motor sat at its upper limit in every step.
+_REST_SOURCE = "the exo's design mounting (drives.maestro_drives: motor range centred on the ROM)"
 _DRIVES = {
-    ("index", "mcp_abad"): (1689.0, 12.5e-3, 0.005, 0.0, "[E] the index MCP drive"),
-    ("index", "mcp"): (1689.0, 12.5e-3, 0.005, 15.0, f"[R] index MCP, {_MAESTRO}"),
-    ("index", "pip"): (1407.5, 11.7e-3, 0.035, 25.0, f"[R] index PIP, {_MAESTRO}"),
-    ("index", "dip"): (1407.5, 10.0e-3, 0.035, 10.0, "[E] the PIP drive, 10 mm pulley"),
-    ("middle", "mcp_abad"): (1689.0, 12.5e-3, 0.010, 0.0, "[E] the index MCP drive"),
-    ("middle", "mcp"): (1689.0, 12.5e-3, 0.010, 15.0,
+    ("index", "mcp_abad"): (1689.0, 12.5e-3, 0.005, -3.32, "[E] the index MCP drive"),
+    ("index", "mcp"): (1689.0, 12.5e-3, 0.005, 8.98, f"[R] index MCP, {_MAESTRO}"),
+    ("index", "pip"): (1407.5, 11.7e-3, 0.035, 27.21, f"[R] index PIP, {_MAESTRO}"),
+    ("index", "dip"): (1407.5, 10.0e-3, 0.035, 28.27, "[E] the PIP drive, 10 mm pulley"),
+    ("middle", "mcp_abad"): (1689.0, 12.5e-3, 0.010, -3.32, "[E] the index MCP drive"),
+    ("middle", "mcp"): (1689.0, 12.5e-3, 0.010, 7.84,
                         f"[R] index MCP springs, pulley; middle MCP backlash, {_MAESTRO}"),
-    ("middle", "pip"): (1407.5, 11.7e-3, 0.020, 25.0,
+    ("middle", "pip"): (1407.5, 11.7e-3, 0.020, 15.40,
                         f"[R] index PIP springs, pulley; middle PIP backlash, {_MAESTRO}"),
-    ("middle", "dip"): (1407.5, 10.0e-3, 0.020, 10.0, "[E] the PIP drive, 10 mm pulley"),
-    ("thumb", "cmc_abad"): (1689.0, 12.5e-3, 0.015, 10.0,
+    ("middle", "dip"): (1407.5, 10.0e-3, 0.020, 15.32, "[E] the PIP drive, 10 mm pulley"),
+    ("thumb", "cmc_abad"): (1689.0, 12.5e-3, 0.015, 8.76,
                             f"[E] the MCP drive; [R] backlash thumb 0.015-0.045, {_MAESTRO}"),
-    ("thumb", "cmc"): (1689.0, 12.5e-3, 0.015, 5.0, "[E] as thumb cmc_abad"),
-    ("thumb", "mcp"): (1689.0, 12.5e-3, 0.030, 15.0, "[E] as thumb cmc_abad"),
-    ("thumb", "ip"): (1407.5, 10.0e-3, 0.045, 0.0, "[E] the PIP drive, 10 mm pulley"),
+    ("thumb", "cmc"): (1689.0, 12.5e-3, 0.015, -0.58, "[E] as thumb cmc_abad"),
+    ("thumb", "mcp"): (1689.0, 12.5e-3, 0.030, 16.15, "[E] as thumb cmc_abad"),
+    ("thumb", "ip"): (1407.5, 10.0e-3, 0.045, 26.69, "[E] the PIP drive, 10 mm pulley"),
 }
 # Resting posture of a relaxed human finger joint [deg] (low, high), and its source.
 _REST = {
@@ -201,8 +215,9 @@ def _finger_table(subject: str) -> dict[str, Parameter]:
             out[f"backlash_asymmetry_{j}"] = P(-0.2, 0.2, "1",
                                                "[E] c_r = c(1 + a), c_l = -c(1 - a)")
             out[f"sea_rest_{j}"] = P(math.radians(rest - 3.0), math.radians(rest + 3.0), "rad",
-                                     f"[E] exo angle where the springs relax, motor at zero: "
-                                     f"{rest:g}° ± 3° as the cable clamps are set")
+                                     f"[R] exo angle where the springs relax, motor at zero: "
+                                     f"{rest:g}°, {_REST_SOURCE}; ± 3° [E] as the cable "
+                                     f"clamps are set")
             out[f"motor_offset_{j}"] = P(-0.06, 0.06, "rad", "[E] motor zero without homing")
             out[f"sheath_mu_{j}"] = P(0.1, 0.2, "1", "[E] steel cable on a polymer liner "
                                       "(REFERENCE §8), capstan T_out = T_in exp(-mu phi)")
@@ -385,18 +400,31 @@ def object_spec_fields(obj: Any) -> dict[str, Any]:
                                 f"lengths > 0 [m] (radii, half lengths), got {size.tolist()}")
     if shape == "mesh" and not (isinstance(obj.mesh_path, str) and obj.mesh_path):
         raise InvalidInputError(f"a mesh object needs mesh_path, got {obj.mesh_path!r}")
+    if shape == "mesh" and not os.path.isfile(obj.mesh_path):
+        raise InvalidInputError(f"the object's mesh_path is not a file: {obj.mesh_path!r}")
     mass = as_float(obj.mass, "object mass", "kg", lo=0.0)
     if not mass > 0.0:
         raise InvalidInputError(f"object mass must be > 0 [kg], got {mass!r}")
     com = as_vector(np.asarray(obj.com, dtype=float), 3, "object com", "m")
-    inertia = np.asarray(obj.inertia, dtype=float)
+    try:
+        inertia = np.asarray(obj.inertia, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"object inertia must be a (3, 3) tensor [kg m²], got "
+                                f"{obj.inertia!r}") from exc
     if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
         raise InvalidInputError(f"object inertia must be a finite (3, 3) tensor [kg m²], got "
                                 f"shape {inertia.shape}")
+    if not np.allclose(inertia, inertia.T, rtol=1e-9, atol=1e-15):
+        raise InvalidInputError(f"object inertia must be symmetric [kg m²], got "
+                                f"{inertia.tolist()}")
     moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     if not moments[0] > 0.0:
         raise InvalidInputError(f"object inertia must be positive definite [kg m²], got "
                                 f"principal moments {moments.tolist()}")
+    # a rigid body's principal moments obey A + B ≥ C (MuJoCo refuses others)
+    if moments[0] + moments[1] < moments[2] * (1.0 - 1e-9):
+        raise InvalidInputError(f"object inertia is no rigid body's: its principal moments "
+                                f"{moments.tolist()} [kg m²] break A + B ≥ C")
     friction = as_float(obj.friction, "object friction", lo=0.0)
     return {"shape": shape, "size": size, "mesh_path": obj.mesh_path, "mass": mass, "com": com,
             "inertia": 0.5 * (inertia + inertia.T), "friction": friction}
@@ -472,8 +500,7 @@ class HandPlant:
         self.friction = check_name(friction, FRICTIONS, "friction")
         self.subject = check_name(subject, SUBJECTS, "subject")
         self.mode = check_name(mode, MODES, "mode")
-        g = as_vector(np.asarray(gravity_hand, dtype=float) if not isinstance(
-            gravity_hand, np.ndarray) else gravity_hand, 3, "gravity_hand", "m/s²")
+        g = as_vector(gravity_hand, 3, "gravity_hand", "m/s²")
         if float(np.linalg.norm(g)) > MAX_GRAVITY:
             raise InvalidInputError(f"gravity_hand must be at most {MAX_GRAVITY:g} m/s², got "
                                     f"|g| = {float(np.linalg.norm(g)):.6g} m/s²")
@@ -657,14 +684,20 @@ class HandPlant:
     def push_object(self, force: np.ndarray | None) -> None:
         """Push the object at its centre of mass with a constant force [N] (hand frame), or stop.
 
-        Applied through MuJoCo's ``xfrc_applied`` (no moment about the centre of mass).
+        Applied through MuJoCo's ``xfrc_applied`` (no moment about the centre of mass); at
+        most :data:`MAX_PUSH` a component. A refused force leaves the current push on.
         """
         b = self._layout.object_body
         if b < 0:
             raise InvalidInputError("push_object needs an object (obj=...)")
+        # checked first: a refused force leaves the push that was on
+        f = None if force is None else as_vector(force, 3, "force", "N")
+        if f is not None and float(np.max(np.abs(f))) > MAX_PUSH:
+            raise InvalidInputError(f"force must be within ±{MAX_PUSH:g} N a component (a push "
+                                    f"on a hand-held object), got {f.tolist()}")
         self.data.xfrc_applied[b] = 0.0
-        if force is not None:
-            self.data.xfrc_applied[b, :3] = as_vector(force, 3, "force", "N")
+        if f is not None:
+            self.data.xfrc_applied[b, :3] = f
 
     def closure_residuals(self) -> dict[str, float]:
         """Distance between each closed loop's two closing frames [m], by ``<finger>_<loop>``."""
@@ -810,9 +843,14 @@ class HandPlant:
         self.data.ctrl[:] = self._command + self._integral
 
     def _advance(self) -> None:
+        warnings = self.data.warning[_BADQACC].number
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
-        if not np.isfinite(self.data.qpos).all():
-            raise AssemblyError(f"hand plant (seed {self.seed}): the simulation diverged")
+        # MuJoCo resets a diverged state to the start (its qpos then finite): its bad-qacc
+        # warning counts that
+        if (self.data.warning[_BADQACC].number != warnings
+                or not np.isfinite(self.data.qpos).all()):
+            raise AssemblyError(f"hand plant (seed {self.seed}): the simulation diverged "
+                                f"(MuJoCo's accelerations went non-finite)")
 
     def _center(self, sea: str) -> float:
         m, v = self.model, self.values
@@ -1156,7 +1194,10 @@ def _build(v: dict[str, float], *, subject: str, mode: str, gravity: np.ndarray,
         eq = spec.add_equality(name="thumb_brace", type=mujoco.mjtEq.mjEQ_JOINT, name1=BRACED)
         eq.data = [v["thumb_brace"]] + [0.0] * 11
         eq.solref = [2.0 * v["timestep"] * 4, 1.0]
-    model = spec.compile()
+    try:
+        model = spec.compile()
+    except ValueError as exc:  # (a mesh file MuJoCo cannot read, after the checks above)
+        raise InvalidInputError(f"the hand plant does not compile in MuJoCo: {exc}") from exc
     for i in range(model.neq):  # both anchors at the closing bodies' origins
         if model.eq_type[i] == mujoco.mjtEq.mjEQ_CONNECT:
             model.eq_data[i, :6] = 0.0

@@ -46,9 +46,13 @@ import mujoco
 import numpy as np
 
 from .. import assets
-from .._validate import as_float, as_seed
+from .._validate import as_float, as_seed, as_vector
 from ..errors import AssemblyError, InvalidInputError
 from ..types import Measurement
+
+MAX_TIP_FORCE = 100.0  # [N] largest apply_tip_force component (a fingertip's push)
+
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)  # the warning a diverged step raises
 
 __all__ = ["PARAMETERS", "Parameter", "Plant", "sample_parameters"]
 
@@ -348,7 +352,8 @@ class Plant:
         self.dt = CONTROL_DT
         self.substeps = int(round(CONTROL_DT / v["timestep"]))
         self._noise = np.random.default_rng([int(seed), 11])
-        self.model = _build(v, gravity=np.asarray(gravity, dtype=float), force_sensor=force_sensor,
+        gravity = as_vector(gravity, 3, "gravity", "m/s² (its direction is used)")
+        self.model = _build(v, gravity=gravity, force_sensor=force_sensor,
                             plate=plate)
         self.data = mujoco.MjData(self.model)
         self._ids = _ids(self.model)
@@ -416,7 +421,11 @@ class Plant:
     # ------------------------------------------------------------------ public
     def step(self, motor_command: np.ndarray) -> Measurement:
         """Advance one control period (1 ms) with motor position commands [rad]."""
-        cmd = np.asarray(motor_command, dtype=float)
+        try:
+            cmd = np.asarray(motor_command, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"motor_command must be 2 finite numbers, got {motor_command!r}") from None
         if cmd.shape != (2,):
             raise InvalidInputError(
                 f"motor_command must be 2 finite numbers, got {motor_command!r}")
@@ -468,7 +477,11 @@ class Plant:
         The force follows the tip as it moves: its moment about the body's centre of mass is
         refreshed every physics step.
         """
-        self._tip_force = None if force is None else np.asarray(force, dtype=float).copy()
+        f = None if force is None else as_vector(force, 3, "force", "N")
+        if f is not None and float(np.max(np.abs(f))) > MAX_TIP_FORCE:
+            raise InvalidInputError(f"force must be within ±{MAX_TIP_FORCE:g} N a component "
+                                    f"(a push on a fingertip), got {f.tolist()}")
+        self._tip_force = None if f is None else np.array(f, dtype=float)
         self._push()
 
     def _push(self) -> None:
@@ -486,6 +499,7 @@ class Plant:
 
     def settle(self, seconds: float) -> Measurement:
         """Simulate ``seconds`` with the motors holding the last command."""
+        seconds = as_float(seconds, "seconds", "s", lo=0.0, hi=MAX_SETTLE)
         for _ in range(int(round(seconds / self.dt))):
             self._drive()
             self._advance()
@@ -514,14 +528,17 @@ class Plant:
         return float(z[0]), float(z[1])
 
     def _advance(self) -> None:
+        warnings = self.data.warning[_BADQACC].number
         if self._tip_force is None:
             mujoco.mj_step(self.model, self.data, nstep=self.substeps)  # one call: no Python
         else:  # the push's moment follows the tip: refreshed every physics step
             for _ in range(self.substeps):
                 self._push()
                 mujoco.mj_step(self.model, self.data)
-        # one sum: NaN or inf anywhere (or an overflow, diverged too) makes it non-finite
-        if not math.isfinite(sum(self.data.qpos.tolist())):
+        # one sum: NaN or inf anywhere (or an overflow, diverged too) makes it non-finite;
+        # MuJoCo resets a diverged state to the start (finite): its bad-qacc warning counts it
+        if (not math.isfinite(sum(self.data.qpos.tolist()))
+                or self.data.warning[_BADQACC].number != warnings):
             raise AssemblyError(f"plant (seed {self.seed}): the simulation diverged")
 
     def _closing_gap(self, loop: str) -> np.ndarray:

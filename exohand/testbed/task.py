@@ -110,6 +110,10 @@ def parse_testbed_task(data: dict, source: str) -> TestbedTask:
         check(value, "number", f"paper.{key}", source)
     duration = within(check(data["duration_s"], "positive", "duration_s", source),
                       0.0, MAX_DURATION, "duration_s", source, "s")
+    if protocol.startswith("hand_") and "gravity_direction" in data:
+        # the hand tasks set the hand's orientation themselves (their protocols' orientations)
+        raise InvalidInputError(f"{source}: key 'gravity_direction' is a single-finger task's; "
+                                f"a {protocol} task sets the hand's orientations itself")
     gravity = within(check(data.get("gravity_direction", [0.0, 1.0, 0.0]), "unit",
                            "gravity_direction", source), -1e3, 1e3, "gravity_direction", source)
     if protocol == "fingertip_surface":
