@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, assets
-from .errors import ExohandError
+from .errors import ExohandError, InvalidInputError
 
 DEFAULT_OUT = Path("exohand-results")
 # Testbed protocols whose runs record replay frames (experiments.REPLAY_FPS): --view replays them
@@ -318,8 +318,9 @@ def _parser() -> argparse.ArgumentParser:
                       "one's name or a mesh file — its pose in the hand searched",
         formatter_class=fmt)
     grasp.add_argument("task", help="grasp task name (" + ", ".join(_task_names("grasp"))
-                                    + ") or a .toml path; or an object name (see `exohand "
-                                      "grasp --objects`) or a mesh path (.obj, .stl, .ply)")
+                                    + ") or a .toml path; or a shipped object's name ("
+                                    + ", ".join(_object_names()) + ") or a mesh path (.obj, "
+                                      ".stl, .ply; with --mass or --density)")
     grasp.add_argument("--out", type=_folder, default=None,
                        help="output folder (default: exohand-results/<task>)")
     grasp.add_argument("--samples", type=_int_at_least(1, MAX_GRASP_SAMPLES, "≈ 0.5 s each"),
@@ -332,7 +333,13 @@ def _parser() -> argparse.ArgumentParser:
     grasp.add_argument("--exo", default="full", choices=("full", "built", "none"),
                        help="an object's planning: the exo worn in that mode, or none")
     grasp.add_argument("--mass", type=_at_most(1e4, "[kg]"), default=None,
-                       help="an object's mass to hold [kg] (default: its own)")
+                       help="an object's mass to hold [kg] (default: a shipped object's own; "
+                            "a mesh needs this or --density)")
+    grasp.add_argument("--density", type=_at_most(1e5, "[kg/m³]"), default=None,
+                       help="a mesh's density [kg/m³] (instead of --mass)")
+    grasp.add_argument("--scale", type=_at_most(1e3, "a length scale"), default=1.0,
+                       help="a mesh file's length unit in metres (0.001: a file in mm; "
+                            "default 1)")
     grasp.add_argument("--mu", type=_at_most(10.0, "a friction coefficient"), default=0.8,
                        help="an object's friction coefficient (default %(default)s)")
     _output_options(grasp, "show the best grasp in meshcat (hand, exo, object, contacts, "
@@ -403,6 +410,13 @@ def _parser() -> argparse.ArgumentParser:
                       help="address the meshcat server listens on (0.0.0.0: every interface)")
     view.set_defaults(func=_view)
     return p
+
+
+def _object_names() -> list[str]:
+    """The shipped objects' names (``exohand.grasp.objects.load``)."""
+    from .models.objects import OBJECTS
+
+    return list(OBJECTS)
 
 
 def _output_options(parser: argparse.ArgumentParser, view_help: str) -> None:
@@ -517,10 +531,16 @@ def _grasp(args: argparse.Namespace) -> int:
     from .models.objects import OBJECTS
     from .tasks import load
 
-    mesh = Path(args.task).suffix.lower() in (".obj", ".stl", ".ply", ".off")
+    mesh = Path(args.task).suffix.lower() in (".obj", ".stl", ".ply")
     if args.task in OBJECTS or mesh:
         return _grasp_object(args, mesh)
-    task = load(args.task)
+    if args.density is not None or args.scale != 1.0:
+        raise CommandLineError("--density and --scale take a mesh file (.obj, .stl, .ply)")
+    try:
+        task = load(args.task)
+    except InvalidInputError as exc:
+        raise CommandLineError(f"{exc}; or a shipped object: {', '.join(OBJECTS)}; or a mesh "
+                               f"file (.obj, .stl, .ply)") from None
     if type(task).__name__ != "GraspTask":
         raise CommandLineError(f"'{task.name}' is not a grasp task (kind = \"grasp\"); "
                                f"grasp tasks: {', '.join(_task_names('grasp'))}")
@@ -540,10 +560,20 @@ def _grasp_object(args: argparse.Namespace, mesh: bool) -> int:
     if args.view:
         raise CommandLineError("--view shows a grasp task's best grasp; plan the object from a "
                                "grasp task to view it")
-    obj = Mesh.from_file(args.task) if mesh else load_object(args.task)
-    if args.mass is not None:
-        obj = Mesh.from_file(args.task, mass=args.mass) if mesh else load_object(
-            args.task, mass=args.mass)
+    if args.out is not None or args.no_figures:
+        raise CommandLineError("--out and --no-figures are a grasp task's (its files); an "
+                               "object's plans are printed")
+    if mesh:
+        if (args.mass is None) == (args.density is None):
+            raise CommandLineError("a mesh file needs its mass (--mass [kg]) or its density "
+                                   "(--density [kg/m³]): exactly one")
+        obj = Mesh.from_file(args.task, scale=args.scale, mass=args.mass, density=args.density)
+    else:
+        if args.density is not None or args.scale != 1.0:
+            raise CommandLineError("--density and --scale take a mesh file; a shipped object "
+                                   "takes --mass")
+        obj = load_object(args.task) if args.mass is None else load_object(args.task,
+                                                                           mass=args.mass)
     hand = Hand.default()
     hx = None if args.exo == "none" else HandExo.maestro(hand, mode=args.exo)
     samples = 48 if args.samples is None else args.samples

@@ -110,6 +110,21 @@ def test_a_rate_far_from_the_nominal_one_is_refused(hx):
     assert all(not r.fitted and "outside" in r.reason for r in fits["index"])
 
 
+def test_a_dead_band_far_wider_than_the_nominal_one_is_refused(hx):
+    """A log whose torque starts 5× the nominal edge out (a band no cable has) keeps the
+    nominal drive; one at 1.5× (the plants' widest) is fitted."""
+    rng = np.random.default_rng(7)
+    d = hx.drives["index"]
+    rates = [2 * dd.sea.k * dd.sea.r_j for dd in d]
+    for times, fitted in ((5.0, False), (1.5, True)):
+        x, tau = _log(hx, "index", rates, [times * dd.sea.r_m * dd.backlash[0] for dd in d],
+                      rng)
+        _, fits = fit_drives(hx, {"index": x}, {"index": tau})
+        assert all(r.fitted == fitted for r in fits["index"]), [r.reason for r in fits["index"]]
+        if not fitted:
+            assert all("more than 4× the nominal" in r.reason for r in fits["index"])
+
+
 @pytest.mark.parametrize("stretch, torque, match", [
     ({"ring": np.zeros((5, 4))}, {"ring": np.zeros((5, 4))}, "unknown finger"),
     ({"index": np.zeros((5, 4))}, {"thumb": np.zeros((5, 4))}, "same fingers"),

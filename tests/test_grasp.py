@@ -488,3 +488,35 @@ def test_reused_force_qp_checks_a_reshaped_pose_gravity_and_posture(hand, tripod
         problem.solve(w, q=q, T_hand_object=T, gravity=g.reshape(1, 3))
     with pytest.raises(eh.InvalidInputError, match=r"q\['index'\] must have shape \(4,\)"):
         problem.solve(w, q={**q, "index": q["index"].reshape(2, 2)}, T_hand_object=T, gravity=g)
+
+
+def test_an_exo_fitted_to_another_hand_is_refused():
+    """The planner and the physics check refuse a HandExo worn by another hand (a smaller
+    one, a left one): its fit says nothing about these fingers (before, the planner ran and
+    blamed the object: "a hand link penetrates the object")."""
+    hx = eh.HandExo.maestro(eh.Hand.default())
+    hx.check_worn_by(eh.Hand.default())  # the same hand, built again: worn
+    ball = grasp.Sphere(radius=0.025, mass=0.02)
+    T = np.eye(4)
+    T[:3, 3] = (0.09, 0.06, 0.01)
+    small = eh.Hand.from_dimensions(hand_length=0.16, hand_breadth=0.07)
+    left = eh.Hand.from_dimensions(side="left")
+    with pytest.raises(eh.InvalidInputError, match="its index finger is not hand's"):
+        grasp.plan_grasps(small, ball, T_hand_object=T, hand_exo=hx, samples=1)
+    with pytest.raises(eh.InvalidInputError, match="a right hand of .*, hand a left one"):
+        grasp.plan_grasps(left, ball, T_hand_object=T, hand_exo=hx, samples=1)
+
+
+def test_a_given_pose_plans_its_forces_for_the_mass_asked():
+    """At a given pose ``mass=`` is the mass the plan's forces hold (it was ignored: the
+    forces held obj.mass whatever was asked)."""
+    hand = eh.Hand.default()
+    ball = grasp.Sphere(radius=0.025, mass=0.02)
+    T = np.eye(4)
+    T[:3, 3] = (0.09, 0.06, 0.01)
+    own, light = (grasp.plan_grasps(hand, ball, T_hand_object=T, samples=1, seed=0, keep=1,
+                                    mass=m)[0] for m in (None, 0.002))
+    w_own = own.forces["gravity"].forces[:, :3].sum(axis=0)
+    w_light = light.forces["gravity"].forces[:, :3].sum(axis=0)
+    np.testing.assert_allclose(w_own, -0.02 * np.array([0.0, -9.81, 0.0]), atol=1e-6)
+    np.testing.assert_allclose(w_light, -0.002 * np.array([0.0, -9.81, 0.0]), atol=1e-6)

@@ -214,3 +214,33 @@ def test_one_collision_geometry_shared_by_planner_and_ik(hand):
     gc.collect()
     for p in np.random.default_rng(0).normal(size=(200, 3)) * 0.04:
         egg.closest(p)
+
+
+def test_an_ellipsoids_nearest_point_to_its_centre_is_finite_and_on_it():
+    """At and about the centre (round-off sized offsets) the nearest point is the shortest
+    axis's end, finite and on the surface (it was inf and NaN at 1e-21 m, 0.8 mm off at
+    1e-15 m); further out the root finder's answer stays on the surface to 1e-6."""
+    radii = np.array([0.03, 0.02, 0.01])
+    e = grasp.Ellipsoid(radii=tuple(radii), mass=0.1)
+    rng = np.random.default_rng(2)
+    for d in (0.0, 1e-21, 1e-15, 1e-10, 1e-7, 1e-5):
+        for _ in range(20):
+            u = rng.normal(size=3)
+            p, n = e.closest(d * u / np.linalg.norm(u))
+            assert np.all(np.isfinite(p)) and np.all(np.isfinite(n))
+            assert abs(float(np.sum((p / radii) ** 2)) - 1.0) < 1e-6, d
+            assert np.linalg.norm(p) == pytest.approx(0.01, abs=2e-8), d  # the shortest axis
+
+
+def test_zero_area_and_repeated_triangles_are_not_holes():
+    """A closed mesh with a degenerate triangle and a repeated one (as STL exports have)
+    is the same solid as without them (it was refused as "not watertight")."""
+    trimesh = pytest.importorskip("trimesh")
+    ico = trimesh.creation.icosphere(subdivisions=2, radius=0.02)
+    clean = grasp.Mesh(ico.vertices, ico.faces, mass=0.1)
+    faces = np.vstack([ico.faces, [[0, 0, 1]], ico.faces[:1]])
+    dirty = grasp.Mesh(ico.vertices, faces, mass=0.1)
+    np.testing.assert_array_equal(dirty.faces, clean.faces)
+    np.testing.assert_array_equal(dirty.inertia, clean.inertia)
+    with pytest.raises(eh.InvalidInputError, match="not watertight"):  # a real hole still is
+        grasp.Mesh(ico.vertices, ico.faces[1:], mass=0.1)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import exohand as eh
-from exohand import tasks
+from exohand import grasp, tasks
 from exohand.cli import main
 from exohand.grasp.task import GraspTask
 
@@ -142,6 +142,29 @@ def test_cli_grasp_rejects_other_kinds_and_duration(tmp_path, capsys):
     assert "--duration applies to timed tasks; 'grasp_pinch' is a grasp task" in \
         capsys.readouterr().err
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_cli_grasp_plans_a_mesh_file_with_its_mass_or_density(tmp_path, capsys):
+    """A mesh path plans with --mass or --density (and --scale for a file in mm); without
+    either, or with both, it is refused; an unknown name lists the objects too."""
+    trimesh = pytest.importorskip("trimesh")
+    path = tmp_path / "ball_mm.stl"
+    trimesh.creation.icosphere(subdivisions=2, radius=20.0).export(path)  # a 40 mm ball in mm
+    for extra in (["--mass", "0.02"], ["--density", "500"]):
+        code = main(["grasp", str(path), "--scale", "0.001", "--samples", "1", "--exo", "none",
+                     "--grasp", "palmar_pinch", *extra])
+        out = capsys.readouterr().out
+        assert code in (0, 1) and "planning palmar_pinch on ball_mm.stl" in out
+    # the density's mass: the file's volume in m³ (read in mm, scaled) × 500 kg/m³
+    mass = grasp.Mesh.from_file(path, scale=0.001, density=500.0).mass
+    assert f"({1e3 * mass:g} g, μ = 0.8)" in out and 0.015 < mass < 0.0168
+    for extra in ([], ["--mass", "0.02", "--density", "500"]):
+        assert main(["grasp", str(path), "--samples", "1", *extra]) == 2
+        assert "needs its mass (--mass [kg]) or its density" in capsys.readouterr().err
+    assert main(["grasp", "banana"]) == 2
+    assert "or a shipped object: tennis_ball" in capsys.readouterr().err
+    assert main(["grasp", "mug", "--out", str(tmp_path / "x")]) == 2
+    assert "an object's plans are printed" in capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")

@@ -62,6 +62,11 @@ def test_bad_readings_raise_and_leave_the_state_unchanged():
         with pytest.raises(InvalidInputError, match=match):
             ctrl.step(meas)
     assert ctrl.time == 0.0 and ctrl._zero is None
+    for args, match in ((("index", [np.nan] * 4, np.zeros(4)), "finite"),
+                        (("index", np.zeros(3), np.zeros(4)), "shape"),
+                        (("ring", np.zeros(4), np.zeros(4)), "unknown finger")):
+        with pytest.raises(InvalidInputError, match=match):
+            ctrl.sea_torques(*args)
     with pytest.raises(InvalidInputError, match="object_force"):
         HandGraspController(HX, contacts(), force_sensor=True).step(reading(zero))
     with pytest.raises(InvalidInputError, match="within"):

@@ -76,6 +76,25 @@ def test_a_scaled_mesh_is_written_in_the_object_frame(tmp_path, ext, rtol):
                                atol=rtol * float(np.max(mesh.inertia)))
 
 
+@pytest.mark.parametrize("ext", ["stl", "ply"])
+def test_a_mesh_away_from_its_frames_origin_round_trips_through_float32_files(tmp_path, ext):
+    """STL and PLY keep float32 vertices: a box 5-10 cm from its frame's origin reads back
+    with its centre of mass 1.7e-9 m off, which from_spec takes as rounding (it refused it
+    against 1e-9 m before)."""
+    box = grasp.Box(size=(0.05, 0.05, 0.08), mass=0.2)
+    v, f = box.surface_mesh()
+    mesh = grasp.Mesh(v + [0.05, 0.05, 0.05], f, mass=0.2)
+    back = from_spec(mesh.spec(friction=0.5, mesh_path=tmp_path / f"box.{ext}"))
+    np.testing.assert_allclose(back.com, mesh.com, rtol=0.0, atol=1e-8)
+    # and a spec whose centre of mass is 1 µm off is still refused
+    spec = mesh.spec(friction=0.5, mesh_path=tmp_path / f"box2.{ext}")
+    moved = ObjectSpec("mesh", (), spec.mesh_path, mass=spec.mass,
+                       com=np.asarray(spec.com) + [1e-6, 0.0, 0.0], inertia=spec.inertia,
+                       friction=0.5)
+    with pytest.raises(eh.InvalidInputError, match="uniform density"):
+        from_spec(moved)
+
+
 def test_a_mesh_from_arrays_needs_a_path(tmp_path):
     box = grasp.Mesh(*grasp.Box(size=(0.02, 0.03, 0.04), mass=0.1).surface_mesh(), mass=0.1)
     with pytest.raises(eh.InvalidInputError, match="was built from arrays"):

@@ -378,6 +378,14 @@ class HandGraspController:
 
     def sea_torques(self, finger: str, motor: np.ndarray, qe: np.ndarray) -> np.ndarray:
         """Spring torques [N·m] from motor and exo readings, across the dead band (Eq. 7, 8)."""
+        check_name(finger, self.contacts, "finger")
+        n = self._n[finger]
+        return self._sea_torques(finger,
+                                 _reading(motor, n, "motor", finger, "rad", MAX_READING, _RANGE),
+                                 _reading(qe, n, "qe", finger, "rad", MAX_READING, _RANGE))
+
+    def _sea_torques(self, finger: str, motor: np.ndarray, qe: np.ndarray) -> np.ndarray:
+        """:meth:`sea_torques` on checked readings (the step's path)."""
         zero = np.zeros(len(motor)) if self._zero is None else self._zero[finger]
         out = []
         for d, m, e, z in zip(self._drives[finger], motor, qe, zero, strict=True):
@@ -461,7 +469,7 @@ class HandGraspController:
                 f_d = f_d + self._tangential(f, fi, qf, c, T_distal)
             F = blend * f_d
             tau = self._load(f, module, qf, F, Jc, tau_post)
-            tau_hat = self.sea_torques(f, motor, qe)
+            tau_hat = self._sea_torques(f, motor, qe)
             err = tau - tau_hat
             inc = self.ki * err * self.dt
             integral = self._integral[f] + inc

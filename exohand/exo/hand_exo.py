@@ -213,6 +213,35 @@ class HandExo:
         """Every finger joint, finger by finger (the rows of :meth:`jacobian`)."""
         return tuple(j for m in self._modules.values() for j in m.finger_joint_names)
 
+    def check_worn_by(self, hand: Hand) -> None:
+        """Refuse a hand that does not wear this exo (another side, size or finger shape).
+
+        The exo's hand and ``hand`` must have the same side and fingers, and each finger the
+        same base pose in the hand frame and the same segment lengths (to 1e-9 m): an exo
+        fitted to one hand's fingers says nothing about another's.
+
+        Raises
+        ------
+        InvalidInputError
+            Naming the first difference.
+        """
+        worn = self._hand
+        instance(hand, Hand, "hand", "an exohand.Hand")
+        if worn.side != hand.side or set(worn.finger_names) != set(hand.finger_names):
+            raise InvalidInputError(
+                f"hand_exo must be worn by the hand given (its hand is a {worn.side} hand of "
+                f"{', '.join(worn.finger_names)}, hand a {hand.side} one of "
+                f"{', '.join(hand.finger_names)})")
+        for f in hand.finger_names:
+            a, b = worn.finger(f), hand.finger(f)
+            if not (np.allclose(a.T_hand_base, b.T_hand_base, rtol=0.0, atol=1e-9)
+                    and np.allclose(a.segment_lengths, b.segment_lengths, rtol=0.0,
+                                    atol=1e-9)):
+                raise InvalidInputError(
+                    f"hand_exo must be worn by the hand given: its {f} finger is not hand's "
+                    f"(base pose or segment lengths differ; build it with "
+                    f"HandExo.maestro(hand))")
+
     def __repr__(self) -> str:
         parts = ", ".join(f"{n}: {len(m.joint_names)} exo joints" for n, m in
                           self._modules.items())

@@ -558,6 +558,12 @@ class Mesh(GraspObject):
         label = name or "mesh"
         self.name = label
         m = trimesh.Trimesh(v, f, process=True, validate=False)
+        # zero-area and repeated triangles (common in STL exports) bound nothing: dropped, so
+        # that they are not counted as holes
+        keep = m.nondegenerate_faces() & m.unique_faces()
+        if not keep.all():
+            m.update_faces(keep)
+            m.remove_unreferenced_vertices()
         if not m.is_watertight:
             open_edges = int(np.sum(np.bincount(m.edges_unique_inverse) != 2))
             raise InvalidInputError(
@@ -806,13 +812,27 @@ class _Proximity:
         return q, d, (-1.0 if s < 0.0 else 1.0), pseudo
 
 
+_CENTRE = 1e-6  # a point this near the centre (a fraction of each semi-axis) is the centre
+
+
 def _ellipsoid_closest(e: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Nearest point of the ellipsoid Σ (x_i/e_i)² = 1 to y (Eberly's root bracketing).
 
     By symmetry in the first octant with the axes sorted (e0 ≥ e1 ≥ e2); the root of
     Σ (r_i z_i / (s + r_i))² = 1 in s (r_i = (e_i/e2)², z_i = y_i/e_i) is bracketed and
-    bisected to the float's last bit (at most 2100 halvings).
+    bisected to the float's last bit (at most 2100 halvings). A point within :data:`_CENTRE`
+    of every semi-axis of the centre takes the shortest axis's end (the bracket collapses in
+    floats there: inf and NaN points before); it is within |y| (≤ 1e-6 of a semi-axis) of the
+    exact nearest point.
     """
+    if float(np.max(np.abs(y) / e)) < _CENTRE:
+        # At the centre (to round-off) the root's bracket collapses (s + r_i → 0 in floats,
+        # an inf or NaN point): the nearest surface point is the shortest axis's end, within
+        # |y| of the exact one
+        k = int(np.argmin(e))
+        out = np.zeros(3)
+        out[k] = e[k] if y[k] >= 0.0 else -e[k]
+        return out
     order = np.argsort(-e)
     es, ys = e[order], np.abs(y[order])
     x = _ellipsoid_sorted(es, ys)
@@ -920,9 +940,13 @@ def from_spec(spec: ObjectSpec) -> GraspObject:
         obj = Ellipsoid(radii=size, mass=m)
     else:
         obj = Mesh.from_file(spec.mesh_path, mass=m)
-    # Rounding only (a re-read mesh file): far below any physical difference.
+    # Rounding only (a re-read mesh file): far below any physical difference. STL and PLY
+    # keep float32 vertices (≈ 6e-8 of a coordinate), so the centre of mass is compared to
+    # 1e-6 of the largest coordinate (0.1 µm for a mesh 10 cm from its frame's origin).
     scale = float(np.max(np.abs(obj.inertia)))
-    if (not np.allclose(obj.com, spec.com, rtol=0.0, atol=1e-9)
+    extent = float(np.max(np.abs(obj.surface_mesh()[0]))) if spec.shape == "mesh" else float(
+        np.max(size))
+    if (not np.allclose(obj.com, spec.com, rtol=0.0, atol=max(1e-9, 1e-6 * extent))
             or not np.allclose(obj.inertia, spec.inertia, rtol=0.0, atol=1e-6 * scale)):
         raise InvalidInputError(
             f"the spec's com {spec.com.tolist()} m and inertia {spec.inertia.tolist()} kg m² "

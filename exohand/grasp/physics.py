@@ -329,10 +329,7 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
     instance(hand, Hand, "hand", "an exohand.Hand")
     if hand_exo is not None:
         instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
-        if hand_exo.hand.side != hand.side or set(hand_exo.hand.finger_names) != set(
-                hand.finger_names):
-            raise InvalidInputError("hand_exo must be worn by the hand given (its hand is a "
-                                    f"{hand_exo.hand.side} hand, hand a {hand.side} one)")
+        hand_exo.check_worn_by(hand)
     if hand.urdf_text is None:
         raise InvalidInputError("the physics check needs a hand with a URDF (hand.urdf_text: "
                                 "Hand.default(), Hand.from_dimensions or Hand.from_urdf_dir); "

@@ -214,11 +214,14 @@ def plan_grasps(hand, obj, *, T_hand_object=None, grasp=None,
         Warm-start centre per finger [rad] (default :data:`PRESHAPE`; fingers it does not
         name start about mid-range).
     keep : int
-        How many of the best plans get their capacity (>= 1).
+        With a searched pose, how many plans are returned, best first (each with its
+        capacity); at a given pose, how many of the best get their capacity (every plan is
+        returned, the rest with ``capacity=None``). >= 1.
     model, torsion : str, float
         Contact model (``"point"`` or ``"soft"``) and soft-finger torsion [m].
     mass : float, optional
-        With a searched pose, the mass every kept plan must hold [kg] (default ``obj.mass``).
+        The mass the forces hold [kg] (default ``obj.mass``); with a searched pose every kept
+        plan must hold it too.
     human_budget : float or None
         Torque budget of the human at joints no motor drives [N·m] (default: 0 with an exo,
         :data:`~exohand.grasp.forces.HUMAN_BUDGET` without; None: unbounded).
@@ -254,6 +257,7 @@ def plan_grasps(hand, obj, *, T_hand_object=None, grasp=None,
         raise InvalidInputError(f"fingers must be two or more distinct fingers, got {fingers}")
     if hand_exo is not None:
         instance(hand_exo, HandExo, "hand_exo", "an exohand.HandExo or None")
+        hand_exo.check_worn_by(hand)
         missing = [f for f in fingers if f not in hand_exo.modules]
         if missing:
             raise InvalidInputError(f"fingers {', '.join(missing)} wear no exo module; "
@@ -295,15 +299,18 @@ def plan_grasps(hand, obj, *, T_hand_object=None, grasp=None,
         raise InvalidInputError(f"grasp '{gtype.name}' rests the object on the palm, which "
                                 "needs the searched pose: give T_hand_object=None")
     plans = _plan_grasps(hand, obj, T, tuple(fingers), hand_exo, mu, g, samples, seed, spread,
-                         cone, facing, preshape, keep, model, torsion, human_budget)
+                         cone, facing, preshape, keep, model, torsion, human_budget, mass)
     if gtype is not None:
         plans[:] = [p._replace(grasp=gtype.name) for p in plans]
     return plans
 
 
 def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, cone,
-                 facing, preshape, keep, model, torsion, human_budget) -> GraspPlans:
+                 facing, preshape, keep, model, torsion, human_budget,
+                 mass: float | None = None) -> GraspPlans:
     """:func:`plan_grasps` on checked inputs (``T``: T_hand_object, ``g``: gravity [m/s²]).
+
+    ``mass``: the forces' [kg] (default ``obj.mass``).
 
     ``keep`` 0: no capacity (the grasp task runner computes its own in every orientation).
     """
@@ -358,8 +365,8 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
         if not force_closure(contacts, com=com):
             _count(rejected, "not in force closure")
             continue
-        forces = distribute_forces(contacts, mass=obj.mass, gravity=g, com=com,
-                                   hand_exo=limits, q=q, T_hand_object=T,
+        forces = distribute_forces(contacts, mass=obj.mass if mass is None else mass,
+                                   gravity=g, com=com, hand_exo=limits, q=q, T_hand_object=T,
                                    human_budget=human_budget)
         eps = ferrari_canny(contacts, com=com)
         quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts, com=com),
