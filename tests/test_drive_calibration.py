@@ -110,19 +110,21 @@ def test_a_rate_far_from_the_nominal_one_is_refused(hx):
     assert all(not r.fitted and "outside" in r.reason for r in fits["index"])
 
 
-def test_a_dead_band_far_wider_than_the_nominal_one_is_refused(hx):
-    """A log whose torque starts 5× the nominal edge out (a band no cable has) keeps the
-    nominal drive; one at 1.5× (the plants' widest) is fitted."""
+def test_a_dead_band_wider_than_half_the_motors_travel_is_refused(hx):
+    """A log whose torque starts 0.6 rad of motor out (a band no drive could work across:
+    the motor's travel is 1.15 rad) keeps the nominal drive; one at 1.5× nominal (the plants'
+    widest) or 5× (what the human hand's straps read as slack) is fitted."""
     rng = np.random.default_rng(7)
     d = hx.drives["index"]
     rates = [2 * dd.sea.k * dd.sea.r_j for dd in d]
-    for times, fitted in ((5.0, False), (1.5, True)):
-        x, tau = _log(hx, "index", rates, [times * dd.sea.r_m * dd.backlash[0] for dd in d],
-                      rng)
+    for edges, fitted in (([0.6 * dd.sea.r_m for dd in d], False),
+                          ([1.5 * dd.sea.r_m * dd.backlash[0] for dd in d], True),
+                          ([5.0 * dd.sea.r_m * dd.backlash[0] for dd in d], True)):
+        x, tau = _log(hx, "index", rates, edges, rng)
         _, fits = fit_drives(hx, {"index": x}, {"index": tau})
         assert all(r.fitted == fitted for r in fits["index"]), [r.reason for r in fits["index"]]
         if not fitted:
-            assert all("more than 4× the nominal" in r.reason for r in fits["index"])
+            assert all("beyond half the motor's travel" in r.reason for r in fits["index"])
 
 
 @pytest.mark.parametrize("stretch, torque, match", [

@@ -43,6 +43,7 @@ import numpy as np
 
 from .._validate import as_array, as_float, check_name, instance
 from ..errors import InvalidInputError
+from ..exo.drive_specs import MOTOR_LIMITS
 from ..exo.drives import JointDrive
 from ..exo.hand_exo import HandExo
 from ..exo.transmission import SEA
@@ -54,9 +55,10 @@ MIN_TORQUE = 5e-3  # [N·m] a sample this loaded counts as engaged (≈ 10 × a 
 MIN_SPAN = 0.02  # [N·m] the engaged torques must span this much for a rate to be fitted
 MIN_SAMPLES = 50  # engaged samples needed (a 1 kHz log: 50 ms of them)
 RATE_BOUNDS = (0.25, 4.0)  # a fitted rate this far from the nominal one is refused [×]
-# a fitted dead-band edge beyond this many times the nominal one is refused: the plants' bands
-# are 0.5-1.5× nominal with ±20 % asymmetry (≤ 1.8×); 4× leaves room, a 6.5 rad band does not
-EDGE_BOUND = 4.0
+# A fitted dead-band edge beyond half the motor's travel (MOTOR_LIMITS, at the cable: r_m ×
+# 0.58 rad) is refused: a band that wide leaves the drive no torque range. Narrower ones are
+# kept: on the human hand the fit's edges reach 3.3-5.1× nominal (the thumb CMC's: the straps'
+# give is read as slack), which is what that calibration measures (docs/hand_results.md).
 MAX_STRETCH = 0.1  # [m] a logged stretch beyond this is not a cable's (a broken reading)
 MAX_TORQUE = 100.0  # [N·m] nor a torque beyond this an exo joint's
 
@@ -203,9 +205,10 @@ def _fit(d: JointDrive, x: np.ndarray, tau: np.ndarray, min_torque: float, min_s
     edge = -b / a
     if (side == "r" and edge < 0.0) or (side == "l" and edge > 0.0):
         return kept(f"fitted edge {edge:.3g} m on the wrong side of zero for c_{side}", n, span)
-    if abs(edge) > EDGE_BOUND * abs(edge0):
-        return kept(f"fitted edge {edge:.3g} m is more than {EDGE_BOUND:g}× the nominal "
-                    f"{edge0:.3g} m (a dead band wider than any cable's slack)", n, span)
+    widest = 0.5 * s.r_m * (MOTOR_LIMITS[1] - MOTOR_LIMITS[0])
+    if abs(edge) > widest:
+        return kept(f"fitted edge {edge:.3g} m is beyond half the motor's travel ({widest:.3g} "
+                    f"m at the cable): a dead band no drive could work across", n, span)
     rms = float(math.sqrt(np.mean((A @ np.array([a, b]) - tau[use]) ** 2)))
     return DriveFit(d.joint, True, "", side, float(a), float(edge), rate0, edge0, n, span, rms)
 
