@@ -20,9 +20,9 @@ import argparse
 import platform
 
 import numpy as np
-from _timing import per_call_us  # benchmarks/ is on sys.path when run as a script
+from _grasps import tripod  # benchmarks/ is on sys.path when run as a script
+from _timing import per_call_us
 
-import exohand as eh
 from exohand import grasp
 from exohand.hand.hand_ik import HandIK
 
@@ -31,16 +31,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=300)
     args = parser.parse_args()
-    hand = eh.Hand.default()
-    hx = eh.HandExo.maestro(hand)
-    q = {"index": np.radians([0.0, 40.0, 45.0, 25.0]),
-         "middle": np.radians([0.0, 35.0, 50.0, 25.0]),
-         "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
+    hand, hx, q, T, contacts = tripod()
     pads = hand.fingertips_in_hand(q, point="pad")
-    centre = np.mean(list(pads.values()), axis=0)
-    T = np.eye(4)
-    T[:3, 3] = centre
-    contacts = [grasp.Contact(p - centre, centre - p, mu=0.8, finger=n) for n, p in pads.items()]
     g = np.array([0.0, -9.81, 0.0])
 
     rng = np.random.default_rng(0)

@@ -12,41 +12,20 @@ same machine in the same run, a Clarabel build and a solve of each:
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import clarabel
 import numpy as np
 import scipy.sparse as sp
+from _grasps import tripod  # benchmarks/ is on sys.path when run as a script
+from _timing import per_call_us
 
-import exohand as eh
 from exohand import grasp
 from exohand.grasp import forces as F
 
-
-def median_us(fn, calls: int = 50, warmup: int = 5) -> float:
-    """Median wall time of ``fn()`` [µs]."""
-    for _ in range(warmup):
-        fn()
-    samples = []
-    for _ in range(calls):
-        t0 = time.perf_counter_ns()
-        fn()
-        samples.append(time.perf_counter_ns() - t0)
-    return statistics.median(samples) / 1e3
+CALLS = 50  # timed calls per number (after 5 warm-up calls)
 
 
 def main() -> None:
-    hand = eh.Hand.default()
-    hx = eh.HandExo.maestro(hand)
-    q = {"index": np.radians([0.0, 40.0, 45.0, 25.0]),
-         "middle": np.radians([0.0, 35.0, 50.0, 25.0]),
-         "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
-    pads = hand.fingertips_in_hand(q, point="pad")
-    centre = np.mean(list(pads.values()), axis=0)
-    T = np.eye(4)
-    T[:3, 3] = centre
-    cs = [grasp.Contact(p - centre, centre - p, mu=0.8, finger=n) for n, p in pads.items()]
+    _, hx, q, T, cs = tripod()
     options = {"gravity": [0, -9.81, 0], "hand_exo": hx, "q": q, "T_hand_object": T}
 
     captured = []  # (program, A's values, b) of every solve capacity() makes
@@ -93,12 +72,19 @@ def main() -> None:
           f"({k} on the upper ends); the joint program: {1e3 * sol.x[-1]:.6f} g, "
           f"{sol.status}, {sol.iterations} iterations; {k} blocks of {rows} rows × {cols - 1} "
           f"forces, one mass")
+    Z = sp.csc_matrix((cols, cols))
+    times = {
+        "build": (per_call_us(lambda: clarabel.DefaultSolver(Z, qs, A0, highs[0][1], prog.cones,
+                                                             settings), CALLS, warmup=5),
+                  per_call_us(lambda: clarabel.DefaultSolver(Pj, qj, Aj, b, cones, settings),
+                              CALLS, warmup=5)),
+        "solve": (per_call_us(single.solve, CALLS, warmup=5),
+                  per_call_us(joint.solve, CALLS, warmup=5)),
+    }
     print("| Clarabel | one program (of the six) [µs] | the joint program [µs] |")
     print("| --- | ---: | ---: |")
-    print(f"| build | {median_us(lambda: clarabel.DefaultSolver(sp.csc_matrix((cols, cols)), qs, A0, highs[0][1], prog.cones, settings)):.0f} "  # noqa: E501
-          f"| {median_us(lambda: clarabel.DefaultSolver(Pj, qj, Aj, b, cones, settings)):.0f} |")
-    print(f"| solve | {median_us(single.solve):.0f} | {median_us(joint.solve):.0f} |")
-
+    for what, (one, both) in times.items():
+        print(f"| {what} | {one:.0f} | {both:.0f} |")
 
 if __name__ == "__main__":
     main()

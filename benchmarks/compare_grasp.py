@@ -12,8 +12,8 @@ import statistics
 import time
 
 import numpy as np
+from _grasps import tripod  # benchmarks/ is on sys.path when run as a script
 
-import exohand as eh
 from exohand import grasp
 
 
@@ -31,16 +31,7 @@ def median_us(fn, calls: int, warmup: int = 20) -> float:
 
 def main() -> None:
     new = hasattr(grasp, "capacity")
-    hand = eh.Hand.default()
-    hx = eh.HandExo.maestro(hand)
-    q = {"index": np.radians([0.0, 40.0, 45.0, 25.0]),
-         "middle": np.radians([0.0, 35.0, 50.0, 25.0]),
-         "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
-    pads = hand.fingertips_in_hand(q, point="pad")
-    centre = np.mean(list(pads.values()), axis=0)
-    T = np.eye(4)
-    T[:3, 3] = centre
-    cs = [grasp.Contact(p - centre, centre - p, mu=0.8, finger=n) for n, p in pads.items()]
+    hand, hx, q, T, cs = tripod()
     rng = np.random.default_rng(0)
     dirs = rng.normal(size=(64, 3))
     dirs /= np.linalg.norm(dirs, axis=1)[:, None]

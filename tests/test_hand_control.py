@@ -33,6 +33,7 @@ def reading(motor, qe=None):
     ({"model": "calibrated"}, "unknown model"),
     ({"interaction": 1}, "interaction"),
     ({"anti_windup": 1}, "anti_windup"),
+    ({"anti_windup": True}, "needs force_sensor=True"),
     ({"dt": 0.0}, "dt"),
     ({"joint_stiffness": -1.0}, "joint_stiffness"),
     ({"posture": {"middle": np.zeros(4)}}, "unknown finger"),
@@ -520,3 +521,36 @@ def test_the_contact_state_places_the_distal_frame_as_finger_pose():
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
             r = data.oMf[fid].rotation @ ctrl._offset[f]
             np.testing.assert_allclose(Jc, J[:3] + np.cross(J[3:].T, r).T, atol=1e-15)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"mean": 1.0, "amplitude": 1.0}, r"mean ± \|amplitude\| must lie in \(0, 50\] N"),
+    ({"mean": 45.0, "amplitude": 10.0}, "must lie in"),
+    ({"period": 0.0}, "period"),
+    ({"mean": float("nan")}, "mean"),
+])
+def test_the_pinch_reference_is_checked_before_the_set_up(kwargs, match):
+    """mean ± |amplitude| must press and stay within the controller's pad force; the period
+    is positive (a zero period divided by zero after the set-up had run)."""
+    with pytest.raises(InvalidInputError, match=match):
+        he.pinch_run(HX, seed=1, variant="chain", duration=1.0, posture=PP, **kwargs)
+
+
+def test_a_hand_tasks_calibrated_variant_runs_no_single_finger_calibration(monkeypatch):
+    """chain_calibrated on the hand calibrates itself (pinch_calibration): run_job must not
+    run the single finger's calibration sweeps for it (it did, and failed on short runs)."""
+    from exohand import tasks
+    from exohand.testbed import experiments as ex
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the single-finger calibration ran for a hand task")
+
+    monkeypatch.setattr(ex, "_calibration_of", refuse)
+    monkeypatch.setattr(ex, "calibrated_models", refuse)
+    keys = ("rmse", "bias", "demand_rmse", "loop_rmse", "model_rmse", "contact", "saturation")
+    run = dict.fromkeys(keys, 0.0) | {"t": np.zeros(3), "desired": np.zeros(3),
+                                         "measured": np.zeros((3, 2)), "frames": {}}
+    monkeypatch.setattr(he, "pinch_run", lambda *a, **k: run)
+    task = tasks.load("hand_pinch_force")
+    out = ex.run_job(ex.Job(task, "chain_calibrated", 1, "mujoco", 0.3))
+    assert out.metrics["hand_pinch_force_rmse_n_chain_calibrated"] == 0.0

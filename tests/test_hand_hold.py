@@ -165,3 +165,26 @@ def test_a_plan_on_another_shape_runs_on_its_own_object(planned):
         hh.hold_run(hx, palm, T, seed=1, gravity=PALM_UP, mass=0.02, obj=egg)
     with pytest.raises(InvalidInputError, match="obj"):
         hh.hold_run(hx, plans[0], T, seed=1, gravity=PALM_UP, mass=0.02, obj="egg")
+
+
+def test_a_mesh_built_in_memory_is_held_as_its_sphere_and_a_non_plan_refused(planned):
+    """hold_* take a Mesh built from arrays (written to a file of its own, the same file for
+    the same mesh): its capacity is the sphere's it approximates; a non-plan is refused."""
+    trimesh = pytest.importorskip("trimesh")
+    from exohand import grasp
+
+    hx, plan, T = planned
+    ico = trimesh.creation.icosphere(subdivisions=3, radius=0.025)
+    mesh = grasp.Mesh(ico.vertices, ico.faces, mass=0.02)
+    cap = hh.hold_capacity(hx, plan, T, PALM_UP, obj=mesh)
+    assert cap == pytest.approx(hh.hold_capacity(hx, plan, T, PALM_UP), rel=1e-6)
+    a, b = hh._spec(mesh, 0.01, 0.8), hh._spec(mesh, 0.02, 0.8)
+    assert a.mesh_path == b.mesh_path and a.mass == 0.01 and b.mass == 0.02
+    assert grasp.Mesh.from_file(a.mesh_path, mass=0.02).volume == pytest.approx(mesh.volume,
+                                                                                rel=1e-12)
+    for bad, match in ((lambda: hh.hold_runs(hx, None, T, seed=1, gravity=PALM_UP, mass=0.02),
+                        "GraspPlan"),
+                       (lambda: hh.hold_capacity(hx, plan, T, PALM_UP, obj="ball"),
+                        "exohand.grasp object")):
+        with pytest.raises(InvalidInputError, match=match):
+            bad()

@@ -113,7 +113,7 @@ def test_every_parameter_is_sourced_or_estimated_and_sampled_within_its_range():
 def test_the_springs_are_mounted_as_the_exos_design_says():
     """Each SEA's rest angle is sampled about the design's (the model of hand_exo.urdf:
     maestro_drives centres each zero-torque motor angle in the motor range over the ROM), to
-    the table's 0.01°, and every seed's differs from it (the ±3° mounting spread). Before,
+    the table's 0.01°, with a ±3° mounting spread each seed samples within. Before,
     estimates 0-25° up to 26.7° off it left the pinch's index DIP motor at its limit."""
     hx = eh.HandExo.maestro(eh.Hand.default())
     table = hp.hand_parameter_table("testbed")
@@ -125,7 +125,7 @@ def test_the_springs_are_mounted_as_the_exos_design_says():
             assert np.degrees(0.5 * (p.low + p.high)) == pytest.approx(
                 np.degrees(d.sea.theta_j0), abs=0.005), name
             assert np.degrees(p.high - p.low) == pytest.approx(6.0), name
-            assert all(v[name] != d.sea.theta_j0 for v in samples), name
+            assert all(p.low <= v[name] <= p.high for v in samples), name
 
 
 @pytest.mark.parametrize("subject", hp.SUBJECTS)
@@ -324,6 +324,13 @@ def test_a_revolute_braced_joint_is_held_at_the_brace(monkeypatch):
     ({"obj": ball(0.01)._replace(size=(0.01, 0.02))}, "size of a sphere"),
     ({"obj": ball(0.01)._replace(mass=-1.0)}, "mass"),
     ({"obj": ball(0.01)._replace(inertia=-np.eye(3))}, "positive definite"),
+    ({"obj": ball(0.01)._replace(inertia=np.diag([1e-6, 1e-6, 1e-5]))}, "A \\+ B ≥ C"),
+    ({"obj": ball(0.01)._replace(inertia=np.array([[1e-6, 1e-7, 0], [0, 1e-6, 0],
+                                                   [0, 0, 1e-6]]))}, "symmetric"),
+    ({"obj": ball(0.01)._replace(shape="mesh", size=(), mesh_path="/nonexistent.obj")},
+     "not a file"),
+    ({"gravity_hand": "abc"}, "gravity_hand"),
+    ({"values": {"timestep": 3e-4}}, "must divide the 1 ms control period"),
     ({"obj": ball(0.01), "obj_pose": np.ones((4, 4))}, "rigid transform"),
     ({"obj_pose": np.eye(4)}, "needs an object"),
     ({"exo": {"index": [0.1, 0.2]}}, r"exo\['index'\]"),
@@ -512,3 +519,22 @@ def test_a_mesh_object_is_recorded_with_its_triangles():
     assert np.linalg.norm(world.mean(axis=0) - centre) < 5e-3
     extent = np.ptp(world, axis=0)
     assert 0.03 < extent.max() < 0.08  # an egg: tens of millimetres, not metres or microns
+
+
+def test_a_refused_push_keeps_the_push_and_a_diverged_step_raises():
+    """push_object checks its force before it drops the push that is on; a step MuJoCo had to
+    reset (its state diverged, then set back to the start) raises instead of reading on."""
+    T = np.eye(4)
+    T[:3, 3] = [0.12, 0.09, -0.03]  # out of the hand's reach
+    plant = hp.HandPlant(seed=1, subject="testbed", obj=ball(0.01), obj_pose=T)
+    b = plant._layout.object_body
+    plant.push_object([0.0, 0.0, 1.0])
+    for bad, match in (([np.nan, 0.0, 0.0], "finite"), ([1e12, 0.0, 0.0], "within ±1000 N")):
+        with pytest.raises(InvalidInputError, match=match):
+            plant.push_object(bad)
+        assert plant.data.xfrc_applied[b, 2] == 1.0
+    plant.push_object(None)
+    plant.step()
+    plant.data.qpos[0] = 1e11  # a state MuJoCo cannot step: it resets to the start
+    with pytest.raises(ExohandError, match="diverged"):
+        plant.step()

@@ -253,3 +253,25 @@ def test_touch_surface_rejects_bad_placements():
                 "plate", ((5.0, 0.0), (0.0, -1.0))):
         with pytest.raises(InvalidInputError, match="surface"):
             pl.Plant(seed=1, surface=bad)
+
+
+def test_pushes_settles_and_commands_are_checked_and_a_reset_raises():
+    """apply_tip_force, settle and step refuse what is not a number of the right shape and
+    range (a NaN force had frozen the plant at its start through MuJoCo's auto-reset); a step
+    MuJoCo had to reset raises."""
+    plant = pl.Plant(seed=1)
+    for bad, match in (([np.nan, 0.0, 0.0], "finite"), ([1.0, 2.0], "shape"),
+                       ("ab", "array of numbers"), ([1e6, 0.0, 0.0], "within ±100 N")):
+        with pytest.raises(eh.InvalidInputError, match=match):
+            plant.apply_tip_force(bad)
+    assert plant._tip_force is None  # refused: nothing pushes
+    for call, match in ((lambda: plant.settle(float("nan")), "finite"),
+                        (lambda: plant.settle("1"), "real number"),
+                        (lambda: plant.step("ab"), "2 finite numbers"),
+                        (lambda: pl.Plant(seed=1, gravity=(np.nan, 0.0, 0.0)), "gravity")):
+        with pytest.raises(eh.InvalidInputError, match=match):
+            call()
+    plant.step([0.0, 0.0])
+    plant.data.qpos[0] = 1e11  # a state MuJoCo cannot step: it resets to the start
+    with pytest.raises(eh.errors.ExohandError, match="diverged"):
+        plant.step([0.0, 0.0])

@@ -177,3 +177,18 @@ def project_ik(model, p):
     from exohand.control.controllers import project_planar_ik
 
     return project_planar_ik(model.finger, p, q0=np.radians([30.0, 60.0]))
+
+
+def test_a_hand_task_refuses_gravity_direction_and_an_overlarge_pinch(tmp_path):
+    """A hand task sets its orientations itself (gravity_direction was read and ignored), and a
+    pinch reference beyond the controller's 50 N pad force is refused at load time."""
+    from exohand import assets
+
+    text = assets.task_path("hand_pinch_force").read_text()
+    with pytest.raises(eh.InvalidInputError, match="'gravity_direction' is a single-finger"):
+        tasks.load(_write(tmp_path, text.replace(
+            "seed = 1", "seed = 1\ngravity_direction = [0, -1, 0]")))
+    with pytest.raises(eh.InvalidInputError, match="must be at most 50 N"):
+        tasks.load(_write(tmp_path, text.replace("mean_N = 1.25", "mean_N = 49.5")))
+    ok = tasks.load(_write(tmp_path, text.replace("amplitude_N = 0.75", "amplitude_N = -0.75")))
+    assert ok.reference["amplitude"] == pytest.approx(-0.75)

@@ -55,10 +55,11 @@ MIN_TORQUE = 5e-3  # [N·m] a sample this loaded counts as engaged (≈ 10 × a 
 MIN_SPAN = 0.02  # [N·m] the engaged torques must span this much for a rate to be fitted
 MIN_SAMPLES = 50  # engaged samples needed (a 1 kHz log: 50 ms of them)
 RATE_BOUNDS = (0.25, 4.0)  # a fitted rate this far from the nominal one is refused [×]
-# A fitted dead-band edge beyond half the motor's travel (MOTOR_LIMITS, at the cable: r_m ×
-# 0.58 rad) is refused: a band that wide leaves the drive no torque range. Narrower ones are
-# kept: on the human hand the fit's edges reach 3.3-5.1× nominal (the thumb CMC's: the straps'
-# give is read as slack), which is what that calibration measures (docs/hand_results.md).
+# A fitted dead-band edge beyond this share of the motor's travel (MOTOR_LIMITS, at the
+# cable: r_m × 0.58 rad) is refused: a band that wide leaves the drive no torque range.
+# Narrower ones are kept: on the human hand the fit's edges reach 3.3-5.1× nominal (the thumb
+# CMC's: the straps' give is read as slack), which is what that calibration measures.
+EDGE_TRAVEL = 0.5
 MAX_STRETCH = 0.1  # [m] a logged stretch beyond this is not a cable's (a broken reading)
 MAX_TORQUE = 100.0  # [N·m] nor a torque beyond this an exo joint's
 
@@ -205,7 +206,7 @@ def _fit(d: JointDrive, x: np.ndarray, tau: np.ndarray, min_torque: float, min_s
     edge = -b / a
     if (side == "r" and edge < 0.0) or (side == "l" and edge > 0.0):
         return kept(f"fitted edge {edge:.3g} m on the wrong side of zero for c_{side}", n, span)
-    widest = 0.5 * s.r_m * (MOTOR_LIMITS[1] - MOTOR_LIMITS[0])
+    widest = EDGE_TRAVEL * s.r_m * (MOTOR_LIMITS[1] - MOTOR_LIMITS[0])
     if abs(edge) > widest:
         return kept(f"fitted edge {edge:.3g} m is beyond half the motor's travel ({widest:.3g} "
                     f"m at the cable): a dead band no drive could work across", n, span)

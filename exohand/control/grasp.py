@@ -197,6 +197,9 @@ class HandGraspController:
         self.interaction = as_bool(interaction, "interaction")
         self.force_sensor = as_bool(force_sensor, "force_sensor")
         self.anti_windup = as_bool(anti_windup, "anti_windup")
+        if self.anti_windup and not self.force_sensor:
+            raise InvalidInputError("anti_windup guards the load cells' integral: it needs "
+                                    "force_sensor=True")
         self.close_time = nonnegative(close_time, "close_time", "s")
         self.blend_time = nonnegative(blend_time, "blend_time", "s")
         self.K = as_float(joint_stiffness, "joint_stiffness", "N·m/rad", lo=0.0, hi=100.0)

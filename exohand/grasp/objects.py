@@ -558,9 +558,12 @@ class Mesh(GraspObject):
         label = name or "mesh"
         self.name = label
         m = trimesh.Trimesh(v, f, process=True, validate=False)
-        # zero-area and repeated triangles (common in STL exports) bound nothing: dropped, so
-        # that they are not counted as holes
-        keep = m.nondegenerate_faces() & m.unique_faces()
+        # triangles that repeat a vertex (after the merge) and repeated triangles (common in
+        # STL exports) bound nothing: dropped, so that they are not counted as holes. A sliver
+        # of three distinct vertices stays: it can close a T-junction
+        fv = m.faces
+        keep = ((fv[:, 0] != fv[:, 1]) & (fv[:, 1] != fv[:, 2]) & (fv[:, 0] != fv[:, 2])
+                & m.unique_faces())
         if not keep.all():
             m.update_faces(keep)
             m.remove_unreferenced_vertices()

@@ -75,7 +75,8 @@ MAX_OPENING = math.radians(20.0)  # [rad] or the set-up fails (AssemblyError)
 FLEXION = {"thumb": (1, 3, 4), "index": (1, 2, 3)}
 PINCH_MEAN, PINCH_AMPLITUDE, PINCH_PERIOD = 1.25, 0.75, 2.0  # [N], [N], [s]: 0.5–2 N
 PINCH_DURATION = 4.0  # [s] of force tracking after the blend (two periods)
-MAX_PINCH = 20.0  # [N] the largest pinch force a reference may reach (mean + amplitude)
+MAX_PINCH = 50.0  # [N] the largest pinch force a reference may reach: the controller's MAX_FORCE
+MAX_PERIOD = 3600.0  # [s] the longest reference period (a task file's longest time)
 PINCH_SCORE_FROM = 0.5  # [s] into the tracking: the blend's transient left out
 CONTACT_FORCE = 0.05  # [N] a plate reading above this is in contact (5 σ of its noise)
 # The error's split (pinch_run's loop_rmse, model_rmse, demand_rmse) is read every this many
@@ -523,13 +524,14 @@ def pinch_run(hand_exo, *, seed: int, subject: str = "testbed", variant: str = "
                                 f"tracking's end (duration {duration:g} s), got {score_from:g} s")
     check_name(friction, FRICTIONS, "friction")
     check_name(variant, PINCH_VARIANTS, "pinch variant")
-    # the reference: a pinch force between 0 and the controller's largest pad force [N]
+    # the reference: a force that always presses (a negative amplitude starts it high), at
+    # most the controller's largest pad force (HandGraspController's MAX_FORCE) [N]
     mean = as_float(mean, "mean", "N", lo=0.0, hi=MAX_PINCH)
-    amplitude = as_float(amplitude, "amplitude", "N", lo=0.0, hi=mean)
-    if mean + amplitude > MAX_PINCH:
-        raise InvalidInputError(f"mean + amplitude must be at most {MAX_PINCH:g} N, got "
-                                f"{mean + amplitude:g} N")
-    period = as_float(period, "period", "s", lo=2.0 * CONTROL_DT, hi=600.0)
+    amplitude = as_float(amplitude, "amplitude", "N", lo=-MAX_PINCH, hi=MAX_PINCH)
+    if not (mean - abs(amplitude) > 0.0 and mean + abs(amplitude) <= MAX_PINCH):
+        raise InvalidInputError(f"the pinch force mean ± |amplitude| must lie in (0, "
+                                f"{MAX_PINCH:g}] N, got {mean:g} ± {abs(amplitude):g} N")
+    period = as_float(period, "period", "s", lo=2.0 * CONTROL_DT, hi=MAX_PERIOD)
     fits = None
     if variant in CALIBRATED:  # the drives fitted on a calibration run of the same set-up
         pp = pinch_posture(hand_exo) if posture is None else posture

@@ -349,17 +349,20 @@ def _spec(obj, mass: float, friction: float):
     try:
         spec = obj.spec(friction=friction)
     except InvalidInputError:  # a mesh with no file of its object-frame vertices: write one
-        spec = obj.spec(friction=friction, mesh_path=_mesh_file(obj))
+        spec = _mesh_spec(obj, friction)
     return dataclasses.replace(spec, mass=mass,
                                inertia=np.asarray(spec.inertia) * (mass / spec.mass))
 
 
-def _mesh_file(obj) -> str:
-    """A file of ``obj``'s object-frame vertices for the plant (OBJ, kept per content).
+def _mesh_spec(obj, friction: float):
+    """``obj.spec`` with its object-frame vertices in a file of their own (OBJ).
 
-    In the temporary directory, named by a hash of the vertices and faces, so that the same
-    mesh is written once per machine and a replay can read it again.
+    The file is named by a hash of the vertices and faces in a per-user temporary folder
+    (mode 0o700), so that the same mesh is one file and a replay can read it again. Each
+    writer writes a fresh temporary file and renames it into place (``os.replace``, atomic
+    on POSIX): a reader (MuJoCo compiling, another process) never sees a partial file.
     """
+    import dataclasses
     import hashlib
     import os
     import tempfile
@@ -367,9 +370,20 @@ def _mesh_file(obj) -> str:
     vertices, faces = obj.surface_mesh()
     digest = hashlib.sha256(np.ascontiguousarray(vertices, dtype=float).tobytes()
                             + np.ascontiguousarray(faces, dtype=np.int64).tobytes())
-    folder = os.path.join(tempfile.gettempdir(), "exohand-meshes")
-    os.makedirs(folder, exist_ok=True)
-    return os.path.join(folder, f"{digest.hexdigest()[:24]}.obj")
+    folder = os.path.join(tempfile.gettempdir(), f"exohand-meshes-{os.getuid()}")
+    os.makedirs(folder, mode=0o700, exist_ok=True)
+    if os.stat(folder).st_uid != os.getuid() or os.path.islink(folder):
+        folder = tempfile.mkdtemp(prefix="exohand-meshes-")  # not ours: one of our own
+    final = os.path.join(folder, f"{digest.hexdigest()[:24]}.obj")
+    fd, scratch = tempfile.mkstemp(suffix=".obj", dir=folder)
+    os.close(fd)
+    try:
+        spec = obj.spec(friction=friction, mesh_path=scratch)
+        os.replace(scratch, final)
+    finally:
+        if os.path.exists(scratch):
+            os.remove(scratch)
+    return dataclasses.replace(spec, mesh_path=final)
 
 
 _MEASURES = {"success_pct": lambda r: 100.0 * r["success"], "held_s": lambda r: r["held_s"],

@@ -61,8 +61,6 @@ from .._validate import as_float, as_seed, as_vector, check_name, rigid_transfor
 from ..errors import AssemblyError, InvalidInputError, ModelError
 from .plant import Parameter, override_values
 
-_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)  # the warning a diverged step raises
-
 __all__ = ["ACTUATED", "FINGERS", "FRICTIONS", "HandMeasurement", "HandPlant", "LOOPS", "MODES",
            "NO_SLIP_IMPRATIO", "NO_SLIP_ITERATIONS", "SUBJECTS", "SceneGeom",
            "hand_parameter_table", "object_spec_fields", "sample_hand_parameters"]
@@ -135,7 +133,8 @@ _SEED_FINGER = "seed §IV.A.2: a mechanical testbed finger rigidly attached to t
 # HandExo.maestro(Hand.default()), the model of hand_exo.urdf; written here as numbers, to
 # 0.01°, and checked against it by tests/test_hand_plant.py). Until 2026-12-24 they were 0-25°
 # estimates, up to 26.7° off the design (thumb IP 0°), which left motors unable to relax their
-# springs at flexed postures: the pinch's index DIP motor sat at its upper limit in every step.
+# springs at flexed postures: the pinch's index DIP motor sat at its upper limit (seeds 1, 2:
+# 100 %, 66 % of the steps).
 _REST_SOURCE = "the exo's design mounting (drives.maestro_drives: motor range centred on the ROM)"
 _DRIVES = {
     ("index", "mcp_abad"): (1689.0, 12.5e-3, 0.005, -3.32, "[E] the index MCP drive"),
@@ -524,6 +523,10 @@ class HandPlant:
         as_float(v["timestep"], "values['timestep']", "s", lo=MIN_TIMESTEP, hi=CONTROL_DT)
         self.values = v
         self.substeps = int(round(CONTROL_DT / v["timestep"]))
+        if abs(self.substeps * v["timestep"] - CONTROL_DT) > 1e-12:  # a step is one period
+            raise InvalidInputError(f"values['timestep'] must divide the {1e3 * CONTROL_DT:g} "
+                                    f"ms control period, got {v['timestep']!r} s")
+        self._period = self.substeps * v["timestep"]  # [s] simulated per step()
         start = self._start_posture(exo)
 
         self.model, self.braced = _build(v, subject=self.subject, mode=self.mode, gravity=g,
@@ -843,14 +846,14 @@ class HandPlant:
         self.data.ctrl[:] = self._command + self._integral
 
     def _advance(self) -> None:
-        warnings = self.data.warning[_BADQACC].number
+        start = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
-        # MuJoCo resets a diverged state to the start (its qpos then finite): its bad-qacc
-        # warning counts that
-        if (self.data.warning[_BADQACC].number != warnings
+        # MuJoCo resets a diverged state (bad accelerations, positions or velocities) to the
+        # start, its qpos then finite: the clock, set back, says so
+        if (abs(self.data.time - start - self._period) > 1e-9
                 or not np.isfinite(self.data.qpos).all()):
             raise AssemblyError(f"hand plant (seed {self.seed}): the simulation diverged "
-                                f"(MuJoCo's accelerations went non-finite)")
+                                f"(MuJoCo reset its state)")
 
     def _center(self, sea: str) -> float:
         m, v = self.model, self.values

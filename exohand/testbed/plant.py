@@ -52,7 +52,6 @@ from ..types import Measurement
 
 MAX_TIP_FORCE = 100.0  # [N] largest apply_tip_force component (a fingertip's push)
 
-_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)  # the warning a diverged step raises
 
 __all__ = ["PARAMETERS", "Parameter", "Plant", "sample_parameters"]
 
@@ -351,6 +350,10 @@ class Plant:
         self.seed, self.values = int(seed), v
         self.dt = CONTROL_DT
         self.substeps = int(round(CONTROL_DT / v["timestep"]))
+        if abs(self.substeps * v["timestep"] - CONTROL_DT) > 1e-12:  # a step is one period
+            raise InvalidInputError(f"values['timestep'] must divide the {1e3 * CONTROL_DT:g} "
+                                    f"ms control period, got {v['timestep']!r} s")
+        self._period = self.substeps * v["timestep"]  # [s] simulated per step()
         self._noise = np.random.default_rng([int(seed), 11])
         gravity = as_vector(gravity, 3, "gravity", "m/s² (its direction is used)")
         self.model = _build(v, gravity=gravity, force_sensor=force_sensor,
@@ -528,7 +531,7 @@ class Plant:
         return float(z[0]), float(z[1])
 
     def _advance(self) -> None:
-        warnings = self.data.warning[_BADQACC].number
+        start = self.data.time
         if self._tip_force is None:
             mujoco.mj_step(self.model, self.data, nstep=self.substeps)  # one call: no Python
         else:  # the push's moment follows the tip: refreshed every physics step
@@ -536,9 +539,9 @@ class Plant:
                 self._push()
                 mujoco.mj_step(self.model, self.data)
         # one sum: NaN or inf anywhere (or an overflow, diverged too) makes it non-finite;
-        # MuJoCo resets a diverged state to the start (finite): its bad-qacc warning counts it
+        # MuJoCo resets a diverged state to the start (finite): the clock, set back, says so
         if (not math.isfinite(sum(self.data.qpos.tolist()))
-                or self.data.warning[_BADQACC].number != warnings):
+                or abs(self.data.time - start - self._period) > 1e-9):
             raise AssemblyError(f"plant (seed {self.seed}): the simulation diverged")
 
     def _closing_gap(self, loop: str) -> np.ndarray:

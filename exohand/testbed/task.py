@@ -168,12 +168,20 @@ def _check_surface(ref: dict, duration: float, source: str) -> None:
             f"scores start {_SCORE_DELAY:g} s after the approach), got {duration!r}")
 
 
+MAX_PAD_FORCE = 50.0  # [N] the grasp controller's largest pad force (control.grasp.MAX_FORCE)
+
+
 def _check_pinch(ref: dict, duration: float, source: str) -> None:
     """The pinch task's cross-checks: a force that always presses, and something to score."""
     if not ref["mean"] - abs(ref["amplitude"]) > 0.0:
         raise InvalidInputError(
             f"{source}: the pinch force mean_N - |amplitude_N| must be > 0 N (the fingers only "
             f"press), got {ref['mean'] - abs(ref['amplitude']):g} N")
+    if ref["mean"] + abs(ref["amplitude"]) > MAX_PAD_FORCE:
+        raise InvalidInputError(
+            f"{source}: the pinch force mean_N + |amplitude_N| must be at most "
+            f"{MAX_PAD_FORCE:g} N (the grasp controller's largest pad force), got "
+            f"{ref['mean'] + abs(ref['amplitude']):g} N")
     if not ref["score_from_s"] + MIN_DURATION <= duration:
         raise InvalidInputError(
             f"{source}: key 'duration_s' must be at least score_from_s + {MIN_DURATION:g} s = "

@@ -1,0 +1,29 @@
+"""The grasp the grasp benchmarks share: a tripod at the pads of a fixed posture."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import exohand as eh
+from exohand import grasp
+
+# [rad] the posture: index and middle MCP/PIP/DIP flexed, the thumb opposed (its MCP ab/ad braced)
+POSTURE = {"index": np.radians([0.0, 40.0, 45.0, 25.0]),
+           "middle": np.radians([0.0, 35.0, 50.0, 25.0]),
+           "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
+
+
+def tripod(mu: float = 0.8) -> tuple:
+    """The pads' tripod: ``(hand, hand_exo, q, T_hand_object, contacts)``.
+
+    The object frame at the pads' centroid, each contact's normal towards it (μ ``mu``).
+    """
+    hand = eh.Hand.default()
+    hx = eh.HandExo.maestro(hand)
+    q = {f: v.copy() for f, v in POSTURE.items()}
+    pads = hand.fingertips_in_hand(q, point="pad")
+    centre = np.mean(list(pads.values()), axis=0)
+    T = np.eye(4)
+    T[:3, 3] = centre
+    contacts = [grasp.Contact(p - centre, centre - p, mu=mu, finger=n) for n, p in pads.items()]
+    return hand, hx, q, T, contacts
