@@ -520,3 +520,37 @@ def test_a_given_pose_plans_its_forces_for_the_mass_asked():
     w_light = light.forces["gravity"].forces[:, :3].sum(axis=0)
     np.testing.assert_allclose(w_own, -0.02 * np.array([0.0, -9.81, 0.0]), atol=1e-6)
     np.testing.assert_allclose(w_light, -0.002 * np.array([0.0, -9.81, 0.0]), atol=1e-6)
+
+
+def test_a_plans_epsilon_does_not_depend_on_the_object_frame_or_the_hand_side():
+    """The planner's contact tangents come from the hand (along the touching phalanx), so the
+    same grasp described in a rotated object frame keeps its ε, and a left hand's plans are the
+    mirror of a right hand's, ε and ranking included. With each object-frame normal's default
+    tangent (the planner before) ε moved by up to 10 % and 11 % (``python
+    benchmarks/epsilon_frame.py``): this test failed on it."""
+    from scipy.spatial.transform import Rotation
+
+    right, left = eh.Hand.default(), eh.Hand.from_dimensions(side="left")
+    ball = grasp.Sphere(radius=0.025, mass=0.02)
+    T = np.eye(4)
+    T[:3, 3] = (0.09, 0.06, 0.01)
+    plans = grasp.plan_grasps(right, ball, T_hand_object=T, samples=4, seed=0, keep=1)
+    eps = np.array([p.quality["epsilon_l1"] for p in plans])
+    assert len(plans) == 4 and np.all(eps > 0.0), plans.why
+    for s in range(2):  # a sphere: the same surface in the hand whatever its frame's rotation
+        Tr = T.copy()
+        Tr[:3, :3] = Rotation.random(random_state=s).as_matrix()
+        turned = grasp.plan_grasps(right, ball, T_hand_object=Tr, samples=4, seed=0, keep=1)
+        # The IK stops within its tolerances, a few µrad apart in the two frames: ε agrees
+        # to ~5e-7 of itself (measured), not to round-off.
+        np.testing.assert_allclose([p.quality["epsilon_l1"] for p in turned], eps, rtol=1e-5)
+        for p, t in zip(plans, turned, strict=True):  # the same pyramids, seen from the hand
+            for a, b in zip(p.contacts, t.contacts, strict=True):
+                np.testing.assert_allclose(Tr[:3, :3] @ b.tangents[0], a.tangents[0], atol=1e-4)
+    M = np.diag([1.0, 1.0, -1.0, 1.0])  # a left hand is the right one mirrored through z
+    mirrored = grasp.plan_grasps(left, ball, T_hand_object=M @ T @ M, samples=4, seed=0,
+                                 keep=1)
+    np.testing.assert_allclose([p.quality["epsilon_l1"] for p in mirrored], eps, rtol=1e-12)
+    for p, m in zip(plans, mirrored, strict=True):
+        for f in p.q:
+            np.testing.assert_allclose(m.q[f], p.q[f], atol=1e-12)

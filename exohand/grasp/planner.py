@@ -361,7 +361,9 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
             _count(rejected, what)
             continue
         contacts = [Contact(R.T @ (points[f] - centre), R.T @ normals[f], mu=mu, model=model,
-                            torsion=torsion, finger=f) for f in fingers]
+                            torsion=torsion, finger=f,
+                            tangent=R.T @ _hand_tangent(hand, f, q, normals[f]))
+                    for f in fingers]
         if not force_closure(contacts, com=com):
             _count(rejected, "not in force closure")
             continue
@@ -454,11 +456,16 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
         if what:
             _count(rejected, what)
             continue
+        Ro = pose[:3, :3]
         contacts = [Contact(sol.points[f], sol.normals[f], mu=mu, model=gtype.model,
-                            torsion=gtype.torsion, finger=f) for f in fingers]
+                            torsion=gtype.torsion, finger=f,
+                            tangent=Ro.T @ _hand_tangent(hand, f, q, Ro @ sol.normals[f]))
+                    for f in fingers]
         if gtype.palm:
             contacts.append(Contact(sol.points["palm"], sol.normals["palm"], mu=mu,
-                                    model="point", finger="palm"))
+                                    model="point", finger="palm",
+                                    tangent=Ro.T @ _hand_tangent(hand, "palm", q,
+                                                                 Ro @ sol.normals["palm"])))
         if not force_closure(contacts, com=com):
             _count(rejected, "not in force closure")
             continue
@@ -497,6 +504,26 @@ def _held(hand, fingers, hand_exo) -> dict[str, float]:
             if f in hand_exo.modules:
                 held.update(hand_exo.modules[f].held)
     return held
+
+
+def _hand_tangent(hand, f: str, q: dict, n: np.ndarray) -> np.ndarray:
+    """A contact's first tangent t₁ in the hand frame: along the touching phalanx.
+
+    The pyramids that linearise the friction cones (ε_L1, force closure) are then fixed to the
+    hand, not to the object's frame: rotating the frame an object is described in leaves a
+    plan's ε and closure as they are (with the normal's own default tangent, ε moved by up to
+    161 %: ``benchmarks/epsilon_frame.py``), and a left hand's mirrored grasp gets the mirrored
+    pyramid (the edge set is symmetric about t₁). The distal phalanx's +x (the palm's: the
+    hand's distal +x); its +z (the flexion axis, ⟂ x) where x lies within ≈ 6° of the normal n
+    (only a model whose distal frame is not along its phalanx gets there).
+    """
+    if f == "palm":
+        axes = np.eye(3)
+    else:
+        finger = hand.finger(f)
+        axes = finger.T_hand_base[:3, :3] @ finger.pose(q[f], frame=f"{f}_distal")[:3, :3]
+    x, z = axes[:, 0], axes[:, 2]
+    return x if np.linalg.norm(x - n * float(x @ n)) > 0.1 else z
 
 
 def _count(d: dict, key: str, n: int = 1) -> None:
