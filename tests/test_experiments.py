@@ -81,6 +81,20 @@ def test_markdown_reports_comparisons_as_measured_whichever_way_they_go():
         assert f"| `{m}` |" in text
 
 
+def test_markdown_calls_round_off_differences_ties_not_wins():
+    """Two variants that differ by round-off (1e-15 of the value: its sign changes between
+    CPUs) are reported as equal, not as lower in k of n seeds; a real difference still counts."""
+    vals = {m: [1.0, 2.0, 3.0] for m in RESULT_METRICS}
+    vals["exo_rmse_pct_fb_bl"] = [1.0 + 2e-16, 2.0 - 4e-16, 3.0]
+    text = markdown(_fake(vals))
+    assert ("`exo_rmse_pct_fb_bl` equals `exo_rmse_pct_fb` in all 3 seeds to round-off "
+            "(relative difference ≤ 1e-09).") in text
+    vals["exo_rmse_pct_fb_bl"] = [1.0 - 2e-16, 1.5, 3.0 + 1e-6]  # one tie, one lower, one higher
+    text = markdown(_fake(vals))
+    assert ("`exo_rmse_pct_fb_bl` is lower than `exo_rmse_pct_fb` in 1 of 3 seeds, equal to "
+            "round-off in 1 (difference -0.167 ± 0.289 %).") in text
+
+
 def test_projected_ik_is_exact_inside_and_the_nearest_point_outside():
     finger = nominal_models().finger
     q = np.radians([25.0, 60.0])

@@ -37,7 +37,9 @@ def test_results_page_has_the_generated_block_with_every_metric():
     block = text.split("<!-- reproduce:begin -->\n", 1)[1].split("<!-- reproduce:end -->", 1)[0]
     for m in RESULT_METRICS:
         assert f"| `{m}` |" in block
-    assert block.count(" seeds (difference ") == len(COMPARISONS)
+    for better, worse in COMPARISONS:  # each comparison one line: a win count or a tie
+        assert (f"- `{better}` is lower than `{worse}` in " in block
+                or f"- `{better}` equals `{worse}` in all " in block), better
     ci = (ROOT / ".ci" / "run").read_text()
     assert "reproduce --markdown --results" in ci
 

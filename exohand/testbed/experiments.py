@@ -1289,6 +1289,7 @@ for _shape in ("line", "circle"):
                     "calibrated, motor limits read as a spring-deflection (torque) clamp")):
         _DESCRIPTIONS[f"fingertip_{_shape}_rmse_mm_{_v}"] = f"{_shape}, {_d}"
 
+TIE_RTOL = 1e-9  # relative: a seed's two variants this close are a tie (round-off)
 COMPARISONS = (
     ("exo_rmse_pct_fb_bl", "exo_rmse_pct_fb"),
     ("finger_rmse_pct_mbc", "finger_rmse_pct_linear"),
@@ -1416,11 +1417,21 @@ def markdown(results: dict[str, dict[str, Any]], *, headline: bool = False) -> s
     for better, worse in COMPARISONS:
         a, b = np.array(results[better]["seeds"]), np.array(results[worse]["seeds"])
         diff = a - b
-        k = int(np.sum(diff < 0))
+        # A pair within round-off is a tie, not a win: two variants that run the same
+        # arithmetic in another order differ by ~1e-14 of the value, with a sign that changes
+        # between CPUs (the two motor-limit readings of the path tasks, whose limits never bind,
+        # measured 1e-15 mm apart); a physical effect here is ≥ 1e-6 of the value.
+        tie = np.abs(diff) <= TIE_RTOL * np.maximum(np.abs(a), np.abs(b))
+        unit = results[better]["unit"]
+        if tie.all():
+            lines.append(f"- `{better}` equals `{worse}` in all {diff.size} seeds to round-off "
+                         f"(relative difference ≤ {TIE_RTOL:g}).")
+            continue
+        k = int(np.sum((diff < 0) & ~tie))
         sd = float(np.std(diff, ddof=1)) if diff.size > 1 else 0.0
-        lines.append(f"- `{better}` is lower than `{worse}` in {k} of {diff.size} seeds "
-                     f"(difference {_g(float(np.mean(diff)))} ± {_g(sd)} "
-                     f"{results[better]['unit']}).")
+        ties = f", equal to round-off in {int(tie.sum())}" if tie.any() else ""
+        lines.append(f"- `{better}` is lower than `{worse}` in {k} of {diff.size} seeds{ties} "
+                     f"(difference {_g(float(np.mean(diff)))} ± {_g(sd)} {unit}).")
     return "\n".join(lines) + "\n"
 
 
