@@ -1418,9 +1418,10 @@ def markdown(results: dict[str, dict[str, Any]], *, headline: bool = False) -> s
         a, b = np.array(results[better]["seeds"]), np.array(results[worse]["seeds"])
         diff = a - b
         # A pair within round-off is a tie, not a win: two variants that run the same
-        # arithmetic in another order differ by ~1e-14 of the value, with a sign that changes
-        # between CPUs (the two motor-limit readings of the path tasks, whose limits never bind,
-        # measured 1e-15 mm apart); a physical effect here is ≥ 1e-6 of the value.
+        # arithmetic in another order differ by round-off, with a sign that changes between
+        # CPUs (the path tasks' two motor-limit readings, whose limits never bind: ≤ 3.9e-14
+        # of the value per seed). The smallest real per-seed difference of the comparisons in
+        # the 10-seed run of 2026-12-24 is 3.3e-5 of the value; 1e-9 sits between.
         tie = np.abs(diff) <= TIE_RTOL * np.maximum(np.abs(a), np.abs(b))
         unit = results[better]["unit"]
         if tie.all():
