@@ -6,7 +6,10 @@ disturbance trials at 0.9×, 1.5× and 2× the claimed capacity. A plan agrees w
 0.9× and drops at 1.5×; one that still holds at 2× is flagged (its claim is conservative).
 
 Run: python benchmarks/capacity_agreement.py [--samples 12] [--keep 3] [--objects sphere40,...]
-[--also 1.0,1.2] (``--also``: check_grasp at more multiples of the claim, a column each).
+[--also 1.0,1.2] [--margins] (``--also``: check_grasp at more multiples of the claim, a column
+each; ``--margins``: after each row, the plan's forces at 0.9× its claim in the binding
+direction — the fractions of the stated friction and torque margins kept, the smallest
+friction margin and the normal forces).
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--objects", default=",".join(objects()))
     parser.add_argument("--also", default="", help="more factors, e.g. 1.0,1.2")
+    parser.add_argument("--margins", action="store_true",
+                        help="print each plan's force margins at 0.9x in the binding direction")
     args = parser.parse_args()
     hand = eh.Hand.default()
     hx = eh.HandExo.maestro(hand)
@@ -90,12 +95,26 @@ def main() -> None:
                   f"{','.join(a.checks[1.5].failed) or '-'}"
                   + ("" if a.holds_below else
                      f"  (0.9x fails: {','.join(a.checks[0.9].failed)})"))
+            if args.margins:
+                print(_margins(plan, obj, hx, cap))
         if n_obj:
             print(f"{name:<11} agreement {a_obj}/{n_obj}")
     if total:
         print(f"agreement: {agree}/{total} plans ({100.0 * agree / total:.0f} %); "
               f"hold at 2x: {', '.join(flagged) or 'none'}; "
               f"one check_grasp (six 2 s trials) {np.mean(per_check):.2f} s on average")
+
+
+def _margins(plan, obj, hx, cap) -> str:
+    """The plan's forces at 0.9× its claim, binding direction: margins kept, normal forces."""
+    f = grasp.distribute_forces(plan.contacts, mass=0.9 * cap.mass, gravity=plan.gravity,
+                                com=obj.com, hand_exo=hx, q=plan.q,
+                                T_hand_object=plan.T_hand_object)[cap.direction]
+    normal = ", ".join(f"{float(x[:3] @ c.normal):.2f}" for x, c in zip(f.forces, plan.contacts,
+                                                                         strict=True))
+    return (f"{'':<16}at 0.9x, {cap.direction}: margins kept {f.margin[0]:.2f} (friction) / "
+            f"{f.margin[1]:.2f} (torque), smallest friction margin "
+            f"{1e3 * float(np.min(f.friction_margins)):.1f} mN, normal forces {normal} N")
 
 
 if __name__ == "__main__":
