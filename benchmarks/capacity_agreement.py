@@ -9,7 +9,8 @@ Run: python benchmarks/capacity_agreement.py [--samples 12] [--keep 3] [--object
 [--also 1.0,1.2] [--margins] (``--also``: check_grasp at more multiples of the claim, a column
 each; ``--margins``: after each row, the plan's forces at 0.9× its claim in the binding
 direction — the fractions of the stated friction and torque margins kept, the smallest
-friction margin and the normal forces).
+friction margin and the normal forces — and, per finger, MuJoCo's normal force after closing
+in the 0.9× check over the planned one).
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def main() -> None:
                   + ("" if a.holds_below else
                      f"  (0.9x fails: {','.join(a.checks[0.9].failed)})"))
             if args.margins:
-                print(_margins(plan, obj, hx, cap))
+                print(_margins(plan, obj, hx, cap, a.checks[0.9].closed_forces))
         if n_obj:
             print(f"{name:<11} agreement {a_obj}/{n_obj}")
     if total:
@@ -105,16 +106,27 @@ def main() -> None:
               f"one check_grasp (six 2 s trials) {np.mean(per_check):.2f} s on average")
 
 
-def _margins(plan, obj, hx, cap) -> str:
-    """The plan's forces at 0.9× its claim, binding direction: margins kept, normal forces."""
-    f = grasp.distribute_forces(plan.contacts, mass=0.9 * cap.mass, gravity=plan.gravity,
-                                com=obj.com, hand_exo=hx, q=plan.q,
-                                T_hand_object=plan.T_hand_object)[cap.direction]
-    normal = ", ".join(f"{float(x[:3] @ c.normal):.2f}" for x, c in zip(f.forces, plan.contacts,
-                                                                         strict=True))
+def _margins(plan, obj, hx, cap, closed) -> str:
+    """The plan's forces at 0.9× its claim, and how closing in MuJoCo met them.
+
+    The margins kept and the normal forces in the binding direction, and per finger MuJoCo's
+    normal force after closing (``closed``, the 0.9× check's) over the gravity entry's.
+    """
+    forces = grasp.distribute_forces(plan.contacts, mass=0.9 * cap.mass, gravity=plan.gravity,
+                                     com=obj.com, hand_exo=hx, q=plan.q,
+                                     T_hand_object=plan.T_hand_object)
+
+    def normals(entry):
+        return np.array([float(x[:3] @ c.normal) for x, c in zip(entry.forces, plan.contacts,
+                                                                  strict=True)])
+
+    f = forces[cap.direction]
+    ratio = np.asarray(closed) / normals(forces["gravity"])
     return (f"{'':<16}at 0.9x, {cap.direction}: margins kept {f.margin[0]:.2f} (friction) / "
             f"{f.margin[1]:.2f} (torque), smallest friction margin "
-            f"{1e3 * float(np.min(f.friction_margins)):.1f} mN, normal forces {normal} N")
+            f"{1e3 * float(np.min(f.friction_margins)):.1f} mN, normal forces "
+            f"{', '.join(f'{x:.2f}' for x in normals(f))} N; closed / planned (gravity): "
+            + ", ".join(f"{c.finger} {r:.2f}" for c, r in zip(plan.contacts, ratio, strict=True)))
 
 
 if __name__ == "__main__":
