@@ -156,3 +156,65 @@ def test_phase_one_of_the_grasp_ik_ends_when_it_stalls(hand, monkeypatch):
             assert capped == 0 and max(steps) < 200
         else:
             assert capped >= 1  # the rule is what ends them
+
+
+# A tip pinch's start on the 50 mm box (the planner's candidate 2 at seed 0, recorded): the
+# IK's first step carries the index's intermediate phalanx from 22 mm off the held middle
+# finger to 8 mm inside it, and the next step's QP is infeasible.
+_CROSSING_START = {
+    "T": [[0.8984883098598867, 0.3258477857471641, -0.29418017874900143, 0.0801589391834623],
+          [0.4154902452903573, -0.41485276269235677, 0.8094844293469011, 0.062328796197714295],
+          [0.1417272490161401, -0.8495412914097759, -0.5081269340195692, 0.0578362167521034],
+          [0.0, 0.0, 0.0, 1.0]],
+    "q": {"thumb": [-0.161052404242661, -0.4205697779184895, 0.03214472083135087,
+                    0.21411202884587888, 0.5330861153545565],
+          "index": [-0.1966729858341526, 0.823970356267216, 1.0247936653002716,
+                    0.5863696289198201]},
+}
+
+
+def _crossing_solve(hand, box, retake: bool, monkeypatch):
+    monkeypatch.setattr(S, "RETAKE", retake)
+    ik = S.GraspIK(hand, box, point="pad", soft_tissue=P.SOFT_TISSUE)
+    held = P._held(hand, ("thumb", "index"), None)
+    q0 = {f: np.array(v) for f, v in _CROSSING_START["q"].items()}
+    sol = ik.solve(np.array(_CROSSING_START["T"]), q0, held, ("thumb", "index"),
+                   cone=math.radians(35.0), facing=P.FACING)
+    return ik, sol
+
+
+def test_a_step_through_a_link_it_did_not_see_is_taken_again(hand, box, monkeypatch):
+    ik, sol = _crossing_solve(hand, box, False, monkeypatch)
+    assert sol.failed and ik.retaken_steps == 0  # the case: without the retake, it is lost
+    ik, sol = _crossing_solve(hand, box, True, monkeypatch)
+    assert not sol.failed and ik.retaken_steps >= 1
+    # where it ends, no two fingers' links overlap (the checker's own rule, unused fingers held)
+    checker = HandCollisions(hand, box, sol.T_hand_object, ("thumb", "index"), None,
+                             soft_tissue=P.SOFT_TISSUE)
+    q = {**sol.q, "middle": np.zeros(4)}
+    assert checker.links_clear(q)
+
+
+def test_the_collision_checks_do_not_depend_on_the_query_before(hand, box):
+    # coal's requests started each GJK from the last query's answer: the same posture and pose
+    # gave distances up to 1e-6 m apart after another query in between
+    egg = grasp.objects.load("egg_ellipsoid")
+    hx = eh.HandExo.maestro(hand, mode="full")
+    T = np.eye(4)
+    T[:3, 3] = [0.09, -0.03, 0.05]
+    checker = HandCollisions(hand, egg, T, ("thumb", "index"), hx, soft_tissue=P.SOFT_TISSUE)
+    q = {"thumb": np.array([0.1, 0.2, 0.0, 0.3, 0.5]), "index": np.array([0.0, 0.9, 1.0, 0.5])}
+    q2 = {"thumb": np.array([0.3, 0.1, 0.0, 0.1, 0.9]), "index": np.array([0.2, 1.2, 1.4, 0.7])}
+    T2 = T.copy()
+    T2[:3, 3] += [0.01, 0.02, -0.01]
+    first = checker.clearance(q, hx)
+    checker.pose_links(q, hx)
+    gaps = checker.object_gaps(T)[0]
+    checker.move_object(T2)
+    checker.clearance(q2, hx)
+    checker.pose_links(q2, hx)
+    checker.object_gaps(T2)
+    checker.move_object(T)
+    assert checker.clearance(q, hx) == first
+    checker.pose_links(q, hx)
+    assert np.array_equal(checker.object_gaps(T)[0], gaps)

@@ -88,7 +88,7 @@ class HandCollisions:
                     continue  # the palm, one finger with itself, or a finger with an exo link
                 geom.addCollisionPair(pin.CollisionPair(i, j))
                 self._pairs.append((a[1], f"{names[i]} / {names[j]}", 0.0))
-        self._gdata = pin.GeometryData(geom)
+        self._gdata = _fresh_queries(pin.GeometryData(geom))
         self._index = index
 
     def move_object(self, T) -> None:
@@ -148,6 +148,26 @@ class HandCollisions:
                 return d, "exo modules collide" if kind == "exo" else "fingers collide"
             worst = min(worst, d - allowed)
         return worst, ""
+
+
+def _fresh_queries(gdata):
+    """``gdata`` with every pair's GJK started from coal's default guess, not the last answer.
+
+    coal's requests come with ``enable_cached_gjk_guess`` on: each query starts from the
+    previous query's answer, so the same posture and object pose gave distances up to 1.0e-6
+    m apart after a different query in between (measured on a pinch through the exo) — and a
+    planner's candidate then depended on the candidates checked before it (the search
+    amplifies it: one candidate's best capacity moved 72.5 → 67.5 g). The flag is deprecated
+    in coal in favour of ``gjk_initial_guess``, whose default it overrides; both are set.
+    """
+    import coal
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for req in list(gdata.distanceRequests) + list(gdata.collisionRequests):
+            req.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
+            req.enable_cached_gjk_guess = False
+    return gdata
 
 
 def _collision_model(hand, hand_exo):
