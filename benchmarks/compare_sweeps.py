@@ -39,7 +39,10 @@ def main() -> None:
     parser.add_argument("before")
     parser.add_argument("after")
     args = parser.parse_args()
-    runs = [json.load(open(p, encoding="utf-8"))["rows"] for p in (args.before, args.after)]
+    runs = []
+    for path in (args.before, args.after):
+        with open(path, encoding="utf-8") as f:
+            runs.append(json.load(f)["rows"])
     print("| hand | run | objects with ≥ 2 types | with ≥ 1 | plans kept | candidates lost to "
           "a failed IK | jobs' seconds |")
     print("|---|---|---:|---:|---:|---:|---:|")
@@ -51,17 +54,23 @@ def main() -> None:
     same = 0
     print("\n| object | type | hand | before: kept (best g) | after |")
     print("|---|---|---|---|---|")
-    for key, a in cells[0].items():
-        b = cells[1].get(key)
-        if b is not None and a["kept"] == b["kept"] and a["capacity_kg"] == b["capacity_kg"]:
+    for key in list(cells[0]) + [k for k in cells[1] if k not in cells[0]]:
+        a, b = cells[0].get(key), cells[1].get(key)
+        if a is not None and b is not None and a["kept"] == b["kept"] \
+                and a["capacity_kg"] == b["capacity_kg"]:
             same += 1
             continue
+        print(f"| {key[0]} | {key[1]} | {key[2]} | {_cell(a)} | {_cell(b)} |")
+    print(f"\n{same} of {len(set(cells[0]) | set(cells[1]))} cells the same (plans kept and best "
+          "capacity, exactly)")
 
-        def cell(r):
-            return "missing" if r is None else \
-                f"{r['kept']} ({1e3 * (r['capacity_kg'] or 0.0):.0f} g)"
-        print(f"| {key[0]} | {key[1]} | {key[2]} | {cell(a)} | {cell(b)} |")
-    print(f"\n{same} of {len(cells[0])} cells the same (plans kept and best capacity, exactly)")
+
+def _cell(row: dict | None) -> str:
+    """A cell as "kept (best capacity)"; the capacity to 0.1 g, so that a move shows."""
+    if row is None:
+        return "missing"
+    cap = row["capacity_kg"]
+    return f"{row['kept']} ({'unbounded' if cap is None else f'{1e3 * cap:.1f} g'})"
 
 
 if __name__ == "__main__":

@@ -93,8 +93,8 @@ def test_object_gaps_move_with_the_object_along_their_normals(hand, box):
 
 
 def test_a_failed_ik_is_reported_as_such(hand, box):
-    plans = grasp.plan_grasps(hand, box, grasp="palmar_pinch", mass=0.03, mu=0.8, samples=4,
-                              seed=0)
+    # (the palmar pinch at 4 candidates had one before the retake of a crossing step, below)
+    plans = grasp.plan_grasps(hand, box, grasp="tripod", mass=0.03, mu=0.8, samples=4, seed=0)
     failed = [k for k in plans.rejected if k.startswith("the IK failed")]
     assert failed and sum(plans.rejected[k] for k in failed) >= 1
 
@@ -193,6 +193,35 @@ def test_a_step_through_a_link_it_did_not_see_is_taken_again(hand, box, monkeypa
                              soft_tissue=P.SOFT_TISSUE)
     q = {**sol.q, "middle": np.zeros(4)}
     assert checker.links_clear(q)
+
+
+def test_a_step_whose_qp_is_feasible_is_not_changed_by_the_retake(hand, box, setup,
+                                                                   monkeypatch):
+    checker, pre = setup
+    rng = np.random.default_rng(3)
+    held = P._held(hand, PINCH.fingers, None)
+    axes = S._principal_axes(box)
+
+    def solve(pose, q0, retake: bool):
+        monkeypatch.setattr(S, "RETAKE", retake)
+        ik = S.GraspIK(hand, box, point="pad", soft_tissue=P.SOFT_TISSUE)
+        sol = ik.solve(pose, q0, held, PINCH.fingers, cone=math.radians(35.0), facing=P.FACING)
+        return sol, ik.retaken_steps
+
+    for k in range(6):  # the first start whose solve never needs a retake
+        R0 = S._orientation(rng, k, axes, PINCH, pre.direction)
+        pose, q0 = S._fit(hand, box, PINCH, pre, _noise(hand), R0, None, None, rng, checker,
+                          None)
+        q0 = S._opened(hand, q0, held)
+        a, ka = solve(pose, q0, True)
+        if ka == 0 and not a.failed:
+            break
+    assert ka == 0 and not a.failed
+    b, kb = solve(pose, q0, False)
+    assert kb == 0 and not b.failed
+    assert np.array_equal(a.T_hand_object, b.T_hand_object)
+    assert all(np.array_equal(a.q[f], b.q[f]) for f in PINCH.fingers)
+    assert a.iterations == b.iterations
 
 
 def test_the_collision_checks_do_not_depend_on_the_query_before(hand, box):

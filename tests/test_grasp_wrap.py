@@ -89,17 +89,18 @@ def test_a_wrap_on_a_cylinder_rests_it_on_the_palm_and_holds_it(hand, cylinder, 
         assert set(contact) == set(WRAP.contacts)
         # the palm's contact: on the surface, its normal the surface's, where the palm's face
         # touches the object (coal: the box and the object at distance 0 to 1e-9 m, the
-        # contact within 1e-7 m of its witness point — GJK's tolerance along a line contact)
+        # contact within 1e-6 m of its witness point: coal's gjk_tolerance, 1e-6, bounds where
+        # GJK puts the witness along a line contact; 1.3e-7 m measured on one plan)
         c = contact["palm"]
         gap, _, point = palm.nearest(cylinder, T[:3, 3], T[:3, :3])
         assert abs(gap) < 1e-9
-        assert np.linalg.norm(T[:3, :3].T @ (point - T[:3, 3]) - c.point) < 1e-7
+        assert np.linalg.norm(T[:3, :3].T @ (point - T[:3, 3]) - c.point) < 1e-6
         # ... and the contact lies on the palm box's palmar (+y) face, inside its edges
         R_p = np.asarray(palm.placement.getRotation())
         local = R_p.T @ (T[:3, :3] @ c.point + T[:3, 3] - np.asarray(
             palm.placement.getTranslation()))
         half = np.asarray(palm.shape.halfSide)
-        assert abs(local[1] - half[1]) < 1e-7
+        assert abs(local[1] - half[1]) < 1e-6  # (the same GJK tolerance)
         assert abs(local[0]) <= half[0] and abs(local[2]) <= half[2]
         # its inward normal (into the object) is the face's outward normal, +y of the palm
         assert float((R_p.T @ T[:3, :3] @ c.normal)[1]) > 0.999

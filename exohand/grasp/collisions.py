@@ -153,12 +153,13 @@ class HandCollisions:
 def _fresh_queries(gdata):
     """``gdata`` with every pair's GJK started from coal's default guess, not the last answer.
 
-    coal's requests come with ``enable_cached_gjk_guess`` on: each query starts from the
-    previous query's answer, so the same posture and object pose gave distances up to 1.0e-6
-    m apart after a different query in between (measured on a pinch through the exo) — and a
-    planner's candidate then depended on the candidates checked before it (the search
-    amplifies it: one candidate's best capacity moved 72.5 → 67.5 g). The flag is deprecated
-    in coal in favour of ``gjk_initial_guess``, whose default it overrides; both are set.
+    Pinocchio's ``GeometryData`` turns coal's (deprecated) ``enable_cached_gjk_guess`` on in
+    every request, which overrides ``gjk_initial_guess``: each query started from the previous
+    query's answer, so the same posture and object pose gave distances up to 1.0e-6 m apart
+    after a different query in between (measured on a pinch through the exo). A planner's
+    candidate then depended on the candidates checked before it, and the search amplifies
+    that (a cell's best plan moved 72.5 → 67.5 g when an earlier candidate's IK completed
+    instead of failing). The flag is switched off, the default guess set explicitly.
     """
     import coal
 

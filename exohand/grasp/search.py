@@ -59,7 +59,7 @@ _ANCHOR_WEIGHT = 1e-6  # the object's start pose against the contact tasks (phas
 _DRIFT = 0.1  # [m] an object moved this far from its start ends the solve (failed)
 _PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
 STALL_ONE = True  # phase one ends when it stalls too
-RETAKE = True  # a step whose QP is infeasible: the step before taken again with every pair
+RETAKE = True  # a QP made infeasible by the step before: that step taken again, every pair in
 _WIDE_TRIGGER = 1.0  # [m] farther apart than any two links of a hand: every pair is in
 PALM_REST = True  # a palm grasp's object laid on the palm's face exactly before phase two
 CORE = True  # the touching phalanges' cores kept off the object (:func:`_cores`)
@@ -120,6 +120,12 @@ class GraspIK:
         check, :data:`~exohand.grasp.planner.SOFT_TISSUE`): its core, the phalanx's shapes
         that much (plus ``margin``, less :data:`_CORE_SLACK`) thinner, is kept ``margin``
         off the object.
+
+    Attributes
+    ----------
+    retaken_steps : int
+        Steps taken again with every pair in the collision constraint, over every solve so
+        far (:meth:`_step`; for tests and benchmarks).
     """
 
     def __init__(self, hand, obj, *, point: str = "pad", palm: bool = False,
@@ -164,7 +170,7 @@ class GraspIK:
         avoid.self_collisions_margin = margin
         avoid.self_collisions_trigger = margin + _TRIGGER
         self._avoid, self._trigger = avoid, margin + _TRIGGER
-        self.retaken_steps = 0  # steps taken again with every pair (tests, benchmarks)
+        self.retaken_steps = 0
         # The object's start pose, held very weakly: a pad pair leaves a cylinder free to slide
         # along its axis, and nothing else would bound that drift.
         self._anchor = s.add_frame_task(H.OBSTACLE, np.eye(4))
@@ -384,7 +390,7 @@ class GraspIK:
         """
         robot = self._robot
         last = np.array(robot.state.q, dtype=float)
-        prev = None  # the state the last step started from
+        prev = None  # the state the last step started from (None: that step was retaken)
         gaps, angles = [], []
         for it in range(1, max_iterations + 1):
             contacts = aim()
@@ -405,33 +411,42 @@ class GraspIK:
                     or angles[-1] > (1.0 - _STALL_GAIN) * angles[-_STALL - 1]):
                 if names is not None or STALL_ONE:
                     return it
-            prev = self._step(last, prev)
+            start = last
+            if self._step(aim, prev):  # the step ran from prev: the state last is dropped
+                start, prev = prev, None
+                gaps.pop()
+                if angles:
+                    angles.pop()
+            else:
+                prev = last
             q = np.array(robot.state.q, dtype=float)
-            if float(np.max(np.abs(q - last))) < STEP_TOL:
+            if float(np.max(np.abs(q - start))) < STEP_TOL:
                 return it
             last = q
         return max_iterations
 
-    def _step(self, last: np.ndarray, prev: np.ndarray | None) -> np.ndarray | None:
-        """One solver step from ``last`` (the state now); returns where it started from.
+    def _step(self, aim, prev: np.ndarray | None) -> bool:
+        """One solver step from the state now; True if it was taken from ``prev`` instead.
 
         The collision constraint is linearised over the pairs within its trigger distance
         only, and a long step can carry links that were beyond it into each other: phase
         one's first steps move a joint by up to 1.9 rad, and carried an index phalanx from
         20-40 mm off the (held) middle finger to 8-16 mm inside it (measured on a 50 mm box's
         pinches), from where no step gets out: placo's QP is infeasible, and the candidate was
-        lost. With :data:`RETAKE` the step before (from ``prev``) is then taken again with
-        every pair in the constraint; a failure right after a retaken step raises. A step
+        lost. With :data:`RETAKE` the step that led there is taken again from where it started
+        (``prev``, the targets re-aimed there) with every pair in the constraint, and the
+        state it had reached is dropped; a failure right after a retaken step raises. A step
         whose QP is feasible is the same as without this, bit for bit.
         """
         robot, solver = self._robot, self._solver
         try:
             solver.solve(True)
-        except RuntimeError:
-            if not RETAKE or prev is None:
+        except RuntimeError as exc:
+            if not RETAKE or prev is None or not str(exc).startswith("QPError"):
                 raise
             robot.state.q = prev.copy()
             robot.update_kinematics()
+            aim()
             self._avoid.self_collisions_trigger = _WIDE_TRIGGER
             try:
                 solver.solve(True)
@@ -439,10 +454,9 @@ class GraspIK:
                 self._avoid.self_collisions_trigger = self._trigger
             self.retaken_steps += 1
             robot.update_kinematics()
-            return None
+            return True
         robot.update_kinematics()
-        return last
-
+        return False
 
 
 def _angle(a, b) -> float:
