@@ -15,6 +15,7 @@ from exohand.grasp import planner as P
 from exohand.grasp import search as S
 from exohand.grasp.collisions import HandCollisions
 from exohand.grasp.types import GRASP_TYPES
+from exohand.hand import hand_ik as H
 
 PINCH = GRASP_TYPES["palmar_pinch"]
 
@@ -174,7 +175,7 @@ _CROSSING_START = {
 
 
 def _crossing_solve(hand, box, retake: bool, monkeypatch):
-    monkeypatch.setattr(S, "RETAKE", retake)
+    monkeypatch.setattr(H, "RETAKE", retake)
     ik = S.GraspIK(hand, box, point="pad", soft_tissue=P.SOFT_TISSUE)
     held = P._held(hand, ("thumb", "index"), None)
     q0 = {f: np.array(v) for f, v in _CROSSING_START["q"].items()}
@@ -203,7 +204,7 @@ def test_a_step_whose_qp_is_feasible_is_not_changed_by_the_retake(hand, box, set
     axes = S._principal_axes(box)
 
     def solve(pose, q0, retake: bool):
-        monkeypatch.setattr(S, "RETAKE", retake)
+        monkeypatch.setattr(H, "RETAKE", retake)
         ik = S.GraspIK(hand, box, point="pad", soft_tissue=P.SOFT_TISSUE)
         sol = ik.solve(pose, q0, held, PINCH.fingers, cone=math.radians(35.0), facing=P.FACING)
         return sol, ik.retaken_steps
@@ -247,3 +248,26 @@ def test_the_collision_checks_do_not_depend_on_the_query_before(hand, box):
     assert checker.clearance(q, hx) == first
     checker.pose_links(q, hx)
     assert np.array_equal(checker.object_gaps(T)[0], gaps)
+
+
+def test_the_given_poses_ik_takes_a_crossing_step_again_too(hand, monkeypatch):
+    # HandIK.touch (a given pose) swallowed the infeasible QP and reported the pads where they
+    # were: 3 of these 12 candidates were "a pad cannot reach the surface" (measured)
+    ball = grasp.Sphere(0.02, mass=0.05)
+    T = np.eye(4)
+    T[:3, 3] = [0.085, 0.055, 0.01]
+    rejected, retaken = {}, {}
+    original = H.HandIK.touch
+
+    def touch(self, *args, **kwargs):
+        out = original(self, *args, **kwargs)
+        retaken[H.RETAKE] = self.retaken_steps
+        return out
+
+    monkeypatch.setattr(H.HandIK, "touch", touch)
+    for retake in (False, True):
+        monkeypatch.setattr(H, "RETAKE", retake)
+        plans = grasp.plan_grasps(hand, ball, T_hand_object=T, mu=0.8, samples=12, seed=0)
+        rejected[retake] = plans.rejected.get("a pad cannot reach the surface", 0)
+    assert rejected[False] >= 1 and retaken[False] == 0
+    assert rejected[True] == 0 and retaken[True] >= 1

@@ -19,7 +19,11 @@ position task, so that a target stays on the object while it moves):
 
 A hard placo collision constraint keeps links of different fingers, and the object with every
 link but the touching distal phalanges (and the palm, for a palm grasp), ``margin`` apart: a
-start inside the object pushes it out. The touching distal phalanges press in no deeper than
+start inside the object pushes it out. It is linearised over the pairs within
+``margin + _TRIGGER`` only; a step that jumps a pair beyond that into contact leaves the next
+QP infeasible, and that step is taken again with every pair in
+(:func:`exohand.hand.hand_ik.retaken_step`). The
+touching distal phalanges press in no deeper than
 the planner's soft-tissue allowance: each has a core (its shapes that much thinner, a link of
 its own) that the constraint keeps ``margin`` off the object (:func:`_cores`). Two phases:
 every task until the contacts are within 0.1 mm and the pads within 1° of their facing targets,
@@ -59,8 +63,6 @@ _ANCHOR_WEIGHT = 1e-6  # the object's start pose against the contact tasks (phas
 _DRIFT = 0.1  # [m] an object moved this far from its start ends the solve (failed)
 _PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
 STALL_ONE = True  # phase one ends when it stalls too
-RETAKE = True  # a QP made infeasible by the step before: that step taken again, every pair in
-_WIDE_TRIGGER = 1.0  # [m] farther apart than any two links of a hand: every pair is in
 PALM_REST = True  # a palm grasp's object laid on the palm's face exactly before phase two
 CORE = True  # the touching phalanges' cores kept off the object (:func:`_cores`)
 _CORE, _CORE_SLACK = "_core", 1e-4  # the core links' suffix; [m] kept below the allowance (the
@@ -125,7 +127,7 @@ class GraspIK:
     ----------
     retaken_steps : int
         Steps taken again with every pair in the collision constraint, over every solve so
-        far (:meth:`_step`; for tests and benchmarks).
+        far (:func:`exohand.hand.hand_ik.retaken_step`; for tests and benchmarks).
     """
 
     def __init__(self, hand, obj, *, point: str = "pad", palm: bool = False,
@@ -169,7 +171,7 @@ class GraspIK:
         avoid.configure("avoid_collisions", "hard", 1.0)
         avoid.self_collisions_margin = margin
         avoid.self_collisions_trigger = margin + _TRIGGER
-        self._avoid, self._trigger = avoid, margin + _TRIGGER
+        self._avoid = (avoid, margin + _TRIGGER)
         self.retaken_steps = 0
         # The object's start pose, held very weakly: a pad pair leaves a cylinder free to slide
         # along its axis, and nothing else would bound that drift.
@@ -388,6 +390,8 @@ class GraspIK:
         pad within that angle of its target direction; with ``names`` (phase two) the
         contacts within :data:`POSITION_TOL`.
         """
+        from ..hand.hand_ik import retaken_step
+
         robot = self._robot
         last = np.array(robot.state.q, dtype=float)
         prev = None  # the state the last step started from (None: that step was retaken)
@@ -412,7 +416,9 @@ class GraspIK:
                 if names is not None or STALL_ONE:
                     return it
             start = last
-            if self._step(aim, prev):  # the step ran from prev: the state last is dropped
+            # a step whose QP is infeasible is taken again from prev, the state last dropped
+            if retaken_step(self._robot, self._solver, self._avoid, prev, aim):
+                self.retaken_steps += 1
                 start, prev = prev, None
                 gaps.pop()
                 if angles:
@@ -424,39 +430,6 @@ class GraspIK:
                 return it
             last = q
         return max_iterations
-
-    def _step(self, aim, prev: np.ndarray | None) -> bool:
-        """One solver step from the state now; True if it was taken from ``prev`` instead.
-
-        The collision constraint is linearised over the pairs within its trigger distance
-        only, and a long step can carry links that were beyond it into each other: phase
-        one's first steps move a joint by up to 1.9 rad, and carried an index phalanx from
-        20-40 mm off the (held) middle finger to 8-16 mm inside it (measured on a 50 mm box's
-        pinches), from where no step gets out: placo's QP is infeasible, and the candidate was
-        lost. With :data:`RETAKE` the step that led there is taken again from where it started
-        (``prev``, the targets re-aimed there) with every pair in the constraint, and the
-        state it had reached is dropped; a failure right after a retaken step raises. A step
-        whose QP is feasible is the same as without this, bit for bit.
-        """
-        robot, solver = self._robot, self._solver
-        try:
-            solver.solve(True)
-        except RuntimeError as exc:
-            if not RETAKE or prev is None or not str(exc).startswith("QPError"):
-                raise
-            robot.state.q = prev.copy()
-            robot.update_kinematics()
-            aim()
-            self._avoid.self_collisions_trigger = _WIDE_TRIGGER
-            try:
-                solver.solve(True)
-            finally:
-                self._avoid.self_collisions_trigger = self._trigger
-            self.retaken_steps += 1
-            robot.update_kinematics()
-            return True
-        robot.update_kinematics()
-        return False
 
 
 def _angle(a, b) -> float:

@@ -70,6 +70,45 @@ MAX_TARGET = 1e3  # [m]
 # converges linearly (≈ 0.95 a step), so the posture is then within ≈ 2e-4 rad of its fixed
 # point; phase 2 then lands the pads on the surface to POSITION_TOL (issue 21).
 SLIDE_STEP_TOL = 1e-5  # [rad]
+# A QP made infeasible by the step before (it jumped a pair beyond the trigger into contact):
+# that step is taken again with every pair in (:func:`retaken_step`).
+RETAKE = True
+_WIDE_TRIGGER = 1.0  # [m] farther apart than any two links of a hand: every pair is in
+
+
+def retaken_step(robot, solver, avoid, prev: np.ndarray | None, aim=None) -> bool:
+    """One placo step from the robot's state; True if it was taken from ``prev`` instead.
+
+    placo's collision constraint is linearised over the pairs within its trigger distance
+    only, and a long step can carry links that were beyond it into each other: the grasp
+    search's first steps moved a joint by up to 1.9 rad and carried an index phalanx from
+    20-40 mm off the middle finger to 8-16 mm inside it (measured on a 50 mm box's pinches),
+    from where no step gets out: the next QP is infeasible. With :data:`RETAKE`, the step
+    that led there is taken again from where it started (``prev``; ``aim()`` re-aims the
+    targets there) with every pair in the constraint (``avoid``: the constraint and its
+    usual trigger [m]). A failure with no ``prev`` (the first step, or right after a retaken
+    one), or that is not placo's QP error, raises. A step whose QP is feasible is the same
+    as without this, bit for bit.
+    """
+    try:
+        solver.solve(True)
+    except RuntimeError as exc:
+        if not RETAKE or prev is None or avoid is None or not str(exc).startswith("QPError"):
+            raise
+        robot.state.q = prev.copy()
+        robot.update_kinematics()
+        if aim is not None:
+            aim()
+        constraint, trigger = avoid
+        constraint.self_collisions_trigger = _WIDE_TRIGGER
+        try:
+            solver.solve(True)
+        finally:
+            constraint.self_collisions_trigger = trigger
+        robot.update_kinematics()
+        return True
+    robot.update_kinematics()
+    return False
 
 
 class HandIKResult(NamedTuple):
@@ -187,6 +226,10 @@ class HandIK:
             avoid.configure("avoid_collisions", "hard", 1.0)
             avoid.self_collisions_margin = margin
             avoid.self_collisions_trigger = margin + _COLLISION_TRIGGER
+            self._avoid_constraint = (avoid, margin + _COLLISION_TRIGGER)
+        else:
+            self._avoid_constraint = None
+        self.retaken_steps = 0  # steps taken again with every pair (:func:`retaken_step`)
         self._position, self._inward, self._distal = {}, {}, {}
         for name in hand.finger_names:
             frame = getattr(hand.finger(name), f"{point}_frame")
@@ -535,18 +578,23 @@ class HandIK:
                  step: float = 1e-12) -> int:
         """Solve until every pad is within ``tol`` of its target or the joints stop moving."""
         last = np.array(self._robot.state.q, dtype=float)
+        prev = None  # the state the last step started from (None: that step was retaken)
         frames = {n: getattr(self._hand.finger(n), f"{self._point}_frame") for n in p}
         for it in range(1, max_iterations + 1):
             if before is not None:
                 before()
-            self._solver.solve(True)
-            self._robot.update_kinematics()
+            start = last
+            if retaken_step(self._robot, self._solver, self._avoid_constraint, prev, before):
+                start, prev = prev, None
+                self.retaken_steps += 1
+            else:
+                prev = last
             q = np.array(self._robot.state.q, dtype=float)
             err = math.inf if tol <= 0.0 else max(  # (tol 0: only the step ends it)
                 float(np.linalg.norm(self._robot.get_T_world_frame(frames[n])[:3, 3]
                                      - np.asarray(self._position[n].target_world)))
                 for n in p)
-            if err <= tol or float(np.max(np.abs(q - last))) < step:
+            if err <= tol or float(np.max(np.abs(q - start))) < step:
                 return it
             last = q
         return max_iterations
