@@ -632,6 +632,9 @@ def t_plan(rng):
            "preshape": ["x", {"index": [0.1]}, {"ring": [0.0] * 4}],
            "keep": [0, -1, 10 ** 9], "model": ["sticky"], "torsion": [NAN, 5.0],
            "human_budget": [NAN, -1.0]}
+    if rng.random() < 0.2:  # a grasp type at the given pose (lateral: the index's side)
+        good["grasp"] = pick(rng, "lateral", "palmar_pinch")
+        bad["grasp"] = ["key", 3]
     kw = variant(rng, good, bad, 0.3)
     return Call(grasp.plan_grasps, (kw.pop("hand"), kw.pop("obj")), kw)
 
@@ -722,12 +725,14 @@ def t_force_chain(rng):
     if which == 0:
         qf = {f: TRIPOD_Q[f] + rng.uniform(-0.05, 0.05, TRIPOD_Q[f].size) for f in fingers}
         good = {"qf": qf, "forces": {f: rng.uniform(-2, 2, 3) for f in fingers},
-                "point": pick(rng, "tip", "pad"), "branch": pick(rng, "up", "down"),
-                "strict": pick(rng, False, True)}
+                "point": pick(rng, "tip", "pad", {"index": "side", "middle": "side",
+                                                  "thumb": "pad"}),
+                "branch": pick(rng, "up", "down"), "strict": pick(rng, False, True)}
         bad = {"qf": [finger_dict(rng, "qf", -0.5, 1.5), {"ring": np.zeros(4)}, None],
                "forces": [{3: [0.0, 0.0, 1.0]}, {"ring": [0, 0, 1]}, None,
                           {f: vec(rng, 3, -2, 2, 0.0) for f in fingers}],
-               "point": ["x", 3], "branch": [2, "sideways"], "strict": ["yes", None]}
+               "point": ["x", 3, {"thumb": "side"}, {"index": "knuckle"}, {}],
+               "branch": [2, "sideways"], "strict": ["yes", None]}
         kw = variant(rng, good, bad)
         return Call(hx.forces_to_motors, (kw.pop("qf"), kw.pop("forces")), kw)
     qe = {f: hx.exo_angles({f: TRIPOD_Q[f]})[f] + rng.uniform(-0.02, 0.02, 4) for f in fingers}
@@ -828,7 +833,8 @@ def t_hand_ik_init(rng):
     from exohand.hand.hand_ik import HandIK
 
     return Call(HandIK, (pick(rng, hand(), hand(), None, "hand"),),
-                {"point": pick(rng, "pad", "tip", "x"),
+                {"point": pick(rng, "pad", "tip", "x", "side", {"index": "side"},
+                               {"thumb": "side"}, {"ring": "pad"}),
                  "obstacle": pick(rng, None, None, grasp.Sphere(0.02, mass=0.03), cube_mesh(),
                                   "ball"),
                  "obstacle_pose": pick(rng, None, SPHERE_T, SPHERE_T, pose(rng, 0.1)),

@@ -135,6 +135,12 @@ def test_fingertip_force_is_least_squares(index, rng):
 def test_straight_finger_is_singular_for_force(index):
     with pytest.raises(eh.SingularityError, match=r"fingertip_force: the Jacobian of 'index'"):
         index.fingertip_force(np.zeros(4), [0.0, 0.1, 0.05, 0.02])
+    # its smallest singular value is exactly 0 there: singular whatever max_condition allows
+    # (it was 0/0 = NaN with max_condition above 1/tiny ≈ 4.5e307 × σ_max; the fuzz test's case)
+    assert np.linalg.svd(index.jacobian(np.zeros(4)).T, compute_uv=False)[-1] == 0.0
+    for q in (np.zeros(4), np.zeros((2, 4))):
+        with pytest.raises(eh.SingularityError, match="condition number inf"):
+            index.fingertip_force(q, np.zeros(q.shape), max_condition=4.694407964986996e306)
 
 
 def test_distal_flexion_is_angle_sum(index, rng):

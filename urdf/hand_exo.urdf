@@ -155,6 +155,12 @@
     <origin xyz="0.011058 0.0076500000000000005 0" rpy="0 0 0"/>
   </joint>
   <link name="index_pad"/>
+  <joint name="index_side_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_side"/>
+    <origin xyz="0.011058 0 0.0076500000000000005" rpy="0 0 0"/>
+  </joint>
+  <link name="index_side"/>
   <joint name="middle_base_joint" type="fixed">
     <parent link="hand"/>
     <child link="middle_base"/>
@@ -293,6 +299,12 @@
     <origin xyz="0.012312 0.008075 0" rpy="0 0 0"/>
   </joint>
   <link name="middle_pad"/>
+  <joint name="middle_side_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_side"/>
+    <origin xyz="0.012312 0 0.008075" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_side"/>
   <joint name="thumb_base_joint" type="fixed">
     <parent link="hand"/>
     <child link="thumb_base"/>

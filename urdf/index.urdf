@@ -134,4 +134,10 @@
     <origin xyz="0.011058 0.0076500000000000005 0" rpy="0 0 0"/>
   </joint>
   <link name="index_pad"/>
+  <joint name="index_side_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_side"/>
+    <origin xyz="0.011058 0 0.0076500000000000005" rpy="0 0 0"/>
+  </joint>
+  <link name="index_side"/>
 </robot>

@@ -134,6 +134,12 @@
     <origin xyz="0.011058 0.0076500000000000005 0" rpy="0 0 0"/>
   </joint>
   <link name="index_pad"/>
+  <joint name="index_side_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_side"/>
+    <origin xyz="0.011058 0 0.0076500000000000005" rpy="0 0 0"/>
+  </joint>
+  <link name="index_side"/>
   <joint name="index_exo_mcp" type="revolute">
     <parent link="index_base"/>
     <child link="index_exo_crank_base"/>

@@ -134,4 +134,10 @@
     <origin xyz="0.012312 0.008075 0" rpy="0 0 0"/>
   </joint>
   <link name="middle_pad"/>
+  <joint name="middle_side_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_side"/>
+    <origin xyz="0.012312 0 0.008075" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_side"/>
 </robot>

@@ -20,6 +20,7 @@ actuated; their limits are the torque ranges of :mod:`exohand.exo.drives`.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -28,6 +29,7 @@ from .._validate import as_bool, as_float, as_vector, check_name, instance
 from ..errors import ActuatorLimitError, InvalidInputError
 from ..hand.finger import DEFAULT_MAX_CONDITION
 from ..hand.hand import Hand
+from ..hand.sites import POINTS, point_of
 from .drives import BRANCHES, JointDrive, MotorCommand, maestro_drives
 from .modules import BuiltFingerExo, ExoModule, FingerExo, maestro_module
 from .statics import driven_force
@@ -289,7 +291,7 @@ class HandExo:
 
     # ------------------------------------------------------------------ force chain
     def forces_to_motors(self, qf: dict[str, np.ndarray], forces: dict[str, np.ndarray], *,
-                         point: str = "tip", branch: str = "up",
+                         point: str | Mapping[str, str] = "tip", branch: str = "up",
                          strict: bool = False) -> dict[str, FingerCommand]:
         """Fingertip forces (hand frame) → finger torques → exo torques → SEA → motors.
 
@@ -299,8 +301,8 @@ class HandExo:
             Finger angles of each finger [rad] (every joint, ``hand.urdf`` order).
         forces : dict of str to array_like, shape (3,)
             Force each fingertip (or pad) exerts on the environment, in the hand frame [N].
-        point : str
-            ``"tip"`` or ``"pad"``: where the force acts.
+        point : str or dict of str to str
+            ``"tip"``, ``"pad"`` or ``"side"``: where the force acts; or one per finger.
         branch : str
             Backlash branch the motors approach from: ``"up"`` (tension rising) or ``"down"``.
         strict : bool
@@ -313,16 +315,16 @@ class HandExo:
         """
         _same_keys(qf, forces, "forces")
         check_name(branch, BRANCHES, "backlash branch")
-        check_name(point, ("tip", "pad"), "point")
         strict = as_bool(strict, "strict")
         out = {}
         for name, q in qf.items():
             module, finger = self._module(name), self._hand.finger(name)
+            site = check_name(point_of(point, name), POINTS, "point")
             qv = as_vector(q, finger.nq, f"qf[{name!r}]", "rad")
             finger.check_limits(qv)  # JointLimitError: no force chain off the finger's range
             f_hand = as_vector(forces[name], 3, f"forces[{name!r}]", "N")
             R = finger.T_hand_base[:3, :3]
-            tau_f = finger.jacobian(qv, point=point).T @ (R.T @ f_hand)
+            tau_f = finger.jacobian(qv, point=site).T @ (R.T @ f_hand)
             qe, J = module.exo_angles_and_jacobian(qv)
             tau_exo = J.T @ tau_f  # virtual power: τ_exo = J_feᵀ τ_f
             commands = tuple(d.command(float(t), float(e), branch=branch)
@@ -344,7 +346,7 @@ class HandExo:
         return out
 
     def motors_to_forces(self, qe: dict[str, np.ndarray], motors: dict[str, np.ndarray], *,
-                         point: str = "tip", branch: str = "up",
+                         point: str | Mapping[str, str] = "tip", branch: str = "up",
                          max_condition: float = DEFAULT_MAX_CONDITION) -> dict[str, np.ndarray]:
         """Motor and exo joint readings → exo torques → finger torques → fingertip forces.
 
@@ -373,7 +375,8 @@ class HandExo:
                                           max_condition=max_condition)
 
     def exo_torques_to_forces(self, qe: dict[str, np.ndarray],
-                              tau_exo: dict[str, np.ndarray], *, point: str = "tip",
+                              tau_exo: dict[str, np.ndarray], *,
+                              point: str | Mapping[str, str] = "tip",
                               max_condition: float = DEFAULT_MAX_CONDITION,
                               ) -> dict[str, np.ndarray]:
         """Exo torques → fingertip forces in the hand frame (the upper half of the chain)."""
@@ -383,8 +386,8 @@ class HandExo:
             module, finger = self._module(name), self._hand.finger(name)
             ev = as_vector(e, len(module.joint_names), f"qe[{name!r}]", "rad")
             tv = as_vector(tau_exo[name], len(module.joint_names), f"tau_exo[{name!r}]", "N·m")
-            out[name] = self._force_from_exo_torques(name, module, finger, ev, tv, point,
-                                                     max_condition)
+            out[name] = self._force_from_exo_torques(name, module, finger, ev, tv,
+                                                     point_of(point, name), max_condition)
         return out
 
     def _force_from_exo_torques(self, name, module, finger, qe, tau_exo, point, max_condition):

@@ -52,6 +52,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -69,6 +70,7 @@ from ..exo.drives import MotorCommand
 from ..exo.hand_exo import HandExo
 from ..exo.modules import ThumbExo
 from ..hand.hand import Hand
+from ..hand.sites import POINTS, point_of
 from .contacts import _contacts, grasp_matrix, reference_point
 
 __all__ = ["DEFAULT_BUDGET", "DISTURBANCE", "DISTURBANCES", "FRICTION_MARGIN", "GRAVITY_RANGE",
@@ -301,7 +303,7 @@ def disturbance_set(gravity, disturbances=True) -> dict[str, np.ndarray]:
 
 def capacity(contacts, *, com=(0.0, 0.0, 0.0), gravity, hand_exo=None, q: dict | None = None,
              T_hand_object=None, human_budget=DEFAULT_BUDGET, disturbances=True,
-             min_normal: float = MIN_NORMAL, point: str = "pad",
+             min_normal: float = MIN_NORMAL, point: str | Mapping[str, str] = "pad",
              branch: str = "up") -> Capacity:
     """The grasp's capacity: the heaviest object it holds under every disturbance [kg].
 
@@ -328,7 +330,7 @@ def capacity(contacts, *, com=(0.0, 0.0, 0.0), gravity, hand_exo=None, q: dict |
         See :func:`disturbance_set` (default: gravity and the six world directions).
     min_normal : float
         Smallest normal force at every contact [N].
-    point, branch : str
+    point, branch : str (point: or a dict of one site per finger)
         As for :func:`distribute_forces`.
 
     Returns
@@ -356,7 +358,8 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
                       human_budget=DEFAULT_BUDGET, disturbances=True,
                       min_normal: float = MIN_NORMAL, friction_margin: float = FRICTION_MARGIN,
                       torque_margin: float = TORQUE_MARGIN, objective: str = "force",
-                      point: str = "pad", branch: str = "up") -> GraspForces:
+                      point: str | Mapping[str, str] = "pad",
+                      branch: str = "up") -> GraspForces:
     """Contact forces that hold an object of ``mass`` under each disturbance, within every limit.
 
     Parameters
@@ -379,8 +382,8 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
         Fraction of each torque range kept from either end, in [0, 0.5).
     objective : str
         ``"force"`` (least Σ‖f‖² within the margins) or ``"effort"`` (least Σ (τ/range)²).
-    point : str
-        ``"pad"`` or ``"tip"``: where each finger touches.
+    point : str or dict of str to str
+        ``"pad"``, ``"tip"`` or ``"side"``: where each finger touches; or one per finger (a dict).
     branch : str
         Backlash branch of the motor commands (``"up"``: tension rising).
 
@@ -430,7 +433,8 @@ class ForceQP:
     def __init__(self, contacts, *, hand_exo=None, com=(0.0, 0.0, 0.0),
                  min_normal: float = MIN_NORMAL, friction_margin: float = FRICTION_MARGIN,
                  torque_margin: float = TORQUE_MARGIN, objective: str = "force",
-                 human_budget=DEFAULT_BUDGET, point: str = "pad", branch: str = "up"):
+                 human_budget=DEFAULT_BUDGET, point: str | Mapping[str, str] = "pad",
+                 branch: str = "up"):
         check_name(objective, OBJECTIVES, "objective")
         self._base = _Structure(contacts, com=com, hand_exo=hand_exo, human_budget=human_budget,
                                 min_normal=min_normal, point=point, branch=branch)
@@ -689,15 +693,16 @@ CAPACITY_CACHE_SIZE = 8
 _CAPACITY_CACHE = threading.local()
 
 
-def _signature(cs, hand_exo, budget, point: str, branch: str) -> tuple:
+def _signature(cs, hand_exo, budget, point, branch: str) -> tuple:
     """What a grasp's programs are built from, but for the contacts' values (:meth:`bind`).
 
     Per contact its finger, model and which zero rows and cone it has; the hand (by
     identity: HandExo and Hand expose copies only, their drives are frozen), the checked
     budget, the point and the backlash branch.
     """
+    sites = point if isinstance(point, str) else tuple(sorted(point.items()))  # hashable
     return (tuple((c.finger, c.model, c.mu == 0.0, c.torsion > 0.0) for c in cs), id(hand_exo),
-            budget, point, branch)
+            budget, sites, branch)
 
 
 def _capacity_program(contacts, *, com, hand_exo, human_budget, min_normal, point,
@@ -870,7 +875,7 @@ class _Limits:
                 f.update(joints=())
             f["human_joints"] = human if budget is not None else []
             f["human_idx"] = [finger.joint_names.index(j) for j in f["human_joints"]]
-            f["nq"], f["fid"] = finger.nq, finger._point(point)[0]
+            f["nq"], f["fid"] = finger.nq, finger._point(point_of(point, c.finger))[0]
             for j in f["joints"]:
                 self.rows.append((f"torque limit of {j}", len(self.fingers), "exo"))
             for j in f["human_joints"]:
@@ -1084,7 +1089,9 @@ class _Structure:
     def inputs(contacts, com, hand_exo, min_normal, point, branch) -> tuple:
         """The checked contacts, ``com`` [m] and minimum normal force [N] (the checks first)."""
         cs = _contacts(contacts)
-        check_name(point, ("pad", "tip"), "point")
+        for site in ([point] if isinstance(point, str) else
+                     point.values() if isinstance(point, Mapping) else [point]):
+            check_name(site, POINTS, "point")
         check_name(branch, ("up", "down"), "backlash branch")
         fmin = _nonnegative(min_normal, "min_normal", "N")
         if hand_exo is not None:

@@ -300,7 +300,8 @@ def capacity_agreement(plan, obj, *, hand, hand_exo=None,
     cap = plan.capacity
     if cap is None:
         cap = capacity(plan.contacts, com=obj.com, gravity=plan.gravity, hand_exo=limits,
-                       q=plan.q, T_hand_object=plan.T_hand_object, human_budget=budget)
+                       q=plan.q, T_hand_object=plan.T_hand_object, human_budget=budget,
+                       point=plan.sites or "pad")
     claim = float(cap.mass)
     if not 0.0 < claim < math.inf:
         raise InvalidInputError(
@@ -348,11 +349,12 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
     for c in contacts:  # the plan's pads are on its contacts: the hand is the plan's
         if c.finger == PALM:  # (the palm's contact is where the object rests on its face)
             continue
-        pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point="pad")
+        site = (plan.sites or {}).get(c.finger, "pad")
+        pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point=site)
         gap = float(np.linalg.norm(pad - (T[:3, :3] @ c.point + T[:3, 3])))
         if gap > 1e-3:
             raise InvalidInputError(
-                f"hand must be the hand the plan is for: its {c.finger} pad at the plan's "
+                f"hand must be the hand the plan is for: its {c.finger} {site} at the plan's "
                 f"posture is {1e3 * gap:.1f} mm from the planned contact (at most 1 mm)")
     # obj must be the plan's: the plan's forces under gravity balance its weight about its com
     held = plan.forces["gravity"]
@@ -388,7 +390,8 @@ def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
     if not on:
         return {}, {n: ({}, "none (feedforward=False)", accelerations[n]) for n in names}
     options = {"com": obj.com, "hand_exo": limits, "q": plan.q,
-               "T_hand_object": plan.T_hand_object, "human_budget": budget}
+               "T_hand_object": plan.T_hand_object, "human_budget": budget,
+               "point": plan.sites or "pad"}
     if own and all(n in plan.forces for n in ("gravity", *names)):
         forces = plan.forces
     else:

@@ -49,6 +49,7 @@ from .._validate import (
 from ..errors import AssemblyError, InvalidInputError
 from ..exo.hand_exo import HandExo
 from ..hand.hand import Hand
+from ..hand.sites import point_of
 from .collisions import HandCollisions
 from .contacts import MAX_MU, MAX_TORSION, MODELS, Contact
 from .forces import (
@@ -124,6 +125,9 @@ class GraspPlan(NamedTuple):
         The grasp type's name (:data:`~exohand.grasp.types.GRASP_TYPES`) when one was given.
     preshape : dict of str to ndarray or None
         The warm start the IK closed from [rad] (the physics check closes from it).
+    sites : dict of str to str or None
+        Each finger's contact site (``"pad"``, ``"tip"``, ``"side"``; None: every finger's
+        pad): where the contact sits on the finger, what its Jacobian is taken at.
     """
 
     q: dict
@@ -140,6 +144,7 @@ class GraspPlan(NamedTuple):
     gravity: np.ndarray
     grasp: str | None = None
     preshape: dict | None = None
+    sites: dict | None = None
 
 
 class GraspPlans(list):
@@ -298,8 +303,10 @@ def plan_grasps(hand, obj, *, T_hand_object=None, grasp=None,
     if palm:
         raise InvalidInputError(f"grasp '{gtype.name}' rests the object on the palm, which "
                                 "needs the searched pose: give T_hand_object=None")
+    point = "pad" if gtype is None else gtype.points
     plans = _plan_grasps(hand, obj, T, tuple(fingers), hand_exo, mu, g, samples, seed, spread,
-                         cone, facing, preshape, keep, model, torsion, human_budget, mass)
+                         cone, facing, preshape, keep, model, torsion, human_budget, mass,
+                         point=point)
     if gtype is not None:
         plans[:] = [p._replace(grasp=gtype.name) for p in plans]
     return plans
@@ -307,17 +314,19 @@ def plan_grasps(hand, obj, *, T_hand_object=None, grasp=None,
 
 def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, cone,
                  facing, preshape, keep, model, torsion, human_budget,
-                 mass: float | None = None) -> GraspPlans:
+                 mass: float | None = None, point="pad") -> GraspPlans:
     """:func:`plan_grasps` on checked inputs (``T``: T_hand_object, ``g``: gravity [m/s²]).
 
-    ``mass``: the forces' [kg] (default ``obj.mass``).
+    ``mass``: the forces' [kg] (default ``obj.mass``); ``point``: the contact site, or one
+    per finger (:func:`exohand.hand.sites.sites`).
 
     ``keep`` 0: no capacity (the grasp task runner computes its own in every orientation).
     """
     from ..hand.hand_ik import HandIK
 
     R, centre = T[:3, :3], T[:3, 3]
-    ik = HandIK(hand, obstacle=obj, obstacle_pose=T)  # fingers keep apart and off the object
+    ik = HandIK(hand, point=point, obstacle=obj, obstacle_pose=T)  # apart, off the object
+    sites = {f: point_of(point, f) for f in fingers}
     checker = HandCollisions(hand, obj, T, fingers, hand_exo, soft_tissue=SOFT_TISSUE)
     surface = obj.in_hand(T)
     limits = hand if hand_exo is None else hand_exo  # without an exo, the human's budget
@@ -369,17 +378,17 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
             continue
         forces = distribute_forces(contacts, mass=obj.mass if mass is None else mass,
                                    gravity=g, com=com, hand_exo=limits, q=q, T_hand_object=T,
-                                   human_budget=human_budget)
+                                   human_budget=human_budget, point=sites)
         eps = ferrari_canny(contacts, com=com)
         quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts, com=com),
                    "manipulability": hand_manipulability(hand, q)}
         plans.append(GraspPlan(q, T, tuple(contacts), quality, forces, None,
                                sol.position_errors, sol.normal_angles, clearance, margin,
-                               eps + (1.0 if forces.feasible else 0.0), g))
+                               eps + (1.0 if forces.feasible else 0.0), g, sites=sites))
     plans.sort(key=lambda p: -p.score)
     best = [plan._replace(capacity=capacity(plan.contacts, com=com, gravity=g,
                                             hand_exo=limits, q=plan.q, T_hand_object=T,
-                                            human_budget=human_budget))
+                                            human_budget=human_budget, point=sites))
             for plan in plans[:keep]]
     return GraspPlans(best + plans[len(best):], rejected)
 
@@ -398,7 +407,8 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
     from . import search as S
 
     fingers = gtype.fingers
-    ik = S.GraspIK(hand, obj, point=gtype.point, palm=gtype.palm, soft_tissue=SOFT_TISSUE)
+    ik = S.GraspIK(hand, obj, point=gtype.points, palm=gtype.palm, soft_tissue=SOFT_TISSUE)
+    sites = {f: gtype.site(f) for f in fingers}
     checker = HandCollisions(hand, obj, np.eye(4), fingers, hand_exo, soft_tissue=SOFT_TISSUE,
                              palm=gtype.palm)
     palm = S._Palm(hand) if gtype.palm else None
@@ -470,7 +480,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
             _count(rejected, "not in force closure")
             continue
         options = {"com": com, "gravity": g, "hand_exo": limits, "q": q,
-                   "T_hand_object": pose, "human_budget": human_budget}
+                   "T_hand_object": pose, "human_budget": human_budget, "point": sites}
         cap = capacity(contacts, **options)
         if cap.range is None or not cap.range[0] <= mass <= cap.range[1]:
             _count(rejected, "needs a heavier object" if cap.range is not None
@@ -483,7 +493,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
         plans.append(GraspPlan(q, pose, tuple(contacts), quality, forces, cap,
                                {f: v for f, v in sol.position_errors.items()},
                                sol.normal_angles, clearance, margin,
-                               cap.mass + 1e-3 * eps, g, gtype.name, q0))
+                               cap.mass + 1e-3 * eps, g, gtype.name, q0, sites))
     plans.sort(key=lambda p: -p.score)  # stable: ties keep the candidate order
     if len(plans) > keep:
         _count(rejected, "ranked below the best kept", len(plans) - keep)

@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import AssemblyError, InvalidInputError, ModelError
+from ..hand.sites import point_of, site_frame, sites
 
 __all__ = ["POSITION_TOL", "STEP_TOL", "GraspIK", "GraspIKResult"]
 
@@ -139,6 +140,7 @@ class GraspIK:
         if hand.urdf_text is None:
             raise ModelError("the grasp search needs the hand's URDF (its links' collision "
                              "geometry and palmar axes); a Hand.from_model hand has none")
+        point = sites(hand, point)  # one site, or one per finger of the hand
         self._hand, self._obj, self._point, self._palm = hand, obj, point, bool(palm)
         text = H._with_inward_frames(hand, point)
         self._root = re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
@@ -182,8 +184,8 @@ class GraspIK:
         self._pos, self._inw = {}, {}
         names = list(hand.finger_names) + ([PALM_FRAME] if self._palm else [])
         for name in names:
-            frame = PALM_FRAME if name == PALM_FRAME else getattr(hand.finger(name),
-                                                                  f"{point}_frame")
+            frame = PALM_FRAME if name == PALM_FRAME else site_frame(
+                hand.finger(name), point_of(point, name))
             inward = f"{PALM_FRAME}_in" if name == PALM_FRAME else f"{name}_pad_in"
             t = s.add_relative_position_task(H.OBSTACLE, frame, np.zeros(3))
             t.configure(f"{name}_position", "soft", 0.0)
@@ -287,9 +289,8 @@ class GraspIK:
         self._anchor.T_world_frame = T0
         self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
         names = list(fingers) + ([PALM_FRAME] if self._palm else [])
-        frames = {n: PALM_FRAME if n == PALM_FRAME else getattr(hand.finger(n),
-                                                                f"{self._point}_frame")
-                  for n in names}
+        frames = {n: PALM_FRAME if n == PALM_FRAME else site_frame(
+            hand.finger(n), point_of(self._point, n)) for n in names}
         inwards = {n: f"{PALM_FRAME}_in" if n == PALM_FRAME else f"{n}_pad_in" for n in names}
         self._frames, self._active = frames, set(names)
         cos_f, sin_f = math.cos(facing), math.sin(facing)
@@ -378,7 +379,8 @@ class GraspIK:
             if n != PALM_FRAME:
                 finger = hand.finger(n)
                 Rd = finger.T_hand_base[:3, :3] @ finger.pose(qd[n], f"{n}_distal")[:3, :3]
-                palmar = T[:3, :3].T @ Rd[:, 1]
+                # the way the site's skin faces (the pad's: the distal +y)
+                palmar = T[:3, :3].T @ (Rd @ finger.facing_axis(point_of(self._point, n)))
                 angles[key] = math.atan2(float(np.linalg.norm(np.cross(palmar, nrm))),
                                          float(palmar @ nrm))
         return GraspIKResult(qd, T, points, normals, errors, angles, tuple(its), failed)
@@ -553,8 +555,8 @@ class _Preshapes:
                 continue
             if not checker.links_clear(q, hand_exo):
                 continue
-            p = {f: hand.fingertip_in_hand(f, q[f], point=gtype.point) for f in q}
-            u = {f: _palmar(hand, f, q[f]) for f in q}
+            p = {f: hand.fingertip_in_hand(f, q[f], point=gtype.points) for f in q}
+            u = {f: _palmar(hand, f, q[f], gtype.site(f)) for f in q}
             postures.append(q)
             scores.append(_opposition(p, u, gtype))
             pads.append(np.array([p[f] for f in gtype.fingers]))
@@ -687,9 +689,9 @@ def _fit(hand, obj, gtype, preshapes, noise, R, T, palm, rng, checker, hand_exo,
         for f, v in preshapes.draw(rng, size).items():
             finger = hand.finger(f)
             q0[f] = np.clip(v + noise[f], finger.lower, finger.upper)
-        pads = np.array([hand.fingertip_in_hand(f, q0[f], point=gtype.point)
+        pads = np.array([hand.fingertip_in_hand(f, q0[f], point=gtype.points)
                          for f in gtype.fingers])
-        inward = np.array([_palmar(hand, f, q0[f]) for f in gtype.fingers])
+        inward = np.array([_palmar(hand, f, q0[f], gtype.site(f)) for f in gtype.fingers])
         push = None
         if T is not None:
             pose, residual = T, _residual(obj, T, pads)
@@ -882,10 +884,15 @@ def _fit_clear(obj, pose, pads, inward, palm, checker, push=None):
     return T, math.hypot(_residual(obj, T, pads), w * math.sqrt(np.mean(np.square(off))))
 
 
-def _palmar(hand, f, q) -> np.ndarray:
-    """The palmar direction of finger ``f``'s distal phalanx in the hand frame (+y of its link)."""
+def _palmar(hand, f, q, site: str = "pad") -> np.ndarray:
+    """The way finger ``f``'s contact site faces, in the hand frame.
+
+    The pad's (and tip's) palmar direction: +y of the distal link; the side's: its radial axis.
+    """
     finger = hand.finger(f)
-    return finger.T_hand_base[:3, :3] @ finger.pose(q, f"{f}_distal")[:3, 1]
+    R = finger.pose(q, f"{f}_distal")[:3, :3]
+    u = R[:, 1] if site != "side" else R @ finger.facing_axis(site)
+    return finger.T_hand_base[:3, :3] @ u
 
 
 def _quat_matrix(q) -> np.ndarray:

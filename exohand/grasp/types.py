@@ -19,9 +19,9 @@ The fingertip's own end is not a contact site here: exohand's ``tip`` frame is t
 the fingertip's end sphere, inside the finger, so ``tip_pinch`` touches with the pad too, its
 fingers curled so that the pads meet near the tips.
 
-The side-opposition grasps (lateral / key pinch: the thumb pad on the index finger's radial
-side) need a contact on a phalanx's side, which exohand's fingers do not model (their contact
-sites are the pad and the tip); they are not here.
+Side opposition (``lateral``, the key pinch) presses the thumb's pad against the index
+finger's radial side: that finger touches with its ``side`` site (the distal phalanx's radial
+skin, :data:`exohand.hand.anthropometry.SIDE_FINGERS`), named in :attr:`GraspType.sides`.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class GraspType:
     fingers : tuple of str
         Fingers whose pad (or tip) touches the object (two or more).
     point : str
-        ``"pad"`` or ``"tip"``: which point of each finger touches.
+        ``"pad"`` or ``"tip"``: which point of each finger touches (but the ``sides``).
     model : str
         Contact model of the finger contacts, ``"point"`` or ``"soft"``.
     torsion : float
@@ -69,6 +69,9 @@ class GraspType:
         ``"pad"``, ``"palm"`` or ``"side"`` (the taxonomy's opposition type).
     description : str
         One line for tables and the CLI.
+    sides : tuple of str
+        Fingers of ``fingers`` that touch with their radial side (the ``"side"`` site)
+        instead of ``point``: the index finger of a lateral pinch.
     """
 
     name: str
@@ -82,6 +85,7 @@ class GraspType:
     feix: int = 0
     opposition: str = "pad"
     description: str = ""
+    sides: tuple[str, ...] = ()
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -96,6 +100,11 @@ class GraspType:
         check_name(self.model, MODELS, "contact model")
         as_float(self.torsion, "torsion", "m", lo=0.0, hi=MAX_TORSION)
         check_name(self.opposition, ("pad", "palm", "side"), "opposition type")
+        if (not isinstance(self.sides, tuple) or not all(isinstance(f, str) for f in self.sides)
+                or set(self.sides) - set(self.fingers)):
+            raise InvalidInputError(f"GraspType {self.name!r}: sides must be a tuple of the "
+                                    f"grasp's fingers ({', '.join(self.fingers)}), got "
+                                    f"{self.sides!r}")
         for label, shape in (("open", self.open), ("closed", self.closed)):
             if not isinstance(shape, dict) or set(shape) - set(self.fingers):
                 raise InvalidInputError(f"GraspType {self.name!r}: {label} must map fingers "
@@ -107,6 +116,17 @@ class GraspType:
         if set(self.open) != set(self.closed):
             raise InvalidInputError(f"GraspType {self.name!r}: open and closed must name the "
                                     "same fingers")
+
+    @property
+    def points(self) -> str | dict[str, str]:
+        """Each finger's contact site: ``point`` itself if no finger touches with its side."""
+        if not self.sides:
+            return self.point
+        return {f: self.site(f) for f in self.fingers}
+
+    def site(self, finger: str) -> str:
+        """The contact site of ``finger``: ``"side"`` for :attr:`sides`, else :attr:`point`."""
+        return "side" if finger in self.sides else self.point
 
     @property
     def contacts(self) -> tuple[str, ...]:
@@ -143,6 +163,16 @@ GRASP_TYPES: dict[str, GraspType] = {
         closed={"index": (0.5, 1.57, 1.92, 1.22), "middle": (0.5, 1.57, 1.92, 1.22),
                 "thumb": _THUMB_CLOSED},
         description="thumb, index and middle pads around the object; point contacts"),
+    "lateral": GraspType(
+        # the box: each joint's 10th-90th percentile over the postures whose thumb pad and
+        # index side face each other within 20° at 5-40 mm (``python
+        # benchmarks/preshape_search.py --site side``, 40 000 drawn, seed 1) [E]
+        "lateral", ("thumb", "index"), point="pad", model="soft", torsion=PAD_TORSION,
+        sides=("index",), feix=16, opposition="side",
+        open={"index": (-0.44, 0.52, 0.53, 0.17), "thumb": (0.28, -0.25, 0.0, -0.08, 0.05)},
+        closed={"index": (0.24, 1.46, 1.85, 1.12), "thumb": (0.78, 0.32, 0.0, 0.74, 0.98)},
+        description="key pinch: the thumb's pad presses the object against the index "
+                    "finger's radial side (the distal phalanx's); soft fingers"),
     "medium_wrap": GraspType(
         "medium_wrap", ("thumb", "index", "middle"), point="pad", model="point", palm=True,
         feix=3, opposition="palm",

@@ -80,6 +80,12 @@ _DENSITY = 1100.0  # [kg/m^3], soft tissue and bone together [E]
 # The finger pad (pulp) where a finger touches things: on the palmar skin of the distal
 # phalanx, this far along it [E] (the pulp's centre lies past the middle of the phalanx).
 PAD_FRACTION = 0.6
+# The radial side of the distal phalanx, where a lateral (key) pinch's thumb presses: at the
+# pad's distance along the phalanx, on its radial skin surface [E]. The key-pinch protocol of
+# strength testing (Mathiowetz et al. 1984) names the middle phalanx's side; exohand's contact
+# sites all hang from the distal phalanx (the vectorised chain and the IK's soft-tissue cores
+# take a contact on the last link), so the side site is its distal neighbour.
+SIDE_FINGERS = ("index", "middle")  # the thumb's side opposes nothing in the taxonomy
 
 
 @dataclass(frozen=True)
@@ -184,6 +190,19 @@ class FingerGeometry:
         """The finger pad in the distal link frame [m]: on its palmar (+y) skin surface."""
         distal = self.links[-1]
         return (PAD_FRACTION * distal.length, distal.radius, 0.0)
+
+    @property
+    def side_position(self) -> tuple[float, float, float] | None:
+        """The radial side of the distal phalanx in its link frame [m] (None for the thumb).
+
+        On the skin surface towards the thumb (+z for a right hand, −z for a left one), as far
+        along the phalanx as the pad.
+        """
+        if self.name not in SIDE_FINGERS:
+            return None
+        distal = self.links[-1]
+        radial = 1.0 if self.side == "right" else -1.0
+        return (PAD_FRACTION * distal.length, 0.0, radial * distal.radius)
 
     @property
     def lower(self) -> np.ndarray:

@@ -101,11 +101,17 @@ class Finger:
         # models without a pad frame use the tip.
         self._pad_name = f"{name}_pad" if self._model.existFrame(f"{name}_pad") else self._tip_name
         self._pad = self._frame_id(self._pad_name)
+        # The radial side of the distal phalanx (a lateral pinch's contact), where the model
+        # has a ``<name>_side`` frame (exohand's index and middle fingers).
+        self._side_name = f"{name}_side" if self._model.existFrame(f"{name}_side") else None
+        self._side = None if self._side_name is None else self._frame_id(self._side_name)
         self._lower = np.array(self._model.lowerPositionLimit, dtype=float)
         self._upper = np.array(self._model.upperPositionLimit, dtype=float)
         self._chain = _Chain.from_model(self._model, self._tip)
         self._pad_chain = (self._chain if self._pad == self._tip
                            else _Chain.from_model(self._model, self._pad))
+        self._side_chain = (None if self._side is None
+                            else _Chain.from_model(self._model, self._side))
         self._flexion = self._flexion_indices()
         T = np.eye(4) if T_hand_base is None else rigid_transform(T_hand_base, "T_hand_base")
         self._T_hand_base = T.copy()
@@ -349,9 +355,31 @@ class Finger:
         return self._pad_name
 
     @property
+    def side_frame(self) -> str | None:
+        """Name of the radial-side contact frame (``<name>_side``), or None if there is none."""
+        return self._side_name
+
+    @property
     def palmar_axis(self) -> np.ndarray | None:
         """The pad's palmar direction in the ``<name>_distal`` frame (unit), or None."""
         return self._palmar
+
+    def facing_axis(self, point: str) -> np.ndarray | None:
+        """The way contact site ``point``'s skin faces: a unit vector, ``<name>_distal`` frame.
+
+        ``"pad"`` and ``"tip"``: :attr:`palmar_axis`; ``"side"``: from the phalanx's axis out to
+        the side site (radial), which is where its skin faces.
+        """
+        if point != "side":
+            self._point(point)  # an unknown point is refused by name
+            return self._palmar
+        fid, _ = self._point(point)
+        frame, distal = self._model.frames[fid], self._model.frames[self._distal]
+        # the site's offset from the distal axis (the link frame's +x), in the distal frame
+        v = distal.placement.rotation.T @ (frame.placement.translation
+                                           - distal.placement.translation)
+        v = v - float(v[0]) * np.array([1.0, 0.0, 0.0])
+        return v / float(np.linalg.norm(v))
 
     @property
     def held(self) -> dict[str, float]:
@@ -395,7 +423,8 @@ class Finger:
         strict : bool
             Raise :class:`JointLimitError` for angles outside the limits.
         point : str
-            ``"tip"`` (the end of the distal axis) or ``"pad"`` (the finger pad).
+            ``"tip"`` (the end of the distal axis), ``"pad"`` (the finger pad) or ``"side"``
+            (the distal phalanx's radial side, index and middle fingers).
 
         Returns
         -------
@@ -416,7 +445,13 @@ class Finger:
             return self._tip, self._chain
         if point == "pad":
             return self._pad, self._pad_chain
-        raise InvalidInputError(f"unknown point {point!r}; expected one of: tip, pad")
+        if point == "side":
+            if self._side is None:
+                raise ModelError(f"'{self._name}' has no side contact site (a "
+                                 f"'{self._name}_side' frame on its distal phalanx): exohand's "
+                                 f"index and middle fingers have one; use 'pad' or 'tip'")
+            return self._side, self._side_chain
+        raise InvalidInputError(f"unknown point {point!r}; expected one of: tip, pad, side")
 
     def jacobian(self, q: np.ndarray, *, strict: bool = False,
                  point: str = "tip") -> np.ndarray:
@@ -429,7 +464,7 @@ class Finger:
         strict : bool
             Raise :class:`JointLimitError` for angles outside the limits.
         point : str
-            ``"tip"`` or ``"pad"``.
+            ``"tip"``, ``"pad"`` or ``"side"``.
 
         Returns
         -------
@@ -533,7 +568,7 @@ class Finger:
         f : array_like, shape (3,) or (N, 3)
             Force the fingertip exerts on the environment, in the base frame [N].
         point : str
-            Where the force acts: ``"tip"`` or ``"pad"``.
+            Where the force acts: ``"tip"``, ``"pad"`` or ``"side"``.
 
         Returns
         -------
@@ -569,7 +604,7 @@ class Finger:
         max_condition : float
             Largest allowed condition number of J.
         point : str
-            Where the force acts: ``"tip"`` or ``"pad"``.
+            Where the force acts: ``"tip"``, ``"pad"`` or ``"side"``.
 
         Returns
         -------
@@ -600,7 +635,10 @@ class Finger:
         return np.einsum("nji,nj->ni", Vt, np.einsum("nji,nj->ni", U, tb) / s)
 
     def _check_condition(self, s: np.ndarray, max_condition: float, *, single: bool) -> None:
-        cond = s[:, 0] / np.maximum(s[:, -1], np.finfo(float).tiny)
+        # a zero singular value is singular whatever max_condition allows (it would be 0/0)
+        small = s[:, -1]
+        cond = np.full(s.shape[0], np.inf)
+        np.divide(s[:, 0], small, out=cond, where=small > 0.0)
         worst = int(np.argmax(cond))
         if cond[worst] > max_condition:
             where = "" if single else f" at row {worst}"

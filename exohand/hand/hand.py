@@ -6,6 +6,7 @@ Exoskeleton modules join the hand in :mod:`exohand.exo`; this module knows only 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from ..errors import InvalidInputError, ModelError
 from . import urdf
 from .anthropometry import DEFAULT_HAND_BREADTH, DEFAULT_HAND_LENGTH, FINGERS, SIDES, hand_geometry
 from .finger import Finger
+from .sites import point_of
 
 __all__ = ["Hand"]
 
@@ -183,21 +185,26 @@ class Hand:
         """The finger called ``name`` (``"index"``, ``"middle"``, ``"thumb"``)."""
         return self._fingers[check_name(name, self._fingers, "finger")]
 
-    def fingertip_in_hand(self, name: str, q: np.ndarray, *, point: str = "tip") -> np.ndarray:
-        """Fingertip (or pad) of finger ``name`` in the hand frame [m], (3,) or (N, 3)."""
+    def fingertip_in_hand(self, name: str, q: np.ndarray, *,
+                          point: str | Mapping[str, str] = "tip") -> np.ndarray:
+        """Fingertip (or pad, or side) of finger ``name`` in the hand frame [m], (3,) or (N, 3).
+
+        ``point``: a contact site (``"tip"``, ``"pad"``, ``"side"``), or one per finger
+        (:func:`point_of`).
+        """
         finger = self.finger(name)
-        p = finger.fingertip(q, point=point)
+        p = finger.fingertip(q, point=point_of(point, name))
         T = finger.T_hand_base
         return p @ T[:3, :3].T + T[:3, 3]
 
     def fingertips_in_hand(self, q: dict[str, np.ndarray], *,
-                           point: str = "tip") -> dict[str, np.ndarray]:
+                           point: str | Mapping[str, str] = "tip") -> dict[str, np.ndarray]:
         """Fingertips (or pads) of several fingers in the hand frame [m], keyed like ``q``."""
         _check_dict(q, "q")
         return {name: self.fingertip_in_hand(name, qi, point=point) for name, qi in q.items()}
 
     def jacobians(self, q: dict[str, np.ndarray], *,
-                  point: str = "tip") -> dict[str, np.ndarray]:
+                  point: str | Mapping[str, str] = "tip") -> dict[str, np.ndarray]:
         """Fingertip (or pad) Jacobians in the hand frame, (3, n) per finger [m/rad].
 
         ∂p/∂q of each finger's point, expressed in the hand frame (R_hand_base · J_base).
@@ -206,10 +213,12 @@ class Hand:
         out = {}
         for name, qi in q.items():
             finger = self.finger(name)
-            out[name] = finger.T_hand_base[:3, :3] @ finger.jacobian(qi, point=point)
+            out[name] = finger.T_hand_base[:3, :3] @ finger.jacobian(qi,
+                                                                     point=point_of(point, name))
         return out
 
-    def stacked_jacobian(self, q: dict[str, np.ndarray], *, point: str = "tip") -> np.ndarray:
+    def stacked_jacobian(self, q: dict[str, np.ndarray], *,
+                         point: str | Mapping[str, str] = "tip") -> np.ndarray:
         """The hand Jacobian: per-finger hand-frame Jacobians on a block diagonal.
 
         Rows are (x, y, z) of each finger of ``q`` in turn, columns its joints in turn:
@@ -228,7 +237,7 @@ class Hand:
         return J
 
     def joint_torques(self, q: dict[str, np.ndarray], forces: dict[str, np.ndarray], *,
-                      point: str = "tip") -> dict[str, np.ndarray]:
+                      point: str | Mapping[str, str] = "tip") -> dict[str, np.ndarray]:
         """Joint torques τ = Jᵀ f of each finger for forces given in the hand frame [N·m].
 
         Parameters
@@ -238,8 +247,8 @@ class Hand:
         forces : dict of str to array_like, shape (3,)
             Force each fingertip (or pad) exerts on the environment, in the hand frame [N];
             the keys must be those of ``q``.
-        point : str
-            ``"tip"`` or ``"pad"``.
+        point : str or dict of str to str
+            ``"tip"``, ``"pad"`` or ``"side"``, or one of them per finger.
         """
         self._same_fingers(q, forces, "forces")
         out = {}
@@ -247,11 +256,11 @@ class Hand:
             finger = self.finger(name)
             f_base = finger.T_hand_base[:3, :3].T @ as_vector(forces[name], 3, f"forces[{name!r}]",
                                                               "N")
-            out[name] = finger.joint_torques(qi, f_base, point=point)
+            out[name] = finger.joint_torques(qi, f_base, point=point_of(point, name))
         return out
 
     def fingertip_forces(self, q: dict[str, np.ndarray], torques: dict[str, np.ndarray], *,
-                         point: str = "tip") -> dict[str, np.ndarray]:
+                         point: str | Mapping[str, str] = "tip") -> dict[str, np.ndarray]:
         """Fingertip forces in the hand frame from joint torques, Eq. 3 per finger [N].
 
         Raises
@@ -263,7 +272,7 @@ class Hand:
         out = {}
         for name, qi in q.items():
             finger = self.finger(name)
-            f_base = finger.fingertip_force(qi, torques[name], point=point)
+            f_base = finger.fingertip_force(qi, torques[name], point=point_of(point, name))
             out[name] = finger.T_hand_base[:3, :3] @ f_base
         return out
 

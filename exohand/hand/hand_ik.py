@@ -51,6 +51,7 @@ from .._validate import (
     unit_vector,
 )
 from ..errors import InvalidInputError, ModelError
+from .sites import point_of, site_frame, sites
 
 __all__ = ["COLLISION_MARGIN", "INWARD", "OBSTACLE", "HandIK", "HandIKResult"]
 
@@ -147,8 +148,9 @@ class HandIK:
     ----------
     hand : Hand
         The hand (its ``hand.urdf`` text is loaded into placo).
-    point : str
-        ``"pad"`` or ``"tip"``: which point of each finger goes on its target.
+    point : str or dict of str to str
+        ``"pad"``, ``"tip"`` or ``"side"``: which point of each finger goes on its target; or
+        one per finger (:func:`sites`: the fingers a dict does not name take the pad).
     obstacle : exohand.grasp object, optional
         An object the fingers' links must not enter (any shape with a ``collision_geometry()``:
         its coal shape is what placo collides, the same one the grasp planner checks); the
@@ -167,7 +169,7 @@ class HandIK:
         import placo  # lazy: only the IK needs it
 
         _check_hand(hand)
-        check_name(point, ("pad", "tip"), "point")
+        point = sites(hand, point)
         # Pads can face a normal where every finger knows its palmar side: exohand's own
         # hands (+y of the distal link), and Hand.from_model fingers given a palmar_axis.
         # A hand without a URDF (Hand.from_model) gets one written from its chains.
@@ -232,7 +234,7 @@ class HandIK:
         self.retaken_steps = 0  # steps taken again with every pair (:func:`retaken_step`)
         self._position, self._inward, self._distal = {}, {}, {}
         for name in hand.finger_names:
-            frame = getattr(hand.finger(name), f"{point}_frame")
+            frame = site_frame(hand.finger(name), point_of(point, name))
             task = s.add_position_task(frame, np.zeros(3))
             task.configure(f"{name}_position", "soft", 0.0)
             self._position[name] = task
@@ -444,7 +446,7 @@ class HandIK:
     def _touch(self, surface, fingers, cone, facing, q0, held, max_iterations, laws=()):
         held = self._start(q0, held, laws)
         coupled = self._coupled(laws)
-        frames = {f: getattr(self._hand.finger(f), f"{self._point}_frame") for f in fingers}
+        frames = {f: site_frame(self._hand.finger(f), point_of(self._point, f)) for f in fingers}
         cos_f, sin_f = math.cos(facing), math.sin(facing)
         M = self._M  # hand frame ↔ placo's world (mirrored for a left hand)
         inward = {f: f"{f}_pad_in" for f in fingers}
@@ -569,7 +571,7 @@ class HandIK:
         """Distance from the distal frame (the last joint) to the finger's point [m]."""
         finger = self._hand.finger(name)
         model = finger.model
-        point = model.frames[model.getFrameId(getattr(finger, f"{self._point}_frame"))]
+        point = model.frames[finger._point(point_of(self._point, name))[0]]
         distal = model.frames[model.getFrameId(f"{name}_distal")]
         return float(np.linalg.norm(point.placement.translation
                                     - distal.placement.translation))
@@ -579,7 +581,7 @@ class HandIK:
         """Solve until every pad is within ``tol`` of its target or the joints stop moving."""
         last = np.array(self._robot.state.q, dtype=float)
         prev = None  # the state the last step started from (None: that step was retaken)
-        frames = {n: getattr(self._hand.finger(n), f"{self._point}_frame") for n in p}
+        frames = {n: site_frame(self._hand.finger(n), point_of(self._point, n)) for n in p}
         for it in range(1, max_iterations + 1):
             if before is not None:
                 before()
@@ -611,7 +613,7 @@ class HandIK:
             errors[name] = float(np.linalg.norm(here - p[name]))
             if name in d:
                 R = finger.T_hand_base[:3, :3] @ finger.pose(q[name], f"{name}_distal")[:3, :3]
-                palmar = R @ finger.palmar_axis
+                palmar = R @ finger.facing_axis(point_of(self._point, name))
                 angles[name] = math.atan2(float(np.linalg.norm(np.cross(palmar, d[name]))),
                                           float(palmar @ d[name]))
             else:
@@ -649,10 +651,11 @@ def _pad_in_offset(finger, point: str) -> list[float]:
     The pad (or tip) point, moved :data:`INWARD` along the finger's palmar axis (given in the
     ``<finger>_distal`` frame) — into the finger, the way the pad's contact normal points.
     """
+    site = point_of(point, finger.name)
     model = finger.model
-    frame = model.frames[model.getFrameId(getattr(finger, f"{point}_frame"))]
+    frame = model.frames[finger._point(site)[0]]
     distal = model.frames[model.getFrameId(f"{finger.name}_distal")]
-    axis = distal.placement.rotation @ finger.palmar_axis
+    axis = distal.placement.rotation @ finger.facing_axis(site)
     return [float(v) for v in frame.placement.translation + INWARD * axis]
 
 
@@ -764,7 +767,7 @@ def _pad_link(hand, name: str, text: str, point: str) -> str:
     """The URDF link that carries finger ``name``'s pad (or tip) frame."""
     finger = hand.finger(name)
     model = finger.model
-    frame = model.frames[model.getFrameId(getattr(finger, f"{point}_frame"))]
+    frame = model.frames[finger._point(point_of(point, name))[0]]
     parent = model.names[frame.parentJoint]
     link = re.search(rf'<joint name="{re.escape(parent)}" type="revolute">.*?'
                      r'<child link="([^"]+)"/>', text, re.S)

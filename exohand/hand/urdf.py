@@ -142,6 +142,15 @@ def _finger_body(g: FingerGeometry, *, fixed: Mapping[str, float] | None = None)
         "  </joint>",
         f'  <link name="{g.name}_pad"/>',
     ]
+    if g.side_position is not None:  # the lateral pinch's contact site (the radial side)
+        lines += [
+            f'  <joint name="{g.name}_side_joint" type="fixed">',
+            f'    <parent link="{parent}"/>',
+            f'    <child link="{g.name}_side"/>',
+            f'    <origin xyz="{_v(g.side_position)}" rpy="0 0 0"/>',
+            "  </joint>",
+            f'  <link name="{g.name}_side"/>',
+        ]
     return lines
 
 

@@ -119,7 +119,8 @@ def urdf_readme(geometries: dict[str, FingerGeometry], exos: dict | None = None)
         "inside its limits. With the exo joints held, the loops determine every finger joint.",
         "`exohand.exo.loops.ClosedLoopModel` closes them numerically (all loops of",
         "`hand_exo.urdf` at once). `<finger>_pad` is the finger pad: on the palmar skin of the",
-        "distal phalanx, where a finger touches things.",
+        "distal phalanx, where a finger touches things; `<finger>_side` (index and middle) its",
+        "radial skin, where a lateral (key) pinch's thumb presses.",
         *(line for j, v in braced.items() for line in (
             "",
             f"**The brace.** The thumb module braces `{j}` at {math.degrees(v):g}° "
@@ -148,7 +149,7 @@ def _exo_readme_row(model: str, root: str, pairs: list) -> str:
         passive += [f"`{j}`" for j in exo.passive_joint_names]
         closing += [f"`closing_{g.name}_{loop}_{k}`" + (" (3D)" if i == 0 else " (plane xy)")
                     for i, loop in enumerate(exo.loops) for k in (1, 2)]
-        frames += [f"`{g.name}_{x}`" for x in ("base", "distal", "tip", "pad")]
+        frames += [f"`{g.name}_{x}`" for x in _frames(g)]
     cells = ["<br>".join(c) for c in (actuated, passive, closing, frames)]
     return f"| {model} | {root} | " + " | ".join(cells) + " |"
 
@@ -157,6 +158,10 @@ def _readme_row(model: str, root: str, geos: list[FingerGeometry]) -> str:
     joints = "<br>".join(
         f"`{j.name}` [{math.degrees(j.lower):.0f}, {math.degrees(j.upper):.0f}]"
         for g in geos for j in g.joints)
-    frames = "<br>".join(
-        f"`{g.name}_{f}`" for g in geos for f in ("base", "distal", "tip", "pad"))
+    frames = "<br>".join(f"`{g.name}_{f}`" for g in geos for f in _frames(g))
     return f"| {model} | {root} | {joints} | none | none | {frames} |"
+
+
+def _frames(g: FingerGeometry) -> tuple[str, ...]:
+    """A finger's named frames (suffixes): the side site where it has one."""
+    return ("base", "distal", "tip", "pad") + (("side",) if g.side_position is not None else ())

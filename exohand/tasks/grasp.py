@@ -218,7 +218,7 @@ def run_grasp_task(task: GraspTask, *, hand=None, samples: int | None = None,
         for o in task.orientations:
             options = {"gravity": np.asarray(o.gravity), "com": com, "hand_exo": limits,
                        "q": plan.q, "T_hand_object": plan.T_hand_object,
-                       "human_budget": task.human_budget}
+                       "human_budget": task.human_budget, "point": plan.sites or "pad"}
             per[o.name] = {"forces": distribute_forces(plan.contacts, mass=task.mass,
                                                        **options),
                            "capacity": capacity(plan.contacts, **options)}

@@ -212,7 +212,8 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
                                     f"{', '.join(sorted(fingers))})")
     planned = distribute_forces(plan.contacts, mass=mass, gravity=g, com=spec.com,
                                 hand_exo=hand_exo, q=plan.q, T_hand_object=T_hand_object,
-                                disturbances=disturbances != ("gravity",))
+                                disturbances=disturbances != ("gravity",),
+                                point=plan.sites or "pad")
     # a run that does not happen: not held, 0 s, nothing else measured (None, never NaN)
     out = {d: {"planned": bool(planned[d].feasible), "success": False, "held_s": 0.0,
                "drift_mm": None, "rotation_deg": None, "force_rmse": None, "contact": None,
@@ -312,7 +313,8 @@ def hold_capacity(hand_exo, plan, T, gravity, obj=None) -> float:
 
     com = (0.0, 0.0, 0.0) if obj is None else _object(obj).com
     return float(capacity(_checked_plan(plan).contacts, com=com, gravity=gravity, hand_exo=hand_exo,
-                          q=plan.q, T_hand_object=T).mass)
+                          q=plan.q, T_hand_object=T,
+                          point=plan.sites or "pad").mass)
 
 
 def _object(obj):
