@@ -6,8 +6,7 @@ posture whose pads face each other best: the larger of the two angles between a 
 direction and the line to the other pad. What :mod:`exohand.grasp.types`' pinch and tripod
 boxes were read from. With ``--site side`` the index finger touches with its radial side (a
 lateral pinch) and the script also prints the box the ``lateral`` type was read from: each
-joint's 10th and 90th percentile over the postures facing within 20° at 5-25 mm (the
-thickness of what a key pinch holds: a key, a card, a coin, a matchbox's short side).
+joint's 10th and 90th percentile over the postures facing within 20° at 5-40 mm apart.
 
     python benchmarks/preshape_search.py [--samples 40000] [--seed 1] [--site pad|side]
 """
@@ -40,7 +39,7 @@ def main() -> None:
     index, thumb = hand.finger("index"), hand.finger("thumb")
     rng = np.random.default_rng(args.seed)
     best: dict[int, tuple] = {}
-    good = []  # postures facing within 20° at 5-25 mm
+    good = []  # postures facing within 20° at 5-40 mm
     for _ in range(args.samples):
         qi = rng.uniform(index.lower, index.upper)
         qt = rng.uniform(thumb.lower, thumb.upper)
@@ -53,7 +52,7 @@ def main() -> None:
         worst = max(math.acos(float(np.clip(d @ palmar(hand, "thumb", qt), -1.0, 1.0))),
                     math.acos(float(np.clip(-d @ palmar(hand, "index", qi, args.site),
                                             -1.0, 1.0))))
-        if worst <= math.radians(20.0) and 0.005 <= gap <= 0.025:
+        if worst <= math.radians(20.0) and 0.005 <= gap <= 0.04:
             good.append(np.concatenate([qi, qt]))
         band = int(gap * 100.0)  # 10 mm bands
         if band not in best or worst < best[band][0]:
@@ -66,7 +65,7 @@ def main() -> None:
                   f"thumb {np.round(qt, 2).tolist()}")
     if good:
         lo, hi = np.percentile(np.array(good), [10, 90], axis=0)
-        print(f"{len(good)} postures face within 20° at 5-25 mm; 10th-90th percentile box:")
+        print(f"{len(good)} postures face within 20° at 5-40 mm; 10th-90th percentile box:")
         print(f"  index open {np.round(lo[:4], 2).tolist()}, closed {np.round(hi[:4], 2).tolist()}")
         print(f"  thumb open {np.round(lo[4:], 2).tolist()}, closed {np.round(hi[4:], 2).tolist()}")
 

@@ -329,7 +329,8 @@ def _parser() -> argparse.ArgumentParser:
                             "candidates, default 48)")
     grasp.add_argument("--grasp", dest="grasp_type", default="tripod",
                        help="an object's grasp type (one of exohand.grasp.GRASP_TYPES: "
-                            "tip_pinch, palmar_pinch, tripod, medium_wrap; default tripod)")
+                            "tip_pinch, palmar_pinch, lateral, tripod, medium_wrap; default "
+                            "tripod)")
     grasp.add_argument("--exo", default="full", choices=("full", "built", "none"),
                        help="an object's planning: the exo worn in that mode, or none")
     grasp.add_argument("--mass", type=_at_most(1e4, "[kg]"), default=None,

@@ -47,10 +47,20 @@ def test_the_side_site_sits_on_the_distal_phalanx_radial_skin():
             h.finger("thumb").fingertip(np.zeros(5), point="side")
 
 
-def test_the_radial_side_faces_the_thumb(hand):
-    # the thumb and the index finger on the hand's radial side: +z in a right hand's frame
-    assert hand.finger("thumb").T_hand_base[2, 3] > hand.finger("middle").T_hand_base[2, 3]
-    assert hand.finger("index").T_hand_base[2, 3] > hand.finger("middle").T_hand_base[2, 3]
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_the_radial_side_faces_the_thumb(side):
+    hand = eh.Hand.from_dimensions(side=side)
+    # radial: from the middle finger towards the index finger and the thumb (the hand's own
+    # layout, not the side site's sign)
+    radial = hand.finger("index").T_hand_base[:3, 3] - hand.finger("middle").T_hand_base[:3, 3]
+    assert radial @ (hand.finger("thumb").T_hand_base[:3, 3]
+                     - hand.finger("middle").T_hand_base[:3, 3]) > 0.0
+    for name in ("index", "middle"):
+        f = hand.finger(name)
+        R = f.T_hand_base[:3, :3] @ f.pose(np.zeros(4), f"{name}_distal")[:3, :3]
+        # (within the fingers' rest abduction, 15° or less, of the hand's radial direction)
+        assert (R @ f.facing_axis("side")) @ radial > 0.9 * np.linalg.norm(radial)
+    # the posture's side faces the thumb's pad (the left hand's joint angles are the right's)
     u = S._palmar(hand, "index", Q_INDEX, "side")
     d = (hand.fingertip_in_hand("thumb", Q_THUMB, point="pad")
          - hand.fingertip_in_hand("index", Q_INDEX, point="side"))
@@ -139,8 +149,8 @@ def test_a_lateral_pinch_holds_the_plate_with_the_index_side(hand, lateral_plans
             # the site's skin faces into the object within the planner's cone
             u = S._palmar(hand, c.finger, plan.q[c.finger], site)
             assert math.acos(np.clip(u @ (T[:3, :3] @ c.normal), -1, 1)) <= math.radians(35.0)
-    held = [p for p in plans if p.capacity is not None]
-    assert held and held[0].capacity.mass > 0.02  # the best holds more than the plate
+    # the guide's numbers (docs/guides/grasp.md): two plans, the best 255 g
+    assert len(plans) == 2 and plans[0].capacity.mass == pytest.approx(0.2547, rel=1e-3)
 
 
 def test_a_lateral_plans_finger_torques_are_taken_at_the_side(hand, lateral_plans):
@@ -169,3 +179,31 @@ def test_a_lateral_plans_finger_torques_are_taken_at_the_side(hand, lateral_plan
     np.testing.assert_allclose(at_side.tau_finger["index"] - at_pad.tau_finger["index"],
                                (jac("side") - jac("pad")).T @ f_base, atol=1e-8)
     assert np.max(np.abs(at_side.tau_finger["index"] - at_pad.tau_finger["index"])) > 1e-4
+
+
+@pytest.fixture(scope="module")
+def exo_lateral(hand):
+    hx = eh.HandExo.maestro(hand)
+    obj = grasp.Sphere(radius=0.025, mass=0.03)
+    plans = grasp.plan_grasps(hand, obj, grasp="lateral", hand_exo=hx, mu=0.8, samples=8, seed=0)
+    return hx, obj, plans
+
+
+def test_through_the_exo_the_side_site_sets_the_capacity(hand, exo_lateral):
+    hx, obj, plans = exo_lateral
+    assert len(plans) == 3, plans.why  # benchmarks/lateral_agreement.py's 50 mm rows
+    for plan in plans:
+        options = {"com": obj.com, "gravity": plan.gravity, "hand_exo": hx, "q": plan.q,
+                   "T_hand_object": plan.T_hand_object}
+        at_side = grasp.capacity(plan.contacts, point=plan.sites, **options)
+        assert at_side.mass == plan.capacity.mass  # the plan's own, recomputed
+        # the SEA limits bind: the index's Jacobian at its pad is another capacity
+        at_pad = grasp.capacity(plan.contacts, point="pad", **options)
+        assert abs(at_pad.mass - at_side.mass) > 1e-3 * at_side.mass
+
+
+def test_mujoco_holds_a_lateral_plan_below_its_claim(hand, exo_lateral):
+    hx, obj, plans = exo_lateral
+    plan = plans[-1]  # 37.7 g claimed: it agrees (benchmarks/lateral_agreement.py)
+    check = grasp.check_grasp(plan, obj, hand=hand, hand_exo=hx, mass=0.9 * plan.capacity.mass)
+    assert check.held, check

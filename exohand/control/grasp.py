@@ -139,7 +139,8 @@ class HandGraspController:
         Finger name → finger angles [rad] at which its contact point touches the object: the
         close phase's target, and where the contact point sits on the distal segment (its
         Jacobian carries the force). Default: the posture read at the first step (hold), the
-        force at the pad.
+        force at the pad — give it for a plan whose contact is elsewhere on the segment (a
+        lateral pinch's side, :attr:`exohand.grasp.GraspPlan.sites`).
     close_time, blend_time : float
         Length of the close phase, and of the blend into the planned forces [s].
     joint_stiffness, hold_stiffness, joint_damping : float

@@ -353,7 +353,8 @@ class HandExo:
         The SEA's spring law on the given backlash branch gives each exo torque; the
         module's driven block of the interaction Jacobian maps them to finger torques; Eq. 3
         over the driven coordinates (``(J_f C)ᵀ`` pseudo-inverse) gives the force, in the hand
-        frame. In the as-built mode this is the force in the finger's flexion plane.
+        frame. In the as-built mode this is the force in the finger's flexion plane (so a
+        side contact's normal force, along the flexion axis, is not read).
 
         Raises
         ------

@@ -73,9 +73,11 @@ class HandCollisions:
         root = (re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
                 if palm and hand.urdf_text is not None else None)
         self._pairs = []  # (kind, label, allowed distance)
+        self._spheres = {}  # object pair → (link geometry, its bounding sphere's centre, radius)
         for i, g in enumerate(geom.geometryObjects):
             if i == index:
                 continue
+            self._spheres[len(self._pairs)] = (i, *_bounding_sphere(g.geometry))
             soft = g.parentJoint in last and (owners[i] is None or owners[i][1] == "finger")
             soft = soft or (root is not None and owners[i] is None and g.parentJoint == 0
                             and names[i].rsplit("_", 1)[0] == root)
@@ -90,6 +92,14 @@ class HandCollisions:
                 self._pairs.append((a[1], f"{names[i]} / {names[j]}", 0.0))
         self._gdata = _fresh_queries(pin.GeometryData(geom))
         self._index = index
+        self._object_sphere = (_bounding_sphere(geom.geometryObjects[index].geometry)
+                               if index >= 0 else None)
+        # the object pairs (in pair order), their link spheres' radii less what each may press
+        # in, and the link spheres' centres (hand frame) where the links last were placed
+        self._object_pairs = [k for k, p in enumerate(self._pairs) if p[0] == "object"]
+        self._reach = np.array([self._spheres[k][2] + self._pairs[k][2]
+                                for k in self._object_pairs])
+        self._centres = None
 
     def move_object(self, T) -> None:
         """Put the object at ``T`` (hand frame) for the next :meth:`clearance`."""
@@ -101,6 +111,7 @@ class HandCollisions:
         pin = self._pin
         qv = urdf_configuration(self._model, self._hand, q, hand_exo)
         pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
+        self._centres = None
         return not any(kind != "object" and pin.computeCollision(self._geom, self._gdata, k)
                        for k, (kind, _, _) in enumerate(self._pairs))
 
@@ -108,26 +119,45 @@ class HandCollisions:
         """Place the links at ``q`` for the next :meth:`object_gaps` (the object moves alone)."""
         qv = urdf_configuration(self._model, self._hand, q, hand_exo)
         self._pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
+        self._centres = None
 
-    def object_gaps(self, T) -> tuple[np.ndarray, np.ndarray]:
+    def object_gaps(self, T, below: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Every link's distance from the object at ``T`` beyond what it is allowed [m].
 
         The links where :meth:`pose_links` last put them. Returns the gaps (negative: too
         near, or inside) and, per gap, the unit direction (hand frame) in which moving the
         object increases it (coal's normal, link to object), shapes (k,) and (k, 3).
+
+        ``below``: only gaps under it are wanted exactly. A link whose bounding sphere lies that
+        far from the object's is not queried (against a mesh a query costs ≈ 10 µs a link):
+        its gap is then the spheres' distance, a lower bound that is itself ≥ ``below``, with
+        a zero normal — a caller that keeps only the gaps under ``below`` sees what the exact
+        queries give.
         """
         pin = self._pin
         if self._index < 0:
             return np.zeros(0), np.zeros((0, 3))
         self.move_object(T)
         self._gdata.oMg[self._index] = self._pin.SE3(np.array(T))
-        gaps, normals = [], []
-        for k, (kind, _label, allowed) in enumerate(self._pairs):
-            if kind == "object":
-                r = pin.computeDistance(self._geom, self._gdata, k)
-                gaps.append(float(r.min_distance) - allowed)
-                normals.append(np.asarray(r.normal, dtype=float))
-        return np.array(gaps), np.array(normals).reshape(-1, 3)
+        pairs = self._object_pairs
+        gaps, normals = np.empty(len(pairs)), np.zeros((len(pairs), 3))
+        wanted = range(len(pairs))
+        if below is not None:  # the spheres' distance bounds the shapes' from below
+            if self._centres is None:  # (the links stay put while the object moves)
+                self._centres = np.array([
+                    self._gdata.oMg[self._spheres[k][0]].act(self._spheres[k][1])
+                    for k in pairs]).reshape(-1, 3)
+            Mo = self._gdata.oMg[self._index]
+            centre = Mo.rotation @ self._object_sphere[0] + Mo.translation
+            gaps[:] = (np.sqrt(np.square(self._centres - centre).sum(axis=1)) - self._reach
+                       - (self._object_sphere[1] + _SPHERE_SLACK))
+            wanted = np.flatnonzero(gaps < below).tolist()
+        for j in wanted:
+            k = pairs[j]
+            r = pin.computeDistance(self._geom, self._gdata, k)
+            gaps[j] = float(r.min_distance) - self._pairs[k][2]
+            normals[j] = np.asarray(r.normal, dtype=float)
+        return gaps, normals
 
     def __repr__(self) -> str:
         return (f"HandCollisions(hand={self._hand!r}, pairs={len(self._pairs)}, "
@@ -138,6 +168,7 @@ class HandCollisions:
         pin = self._pin
         qv = urdf_configuration(self._model, self._hand, q, hand_exo)
         pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
+        self._centres = None
         pin.computeDistances(self._model, self._data, self._geom, self._gdata, qv)
         worst = math.inf
         for k, (kind, _label, allowed) in enumerate(self._pairs):
@@ -148,6 +179,15 @@ class HandCollisions:
                 return d, "exo modules collide" if kind == "exo" else "fingers collide"
             worst = min(worst, d - allowed)
         return worst, ""
+
+
+_SPHERE_SLACK = 1e-9  # [m] taken off the spheres' distance: its rounding never makes it exceed
+
+
+def _bounding_sphere(shape) -> tuple[np.ndarray, float]:
+    """A sphere round a coal shape in its own frame: its local box's centre and half diagonal."""
+    shape.computeLocalAABB()
+    return np.array(shape.aabb_center, dtype=float), float(shape.aabb_radius)
 
 
 def _fresh_queries(gdata):

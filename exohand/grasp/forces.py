@@ -700,7 +700,8 @@ def _signature(cs, hand_exo, budget, point, branch: str) -> tuple:
     identity: HandExo and Hand expose copies only, their drives are frozen), the checked
     budget, the point and the backlash branch.
     """
-    sites = point if isinstance(point, str) else tuple(sorted(point.items()))  # hashable
+    # each finger contact's site (what its Jacobian is taken at), hashable, checked before
+    sites = tuple(point_of(point, c.finger) for c in cs if c.finger not in (None, "palm"))
     return (tuple((c.finger, c.model, c.mu == 0.0, c.torsion > 0.0) for c in cs), id(hand_exo),
             budget, sites, branch)
 
@@ -1089,8 +1090,10 @@ class _Structure:
     def inputs(contacts, com, hand_exo, min_normal, point, branch) -> tuple:
         """The checked contacts, ``com`` [m] and minimum normal force [N] (the checks first)."""
         cs = _contacts(contacts)
-        for site in ([point] if isinstance(point, str) else
-                     point.values() if isinstance(point, Mapping) else [point]):
+        if not isinstance(point, (str, Mapping)):
+            raise InvalidInputError(f"point must be one of {', '.join(POINTS)} or a mapping "
+                                    f"finger -> one of them, got {point!r}")
+        for site in [point] if isinstance(point, str) else point.values():
             check_name(site, POINTS, "point")
         check_name(branch, ("up", "down"), "backlash branch")
         fmin = _nonnegative(min_normal, "min_normal", "N")

@@ -96,6 +96,7 @@ from .._validate import as_bool, as_float, instance
 from ..errors import InvalidInputError
 from ..exo.hand_exo import HandExo
 from ..hand.hand import Hand
+from ..hand.sites import point_of
 from .contacts import grasp_matrix
 from .forces import (
     DEFAULT_BUDGET,
@@ -349,7 +350,7 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
     for c in contacts:  # the plan's pads are on its contacts: the hand is the plan's
         if c.finger == PALM:  # (the palm's contact is where the object rests on its face)
             continue
-        site = (plan.sites or {}).get(c.finger, "pad")
+        site = point_of(plan.sites or "pad", c.finger)
         pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point=site)
         gap = float(np.linalg.norm(pad - (T[:3, :3] @ c.point + T[:3, 3])))
         if gap > 1e-3:
@@ -454,6 +455,10 @@ class _Scene:
                 else:
                     flex = np.array([0.0 if n.endswith("_abad") else 1.0
                                      for n in fg.joint_names])
+                    if point_of(plan.sites or "pad", finger) == "side":
+                        # a side contact backs off ulnarly (its MCP ab/ad, positive
+                        # radially: flexing alone slides it along the object)
+                        flex[[n.endswith("_mcp_abad") for n in fg.joint_names]] = 1.0
                     q0 = np.clip(q - OPENING * flex, np.minimum(fg.lower, q), q)
             else:  # the fingers not in the grasp: straight (as the planner keeps them)
                 q = q0 = np.clip(0.0, fg.lower, fg.upper)

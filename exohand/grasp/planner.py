@@ -381,7 +381,7 @@ def _plan_grasps(hand, obj, T, fingers, hand_exo, mu, g, samples, seed, spread, 
                                    human_budget=human_budget, point=sites)
         eps = ferrari_canny(contacts, com=com)
         quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts, com=com),
-                   "manipulability": hand_manipulability(hand, q)}
+                   "manipulability": hand_manipulability(hand, q, point=sites)}
         plans.append(GraspPlan(q, T, tuple(contacts), quality, forces, None,
                                sol.position_errors, sol.normal_angles, clearance, margin,
                                eps + (1.0 if forces.feasible else 0.0), g, sites=sites))
@@ -421,7 +421,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
     def rom(q) -> bool:
         return hand_exo is None or _exo_margin(hand_exo, q) is not None
 
-    preshapes = S._Preshapes(hand, gtype, held, hand_exo, rng, checker, rom)
+    preshapes = S.preshapes(hand, gtype, held, hand_exo, rng, checker, rom, seed)
     axes = S._principal_axes(obj)
     rejected: dict[str, int] = {}
     plans = []
@@ -489,7 +489,7 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
         forces = distribute_forces(contacts, mass=mass, **options)
         eps = ferrari_canny(contacts, com=com)
         quality = {"epsilon_l1": eps, "isotropy": grasp_isotropy(contacts, com=com),
-                   "manipulability": hand_manipulability(hand, q)}
+                   "manipulability": hand_manipulability(hand, q, point=sites)}
         plans.append(GraspPlan(q, pose, tuple(contacts), quality, forces, cap,
                                {f: v for f, v in sol.position_errors.items()},
                                sol.normal_angles, clearance, margin,
@@ -561,11 +561,12 @@ def _exo_margin(hand_exo, q) -> float | None:
         if module is None:
             continue
         try:  # (as built, a posture off the module's DIP law is off its ROM too)
-            mu = module.transmission_angles(qf)
             reduced = getattr(module, "reduced", None)
-            if reduced is None:
-                s = module.slide(module.exo_angles(qf))
+            if reduced is None:  # one pass of the closed forms for both (as the two calls)
+                state = module.state(module.exo_angles(qf))
+                mu, s = state.transmission, state.slide
             else:
+                mu = module.transmission_angles(qf)
                 s = reduced.full.slide(reduced.full_exo_angles(module.exo_angles(qf)))
             a, b = module.geometry.slide_range
         except (AssemblyError, InvalidInputError):

@@ -160,11 +160,12 @@ def grasp_isotropy(contacts, *, length: float | None = None, com=(0.0, 0.0, 0.0)
     return float(s[-1] / s[0])
 
 
-def hand_manipulability(hand, q: dict[str, np.ndarray], *, point: str = "pad") -> float:
+def hand_manipulability(hand, q: dict[str, np.ndarray], *, point="pad") -> float:
     """√det(J_h J_hᵀ) of the hand Jacobian at the grasp [m^(3k)/rad^(3k)].
 
-    J_h stacks the contact-point (finger pad) Jacobians of the fingers in ``q`` in the hand
-    frame (:meth:`exohand.Hand.stacked_jacobian`); 0 at a singular posture.
+    J_h stacks the contact-point Jacobians (at ``point``: the pad, or a site per finger) of
+    the fingers in ``q`` in the hand frame (:meth:`exohand.Hand.stacked_jacobian`); 0 at a
+    singular posture.
     """
     instance(hand, Hand, "hand", "an exohand.Hand")
     J = hand.stacked_jacobian(q, point=point)

@@ -42,7 +42,9 @@ from __future__ import annotations
 
 import math
 import re
+import threading
 import warnings
+from collections import OrderedDict
 from typing import NamedTuple
 
 import numpy as np
@@ -113,7 +115,8 @@ class GraspIK:
     obj : GraspObject
         The object (its coal shape is what placo collides).
     point : str
-        ``"pad"`` or ``"tip"``: which point of each finger touches.
+        ``"pad"``, ``"tip"`` or ``"side"``: which point of each finger touches; or one per
+        finger (:func:`exohand.hand.sites.sites`: the fingers a dict does not name, the pad).
     palm : bool
         The palm touches too (a palm-opposed grasp).
     margin : float
@@ -586,6 +589,33 @@ class _Preshapes:
         return self.postures[int(pool[int(rng.integers(0, pool.size))])]
 
 
+def preshapes(hand, gtype, held, hand_exo, rng, checker, rom, seed: int) -> _Preshapes:
+    """:class:`_Preshapes` of a grasp type, kept per process for the same hand, type, exo, seed.
+
+    Building the library draws and checks :data:`LIBRARY` postures (through an exo ≈ 2-4 s:
+    each posture's ROM and links), and it depends on none of the object: a sweep, or a user
+    planning several objects, builds it once. ``rng`` must be the fresh ``default_rng(seed)``
+    the search then goes on drawing from: a kept library sets it to the state the build left
+    it in, so the candidates are those of a fresh build, bit for bit.
+    """
+    cache = _PRESHAPE_CACHE.__dict__.setdefault("entries", OrderedDict())
+    key = (id(hand), id(gtype), id(hand_exo), seed)
+    hit = cache.get(key)
+    if (hit is not None and hit[0] is hand and hit[1] is gtype and hit[2] is hand_exo
+            and hit[3] == held):
+        cache.move_to_end(key)
+        rng.bit_generator.state = hit[5]
+        return hit[4]
+    built = _Preshapes(hand, gtype, held, hand_exo, rng, checker, rom)
+    # the objects themselves are kept too: their ids cannot be reused while the entry lives
+    cache[key] = (hand, gtype, hand_exo, dict(held), built, rng.bit_generator.state)
+    while len(cache) > PRESHAPE_CACHE_SIZE:
+        cache.popitem(last=False)
+    return built
+
+
+PRESHAPE_CACHE_SIZE = 16  # libraries kept per thread (≈ 1500 postures each: ~0.5 MB)
+_PRESHAPE_CACHE = threading.local()
 LIBRARY = 1500  # postures drawn per preshape
 KEPT = 0.4  # the best-opposed fraction kept
 EXO_KEPT = 0.3  # with an exo, the fraction of those with the most flexion torque left
@@ -855,7 +885,7 @@ def _fit_clear(obj, pose, pads, inward, palm, checker, push=None):
     T = np.array(pose, dtype=float)
     for _ in range(_CLEAR_ITERATIONS):
         T[:3, 3] = c
-        gaps, normals = checker.object_gaps(T)
+        gaps, normals = checker.object_gaps(T, below=_CLEAR_GAP)  # (only the near are exact)
         near = gaps < _CLEAR_GAP
         if not near.any():
             break

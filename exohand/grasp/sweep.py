@@ -169,11 +169,30 @@ def plan_sweep(objects: Mapping[str, GraspObject] | None = None, *, hand=None,
     return {(n, g, h): out[n, g, h] for n in objects for g in grasps for h in hands}
 
 
+# A worker's hand and exo, kept across its jobs: each job's hand arrives as a new copy (pickled),
+# and the planner keeps a grasp type's preshape library per hand and exo object
+# (:func:`exohand.grasp.search.preshapes`), which then serves every object of the sweep.
+_WORKER: dict = {}
+
+
+def _worker_hand(hand):
+    """The worker's first copy of a hand with the same URDF (``hand`` itself if it has none)."""
+    if hand.urdf_text is None:  # (a Hand.from_model hand: nothing to key it on)
+        return hand
+    return _WORKER.setdefault(("hand", hand.side, hand.finger_names, hand.urdf_text), hand)
+
+
 def _job(name, obj, kind, which, hand, mass, mu, samples, seed) -> SweepCell:
     from ..exo.hand_exo import HandExo
     from .planner import plan_grasps
 
-    hx = HandExo.maestro(hand, mode="full") if which == "exo" else None
+    hand = _worker_hand(hand)
+    hx = None
+    if which == "exo":
+        key = ("exo", id(hand))
+        if key not in _WORKER:
+            _WORKER[key] = HandExo.maestro(hand, mode="full")
+        hx = _WORKER[key]
     t0 = time.perf_counter()
     plans = plan_grasps(hand, obj, grasp=kind, hand_exo=hx, mass=mass, mu=mu,
                         samples=samples, seed=seed)

@@ -4,9 +4,9 @@ Feix, Romero, Schmiedmayer, Dollar and Kragic, "The GRASP Taxonomy of Human Gras
 *IEEE Transactions on Human-Machine Systems* 46(1), 2016, classify 33 human grasps by
 opposition type (pad, palm, side), the virtual fingers (VF) that oppose each other, thumb
 position and power/precision. :data:`GRASP_TYPES` holds the ones a hand of thumb, index and
-middle finger with pad contacts can make, keyed by the taxonomy's names in snake case; each
-says which fingers touch, where (the pad or the tip), with which contact model, whether the
-palm is a contact surface, and its preshape.
+middle finger with pad (or side) contacts can make, keyed by the taxonomy's names in snake
+case; each says which fingers touch, where (the pad, the tip or the side), with which contact
+model, whether the palm is a contact surface, and its preshape.
 
 A preshape is a box of postures per finger, between ``open`` and ``closed`` [rad] joint by
 joint, in exohand's joint order (index/middle: MCP ab/ad, MCP, PIP, DIP; thumb: CMC ab/ad, CMC,

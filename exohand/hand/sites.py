@@ -35,7 +35,7 @@ def point_of(point: str | Mapping[str, str], finger: str) -> str:
     if isinstance(point, Mapping):
         if finger not in point:
             raise InvalidInputError(f"point names a contact site per finger but none for "
-                                    f"{finger!r} (it names {sorted(point)})")
+                                    f"{finger!r} (it names {sorted(map(repr, point))})")
         return point[finger]
     raise InvalidInputError(f"point must be one of {', '.join(POINTS)} or a mapping finger -> "
                             f"one of them, got {point!r}")
@@ -60,7 +60,8 @@ def sites(hand, point) -> str | dict[str, str]:
     unknown = set(point) - set(hand.finger_names)
     if unknown:
         raise InvalidInputError(f"point names fingers the hand does not have: "
-                                f"{sorted(unknown)} (fingers: {', '.join(hand.finger_names)})")
+                                f"{sorted(map(repr, unknown))} (fingers: "
+                                f"{', '.join(hand.finger_names)})")
     out = {}
     for name in hand.finger_names:
         out[name] = check_name(point.get(name, "pad"), POINTS, f"point[{name!r}]")

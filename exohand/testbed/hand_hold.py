@@ -47,6 +47,7 @@ from ..control.controllers import MOTOR_LIMITS
 from ..control.grasp import GraspContact, HandGraspController
 from ..errors import InvalidInputError
 from ..grasp.physics import MAX_DISPLACEMENT, MAX_ROTATION
+from ..hand.sites import point_of
 from .hand_experiments import PINCH_VARIANTS, record_frame, stack_frames
 from .hand_plant import CONTROL_DT, FRICTIONS, SUBJECTS, HandPlant
 
@@ -227,6 +228,8 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
     for f, q in plan.q.items():
         q = np.array(q, dtype=float)
         q[list(FLEXION[f])] -= OPENING
+        if point_of(plan.sites or "pad", f) == "side":  # a side contact backs off ulnarly too
+            q[0] -= OPENING  # (the MCP ab/ad, positive radially: flexing only slides it)
         module = hand_exo.modules[f]
         start[f] = module.exo_angles(module.finger.clip(q))
     plant = HandPlant(seed=seed, subject=subject, obj=spec,
