@@ -207,3 +207,19 @@ def test_mujoco_holds_a_lateral_plan_below_its_claim(hand, exo_lateral):
     plan = plans[-1]  # 37.7 g claimed: it agrees (benchmarks/lateral_agreement.py)
     check = grasp.check_grasp(plan, obj, hand=hand, hand_exo=hx, mass=0.9 * plan.capacity.mass)
     assert check.held, check
+
+
+def test_a_hold_run_opens_a_side_contact_off_the_object(hand, exo_lateral):
+    from exohand.grasp.collisions import HandCollisions
+    from exohand.testbed.hand_hold import opened
+
+    hx, obj, plans = exo_lateral
+    for plan in plans:
+        q = opened(plan, hx)
+        c = plan.T_hand_object[:3, 3]
+        side = hand.fingertip_in_hand("index", q["index"], point="side")
+        # (the flexion opening alone left it 1.1-5.4 mm off, a link 0.34 mm inside the ball)
+        assert np.linalg.norm(side - c) - obj.radius > 4e-3
+        checker = HandCollisions(hand, obj, plan.T_hand_object, LATERAL.fingers, hx,
+                                 soft_tissue=0.0)
+        assert checker.clearance(q, hx)[0] > 1e-3

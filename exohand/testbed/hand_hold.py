@@ -224,14 +224,7 @@ def hold_runs(hand_exo, plan, T_hand_object, *, seed: int, gravity, mass: float,
         return out
     contacts = {c.finger: GraspContact(R @ c.point + p, R @ c.normal, np.zeros(3))
                 for c in plan.contacts}
-    start = {}
-    for f, q in plan.q.items():
-        q = np.array(q, dtype=float)
-        q[list(FLEXION[f])] -= OPENING
-        if point_of(plan.sites or "pad", f) == "side":  # a side contact backs off ulnarly too
-            q[0] -= OPENING  # (the MCP ab/ad, positive radially: flexing only slides it)
-        module = hand_exo.modules[f]
-        start[f] = module.exo_angles(module.finger.clip(q))
+    start = {f: hand_exo.modules[f].exo_angles(q) for f, q in opened(plan, hand_exo).items()}
     plant = HandPlant(seed=seed, subject=subject, obj=spec,
                       obj_pose=T_hand_object, exo=start, gravity_hand=g,
                       friction=plant_friction)
@@ -328,6 +321,23 @@ def _object(obj):
         raise InvalidInputError(f"obj must be an exohand.grasp object (Sphere, Box, Mesh, ...), "
                                 f"got {type(obj).__name__}")
     return obj
+
+
+def opened(plan, hand_exo) -> dict[str, np.ndarray]:
+    """The finger angles a hold run starts from [rad]: the plan's, opened off the object.
+
+    Every flexion joint :data:`OPENING` less; a finger touching with its side (a lateral
+    pinch's index) also :data:`OPENING` ulnarly at its MCP ab/ad (positive radially): flexing
+    alone slides a side along the object. Clipped to the module's finger range.
+    """
+    out = {}
+    for f, q in plan.q.items():
+        q = np.array(q, dtype=float)
+        q[list(FLEXION[f])] -= OPENING
+        if point_of(plan.sites or "pad", f) == "side":
+            q[0] -= OPENING
+        out[f] = hand_exo.modules[f].finger.clip(q)
+    return out
 
 
 def _checked_plan(plan):
