@@ -8,7 +8,9 @@ the Maestro exo and on the bare hand; each kept plan gets
 :func:`exohand.grasp.capacity_agreement` (the six disturbance trials at 0.9×, 1.5× and 2× its
 claim: it agrees when it holds at 0.9× and drops at 1.5×).
 
-    python benchmarks/lateral_agreement.py [--samples 8]
+    python benchmarks/lateral_agreement.py [--samples 8] [--grasp palmar_pinch] [--hands exo]
+
+``--grasp``: another grasp type on the same spheres; ``--hands``: ``exo``, ``bare`` or both.
 """
 
 from __future__ import annotations
@@ -25,7 +27,12 @@ DIAMETERS_MM = (20, 40, 50, 60, 80)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=8)
+    parser.add_argument("--grasp", default="lateral", choices=sorted(grasp.GRASP_TYPES))
+    parser.add_argument("--hands", default="exo,bare", help="exo, bare or exo,bare")
     args = parser.parse_args()
+    hands = args.hands.split(",")
+    if not hands or set(hands) - {"exo", "bare"}:
+        parser.error(f"--hands takes exo, bare or exo,bare, got {args.hands!r}")
     hand = eh.Hand.default()
     hx = eh.HandExo.maestro(hand)
     start = time.perf_counter()
@@ -36,7 +43,9 @@ def main() -> None:
     for d in DIAMETERS_MM:
         obj = grasp.Sphere(radius=d * 5e-4, mass=0.03)
         for label, exo in (("exo", hx), ("bare", None)):
-            plans = grasp.plan_grasps(hand, obj, grasp="lateral", hand_exo=exo, mu=0.8,
+            if label not in hands:
+                continue
+            plans = grasp.plan_grasps(hand, obj, grasp=args.grasp, hand_exo=exo, mu=0.8,
                                       samples=args.samples, seed=0)
             if not plans:
                 print(f"| {d} mm | {label} | none | | | | | |")
