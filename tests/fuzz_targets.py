@@ -511,12 +511,13 @@ def t_distribute(rng):
             "friction_margin": float(rng.uniform(0, 0.1)),
             "torque_margin": float(rng.uniform(0, 0.3)), "objective": "force",
             "human_budget": float(rng.uniform(0, 0.1)),
-            "point": pick(rng, "pad", "tip"), "branch": pick(rng, "up", "down")}
+            "point": pick(rng, "pad", "tip", "pad_distal", "pad_radial", "pad_ulnar"),
+            "branch": pick(rng, "up", "down")}
     bad = {"mass": [NAN, -1.0, 1e300, "0.1", None], "gravity": [gravity(rng, 0.0)],
            "com": [[NAN] * 3, [1e9] * 3, "c"], "disturbances": BAD_DISTURBANCES,
            "min_normal": [NAN, -1.0, 1e9], "friction_margin": [NAN, -0.1, 1e9],
            "torque_margin": [NAN, -0.1, 0.5, 2.0], "objective": ["effort", "x"],
-           "human_budget": [NAN, -0.1], "point": [3, "x"], "branch": ["sideways"],
+           "human_budget": [NAN, -0.1], "point": [3, "x", "pad_middle"], "branch": ["sideways"],
            "T_hand_object": [2 * np.eye(4), "T"]}
     kw = variant(rng, good, bad)
     return Call(grasp.distribute_forces, (kw.pop("contacts"),), kw)
@@ -564,7 +565,8 @@ def t_capacity(rng):
     good = {"com": rng.uniform(-0.005, 0.005, 3), "gravity": gravity(rng, 1.0),
             "hand_exo": pick(rng, hand_exo(), hand_exo(), hand(), None), "q": q,
             "T_hand_object": T, "disturbances": _disturbances(rng),
-            "min_normal": float(rng.uniform(0.0, 0.3)), "point": pick(rng, "pad", "tip"),
+            "min_normal": float(rng.uniform(0.0, 0.3)),
+            "point": pick(rng, "pad", "tip", "pad_distal", "pad_radial", "pad_ulnar"),
             "branch": pick(rng, "up", "down")}
     if rng.random() < 0.5:
         good["human_budget"] = pick(rng, 0.0, float(rng.uniform(0.0, 1.0)), None)

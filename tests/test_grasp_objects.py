@@ -206,7 +206,8 @@ def test_one_collision_geometry_shared_by_planner_and_ik(hand):
     ik = HandIK(hand, obstacle=egg, obstacle_pose=T)
     geoms = [g for g in ik._robot.collision_model.geometryObjects
              if g.name.startswith(f"{OBSTACLE}_")]
-    assert len(geoms) == 1 and geoms[0].geometry.num_tris == len(egg.faces)
+    # the egg is convex: its own vertices as coal's polytope
+    assert len(geoms) == 1 and geoms[0].geometry.num_points == len(egg.vertices)
     # the mesh's distance query keeps its coal shapes alive (it once held a collected point
     # sphere: garbage in its swept-sphere radius, "Swept-sphere radius not yet supported")
     import gc
@@ -214,6 +215,37 @@ def test_one_collision_geometry_shared_by_planner_and_ik(hand):
     gc.collect()
     for p in np.random.default_rng(0).normal(size=(200, 3)) * 0.04:
         egg.closest(p)
+
+
+def test_a_convex_mesh_collides_as_a_signed_polytope_a_concave_one_as_its_triangles():
+    """The egg's coal shape gives the triangles' distance where apart (to GJK's tolerance) and
+    a negative one inside, where the triangle soup's is unsigned; the mug keeps its BVH."""
+    import coal
+
+    from exohand.grasp.objects import _bvh
+
+    egg, mug = objects.load("egg"), objects.load("mug")
+    assert egg.convex and not mug.convex
+    assert isinstance(mug.collision_geometry(), coal.BVHModelOBBRSS)
+    soup = _bvh(egg.vertices, egg.faces)
+    ball = coal.Sphere(0.002)
+    rng = np.random.default_rng(3)
+    apart = inside = 0
+    for p in rng.uniform(-0.04, 0.04, size=(300, 3)):
+        T = coal.Transform3s(np.eye(3), p)
+        d = [coal.distance(ball, T, shape, coal.Transform3s(), coal.DistanceRequest(),
+                           coal.DistanceResult()) for shape in (egg.collision_geometry(), soup)]
+        sd = egg.signed_distance(p) - 0.002  # the ball's own gap, from the exact point query
+        if sd > 1e-4:
+            apart += 1
+            assert abs(d[1] - sd) < 1e-12  # the BVH: the point query's own triangles
+            # the polytope: GJK stops within its tolerance (coal's gjk_tolerance, 1e-6;
+            # 2e-9 m measured at most here)
+            assert abs(d[0] - d[1]) < coal.DistanceRequest().gjk_tolerance
+        elif sd < -0.004:  # wholly inside, 2 mm deeper than its radius
+            inside += 1
+            assert d[0] < -0.002 and d[1] > 0.0
+    assert apart > 50 and inside > 20
 
 
 def test_an_ellipsoids_nearest_point_to_its_centre_is_finite_and_on_it():

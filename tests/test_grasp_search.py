@@ -42,7 +42,8 @@ def _check_on_surface(hand, obj, plan, fingers):
     for c in plan.contacts:
         if c.finger == "palm":
             continue
-        pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point="pad")
+        # the site the plan says the finger touches with (a pad: one of its pulp's sites)
+        pad = hand.fingertip_in_hand(c.finger, plan.q[c.finger], point=plan.sites[c.finger])
         local = T[:3, :3].T @ (pad - T[:3, 3])
         assert abs(obj.signed_distance(local)) < 5e-4  # within 0.5 mm of the surface
         _, normal = obj.closest(local)
@@ -79,7 +80,7 @@ def test_the_search_finds_the_pose_and_every_pad_is_on_the_surface(hand, golf, b
         _check_on_surface(hand, golf, plan, ("thumb", "index"))
         assert grasp.force_closure(plan.contacts, com=golf.com)
         again = grasp.capacity(plan.contacts, com=golf.com, gravity=plan.gravity, hand_exo=hand,
-                               q=plan.q, T_hand_object=plan.T_hand_object)
+                               q=plan.q, T_hand_object=plan.T_hand_object, point=plan.sites)
         assert again.mass == pytest.approx(plan.capacity.mass, rel=1e-6)
     # where the object sits was found, not given: the poses differ between plans
     if len(plans) > 1:

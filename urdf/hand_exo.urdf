@@ -155,6 +155,24 @@
     <origin xyz="0.011058 0.0076500000000000005 0" rpy="0 0 0"/>
   </joint>
   <link name="index_pad"/>
+  <joint name="index_pad_distal_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_pad_distal"/>
+    <origin xyz="0.022255 0.0066250943389509565 0" rpy="0 0 0"/>
+  </joint>
+  <link name="index_pad_distal"/>
+  <joint name="index_pad_radial_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_pad_radial"/>
+    <origin xyz="0.011058 0.006933254570830372 0.003233029702316351" rpy="0 0 0"/>
+  </joint>
+  <link name="index_pad_radial"/>
+  <joint name="index_pad_ulnar_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_pad_ulnar"/>
+    <origin xyz="0.011058 0.006933254570830372 -0.003233029702316351" rpy="0 0 0"/>
+  </joint>
+  <link name="index_pad_ulnar"/>
   <joint name="index_side_joint" type="fixed">
     <parent link="index_distal"/>
     <child link="index_side"/>
@@ -299,6 +317,24 @@
     <origin xyz="0.012312 0.008075 0" rpy="0 0 0"/>
   </joint>
   <link name="middle_pad"/>
+  <joint name="middle_pad_distal_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_pad_distal"/>
+    <origin xyz="0.0245575 0.006993155135559343 0" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_pad_distal"/>
+  <joint name="middle_pad_radial_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_pad_radial"/>
+    <origin xyz="0.012312 0.007318435380320949 0.0034126424635561483" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_pad_radial"/>
+  <joint name="middle_pad_ulnar_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_pad_ulnar"/>
+    <origin xyz="0.012312 0.007318435380320949 -0.0034126424635561483" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_pad_ulnar"/>
   <joint name="middle_side_joint" type="fixed">
     <parent link="middle_distal"/>
     <child link="middle_side"/>
@@ -456,6 +492,24 @@
     <origin xyz="0.018012 0.00935 0" rpy="0 0 0"/>
   </joint>
   <link name="thumb_pad"/>
+  <joint name="thumb_pad_distal_joint" type="fixed">
+    <parent link="thumb_distal"/>
+    <child link="thumb_pad_distal"/>
+    <origin xyz="0.034695000000000004 0.008097337525384503 0" rpy="0 0 0"/>
+  </joint>
+  <link name="thumb_pad_distal"/>
+  <joint name="thumb_pad_radial_joint" type="fixed">
+    <parent link="thumb_distal"/>
+    <child link="thumb_pad_radial"/>
+    <origin xyz="0.018012 0.008473977808792678 0.00395148074727554" rpy="0 0 0"/>
+  </joint>
+  <link name="thumb_pad_radial"/>
+  <joint name="thumb_pad_ulnar_joint" type="fixed">
+    <parent link="thumb_distal"/>
+    <child link="thumb_pad_ulnar"/>
+    <origin xyz="0.018012 0.008473977808792678 -0.00395148074727554" rpy="0 0 0"/>
+  </joint>
+  <link name="thumb_pad_ulnar"/>
   <joint name="index_exo_mcp" type="revolute">
     <parent link="index_base"/>
     <child link="index_exo_crank_base"/>

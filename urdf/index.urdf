@@ -134,6 +134,24 @@
     <origin xyz="0.011058 0.0076500000000000005 0" rpy="0 0 0"/>
   </joint>
   <link name="index_pad"/>
+  <joint name="index_pad_distal_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_pad_distal"/>
+    <origin xyz="0.022255 0.0066250943389509565 0" rpy="0 0 0"/>
+  </joint>
+  <link name="index_pad_distal"/>
+  <joint name="index_pad_radial_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_pad_radial"/>
+    <origin xyz="0.011058 0.006933254570830372 0.003233029702316351" rpy="0 0 0"/>
+  </joint>
+  <link name="index_pad_radial"/>
+  <joint name="index_pad_ulnar_joint" type="fixed">
+    <parent link="index_distal"/>
+    <child link="index_pad_ulnar"/>
+    <origin xyz="0.011058 0.006933254570830372 -0.003233029702316351" rpy="0 0 0"/>
+  </joint>
+  <link name="index_pad_ulnar"/>
   <joint name="index_side_joint" type="fixed">
     <parent link="index_distal"/>
     <child link="index_side"/>

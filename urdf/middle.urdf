@@ -134,6 +134,24 @@
     <origin xyz="0.012312 0.008075 0" rpy="0 0 0"/>
   </joint>
   <link name="middle_pad"/>
+  <joint name="middle_pad_distal_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_pad_distal"/>
+    <origin xyz="0.0245575 0.006993155135559343 0" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_pad_distal"/>
+  <joint name="middle_pad_radial_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_pad_radial"/>
+    <origin xyz="0.012312 0.007318435380320949 0.0034126424635561483" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_pad_radial"/>
+  <joint name="middle_pad_ulnar_joint" type="fixed">
+    <parent link="middle_distal"/>
+    <child link="middle_pad_ulnar"/>
+    <origin xyz="0.012312 0.007318435380320949 -0.0034126424635561483" rpy="0 0 0"/>
+  </joint>
+  <link name="middle_pad_ulnar"/>
   <joint name="middle_side_joint" type="fixed">
     <parent link="middle_distal"/>
     <child link="middle_side"/>

@@ -148,4 +148,22 @@
     <origin xyz="0.018012 0.00935 0" rpy="0 0 0"/>
   </joint>
   <link name="thumb_pad"/>
+  <joint name="thumb_pad_distal_joint" type="fixed">
+    <parent link="thumb_distal"/>
+    <child link="thumb_pad_distal"/>
+    <origin xyz="0.034695000000000004 0.008097337525384503 0" rpy="0 0 0"/>
+  </joint>
+  <link name="thumb_pad_distal"/>
+  <joint name="thumb_pad_radial_joint" type="fixed">
+    <parent link="thumb_distal"/>
+    <child link="thumb_pad_radial"/>
+    <origin xyz="0.018012 0.008473977808792678 0.00395148074727554" rpy="0 0 0"/>
+  </joint>
+  <link name="thumb_pad_radial"/>
+  <joint name="thumb_pad_ulnar_joint" type="fixed">
+    <parent link="thumb_distal"/>
+    <child link="thumb_pad_ulnar"/>
+    <origin xyz="0.018012 0.008473977808792678 -0.00395148074727554" rpy="0 0 0"/>
+  </joint>
+  <link name="thumb_pad_ulnar"/>
 </robot>

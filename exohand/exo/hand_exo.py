@@ -302,7 +302,8 @@ class HandExo:
         forces : dict of str to array_like, shape (3,)
             Force each fingertip (or pad) exerts on the environment, in the hand frame [N].
         point : str or dict of str to str
-            ``"tip"``, ``"pad"`` or ``"side"``: where the force acts; or one per finger.
+            A contact site (:data:`exohand.hand.sites.POINTS`): where the force acts;
+            or one per finger.
         branch : str
             Backlash branch the motors approach from: ``"up"`` (tension rising) or ``"down"``.
         strict : bool

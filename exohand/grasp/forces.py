@@ -383,7 +383,8 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
     objective : str
         ``"force"`` (least Σ‖f‖² within the margins) or ``"effort"`` (least Σ (τ/range)²).
     point : str or dict of str to str
-        ``"pad"``, ``"tip"`` or ``"side"``: where each finger touches; or one per finger (a dict).
+        A contact site (:data:`~exohand.hand.sites.POINTS`): where each finger touches; or
+        one per finger (a dict).
     branch : str
         Backlash branch of the motor commands (``"up"``: tension rising).
 

@@ -7,9 +7,10 @@ Every object — :class:`Sphere`, :class:`Cylinder`, :class:`Box`, :class:`Ellip
   one of ``mass=`` or ``density=`` (uniform density);
 * ``closest(p)`` → (the surface point nearest ``p``, the inward unit normal there) and
   ``signed_distance(p)`` (negative inside) for a point ``p`` in the object frame;
-* ``collision_geometry()``: its one coal shape (a primitive, or the mesh as a BVH of its
-  triangles), built once and shared by everything that collides with it — the planner's
-  Pinocchio collision checks and the IK's placo obstacle (:class:`exohand.hand.hand_ik.HandIK`);
+* ``collision_geometry()``: its one coal shape (a primitive; a convex mesh as coal's convex
+  polytope, any other mesh as a BVH of its triangles, whose distance has no sign), built
+  once and shared by everything that collides with it — the planner's Pinocchio collision
+  checks and the IK's placo obstacle (:class:`exohand.hand.hand_ik.HandIK`);
 * ``surface_mesh()`` → (vertices, faces) for drawing and for MuJoCo;
 * ``spec(friction=...)`` → an :class:`exohand.types.ObjectSpec`, the object as plain data for
   a physics plant (MuJoCo's sizes: radii and half lengths); :func:`from_spec` builds the
@@ -592,7 +593,8 @@ class Mesh(GraspObject):
         props = m.mass_properties  # at density 1: scale by ours
         self._com = _frozen_array(props.center_mass)
         self._inertia = _frozen_array(np.asarray(props.inertia) * self.density)
-        self._prox = _Proximity(m, self.collision_geometry())
+        self._bvh = _bvh(self.vertices, self.faces)
+        self._prox = _Proximity(m, self._bvh)
 
     def __reduce__(self):
         # rebuilt from its (already processed) triangles: the trimesh, coal and proximity
@@ -730,18 +732,38 @@ class Mesh(GraspObject):
         _, d, sign, _ = self._prox.query(_point(p))
         return sign * d
 
-    def _make_collision(self):
-        import coal
+    @property
+    def convex(self) -> bool:
+        """Whether the mesh is convex (trimesh's test): it then collides as a polytope."""
+        return bool(self._mesh.is_convex)
 
-        bvh = coal.BVHModelOBBRSS()
-        bvh.beginModel(len(self.faces), len(self.vertices))
-        bvh.addVertices(np.array(self.vertices))
-        bvh.addTriangles(np.array(self.faces))
-        bvh.endModel()
-        return bvh
+    def _make_collision(self):
+        # A convex mesh (the shipped egg) collides as coal's convex polytope of its own
+        # vertices: GJK/EPA give a signed distance — the BVH's triangle soup has no inside, so
+        # a link wholly inside it reads as a small positive gap — and a query is ≈ 6 µs
+        # against the BVH's 50-70 µs (a capsule against the egg at 200 poses; where apart the
+        # two agree to 4e-11 m). A non-convex mesh (the mug) collides as the BVH of its
+        # triangles (its insides unsigned: a limit of that shape, in the class's docs).
+        if not self.convex:
+            return self._bvh
+        hull = _bvh(self.vertices, self.faces)
+        hull.buildConvexHull(True, "Qt")  # qhull, triangulated; with vertex neighbours
+        return hull.convex
 
     def _make_surface(self):
         return self.vertices, self.faces
+
+
+def _bvh(vertices, faces):
+    """A triangle mesh as coal's BVH (the object frame)."""
+    import coal
+
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(faces), len(vertices))
+    bvh.addVertices(np.array(vertices))
+    bvh.addTriangles(np.array(faces))
+    bvh.endModel()
+    return bvh
 
 
 def _mesh(vertices, faces, mass, name) -> Mesh:

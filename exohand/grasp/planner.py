@@ -407,8 +407,8 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
     from . import search as S
 
     fingers = gtype.fingers
-    ik = S.GraspIK(hand, obj, point=gtype.points, palm=gtype.palm, soft_tissue=SOFT_TISSUE)
-    sites = {f: gtype.site(f) for f in fingers}
+    ik = S.GraspIK(hand, obj, point=gtype.points, palm=gtype.palm, soft_tissue=SOFT_TISSUE,
+                   pulp=bool(S.PULP_SEARCH))
     checker = HandCollisions(hand, obj, np.eye(4), fingers, hand_exo, soft_tissue=SOFT_TISSUE,
                              palm=gtype.palm)
     palm = S._Palm(hand) if gtype.palm else None
@@ -440,7 +440,9 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
             continue
         q0 = S._opened(hand, q0, held)
         pose = S._clear_start(checker, pose, q0, hand_exo)
-        sol = ik.solve(pose, q0, held, fingers, cone=cone, facing=facing)
+        sol = ik.solve(pose, q0, held, fingers, cone=cone, facing=facing,
+                       choose=S.PULP_SEARCH)
+        sites = sol.sites  # (the pulp's site each pad touches with)
         pose, q = sol.T_hand_object, sol.q
         if sol.failed:  # (its contacts are the start's: counted as unreachable before)
             _count(rejected, "the IK failed (its start in a collision, or the object drifted "

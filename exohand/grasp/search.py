@@ -36,6 +36,12 @@ laid on the palm's face exactly before phase two (the pinned object cannot close
 last gap there); its palm contact is where the face touches it. The exoskeleton is not in this
 IK (its closed loops are not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and
 collisions on the answer. Deterministic: the same start gives the same answer.
+
+A pad is a patch of skin: built with ``pulp=True`` (the planner, with :data:`PULP_SEARCH`),
+after phase one each finger touching with its pad goes on with whichever of its pulp's sites
+(:data:`~exohand.hand.sites.PULP`: the pad, tilted towards the tip, rolled to either side)
+faces the surface best, phase one again from there — a flat face or a cylinder pinched with
+the fingertip tilted onto it touches nearer the tip.
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import AssemblyError, InvalidInputError, ModelError
-from ..hand.sites import point_of, site_frame, sites
+from ..hand.sites import PULP, point_of, site_frame, sites
 
 __all__ = ["POSITION_TOL", "STEP_TOL", "GraspIK", "GraspIKResult"]
 
@@ -68,6 +74,7 @@ _PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
 STALL_ONE = True  # phase one ends when it stalls too
 PALM_REST = True  # a palm grasp's object laid on the palm's face exactly before phase two
 CORE = True  # the touching phalanges' cores kept off the object (:func:`_cores`)
+PULP_SEARCH = True  # a pad touches with its pulp's best-facing site (:meth:`GraspIK.solve`)
 _CORE, _CORE_SLACK = "_core", 1e-4  # the core links' suffix; [m] kept below the allowance (the
 # collision constraint is linearised per step)
 
@@ -93,6 +100,8 @@ class GraspIKResult(NamedTuple):
         placo steps in phase one and phase two.
     failed : bool
         placo's QP failed (a start it could not push out of a collision).
+    sites : dict of str to str
+        The site each touching finger touched with.
     """
 
     q: dict
@@ -103,6 +112,7 @@ class GraspIKResult(NamedTuple):
     normal_angles: dict
     iterations: tuple
     failed: bool
+    sites: dict
 
 
 class GraspIK:
@@ -115,8 +125,9 @@ class GraspIK:
     obj : GraspObject
         The object (its coal shape is what placo collides).
     point : str
-        ``"pad"``, ``"tip"`` or ``"side"``: which point of each finger touches; or one per
-        finger (:func:`exohand.hand.sites.sites`: the fingers a dict does not name, the pad).
+        A contact site (:data:`~exohand.hand.sites.POINTS`): which point of each finger
+        touches; or one per finger (:func:`exohand.hand.sites.sites`: the fingers a dict
+        does not name, the pad).
     palm : bool
         The palm touches too (a palm-opposed grasp).
     margin : float
@@ -132,10 +143,13 @@ class GraspIK:
     retaken_steps : int
         Steps taken again with every pair in the collision constraint, over every solve so
         far (:func:`exohand.hand.hand_ik.retaken_step`; for tests and benchmarks).
+    pulp : bool
+        Also build the tasks of the pulp's other sites (:data:`~exohand.hand.sites.PULP`) of
+        every finger that touches with its pad, so that :meth:`solve` can touch with any.
     """
 
     def __init__(self, hand, obj, *, point: str = "pad", palm: bool = False,
-                 margin: float = 1e-3, soft_tissue: float = 2e-3):
+                 margin: float = 1e-3, soft_tissue: float = 2e-3, pulp: bool = False):
         import placo
 
         from ..hand import hand_ik as H
@@ -146,6 +160,29 @@ class GraspIK:
         point = sites(hand, point)  # one site, or one per finger of the hand
         self._hand, self._obj, self._point, self._palm = hand, obj, point, bool(palm)
         text = H._with_inward_frames(hand, point)
+        # the pulp's other sites: each finger touching with its pad may touch with any (the
+        # tasks of the one :meth:`solve` is given are weighted, the others' zero)
+        self._sites = {f: [point_of(point, f)] for f in hand.finger_names}
+        if pulp:
+            extra_in = []
+            for f in hand.finger_names:
+                finger = hand.finger(f)
+                if point_of(point, f) != "pad" or finger.palmar_axis is None:
+                    continue
+                for site in PULP[1:]:
+                    try:
+                        finger._point(site)
+                    except ModelError:  # a finger without that site
+                        continue
+                    self._sites[f].append(site)
+                    xyz = H._pad_in_offset(finger, {f: site})
+                    extra_in.append(
+                        f'  <joint name="{f}_{site}_in_joint" type="fixed">\n'
+                        f'    <parent link="{H._pad_link(hand, f, text, point)}"/>\n'
+                        f'    <child link="{f}_{site}_in"/>\n'
+                        f'    <origin xyz="{xyz[0]!r} {xyz[1]!r} {xyz[2]!r}" rpy="0 0 0"/>\n'
+                        f'  </joint>\n  <link name="{f}_{site}_in"/>\n')
+            text = text.replace("</robot>", "".join(extra_in) + "</robot>")
         self._root = re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
         extra = H._obstacle_link(obj, np.eye(4)).replace('type="fixed"', 'type="floating"')
         if self._palm:
@@ -184,17 +221,24 @@ class GraspIK:
         self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
         self._inward_length = H.INWARD
         self._obstacle = H.OBSTACLE
-        self._pos, self._inw = {}, {}
+        self._pos, self._inw = {}, {}  # the tasks of each contact's site in this solve
+        self._site_tasks = {}  # (contact, site) -> (frame, inward frame, position, direction)
         names = list(hand.finger_names) + ([PALM_FRAME] if self._palm else [])
         for name in names:
-            frame = PALM_FRAME if name == PALM_FRAME else site_frame(
-                hand.finger(name), point_of(point, name))
-            inward = f"{PALM_FRAME}_in" if name == PALM_FRAME else f"{name}_pad_in"
-            t = s.add_relative_position_task(H.OBSTACLE, frame, np.zeros(3))
-            t.configure(f"{name}_position", "soft", 0.0)
-            u = s.add_relative_position_task(H.OBSTACLE, inward, np.zeros(3))
-            u.configure(f"{name}_direction", "soft", 0.0)
-            self._pos[name], self._inw[name] = t, u
+            for site in ([None] if name == PALM_FRAME else self._sites[name]):
+                if name == PALM_FRAME:
+                    frame, inward = PALM_FRAME, f"{PALM_FRAME}_in"
+                else:
+                    frame = site_frame(hand.finger(name), site)
+                    inward = (f"{name}_pad_in" if site == point_of(point, name)
+                              else f"{name}_{site}_in")
+                t = s.add_relative_position_task(H.OBSTACLE, frame, np.zeros(3))
+                t.configure(f"{name}_{site}_position", "soft", 0.0)
+                u = s.add_relative_position_task(H.OBSTACLE, inward, np.zeros(3))
+                u.configure(f"{name}_{site}_direction", "soft", 0.0)
+                self._site_tasks[name, site] = (frame, inward, t, u)
+                if site is None or site == point_of(point, name):
+                    self._pos[name], self._inw[name] = t, u
         model = self._robot.model
         j = model.getJointId(f"{H.OBSTACLE}_joint")
         self._iq = int(model.idx_qs[j])
@@ -228,7 +272,7 @@ class GraspIK:
             if n == PALM_FRAME or n not in self._active:
                 continue
             pad = robot.get_T_world_frame(self._frames[n])[:3, 3]
-            u = robot.get_T_world_frame(f"{n}_pad_in")[:3, 3] - pad
+            u = robot.get_T_world_frame(self._inwards[n])[:3, 3] - pad
             Tob = robot.get_T_world_frame(self._obstacle)
             target = Tob[:3, :3] @ np.asarray(task.target) + Tob[:3, 3] - pad
             worst = max(worst, _angle(u, target))
@@ -251,7 +295,8 @@ class GraspIK:
         return pairs
 
     def solve(self, T0, q0: dict, held: dict, fingers: tuple[str, ...], *,
-              cone: float, facing: float, max_iterations: int = 200) -> GraspIKResult:
+              cone: float, facing: float, max_iterations: int = 200,
+              sites: dict | None = None, choose: bool = False) -> GraspIKResult:
         """Close ``fingers`` (and the palm) onto the object, which may move.
 
         Parameters
@@ -268,6 +313,13 @@ class GraspIK:
             The accepted and the pulled-to angle between pad and normal [rad].
         max_iterations : int
             Cap on each phase's steps.
+        sites : dict of str to str, optional
+            The site each touching finger touches with (default the one it was built with);
+            a pulp site needs ``pulp=True`` at construction.
+        choose : bool
+            After phase one, each finger built with its pulp's sites goes on with the one
+            whose skin faces the surface best (:meth:`_face_with_pulp`), phase one again from
+            there, then phase two.
         """
         import pinocchio as pin
 
@@ -292,10 +344,21 @@ class GraspIK:
         self._anchor.T_world_frame = T0
         self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
         names = list(fingers) + ([PALM_FRAME] if self._palm else [])
-        frames = {n: PALM_FRAME if n == PALM_FRAME else site_frame(
-            hand.finger(n), point_of(self._point, n)) for n in names}
-        inwards = {n: f"{PALM_FRAME}_in" if n == PALM_FRAME else f"{n}_pad_in" for n in names}
-        self._frames, self._active = frames, set(names)
+        used = {f: point_of(self._point, f) for f in fingers}
+        for f, site in (sites or {}).items():
+            if f not in used or site not in self._sites[f]:
+                raise InvalidInputError(f"sites[{f!r}] = {site!r}: this GraspIK touches "
+                                        f"{f!r} with one of {self._sites.get(f)}")
+            used[f] = site
+        for _, _, t, u in self._site_tasks.values():  # every site's tasks off, then this one's
+            t.configure("position", "soft", 0.0)
+            u.configure("direction", "soft", 0.0)
+        self._pos, self._inw, frames, inwards = {}, {}, {}, {}
+        for n in hand.finger_names + ((PALM_FRAME,) if self._palm else ()):
+            site = None if n == PALM_FRAME else used.get(n, point_of(self._point, n))
+            frames[n], inwards[n], self._pos[n], self._inw[n] = self._site_tasks[n, site]
+        frames = {n: frames[n] for n in names}
+        self._frames, self._inwards, self._active = frames, inwards, set(names)
         cos_f, sin_f = math.cos(facing), math.sin(facing)
         L = self._inward_length
 
@@ -332,6 +395,8 @@ class GraspIK:
         failed, its = False, [0, 0]
         try:
             its[0] = self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
+            if choose and self._face_with_pulp(used, fingers):
+                its[0] += self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
             # Phase 2: the object pinned where phase one left it (the anchor, strong), the
             # contacts alone onto the surface, as HandIK.touch's second phase: a free object
             # would let the pads roll off their facing.
@@ -383,10 +448,47 @@ class GraspIK:
                 finger = hand.finger(n)
                 Rd = finger.T_hand_base[:3, :3] @ finger.pose(qd[n], f"{n}_distal")[:3, :3]
                 # the way the site's skin faces (the pad's: the distal +y)
-                palmar = T[:3, :3].T @ (Rd @ finger.facing_axis(point_of(self._point, n)))
+                palmar = T[:3, :3].T @ (Rd @ finger.facing_axis(used[n]))
                 angles[key] = math.atan2(float(np.linalg.norm(np.cross(palmar, nrm))),
                                          float(palmar @ nrm))
-        return GraspIKResult(qd, T, points, normals, errors, angles, tuple(its), failed)
+        return GraspIKResult(qd, T, points, normals, errors, angles, tuple(its), failed, used)
+
+    def _face_with_pulp(self, used: dict, fingers) -> bool:
+        """After phase one, each finger touches with the pulp site that faces the surface best.
+
+        For every site of a touching finger's pulp: the angle between the way its skin faces
+        and the inward normal at the surface point nearest it; the least wins. Returns whether
+        any finger changed site (its tasks then swapped in for phase one to go on).
+        """
+        robot = self._robot
+        Tob = robot.get_T_world_frame(self._obstacle)
+        R, t = Tob[:3, :3], Tob[:3, 3]
+        changed = False
+        for f in fingers:
+            options = self._sites[f]
+            if len(options) < 2:
+                continue
+            best = None
+            for site in options:
+                frame, inward, _, _ = self._site_tasks[f, site]
+                p = robot.get_T_world_frame(frame)[:3, 3]
+                u = robot.get_T_world_frame(inward)[:3, 3] - p
+                n = R @ self._obj.closest(R.T @ (p - t))[1]
+                angle = _angle(u, n)
+                if best is None or angle < best[0] - 1e-12:
+                    best = (angle, site)
+            if best[1] != used[f]:
+                _, _, t_old, u_old = self._site_tasks[f, used[f]]
+                t_old.configure("position", "soft", 0.0)
+                u_old.configure("direction", "soft", 0.0)
+                used[f] = best[1]
+                frame, inward, t_new, u_new = self._site_tasks[f, best[1]]
+                self._frames[f], self._inwards[f] = frame, inward  # (aim's own dicts)
+                self._pos[f], self._inw[f] = t_new, u_new
+                t_new.configure(f"{f}_position", "soft", 1.0)
+                u_new.configure(f"{f}_direction", "soft", _INWARD_WEIGHT)
+                changed = True
+        return changed
 
     def _iterate(self, aim, max_iterations: int, names=None, near=None) -> int:
         """Step until the posture stops, or every contact is within ``near`` of the surface.
@@ -917,11 +1019,12 @@ def _fit_clear(obj, pose, pads, inward, palm, checker, push=None):
 def _palmar(hand, f, q, site: str = "pad") -> np.ndarray:
     """The way finger ``f``'s contact site faces, in the hand frame.
 
-    The pad's (and tip's) palmar direction: +y of the distal link; the side's: its radial axis.
+    The pad's (and tip's) palmar direction: +y of the distal link; the side's and the pulp's
+    other sites': :meth:`~exohand.hand.finger.Finger.facing_axis`.
     """
     finger = hand.finger(f)
     R = finger.pose(q, f"{f}_distal")[:3, :3]
-    u = R[:, 1] if site != "side" else R @ finger.facing_axis(site)
+    u = R[:, 1] if site in ("pad", "tip") else R @ finger.facing_axis(site)
     return finger.T_hand_base[:3, :3] @ u
 
 

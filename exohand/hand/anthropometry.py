@@ -86,6 +86,15 @@ PAD_FRACTION = 0.6
 # sites all hang from the distal phalanx (the vectorised chain and the IK's soft-tissue cores
 # take a contact on the last link), so the side site is its distal neighbour.
 SIDE_FINGERS = ("index", "middle")  # the thumb's side opposes nothing in the taxonomy
+# The pulp is a patch of skin, not a point: a pad touches a surface where its skin faces it.
+# Three more sites on it, each on the distal phalanx's skin surface with its own facing
+# [E]: ``pad_distal`` turned PAD_PITCH_DEG from the palmar side towards the tip (on the
+# fingertip's end sphere: flat faces and cylinders pinched with the fingertip tilted onto
+# them), ``pad_radial`` / ``pad_ulnar`` rolled PAD_ROLL_DEG about the phalanx towards its
+# radial / ulnar side, as far along it as the pad. The grasp search draws one per candidate.
+PAD_PITCH_DEG = 30.0
+PAD_ROLL_DEG = 25.0
+PULP_SITES = ("pad_distal", "pad_radial", "pad_ulnar")
 
 
 @dataclass(frozen=True)
@@ -203,6 +212,25 @@ class FingerGeometry:
         distal = self.links[-1]
         radial = 1.0 if self.side == "right" else -1.0
         return (PAD_FRACTION * distal.length, 0.0, radial * distal.radius)
+
+    @property
+    def pulp_positions(self) -> dict[str, tuple[float, float, float]]:
+        """The pulp's other contact sites in the distal link frame [m] (:data:`PULP_SITES`).
+
+        On the skin surface: ``pad_distal`` on the end sphere (radius the phalanx's, centred
+        at its end), :data:`PAD_PITCH_DEG` from the palmar side towards the tip; ``pad_radial``
+        and ``pad_ulnar`` on the cylinder at the pad's distance, :data:`PAD_ROLL_DEG` about
+        the axis towards the radial side (+z for a right hand, −z for a left one) and away.
+        """
+        distal = self.links[-1]
+        r, x = distal.radius, PAD_FRACTION * distal.length
+        pitch, roll = math.radians(PAD_PITCH_DEG), math.radians(PAD_ROLL_DEG)
+        radial = 1.0 if self.side == "right" else -1.0
+        return {
+            "pad_distal": (distal.length + r * math.sin(pitch), r * math.cos(pitch), 0.0),
+            "pad_radial": (x, r * math.cos(roll), radial * r * math.sin(roll)),
+            "pad_ulnar": (x, r * math.cos(roll), -radial * r * math.sin(roll)),
+        }
 
     @property
     def lower(self) -> np.ndarray:

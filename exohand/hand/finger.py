@@ -31,6 +31,7 @@ from .._validate import (
     unit_vector,
 )
 from ..errors import InvalidInputError, JointLimitError, ModelError, SingularityError
+from .anthropometry import PULP_SITES
 from .ik import IKResult, solve
 
 __all__ = ["DEFAULT_MAX_CONDITION", "Finger"]
@@ -112,6 +113,12 @@ class Finger:
                            else _Chain.from_model(self._model, self._pad))
         self._side_chain = (None if self._side is None
                             else _Chain.from_model(self._model, self._side))
+        # The pulp's other sites (exohand's fingers: PULP_SITES), where the model has them.
+        self._pulp = {}
+        for site in PULP_SITES:
+            if self._model.existFrame(f"{name}_{site}"):
+                fid = self._frame_id(f"{name}_{site}")
+                self._pulp[site] = (fid, _Chain.from_model(self._model, fid))
         self._flexion = self._flexion_indices()
         T = np.eye(4) if T_hand_base is None else rigid_transform(T_hand_base, "T_hand_base")
         self._T_hand_base = T.copy()
@@ -367,18 +374,21 @@ class Finger:
     def facing_axis(self, point: str) -> np.ndarray | None:
         """The way contact site ``point``'s skin faces: a unit vector, ``<name>_distal`` frame.
 
-        ``"pad"`` and ``"tip"``: :attr:`palmar_axis`; ``"side"``: from the phalanx's axis out to
-        the side site (radial), which is where its skin faces.
+        ``"pad"`` and ``"tip"``: :attr:`palmar_axis`; ``"side"`` and the pulp's other sites
+        (:data:`~exohand.hand.anthropometry.PULP_SITES`): from the nearest point of the
+        phalanx's axis segment (the link frame's +x, from 0 to the tip) out to the site, which
+        is where its skin faces (on the end sphere, from the sphere's centre).
         """
-        if point != "side":
-            self._point(point)  # an unknown point is refused by name
+        if point in ("pad", "tip"):
             return self._palmar
-        fid, _ = self._point(point)
+        fid, _ = self._point(point)  # an unknown point is refused by name
         frame, distal = self._model.frames[fid], self._model.frames[self._distal]
-        # the site's offset from the distal axis (the link frame's +x), in the distal frame
-        v = distal.placement.rotation.T @ (frame.placement.translation
-                                           - distal.placement.translation)
-        v = v - float(v[0]) * np.array([1.0, 0.0, 0.0])
+        R = distal.placement.rotation.T
+        # the site and the tip in the distal frame: the axis runs from 0 to the tip
+        v = R @ (frame.placement.translation - distal.placement.translation)
+        end = float((R @ (self._model.frames[self._tip].placement.translation
+                          - distal.placement.translation))[0])
+        v = v - min(max(float(v[0]), 0.0), end) * np.array([1.0, 0.0, 0.0])
         return v / float(np.linalg.norm(v))
 
     @property
@@ -423,7 +433,8 @@ class Finger:
         strict : bool
             Raise :class:`JointLimitError` for angles outside the limits.
         point : str
-            ``"tip"`` (the end of the distal axis), ``"pad"`` (the finger pad) or ``"side"``
+            ``"tip"`` (the end of the distal axis), ``"pad"`` (the finger pad), the pulp's
+            other sites (``"pad_distal"``, ``"pad_radial"``, ``"pad_ulnar"``) or ``"side"``
             (the distal phalanx's radial side, index and middle fingers).
 
         Returns
@@ -451,7 +462,14 @@ class Finger:
                                  f"'{self._name}_side' frame on its distal phalanx): exohand's "
                                  f"index and middle fingers have one; use 'pad' or 'tip'")
             return self._side, self._side_chain
-        raise InvalidInputError(f"unknown point {point!r}; expected one of: tip, pad, side")
+        if point in PULP_SITES:
+            if point not in self._pulp:
+                raise ModelError(f"'{self._name}' has no {point} contact site (a "
+                                 f"'{self._name}_{point}' frame on its distal phalanx): "
+                                 f"exohand's fingers have one; use 'pad' or 'tip'")
+            return self._pulp[point]
+        raise InvalidInputError(f"unknown point {point!r}; expected one of: tip, pad, side, "
+                                f"{', '.join(PULP_SITES)}")
 
     def jacobian(self, q: np.ndarray, *, strict: bool = False,
                  point: str = "tip") -> np.ndarray:
@@ -464,7 +482,7 @@ class Finger:
         strict : bool
             Raise :class:`JointLimitError` for angles outside the limits.
         point : str
-            ``"tip"``, ``"pad"`` or ``"side"``.
+            A contact site (:meth:`fingertip`'s ``point``).
 
         Returns
         -------
@@ -568,7 +586,7 @@ class Finger:
         f : array_like, shape (3,) or (N, 3)
             Force the fingertip exerts on the environment, in the base frame [N].
         point : str
-            Where the force acts: ``"tip"``, ``"pad"`` or ``"side"``.
+            Where the force acts: a contact site (:meth:`fingertip`'s ``point``).
 
         Returns
         -------
@@ -604,7 +622,7 @@ class Finger:
         max_condition : float
             Largest allowed condition number of J.
         point : str
-            Where the force acts: ``"tip"``, ``"pad"`` or ``"side"``.
+            Where the force acts: a contact site (:meth:`fingertip`'s ``point``).
 
         Returns
         -------

@@ -189,7 +189,7 @@ class Hand:
                           point: str | Mapping[str, str] = "tip") -> np.ndarray:
         """Fingertip (or pad, or side) of finger ``name`` in the hand frame [m], (3,) or (N, 3).
 
-        ``point``: a contact site (``"tip"``, ``"pad"``, ``"side"``), or one per finger
+        ``point``: a contact site (:data:`~exohand.hand.sites.POINTS`), or one per finger
         (:func:`point_of`).
         """
         finger = self.finger(name)
@@ -248,7 +248,7 @@ class Hand:
             Force each fingertip (or pad) exerts on the environment, in the hand frame [N];
             the keys must be those of ``q``.
         point : str or dict of str to str
-            ``"tip"``, ``"pad"`` or ``"side"``, or one of them per finger.
+            A contact site (:data:`~exohand.hand.sites.POINTS`), or one per finger.
         """
         self._same_fingers(q, forces, "forces")
         out = {}

@@ -149,8 +149,9 @@ class HandIK:
     hand : Hand
         The hand (its ``hand.urdf`` text is loaded into placo).
     point : str or dict of str to str
-        ``"pad"``, ``"tip"`` or ``"side"``: which point of each finger goes on its target; or
-        one per finger (:func:`sites`: the fingers a dict does not name take the pad).
+        A contact site (:data:`~exohand.hand.sites.POINTS`): which point of each finger
+        goes on its target; or one per finger (:func:`sites`: the fingers a dict does not
+        name take the pad).
     obstacle : exohand.grasp object, optional
         An object the fingers' links must not enter (any shape with a ``collision_geometry()``:
         its coal shape is what placo collides, the same one the grasp planner checks); the

@@ -2,9 +2,12 @@
 
 A finger touches an object at one of its sites: ``"tip"`` (the centre of the fingertip's end
 sphere: a point the IK places, not skin), ``"pad"`` (the pulp, the palmar skin of the distal
-phalanx) or ``"side"`` (the distal phalanx's radial skin, where a lateral pinch's thumb
-presses; exohand's index and middle fingers). A grasp names one site for every finger or one
-per finger (a lateral pinch: the thumb's pad, the index finger's side).
+phalanx), the pulp's other sites ``"pad_distal"``, ``"pad_radial"`` and ``"pad_ulnar"``
+(its skin tilted towards the tip or rolled towards either side,
+:data:`~exohand.hand.anthropometry.PULP_SITES`: the pulp is a patch, and it touches where it
+faces the surface) or ``"side"`` (the distal phalanx's radial skin, where a lateral pinch's
+thumb presses; exohand's index and middle fingers). A grasp names one site for every finger or
+one per finger (a lateral pinch: the thumb's pad, the index finger's side).
 """
 
 from __future__ import annotations
@@ -13,10 +16,12 @@ from collections.abc import Mapping
 
 from .._validate import check_name
 from ..errors import InvalidInputError
+from .anthropometry import PULP_SITES
 
-__all__ = ["POINTS", "point_of", "site_frame", "sites"]
+__all__ = ["POINTS", "PULP", "point_of", "site_frame", "sites"]
 
-POINTS = ("tip", "pad", "side")  # a finger's contact sites (``side``: index and middle only)
+PULP = ("pad", *PULP_SITES)  # the pulp's sites: the pad first
+POINTS = ("tip", *PULP, "side")  # a finger's contact sites (``side``: index and middle only)
 
 
 def point_of(point: str | Mapping[str, str], finger: str) -> str:
@@ -25,8 +30,8 @@ def point_of(point: str | Mapping[str, str], finger: str) -> str:
     Parameters
     ----------
     point : str or mapping of str to str
-        ``"tip"``, ``"pad"`` or ``"side"``, or a mapping finger name → one of them (a lateral
-        pinch: the thumb's pad against the index finger's side).
+        One of :data:`POINTS` for every finger, or a mapping finger name → one of them (a
+        lateral pinch: the thumb's pad against the index finger's side).
     finger : str
         The finger asked about.
     """
@@ -44,13 +49,13 @@ def point_of(point: str | Mapping[str, str], finger: str) -> str:
 def sites(hand, point) -> str | dict[str, str]:
     """A grasp's contact site per finger of ``hand``, checked: ``point`` itself if it is one site.
 
-    ``point``: ``"pad"``, ``"tip"`` or ``"side"`` for every finger, or a mapping finger → site
+    ``point``: one of :data:`POINTS` for every finger, or a mapping finger → site
     (the IK holds every finger of the hand: the ones the mapping does not name, which do not
     touch, take the pad). A site a finger does not have (the thumb's side) is a ModelError.
     """
     if isinstance(point, str):
         check_name(point, POINTS, "point")
-        if point == "side":
+        if point not in ("tip", "pad"):  # a site a finger may lack (a ModelError)
             for name in hand.finger_names:
                 hand.finger(name)._point(point)
         return point
@@ -70,5 +75,5 @@ def sites(hand, point) -> str | dict[str, str]:
 
 
 def site_frame(finger, site: str) -> str:
-    """The name of ``finger``'s frame for contact site ``site`` (pad, tip or side)."""
+    """The name of ``finger``'s frame for contact site ``site`` (one of :data:`POINTS`)."""
     return finger.model.frames[finger._point(site)[0]].name

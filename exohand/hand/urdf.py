@@ -142,6 +142,15 @@ def _finger_body(g: FingerGeometry, *, fixed: Mapping[str, float] | None = None)
         "  </joint>",
         f'  <link name="{g.name}_pad"/>',
     ]
+    for site, xyz in g.pulp_positions.items():  # the pulp's other contact sites
+        lines += [
+            f'  <joint name="{g.name}_{site}_joint" type="fixed">',
+            f'    <parent link="{parent}"/>',
+            f'    <child link="{g.name}_{site}"/>',
+            f'    <origin xyz="{_v(xyz)}" rpy="0 0 0"/>',
+            "  </joint>",
+            f'  <link name="{g.name}_{site}"/>',
+        ]
     if g.side_position is not None:  # the lateral pinch's contact site (the radial side)
         lines += [
             f'  <joint name="{g.name}_side_joint" type="fixed">',

@@ -18,6 +18,8 @@ from ..hand.anthropometry import (
     DEFAULT_HAND_BREADTH,
     DEFAULT_HAND_LENGTH,
     FINGERS,
+    PAD_PITCH_DEG,
+    PAD_ROLL_DEG,
     FingerGeometry,
     hand_geometry,
 )
@@ -119,8 +121,12 @@ def urdf_readme(geometries: dict[str, FingerGeometry], exos: dict | None = None)
         "inside its limits. With the exo joints held, the loops determine every finger joint.",
         "`exohand.exo.loops.ClosedLoopModel` closes them numerically (all loops of",
         "`hand_exo.urdf` at once). `<finger>_pad` is the finger pad: on the palmar skin of the",
-        "distal phalanx, where a finger touches things; `<finger>_side` (index and middle) its",
-        "radial skin, where a lateral (key) pinch's thumb presses.",
+        "distal phalanx, where a finger touches things; `<finger>_pad_distal`, `_pad_radial`",
+        f"and `_pad_ulnar` the rest of the pulp (its skin tilted {PAD_PITCH_DEG:g}° towards the",
+        f"tip, rolled {PAD_ROLL_DEG:g}° to either side: the grasp search touches with whichever",
+        "faces the surface);",
+        "`<finger>_side` (index and middle) its radial skin, where a lateral (key) pinch's",
+        "thumb presses. These frames carry no mass.",
         *(line for j, v in braced.items() for line in (
             "",
             f"**The brace.** The thumb module braces `{j}` at {math.degrees(v):g}° "
@@ -163,5 +169,6 @@ def _readme_row(model: str, root: str, geos: list[FingerGeometry]) -> str:
 
 
 def _frames(g: FingerGeometry) -> tuple[str, ...]:
-    """A finger's named frames (suffixes): the side site where it has one."""
-    return ("base", "distal", "tip", "pad") + (("side",) if g.side_position is not None else ())
+    """A finger's named frames (suffixes): the pulp's sites, the side site where it has one."""
+    return (("base", "distal", "tip", "pad", *g.pulp_positions)
+            + (("side",) if g.side_position is not None else ()))
