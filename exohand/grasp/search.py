@@ -137,15 +137,15 @@ class GraspIK:
         check, :data:`~exohand.grasp.planner.SOFT_TISSUE`): its core, the phalanx's shapes
         that much (plus ``margin``, less :data:`_CORE_SLACK`) thinner, is kept ``margin``
         off the object.
+    pulp : bool
+        Also build the tasks of the pulp's other sites (:data:`~exohand.hand.sites.PULP`) of
+        every finger that touches with its pad, so that :meth:`solve` can touch with any.
 
     Attributes
     ----------
     retaken_steps : int
         Steps taken again with every pair in the collision constraint, over every solve so
         far (:func:`exohand.hand.hand_ik.retaken_step`; for tests and benchmarks).
-    pulp : bool
-        Also build the tasks of the pulp's other sites (:data:`~exohand.hand.sites.PULP`) of
-        every finger that touches with its pad, so that :meth:`solve` can touch with any.
     """
 
     def __init__(self, hand, obj, *, point: str = "pad", palm: bool = False,

@@ -113,12 +113,11 @@ class Finger:
                            else _Chain.from_model(self._model, self._pad))
         self._side_chain = (None if self._side is None
                             else _Chain.from_model(self._model, self._side))
-        # The pulp's other sites (exohand's fingers: PULP_SITES), where the model has them.
-        self._pulp = {}
-        for site in PULP_SITES:
-            if self._model.existFrame(f"{name}_{site}"):
-                fid = self._frame_id(f"{name}_{site}")
-                self._pulp[site] = (fid, _Chain.from_model(self._model, fid))
+        # The pulp's other sites (exohand's fingers: PULP_SITES), where the model has them;
+        # each one's chain built when first asked for (≈ 0.1 ms each: most uses never ask)
+        self._pulp = {site: self._frame_id(f"{name}_{site}") for site in PULP_SITES
+                      if self._model.existFrame(f"{name}_{site}")}
+        self._pulp_chains: dict = {}
         self._flexion = self._flexion_indices()
         T = np.eye(4) if T_hand_base is None else rigid_transform(T_hand_base, "T_hand_base")
         self._T_hand_base = T.copy()
@@ -467,7 +466,11 @@ class Finger:
                 raise ModelError(f"'{self._name}' has no {point} contact site (a "
                                  f"'{self._name}_{point}' frame on its distal phalanx): "
                                  f"exohand's fingers have one; use 'pad' or 'tip'")
-            return self._pulp[point]
+            chain = self._pulp_chains.get(point)
+            if chain is None:
+                chain = self._pulp_chains[point] = _Chain.from_model(self._model,
+                                                                     self._pulp[point])
+            return self._pulp[point], chain
         raise InvalidInputError(f"unknown point {point!r}; expected one of: tip, pad, side, "
                                 f"{', '.join(PULP_SITES)}")
 
