@@ -4,19 +4,23 @@
 8 candidates) with more candidates or a subset: every object of
 :func:`~exohand.grasp.sweep.sweep_objects` (the shipped set and spheres, cylinders and boxes
 of 20, 50 and 80 mm) × every grasp type × (through the exo, bare hand), the pose searched, a
-fixed mass; prints the markdown tables and the wall time. Seeded (seed 0), on a process pool
-of ``--workers`` processes.
+fixed mass; prints the markdown tables and the wall time. Seeded (``--seed``, default 0), on a
+process pool of ``--workers`` processes.
 
     python benchmarks/grasp_sweep.py [--samples 24] [--mass 0.03] [--workers 2] [--types ...]
-                                     [--objects ...] [--settings "S.CORE = False"]
+                                     [--objects ...] [--settings "S.CORE = False"] [--seed 0]
+                                     [--json OUT.json]
 
 ``--settings``: Python statements run in every worker before it plans, with ``S`` the module
-:mod:`exohand.grasp.search` (its switches: a change's "before").
+:mod:`exohand.grasp.search` (its switches: a change's "before"). ``--json``: also write the
+run as an ``exohand grasp-sweep`` result file, for ``benchmarks/compare_sweeps.py``
+(``--samples 8`` and every object and type: the docs page's sweep, with the settings).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -42,16 +46,24 @@ def main() -> None:
                         help="comma-separated object names (default: every one)")
     parser.add_argument("--settings", default="",
                         help='statements on S = exohand.grasp.search, e.g. "S.CORE = False"')
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", default="", help="also write the run to this JSON file")
     args = parser.parse_args()
     objects = sw.sweep_objects()
     if args.objects:
         objects = {n: o for n, o in objects.items() if n in args.objects.split(",")}
-    settings = {"samples": args.samples, "mass": args.mass, "mu": 0.8, "seed": 0}
+    settings = {"samples": args.samples, "mass": args.mass, "mu": 0.8, "seed": args.seed}
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers, initializer=_setting,
                              initargs=(args.settings,)) as pool:
         rows = sw.plan_sweep(objects, grasps=args.types.split(","), samples=args.samples,
-                             mass=args.mass, mu=0.8, seed=0, executor=pool)
+                             mass=args.mass, mu=0.8, seed=args.seed, executor=pool)
+    if args.json:
+        data = sw.to_json(rows, settings)
+        data["wall_s"] = time.perf_counter() - t0
+        data["settings_code"] = args.settings
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(data, fh, indent=1)
     if args.settings:
         print(f"settings: {args.settings}\n")
     print(sw.markdown(rows, settings))

@@ -192,19 +192,25 @@ def exo_lateral(hand):
 def test_through_the_exo_the_side_site_sets_the_capacity(hand, exo_lateral):
     hx, obj, plans = exo_lateral
     assert len(plans) == 3, plans.why  # benchmarks/lateral_agreement.py's 50 mm rows
+    index_binds = 0
     for plan in plans:
         options = {"com": obj.com, "gravity": plan.gravity, "hand_exo": hx, "q": plan.q,
                    "T_hand_object": plan.T_hand_object}
         at_side = grasp.capacity(plan.contacts, point=plan.sites, **options)
         assert at_side.mass == plan.capacity.mass  # the plan's own, recomputed
-        # the SEA limits bind: the index's Jacobian at its pad is another capacity
         at_pad = grasp.capacity(plan.contacts, point="pad", **options)
-        assert abs(at_pad.mass - at_side.mass) > 1e-3 * at_side.mass
+        if any(b.startswith("torque limit of index_exo") for b in at_side.binding):
+            # an index drive's limit binds: the index's Jacobian at its pad is another capacity
+            index_binds += 1
+            assert abs(at_pad.mass - at_side.mass) > 1e-3 * at_side.mass
+        else:  # only the thumb's drives and the cones bind: the index's site does not matter
+            assert abs(at_pad.mass - at_side.mass) < 1e-6 * at_side.mass
+    assert index_binds >= 1  # (the third plan: the index's MCP ab/ad drive)
 
 
 def test_mujoco_holds_a_lateral_plan_below_its_claim(hand, exo_lateral):
     hx, obj, plans = exo_lateral
-    plan = plans[-1]  # 37.7 g claimed: it agrees (benchmarks/lateral_agreement.py)
+    plan = plans[-1]  # 120.6 g claimed: it agrees (benchmarks/lateral_agreement.py)
     check = grasp.check_grasp(plan, obj, hand=hand, hand_exo=hx, mass=0.9 * plan.capacity.mass)
     assert check.held, check
 

@@ -174,8 +174,15 @@ _CROSSING_START = {
 }
 
 
-def _crossing_solve(hand, box, retake: bool, monkeypatch):
+_SHIPPED = (S._AIM_STEP, S.OPPOSE)
+
+
+def _crossing_solve(hand, box, retake: bool, monkeypatch, trust: bool = False):
     monkeypatch.setattr(H, "RETAKE", retake)
+    # the case was recorded before phase one's trust region and the pinch's chord (tenth
+    # pass), with full-length steps: the retake is tested on those
+    monkeypatch.setattr(S, "_AIM_STEP", _SHIPPED[0] if trust else None)
+    monkeypatch.setattr(S, "OPPOSE", _SHIPPED[1] if trust else False)
     ik = S.GraspIK(hand, box, point="pad", soft_tissue=P.SOFT_TISSUE)
     held = P._held(hand, ("thumb", "index"), None)
     q0 = {f: np.array(v) for f, v in _CROSSING_START["q"].items()}
@@ -194,6 +201,9 @@ def test_a_step_through_a_link_it_did_not_see_is_taken_again(hand, box, monkeypa
                              soft_tissue=P.SOFT_TISSUE)
     q = {**sol.q, "middle": np.zeros(4)}
     assert checker.links_clear(q)
+    # with the shipped search's shorter steps the same start does not jump through the link
+    ik, sol = _crossing_solve(hand, box, False, monkeypatch, trust=True)
+    assert not sol.failed
 
 
 def test_a_step_whose_qp_is_feasible_is_not_changed_by_the_retake(hand, box, setup,

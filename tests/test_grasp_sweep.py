@@ -43,11 +43,11 @@ def test_a_sweep_cell_is_the_planners_own_answer(hand):
     assert s == settings and {k: (c.kept, c.capacity) for k, c in back.items()} == {
         k: (c.kept, c.capacity) for k, c in rows.items()}
     text = sw.markdown(back, s)
-    box = rows["box_20mm", "palmar_pinch", "bare"]
-    # (the pad alone found none on the box; a pulp site rolled to its side does)
-    assert box.kept >= 1
-    assert "| golf_ball | " in text
-    assert f"| box_20mm | {box.kept} ({1e3 * box.capacity:.0f} g) |" in text
+    golf = rows["golf_ball", "palmar_pinch", "bare"]
+    # a cell with plans, and one without (the box: no palmar pinch in two candidates)
+    assert f"| golf_ball | {golf.kept} ({1e3 * golf.capacity:.0f} g) |" in text
+    assert rows["box_20mm", "palmar_pinch", "bare"].kept == 0
+    assert "| box_20mm | 0 |" in text
     assert "two types or more: 0 of 2" in text
 
 

@@ -10,7 +10,11 @@ object. One ``placo.KinematicsSolver`` on the hand's URDF plus the object as a l
 position task, so that a target stays on the object while it moves):
 
 * each touching finger's pad on the object's surface point nearest it, re-aimed every step
-  (the pads slide over the surface);
+  (the pads slide over the surface); a two-finger pinch's pads (with :data:`OPPOSE`) on the
+  ends of one chord of the object instead — through the middle of their nearest points, along
+  the bisector of the two inward normals (:func:`_chord`) — so that they close across the
+  object from each other: each on its own nearest point, a pen's pads ended 14-100 mm apart
+  along its axis, out of each other's friction cones;
 * its ``<finger>_pad_in`` point (10 mm off the pad on its palmar side) on that point's inward
   normal line, pulled onto a cone of ``facing`` about it — the pad faces the surface;
 * a palm-opposed grasp also puts a point of the palm's palmar face on the surface that way;
@@ -30,8 +34,11 @@ every task until the contacts are within 0.1 mm and the pads within 1° of their
 or neither the largest gap nor the largest facing error shrank by 1 % over 20 steps (it
 stalled: the limits, the collision constraint and the tasks balance; before this rule 32-34 %
 of phase ones ran to the 200-step cap, ``python benchmarks/grasp_ik_iterations.py``), or the
-posture stops moving; then, the object pinned where phase one left it, the contacts alone until
-they are on the surface (:data:`POSITION_TOL`) or stop getting nearer. A palm grasp's object is
+posture stops moving; each contact aimed at most :data:`_AIM_STEP` from where it is (a trust
+region: from an opened preshape 45 mm off a pen, one step carried the pen 38 mm and the pads
+through it, onto its far side); then, the object pinned where phase one left it, the contacts
+alone until they are on the surface (:data:`POSITION_TOL`) or stop getting nearer, each on its
+own nearest point. A palm grasp's object is
 laid on the palm's face exactly before phase two (the pinned object cannot close phase one's
 last gap there); its palm contact is where the face touches it. The exoskeleton is not in this
 IK (its closed loops are not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and
@@ -75,6 +82,9 @@ STALL_ONE = True  # phase one ends when it stalls too
 PALM_REST = True  # a palm grasp's object laid on the palm's face exactly before phase two
 CORE = True  # the touching phalanges' cores kept off the object (:func:`_cores`)
 PULP_SEARCH = True  # a pad touches with its pulp's best-facing site (:meth:`GraspIK.solve`)
+OPPOSE = True  # a two-finger pinch's pads aimed at the ends of a chord (module docstring)
+_AIM_STEP = 0.01  # [m] phase one aims a contact at most this far from where it is
+_TRACE_STEPS, _TRACE_TOL = 64, 1e-9  # sphere-tracing steps, and [m] how near counts as a hit
 _CORE, _CORE_SLACK = "_core", 1e-4  # the core links' suffix; [m] kept below the allowance (the
 # collision constraint is linearised per step)
 
@@ -221,6 +231,8 @@ class GraspIK:
         self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
         self._inward_length = H.INWARD
         self._obstacle = H.OBSTACLE
+        V = obj.surface_mesh()[0]  # (a ray started this far out is outside the object)
+        self._reach = 2.0 * float(np.max(np.linalg.norm(V - V.mean(axis=0), axis=1))) + 1e-3
         self._pos, self._inw = {}, {}  # the tasks of each contact's site in this solve
         self._site_tasks = {}  # (contact, site) -> (frame, inward frame, position, direction)
         names = list(hand.finger_names) + ([PALM_FRAME] if self._palm else [])
@@ -363,6 +375,10 @@ class GraspIK:
         L = self._inward_length
 
         active = list(names)  # the contacts aimed (phase two: the palm's is exact, below)
+        # A two-finger pinch's pads are aimed at a chord's ends in phase one (OPPOSE): each at
+        # its own nearest point left a pen's pads 14-100 mm apart along its axis, not in force
+        # closure.
+        across = [fingers[1]] if OPPOSE and len(fingers) == 2 and not self._palm else []
 
         def aim():
             Tob = robot.get_T_world_frame(self._obstacle)
@@ -373,6 +389,20 @@ class GraspIK:
             for n in active:
                 here = R.T @ (robot.get_T_world_frame(frames[n])[:3, 3] - t)
                 p, nrm = self._obj.closest(here)
+                out[n] = (p, nrm, here)
+            if across and phase_one[0]:
+                # the chord through the middle of the two nearest points along the bisector
+                # of their inward normals (the first's, and the reverse of the second's): the
+                # first pad aimed where it enters, the second where it leaves. An antipodal
+                # pair (normals along their chord) is where both targets stay put.
+                (p0, n0, h0), (p1, n1, h1) = out[fingers[0]], out[fingers[1]]
+                axis = n0 - n1
+                size = float(np.linalg.norm(axis))
+                hit = (_chord(self._obj, 0.5 * (p0 + p1), axis / size, self._reach)
+                       if size > 1e-6 else None)
+                if hit is not None:
+                    out[fingers[0]], out[fingers[1]] = (*hit[0], h0), (*hit[1], h1)
+            for n, (p, nrm, here) in out.items():
                 u = R.T @ (robot.get_T_world_frame(inwards[n])[:3, 3]
                            - robot.get_T_world_frame(frames[n])[:3, 3]) / L
                 d = nrm
@@ -383,9 +413,13 @@ class GraspIK:
                         d = u
                     elif np.linalg.norm(w) > 1e-12:
                         d = cos_f * nrm + sin_f * w / np.linalg.norm(w)
+                if phase_one[0] and _AIM_STEP is not None:  # phase one: a trust region
+                    gap = p - here
+                    size = float(np.linalg.norm(gap))
+                    if size > _AIM_STEP:
+                        p = here + gap * (_AIM_STEP / size)
                 self._pos[n].target = p
                 self._inw[n].target = p + L * d
-                out[n] = (p, nrm, here)
             return out
 
         for n, task in self._pos.items():
@@ -393,6 +427,7 @@ class GraspIK:
         for n, task in self._inw.items():
             task.configure(f"{n}_direction", "soft", _INWARD_WEIGHT if n in names else 0.0)
         failed, its = False, [0, 0]
+        phase_one = [True]  # (the pinch's chord and the trust region: phase one only)
         try:
             its[0] = self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
             if choose and self._face_with_pulp(used, fingers):
@@ -413,6 +448,7 @@ class GraspIK:
                 active.remove(PALM_FRAME)
                 self._pos[PALM_FRAME].configure(f"{PALM_FRAME}_position", "soft", 0.0)
                 self._inw[PALM_FRAME].configure(f"{PALM_FRAME}_direction", "soft", 0.0)
+            phase_one[0] = False
             self._anchor.T_world_frame = np.array(robot.get_T_world_frame(self._obstacle))
             self._anchor.configure("object_anchor", "soft", _PIN_WEIGHT)
             for n, task in self._inw.items():
@@ -421,6 +457,7 @@ class GraspIK:
             its[1] = self._iterate(aim, max_iterations, names=names)
         except RuntimeError:  # placo's QP failed: a start it cannot push out of a collision
             failed = True
+        phase_one[0] = False
         if failed:  # where the solve stopped may be far off: report the start's contacts
             q = np.array(robot.state.q, dtype=float)
             q[self._iq:self._iq + 3] = T0[:3, 3]
@@ -537,6 +574,38 @@ class GraspIK:
                 return it
             last = q
         return max_iterations
+
+
+def _chord(obj, c, n, reach: float) -> tuple | None:
+    """Where the line through ``c`` along the unit ``n`` enters and leaves ``obj``.
+
+    Object frame [m]. Sphere tracing from ``reach`` beyond ``c`` either way (outside the
+    object when ``reach`` is at least its diameter): outside, the signed distance is a step
+    that cannot cross the surface, so each end converges on the first surface point along
+    the line from its side (a non-convex object: its first entry and last exit), to
+    :data:`_TRACE_TOL`. Written here: coal's distance queries have no ray cast.
+
+    Returns
+    -------
+    tuple or None
+        ((entry, inward normal), (exit, inward normal)), the points on the surface
+        (``obj.closest`` of the traced ones); None if the line misses the object or an end
+        takes more than :data:`_TRACE_STEPS` steps (a line grazing it).
+    """
+    ends = []
+    for sign in (-1.0, 1.0):
+        x = c + sign * reach * n
+        for _ in range(_TRACE_STEPS):
+            d = obj.signed_distance(x)
+            if d <= _TRACE_TOL:
+                break
+            x = x - sign * d * n
+            if sign * float((x - c) @ n) < 0.0:  # past the middle: the line misses it
+                return None
+        else:
+            return None
+        ends.append(obj.closest(x))
+    return ends[0], ends[1]
 
 
 def _angle(a, b) -> float:
