@@ -437,6 +437,16 @@ def t_mesh(rng):
         kw = variant(rng, good, bad, 0.3)
         return Call(grasp.Mesh, (kw.pop("vertices"), kw.pop("faces")), kw)
     mesh = cube_mesh()
+    if which == 2 and rng.random() < 0.5:  # its convex pieces (a convex mesh: itself)
+        return Call(mesh.convex_pieces, ())
+    if which == 2:  # the side of a shape that coal's distance gives unsigned
+        from exohand.grasp.collisions import signed_gap
+
+        good = {"obj": mesh, "T": pose(rng, 0.02), "distance": num(rng, -0.01, 0.05),
+                "point": vec(rng, 3, -0.05, 0.05)}
+        bad = {"obj": ["mug", None], "T": [2 * np.eye(4), "T", np.eye(3)],
+               "distance": [NAN, "d", 1e9], "point": [[0, 0], "p"]}
+        return Call(signed_gap, (), variant(rng, good, bad, 0.6))
     p = vec(rng, 3, -0.05, 0.05) if rng.random() < 0.9 else pick(rng, [1e4, 0, 0], CUBE_V[0],
                                                                   np.zeros(3))
     return Call(pick(rng, mesh.closest, mesh.signed_distance), (p,))

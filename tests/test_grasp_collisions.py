@@ -129,3 +129,61 @@ def test_couplings_are_checked(hand):
     with pytest.raises(eh.InvalidInputError, match="both held and coupled"):
         ik.touch(surface, ("index",), couplings={"index_dip": ("index_pip", 0.67, 0.0)},
                  held={"index_dip": 0.0})
+
+
+def _l_block(a: float = 0.06) -> eh.grasp.Mesh:
+    """A thick L-shaped prism (non-convex: a BVH of triangles): arms 2.5 a long, a wide and tall."""
+    outline = a * np.array([[0, 0], [2.5, 0], [2.5, 1], [1, 1], [1, 2.5], [0, 2.5]])
+    n = len(outline)
+    V = np.vstack([np.c_[outline, np.zeros(n)], np.c_[outline, np.full(n, a)]])
+    caps = [(0, 1, 2), (0, 2, 3), (0, 3, 4), (0, 4, 5)]  # a fan from the reflex corner's
+    F = [(a, c, b) for a, b, c in caps] + [(a + n, b + n, c + n) for a, b, c in caps]
+    for i in range(n):  # the sides, outward
+        j = (i + 1) % n
+        F += [(i, j, j + n), (i, j + n, i + n)]
+    return eh.grasp.Mesh(V, np.array(F), mass=0.5)
+
+
+def test_a_link_wholly_inside_a_non_convex_mesh_penetrates_it(hand):
+    """The BVH's distance has no inside; the checks take the side from the mesh's own query."""
+    block = _l_block()
+    assert not block.convex and not block.collision_signed
+    checks = HandCollisions(hand, block, np.eye(4), ("index", "thumb"))
+    q = {f: np.zeros(len(hand.finger(f).joint_names)) for f in hand.finger_names}
+    checks.pose_links(q)
+    labels = [checks._pairs[k][1] for k in checks._object_pairs]
+    j = labels.index("index_intermediate_0")
+    link = checks._gdata.oMg[checks._spheres[checks._object_pairs[j]][0]]
+    T = np.eye(4)
+    T[:3, :3] = link.rotation  # the arm along the link, whatever its axis
+    T[:3, 3] = link.translation - link.rotation @ [0.03, 0.1, 0.03]  # its centre in the arm
+    gaps, normals = checks.object_gaps(T)
+    raw = pin.computeDistance(checks._geom, checks._gdata, checks._object_pairs[j])
+    assert raw.min_distance > 0.005  # coal: apart from the triangles (no inside)
+    assert gaps[j] == pytest.approx(-raw.min_distance, abs=1e-12)  # the sign flipped alone
+    assert np.allclose(normals[j], -np.asarray(raw.normal))  # out through the nearest face
+    d, reason = checks.clearance(q)
+    assert d < 0.0 and reason == "a hand link penetrates the object"
+    # far off, every gap is coal's own distance, positive
+    T[:3, 3] += [0.0, 0.0, 0.5]
+    gaps, _ = checks.object_gaps(T)
+    assert (gaps > 0.2).all()
+
+
+def test_the_palm_wholly_inside_a_non_convex_mesh_reads_a_negative_distance(hand):
+    """The pose search's palm distance takes its side from the mesh too (palm-opposed types)."""
+    import coal
+
+    from exohand.grasp.search import _Palm
+
+    palm, block = _Palm(hand), _l_block(0.1)  # the palm's box: 85 x 19 x 63 mm
+    centre = np.asarray(palm.placement.getTranslation())
+    R = np.eye(3)
+    inside = centre - np.array([0.125, 0.05, 0.05])  # the box centred in the arm along x
+    d, normal = palm.distance(block, inside, R)
+    raw = coal.distance(palm.shape, palm.placement, block.collision_geometry(),
+                        coal.Transform3s(R, inside), coal.DistanceRequest(),
+                        coal.DistanceResult())
+    assert raw > 0.0 and d == pytest.approx(-raw, abs=1e-12)
+    d, _ = palm.distance(block, inside + [0.0, 0.0, 0.5], R)
+    assert d > 0.3

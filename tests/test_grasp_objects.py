@@ -276,3 +276,76 @@ def test_zero_area_and_repeated_triangles_are_not_holes():
     np.testing.assert_array_equal(dirty.inertia, clean.inertia)
     with pytest.raises(eh.InvalidInputError, match="not watertight"):  # a real hole still is
         grasp.Mesh(ico.vertices, ico.faces[1:], mass=0.1)
+
+
+def _inside_convex(V, F, p, tol=1e-9) -> bool:
+    """Whether ``p`` is inside the convex polyhedron (V, F, outward faces): every face's plane."""
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    n = np.cross(B - A, C - A)
+    keep = np.linalg.norm(n, axis=1) > 1e-14  # (a degenerate triangle has no plane)
+    return bool((np.einsum("ij,ij->i", n[keep], p - A[keep]) <= tol).all())
+
+
+def test_a_non_convex_mesh_goes_to_mujoco_as_convex_pieces_that_keep_its_holes():
+    """The mug's CoACD pieces: convex, covering the solid, off it by at most 1.2 mm, and not
+    filling the cavity or the handle's hole (its hull, MuJoCo's own choice, fills both)."""
+    from exohand.grasp.physics import _spec
+
+    mug, egg = objects.load("mug"), objects.load("egg")
+    assert egg.convex_pieces() == ((egg.vertices, egg.faces),)  # a convex mesh: itself
+    pieces = mug.convex_pieces()
+    assert 2 <= len(pieces) <= 100
+    for V, F in pieces:
+        m = trimesh.Trimesh(V, F, process=False)
+        assert m.is_watertight and m.volume > 0.0
+        assert m.convex_hull.volume == pytest.approx(m.volume, rel=1e-6)  # convex
+    rng = np.random.default_rng(0)
+    lo, hi = mug.vertices.min(axis=0), mug.vertices.max(axis=0)
+    inside = [p for p in rng.uniform(lo, hi, size=(3000, 3)) if mug.signed_distance(p) < -1e-4]
+    assert len(inside) > 300
+    for p in inside:  # the union covers the solid
+        assert any(_inside_convex(V, F, p) for V, F in pieces)
+    worst = max(mug.signed_distance(p) for V, F in pieces
+                for p in trimesh.sample.sample_surface(trimesh.Trimesh(V, F), 300, seed=1)[0])
+    assert 0.0 < worst < 1.2e-3  # outside the mesh only where a piece bridges a concavity
+    hull = mug._mesh.convex_hull
+    d = OBJECTS["mug"]["dimensions"]
+    holes = [(0.0, 0.0, 0.5 * d["height_m"]),  # the cavity
+             (d["radius_m"] + d["handle_radius_m"] - d["handle_thickness_m"], 0.0,
+              0.5 * d["height_m"])]  # the handle's hole (its torus's centre)
+    for p in holes:
+        assert mug.signed_distance(p) > 0.004  # outside the solid, well clear of it
+        assert _inside_convex(np.asarray(hull.vertices), np.asarray(hull.faces), p)
+        assert not any(_inside_convex(V, F, p) for V, F in pieces)
+    # the physics check's model: one mesh geom per piece on the object's body
+    hand = eh.Hand.default()
+    model = _spec(hand, mug, [0.0, 0.0, -9.81], [grasp.Contact([0, 0, 0], [0, 0, 1], mu=0.5)]
+                  ).compile()
+    body = model.body("object").id
+    assert int((model.geom_bodyid == body).sum()) == len(pieces)
+
+
+def test_convex_pieces_are_kept_on_disk(tmp_path, monkeypatch):
+    """A second Mesh of the same triangles reads its pieces back instead of decomposing."""
+    import coacd
+
+    monkeypatch.setenv("EXOHAND_CACHE_DIR", str(tmp_path))
+    outline = 0.05 * np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]])  # an L prism
+    n = len(outline)
+    V = np.vstack([np.c_[outline, np.zeros(n)], np.c_[outline, np.full(n, 0.05)]])
+    F = [(0, 2, 1), (0, 3, 2), (0, 4, 3), (0, 5, 4), (6, 7, 8), (6, 8, 9), (6, 9, 10),
+         (6, 10, 11)]
+    for i in range(n):
+        j = (i + 1) % n
+        F += [(i, j, j + n), (i, j + n, i + n)]
+    first = grasp.Mesh(V, np.array(F), mass=0.1).convex_pieces()
+    assert len(first) >= 2 and len(list((tmp_path / "pieces").glob("*.npz"))) == 1
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("decomposed again")
+
+    monkeypatch.setattr(coacd, "run_coacd", refuse)
+    again = grasp.Mesh(V, np.array(F), mass=0.1).convex_pieces()
+    assert len(again) == len(first)
+    for (a, b), (c, d) in zip(first, again, strict=True):
+        assert np.array_equal(a, c) and np.array_equal(b, d)

@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-__all__ = ["HandCollisions", "urdf_configuration"]
+__all__ = ["HandCollisions", "signed_gap", "urdf_configuration"]
 
 
 class HandCollisions:
@@ -92,6 +92,12 @@ class HandCollisions:
                 self._pairs.append((a[1], f"{names[i]} / {names[j]}", 0.0))
         self._gdata = _fresh_queries(pin.GeometryData(geom))
         self._index = index
+        # a non-convex mesh collides as its triangles, whose distance has no inside: the side
+        # of a link that reads as apart is then asked of the object (signed_gap)
+        self._obj, self._T = (None if obj.collision_signed else obj), np.array(T, dtype=float)
+        if self._obj is not None:  # its box: a point outside it is outside, with no query
+            V = obj.surface_mesh()[0]
+            self._box = (V.min(axis=0), V.max(axis=0))
         self._object_sphere = (_bounding_sphere(geom.geometryObjects[index].geometry)
                                if index >= 0 else None)
         # the object pairs (in pair order), their link spheres' radii less what each may press
@@ -104,7 +110,18 @@ class HandCollisions:
     def move_object(self, T) -> None:
         """Put the object at ``T`` (hand frame) for the next :meth:`clearance`."""
         if self._index >= 0:
-            self._geom.geometryObjects[self._index].placement = self._pin.SE3(np.array(T))
+            self._T = np.array(T, dtype=float)
+            self._geom.geometryObjects[self._index].placement = self._pin.SE3(self._T)
+
+    def _signed(self, d: float, result) -> float:
+        """The distance of an object pair, negative where a link is wholly inside a mesh."""
+        if self._obj is None or d <= 0.0:
+            return d
+        T = self._T
+        p = T[:3, :3].T @ (np.asarray(result.getNearestPoint1()) - T[:3, 3])
+        if (p < self._box[0]).any() or (p > self._box[1]).any():
+            return d
+        return _signed_gap(self._obj, np.eye(4), d, p)
 
     def links_clear(self, q: dict, hand_exo=None) -> bool:
         """Whether no two links that must not touch (the object aside) overlap at ``q``."""
@@ -155,8 +172,14 @@ class HandCollisions:
         for j in wanted:
             k = pairs[j]
             r = pin.computeDistance(self._geom, self._gdata, k)
-            gaps[j] = float(r.min_distance) - self._pairs[k][2]
-            normals[j] = np.asarray(r.normal, dtype=float)
+            d = float(r.min_distance)
+            signed = self._signed(d, r)
+            if signed < 0.0 < d:  # wholly inside: out through the nearest surface
+                gaps[j] = min(signed - self._pairs[k][2], signed)
+                normals[j] = -np.asarray(r.normal, dtype=float)
+            else:
+                gaps[j] = d - self._pairs[k][2]
+                normals[j] = np.asarray(r.normal, dtype=float)
         return gaps, normals
 
     def __repr__(self) -> str:
@@ -173,12 +196,54 @@ class HandCollisions:
         worst = math.inf
         for k, (kind, _label, allowed) in enumerate(self._pairs):
             d = float(self._gdata.distanceResults[k].min_distance)
+            if kind == "object" and self._signed(d, self._gdata.distanceResults[k]) < 0.0 < d:
+                return -d, "a hand link penetrates the object"  # wholly inside a mesh
             if d < allowed:
                 if kind == "object":
                     return d, "a hand link penetrates the object"
                 return d, "exo modules collide" if kind == "exo" else "fingers collide"
             worst = min(worst, d - allowed)
         return worst, ""
+
+
+def signed_gap(obj, T, distance: float, point) -> float:
+    """The distance of a shape from ``obj`` that coal gives, with the sign it lacks [m].
+
+    Against a non-convex mesh (the BVH of its triangles: no inside) coal's distance is the
+    distance from the surface, positive also for a shape wholly inside the solid. A shape
+    that does not cross the surface lies wholly on one side of it, so the side of any one
+    of its points decides: ``point`` (hand frame; e.g. the shape's nearest point) inside the
+    object (:meth:`signed_distance` < 0) gives ``−distance`` — its sign exact, its size a
+    lower bound on how deep the shape is in. Objects whose collision shape is signed
+    (``obj.collision_signed``), and distances ≤ 0, are returned as they are.
+
+    Parameters
+    ----------
+    obj : GraspObject
+        The object.
+    T : ndarray, shape (4, 4)
+        The object's pose in the hand frame.
+    distance : float
+        coal's distance between the shape and ``obj.collision_geometry()`` [m].
+    point : ndarray, shape (3,)
+        A point of the shape, hand frame [m].
+    """
+    from .._validate import as_float, as_vector, instance, rigid_transform
+    from .objects import GraspObject
+
+    instance(obj, GraspObject, "obj", "a grasp object (Sphere, Cylinder, Box, Ellipsoid, "
+             "Capsule, Mesh)")
+    T = rigid_transform(T, "T")
+    distance = as_float(distance, "distance", "m", lo=-1e3, hi=1e3)
+    return _signed_gap(obj, T, distance, as_vector(point, 3, "point", "m"))
+
+
+def _signed_gap(obj, T, distance: float, point) -> float:
+    """:func:`signed_gap` on checked inputs (the checks' hot path)."""
+    if distance <= 0.0 or obj.collision_signed:
+        return distance
+    R, t = T[:3, :3], T[:3, 3]
+    return -distance if obj.signed_distance(R.T @ (point - t)) < 0.0 else distance
 
 
 _SPHERE_SLACK = 1e-9  # [m] taken off the spheres' distance: its rounding never makes it exceed

@@ -8,9 +8,12 @@ Every object — :class:`Sphere`, :class:`Cylinder`, :class:`Box`, :class:`Ellip
 * ``closest(p)`` → (the surface point nearest ``p``, the inward unit normal there) and
   ``signed_distance(p)`` (negative inside) for a point ``p`` in the object frame;
 * ``collision_geometry()``: its one coal shape (a primitive; a convex mesh as coal's convex
-  polytope, any other mesh as a BVH of its triangles, whose distance has no sign), built
+  polytope, any other mesh as a BVH of its triangles, whose distance has no sign:
+  ``collision_signed`` False, the checks then take the side from ``signed_distance``), built
   once and shared by everything that collides with it — the planner's Pinocchio collision
   checks and the IK's placo obstacle (:class:`exohand.hand.hand_ik.HandIK`);
+* ``Mesh.convex_pieces()``: the solid as convex pieces for MuJoCo, which collides a mesh by
+  its hull (a non-convex mesh: CoACD's decomposition);
 * ``surface_mesh()`` → (vertices, faces) for drawing and for MuJoCo;
 * ``spec(friction=...)`` → an :class:`exohand.types.ObjectSpec`, the object as plain data for
   a physics plant (MuJoCo's sizes: radii and half lengths); :func:`from_spec` builds the
@@ -41,8 +44,9 @@ from .._validate import as_array, as_float, as_vector, check_name, instance, rig
 from ..errors import InvalidInputError, ModelError
 from ..types import ObjectSpec
 
-__all__ = ["MAX_DENSITY", "MAX_FACES", "MAX_MASS", "MAX_SIZE", "Box", "Capsule", "Cylinder",
-           "Ellipsoid", "GraspObject", "Mesh", "Sphere", "from_spec", "load", "names"]
+__all__ = ["DECOMPOSITION", "MAX_DENSITY", "MAX_FACES", "MAX_MASS", "MAX_SIZE", "Box", "Capsule",
+           "Cylinder", "Ellipsoid", "GraspObject", "Mesh", "Sphere", "from_spec", "load", "names",
+           "pieces_cache_dir"]
 
 MAX_SIZE = 10.0  # [m] largest radius, length or edge: a grasped object, not a building
 MAX_DENSITY = 1e5  # [kg/m³] above osmium's 22 600 with room to spare
@@ -133,6 +137,17 @@ class GraspObject(abc.ABC):
     def collision_geometry(self):
         """The object's coal shape (built once: the same object on every call)."""
         return self._collision
+
+    @property
+    def collision_signed(self) -> bool:
+        """Whether coal's distance to :meth:`collision_geometry` is negative inside.
+
+        True for the primitives and a convex mesh; False for a non-convex mesh, whose shape
+        is the BVH of its triangles: a shape wholly inside reads as apart from them, so a
+        check that needs the side asks :meth:`signed_distance` of a point of that shape
+        (:func:`exohand.grasp.collisions.signed_gap`).
+        """
+        return True
 
     @functools.cached_property
     def _collision(self):
@@ -737,13 +752,52 @@ class Mesh(GraspObject):
         """Whether the mesh is convex (trimesh's test): it then collides as a polytope."""
         return bool(self._mesh.is_convex)
 
+    @property
+    def collision_signed(self) -> bool:
+        """Whether coal's distance to the collision shape has a sign: a convex mesh's does."""
+        return self.convex
+
+    def convex_pieces(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """The solid as convex pieces, for a physics engine that collides convex shapes only.
+
+        MuJoCo collides a mesh geom by its convex hull, which fills a mug's cavity and its
+        handle's hole; the physics check (:mod:`exohand.grasp.physics`) collides these pieces
+        instead, one mesh geom each. A convex mesh is its own one piece. A non-convex one is
+        decomposed by CoACD (Wei et al. 2022, ``coacd``; :data:`DECOMPOSITION`): each piece
+        the convex hull of a part of the surface, their union covering the solid and
+        exceeding it only where a piece's hull bridges a concave stretch — for the shipped
+        mug 48 pieces, at most 1.13 mm outside the mesh (99 % of their surface within
+        0.55 mm; ``tests/test_grasp_objects.py`` bounds it). The planner and the IK do not use
+        them: they collide the triangles themselves (exact, the sign from
+        :meth:`signed_distance`).
+
+        The decomposition takes seconds (the mug: 4.5–6.5 s on one core, CoACD remeshing
+        the solid at its fixed ``resolution`` first, so the time follows the shape's
+        complexity more than its faces' count); it is computed once per mesh and kept in
+        memory and on disk (:func:`pieces_cache_dir`, 120 kB for the mug), keyed by the
+        mesh's triangles, the settings and CoACD's version.
+
+        Returns
+        -------
+        tuple of (ndarray (n, 3), ndarray (k, 3))
+            Each piece's vertices [m, object frame] and outward faces.
+        """
+        return self._pieces
+
+    @functools.cached_property
+    def _pieces(self):
+        if self.convex:
+            return ((self.vertices, self.faces),)
+        return _decompose(self.vertices, self.faces)
+
     def _make_collision(self):
         # A convex mesh (the shipped egg) collides as coal's convex polytope of its own
         # vertices: GJK/EPA give a signed distance — the BVH's triangle soup has no inside, so
         # a link wholly inside it reads as a small positive gap — and a query is ≈ 6 µs
         # against the BVH's 50-70 µs (a capsule against the egg at 200 poses; where apart the
         # two agree to 4e-11 m). A non-convex mesh (the mug) collides as the BVH of its
-        # triangles (its insides unsigned: a limit of that shape, in the class's docs).
+        # triangles, exact where apart; its inside unsigned, which the checks correct
+        # (collisions.signed_gap: the side of a link's point from signed_distance).
         if not self.convex:
             return self._bvh
         hull = _bvh(self.vertices, self.faces)
@@ -752,6 +806,63 @@ class Mesh(GraspObject):
 
     def _make_surface(self):
         return self.vertices, self.faces
+
+
+# CoACD's settings for Mesh.convex_pieces, fixed on the mug's geometry before any physics
+# check on a decomposed mesh (how far the pieces' union reaches outside the mesh, sampled on
+# their surfaces): concavity 0.02 (CoACD's default 0.05: 24 pieces, 3.0 mm outside; 0.02: 48,
+# 1.13 mm; 0.01: 165, 0.66 mm, 12 s); its tree search and remeshing resolution lowered for
+# time (CoACD's defaults at 0.02: 41 pieces, 1.20 mm, 9.5 s; these: 48, 1.13 mm, 6.2 s); seed
+# 0, so that every run gets the same pieces (measured: bit-identical).
+DECOMPOSITION = {"threshold": 0.02, "mcts_iterations": 50, "resolution": 1000, "seed": 0}
+
+
+def pieces_cache_dir() -> Path:
+    """Where convex decompositions are kept: ``$EXOHAND_CACHE_DIR`` or ``~/.cache/exohand``."""
+    root = os.environ.get("EXOHAND_CACHE_DIR")
+    return Path(root) if root else Path.home() / ".cache" / "exohand"
+
+
+def _decompose(vertices, faces) -> tuple:
+    """CoACD's convex pieces of a closed mesh (from the disk cache when it has them)."""
+    import hashlib
+    from importlib.metadata import version
+
+    import coacd
+
+    V, F = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, np.int64)
+    key = hashlib.sha256(V.tobytes() + F.tobytes() + repr(
+        (sorted(DECOMPOSITION.items()), version("coacd"))).encode())
+    path = pieces_cache_dir() / "pieces" / f"{key.hexdigest()}.npz"
+    pieces = None
+    if path.is_file():
+        try:
+            with np.load(path) as z:
+                n = int(z["count"])
+                pieces = [(z[f"v{i}"], z[f"f{i}"]) for i in range(n)]
+        except (OSError, ValueError, KeyError):  # a damaged cache file: decompose again
+            pieces = None
+    if pieces is None:
+        coacd.set_log_level("error")
+        pieces = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64))
+                  for v, f in coacd.run_coacd(coacd.Mesh(V, F), **DECOMPOSITION)]
+        if not pieces:
+            raise ModelError("CoACD returned no convex pieces for this mesh")
+        try:  # a cache that cannot be written costs time only
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(tmp, count=len(pieces), **{f"v{i}": v for i, (v, _) in enumerate(pieces)},
+                     **{f"f{i}": f for i, (_, f) in enumerate(pieces)})
+            os.replace(tmp, path)
+        except OSError:
+            pass
+    out = []
+    for v, f in pieces:
+        v, f = np.array(v, dtype=float), np.array(f, dtype=np.int64)
+        v.setflags(write=False)
+        f.setflags(write=False)
+        out.append((v, f))
+    return tuple(out)
 
 
 def _bvh(vertices, faces):

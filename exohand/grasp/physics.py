@@ -80,9 +80,12 @@ very cone :mod:`.forces` plans inside (REFERENCE §9), so a planned soft contact
 MuJoCo's cone. The object's geom has friction 0 (MuJoCo takes the larger of two geoms' values,
 so each pulp's are the contact's); the other hand links touch it with the plan's largest μ.
 MuJoCo keeps its own shapes for the object: its sphere, cylinder, box, ellipsoid and capsule
-geoms are the primitives exactly; a :class:`~exohand.grasp.objects.Mesh` becomes a MuJoCo
-mesh, which MuJoCo collides by its **convex hull** (its rule for mesh geoms) — for a
-non-convex object (the mug's handle) the check is that hull's, said here rather than hidden.
+geoms are the primitives exactly; a :class:`~exohand.grasp.objects.Mesh` becomes one MuJoCo
+mesh geom per convex piece (:meth:`~exohand.grasp.objects.Mesh.convex_pieces`: a convex mesh
+is one; a non-convex one CoACD's decomposition), because MuJoCo collides a mesh geom by its
+convex hull, which would fill a mug's cavity and its handle's hole. The pieces' union exceeds
+a non-convex mesh where a piece bridges a concave stretch (the mug: ≤ 1.13 mm), so the check's
+object is that much fuller there than the planner's, whose links collide the triangles.
 """
 
 from __future__ import annotations
@@ -648,7 +651,7 @@ def _distal_link(model, hand, finger: str) -> str:
 
 
 def _shape(spec, geom, shape, mujoco) -> None:
-    """The object's MuJoCo geom: the primitive (sizes are half lengths), or a mesh (its hull)."""
+    """The object's MuJoCo geoms: the primitive (sizes are half lengths), or a mesh's pieces."""
     kind = type(shape).__name__
     if kind == "Sphere":
         geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius, 0.0, 0.0]
@@ -663,11 +666,16 @@ def _shape(spec, geom, shape, mujoco) -> None:
     elif kind == "Capsule":
         geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
         geom.size = [shape.radius, 0.5 * shape.length, 0.0]
-    else:
-        V, F = shape.surface_mesh()
-        spec.add_mesh(name="object_mesh", uservert=np.asarray(V, dtype=float).ravel().tolist(),
-                      userface=np.asarray(F, dtype=int).ravel().tolist())
-        geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, "object_mesh"
+    else:  # a mesh: its convex pieces (itself if convex), one mesh geom each
+        body = spec.body("object")
+        for i, (V, F) in enumerate(shape.convex_pieces()):
+            g = geom if i == 0 else body.add_geom(
+                name=f"object_{i}", contype=geom.contype, conaffinity=geom.conaffinity,
+                condim=geom.condim, friction=geom.friction, solref=geom.solref, mass=0.0)
+            spec.add_mesh(name=f"object_mesh_{i}",
+                          uservert=np.asarray(V, dtype=float).ravel().tolist(),
+                          userface=np.asarray(F, dtype=int).ravel().tolist())
+            g.type, g.meshname = mujoco.mjtGeom.mjGEOM_MESH, f"object_mesh_{i}"
 
 
 def _root(hand) -> str:

@@ -64,6 +64,7 @@ import numpy as np
 
 from ..errors import AssemblyError, InvalidInputError, ModelError
 from ..hand.sites import PULP, point_of, site_frame, sites
+from .collisions import _signed_gap
 
 __all__ = ["POSITION_TOL", "STEP_TOL", "GraspIK", "GraspIKResult"]
 
@@ -1156,8 +1157,12 @@ class _Palm:
         req.enable_signed_distance = True
         coal.distance(self.shape, self.placement, obj.collision_geometry(),
                       coal.Transform3s(R, c), req, res)
-        return (float(res.min_distance), np.asarray(res.normal, dtype=float),
-                np.asarray(res.getNearestPoint2(), dtype=float))
+        d, normal = float(res.min_distance), np.asarray(res.normal, dtype=float)
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, c
+        if _signed_gap(obj, T, d, np.asarray(res.getNearestPoint1())) < 0.0 < d:
+            d, normal = -d, -normal  # the palm wholly inside a non-convex mesh
+        return d, normal, np.asarray(res.getNearestPoint2(), dtype=float)
 
 
 def _damped_step(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:

@@ -1,0 +1,86 @@
+"""What a non-convex mesh's collisions cost: the sign checks and the convex pieces.
+
+The mug (the object set's non-convex mesh) collides in the planner as the BVH of its
+triangles, whose distance has no inside; :class:`~exohand.grasp.collisions.HandCollisions`
+takes a link's side from the mesh's own ``signed_distance`` (``collisions.signed_gap``).
+This script times ``HandCollisions.clearance`` with those checks and without them (the same
+object, the checks switched off on the instance), at a posture whose links sit round the mug,
+then CoACD's decomposition for MuJoCo (``Mesh.convex_pieces``) in a fresh cache folder, its
+read-back from that cache, and how far the pieces reach outside the mesh (sampled on their
+surfaces, seeded); last, the bare hand's lateral pinches of the mug (its mass set to 30 g;
+8 candidates, seed 0, μ = 0.8) checked in MuJoCo at 0.9× their claims, on the pieces and on
+the mug as one mesh geom (MuJoCo's hull, the check before the pieces):
+
+    python benchmarks/mesh_collisions.py
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+
+import numpy as np
+
+import exohand as eh
+from exohand.grasp import objects
+from exohand.grasp.collisions import HandCollisions
+
+
+def median_us(fn, calls: int = 300, warmup: int = 20) -> float:
+    for _ in range(warmup):
+        fn()
+    samples = []
+    for _ in range(calls):
+        t0 = time.perf_counter_ns()
+        fn()
+        samples.append(time.perf_counter_ns() - t0)
+    return statistics.median(samples) / 1e3
+
+
+def main() -> None:
+    import trimesh
+
+    hand = eh.Hand.default()
+    mug = objects.load("mug")
+    T = np.eye(4)
+    T[:3, 3] = [0.06, 0.07, 0.0]  # the mug beside the palm, the flexed fingers round it
+    checks = HandCollisions(hand, mug, T, ("thumb", "index"))
+    q = {f: np.full(len(hand.finger(f).joint_names), 0.3) for f in hand.finger_names}
+    for run in range(3):
+        signed = median_us(lambda: checks.clearance(q))
+        kept, checks._obj = checks._obj, None
+        unsigned = median_us(lambda: checks.clearance(q))
+        checks._obj = kept
+        print(f"run {run + 1}: clearance on the mug {signed:.0f} µs with the sign checks, "
+              f"{unsigned:.0f} µs without")
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["EXOHAND_CACHE_DIR"] = cache
+        t0 = time.perf_counter()
+        pieces = objects.load("mug").convex_pieces()
+        fresh = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        objects.load("mug").convex_pieces()
+        cached = time.perf_counter() - t0
+    outside = np.array([mug.signed_distance(p) for V, F in pieces for p in
+                        trimesh.sample.sample_surface(trimesh.Trimesh(V, F), 400, seed=0)[0]])
+    volume = sum(trimesh.Trimesh(V, F).volume for V, F in pieces)
+    print(f"convex pieces: {len(pieces)}, decomposed in {fresh:.1f} s, read back in "
+          f"{1e3 * cached:.0f} ms; outside the mesh at most {1e3 * outside.max():.2f} mm "
+          f"(99 % within {1e3 * np.quantile(outside, 0.99):.2f} mm); their volumes sum to "
+          f"{volume / mug.volume:.3f}x the mug's")
+    light = eh.grasp.Mesh(mug.vertices, mug.faces, mass=0.03, name="mug")
+    plans = eh.grasp.plan_grasps(hand, light, grasp="lateral", mu=0.8, samples=8, seed=0)
+    for shape in ("pieces", "hull"):
+        if shape == "hull":  # one mesh geom: MuJoCo collides its convex hull
+            light.__dict__["_pieces"] = ((light.vertices, light.faces),)
+        for k, plan in enumerate(plans, start=1):
+            check = eh.grasp.check_grasp(plan, light, hand=hand, mass=0.9 * plan.capacity.mass)
+            held = [d for d, trial in check.directions.items() if trial.success]
+            print(f"lateral plan {k} ({1e3 * plan.capacity.mass:.1f} g) on the {shape}: "
+                  f"{len(held)} of 6 trials held at 0.9x ({', '.join(held) or 'none'})")
+
+
+if __name__ == "__main__":
+    main()
