@@ -349,3 +349,36 @@ def test_convex_pieces_are_kept_on_disk(tmp_path, monkeypatch):
     assert len(again) == len(first)
     for (a, b), (c, d) in zip(first, again, strict=True):
         assert np.array_equal(a, c) and np.array_equal(b, d)
+
+
+def test_the_mug_ships_its_pieces(tmp_path, monkeypatch):
+    """load("mug") reads its convex pieces from the object set, CoACD never run."""
+    import coacd
+
+    from exohand.models.objects import FOLDER
+
+    monkeypatch.setenv("EXOHAND_CACHE_DIR", str(tmp_path))  # an empty cache
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("decomposed")
+
+    monkeypatch.setattr(coacd, "run_coacd", refuse)
+    mug = objects.load("mug")
+    pieces = mug.convex_pieces()
+    assert len(pieces) == 48
+    assert (FOLDER / "pieces" / objects._pieces_file(mug.vertices, mug.faces)).is_file()
+    assert not list(tmp_path.iterdir())  # nothing computed, nothing cached
+
+
+@pytest.mark.regeneration
+def test_the_shipped_pieces_are_what_coacd_gives(tmp_path, monkeypatch):
+    """write_shipped_pieces reruns CoACD (seeded): the same pieces as the shipped files."""
+    from exohand.models.objects import FOLDER
+
+    monkeypatch.setenv("EXOHAND_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(objects, "_read_pieces", lambda path: None)  # compute them anew
+    for path in objects.write_shipped_pieces(tmp_path / "pieces"):
+        with np.load(path) as new, np.load(FOLDER / "pieces" / path.name) as shipped:
+            assert sorted(new.files) == sorted(shipped.files)
+            for key in new.files:
+                assert np.array_equal(new[key], shipped[key]), key

@@ -46,7 +46,7 @@ from ..types import ObjectSpec
 
 __all__ = ["DECOMPOSITION", "MAX_DENSITY", "MAX_FACES", "MAX_MASS", "MAX_SIZE", "Box", "Capsule",
            "Cylinder", "Ellipsoid", "GraspObject", "Mesh", "Sphere", "from_spec", "load", "names",
-           "pieces_cache_dir"]
+           "pieces_cache_dir", "write_shipped_pieces"]
 
 MAX_SIZE = 10.0  # [m] largest radius, length or edge: a grasped object, not a building
 MAX_DENSITY = 1e5  # [kg/m³] above osmium's 22 600 with room to spare
@@ -775,7 +775,8 @@ class Mesh(GraspObject):
         the solid at its fixed ``resolution`` first, so the time follows the shape's
         complexity more than its faces' count); it is computed once per mesh and kept in
         memory and on disk (:func:`pieces_cache_dir`, 120 kB for the mug), keyed by the
-        mesh's triangles, the settings and CoACD's version.
+        mesh's triangles, the settings and CoACD's version. The object set's meshes ship
+        their pieces (:func:`write_shipped_pieces`), so ``load("mug")`` never waits for it.
 
         Returns
         -------
@@ -823,37 +824,60 @@ def pieces_cache_dir() -> Path:
     return Path(root) if root else Path.home() / ".cache" / "exohand"
 
 
-def _decompose(vertices, faces) -> tuple:
-    """CoACD's convex pieces of a closed mesh (from the disk cache when it has them)."""
+def _pieces_file(vertices, faces) -> str:
+    """The name of a mesh's pieces file: its triangles', the settings' and CoACD's hash."""
     import hashlib
     from importlib.metadata import version
-
-    import coacd
 
     V, F = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, np.int64)
     key = hashlib.sha256(V.tobytes() + F.tobytes() + repr(
         (sorted(DECOMPOSITION.items()), version("coacd"))).encode())
-    path = pieces_cache_dir() / "pieces" / f"{key.hexdigest()}.npz"
-    pieces = None
-    if path.is_file():
-        try:
-            with np.load(path) as z:
-                n = int(z["count"])
-                pieces = [(z[f"v{i}"], z[f"f{i}"]) for i in range(n)]
-        except (OSError, ValueError, KeyError):  # a damaged cache file: decompose again
-            pieces = None
+    return f"{key.hexdigest()}.npz"
+
+
+def _read_pieces(path: Path) -> list | None:
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as z:
+            return [(z[f"v{i}"], z[f"f{i}"]) for i in range(int(z["count"]))]
+    except (OSError, ValueError, KeyError):  # a damaged file: decompose again
+        return None
+
+
+def _write_pieces(path: Path, pieces) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # then renamed: no half-written file
+    np.savez(tmp, count=len(pieces), **{f"v{i}": v for i, (v, _) in enumerate(pieces)},
+             **{f"f{i}": f for i, (_, f) in enumerate(pieces)})
+    os.replace(tmp, path)
+
+
+def _decompose(vertices, faces) -> tuple:
+    """CoACD's convex pieces of a closed mesh: shipped, cached, or computed (then cached).
+
+    The object set's non-convex meshes ship theirs (``exohand/models/objects/pieces``,
+    written by :func:`write_shipped_pieces`); any other mesh's are computed once and kept in
+    :func:`pieces_cache_dir`.
+    """
+    from ..models.objects import FOLDER
+
+    name = _pieces_file(vertices, faces)
+    pieces = _read_pieces(FOLDER / "pieces" / name)
     if pieces is None:
+        pieces = _read_pieces(pieces_cache_dir() / "pieces" / name)
+    if pieces is None:
+        import coacd
+
         coacd.set_log_level("error")
+        V, F = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces,
+                                                                                   np.int64)
         pieces = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64))
                   for v, f in coacd.run_coacd(coacd.Mesh(V, F), **DECOMPOSITION)]
         if not pieces:
             raise ModelError("CoACD returned no convex pieces for this mesh")
         try:  # a cache that cannot be written costs time only
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-            np.savez(tmp, count=len(pieces), **{f"v{i}": v for i, (v, _) in enumerate(pieces)},
-                     **{f"f{i}": f for i, (_, f) in enumerate(pieces)})
-            os.replace(tmp, path)
+            _write_pieces(pieces_cache_dir() / "pieces" / name, pieces)
         except OSError:
             pass
     out = []
@@ -863,6 +887,30 @@ def _decompose(vertices, faces) -> tuple:
         f.setflags(write=False)
         out.append((v, f))
     return tuple(out)
+
+
+def write_shipped_pieces(out_dir: str | os.PathLike | None = None) -> list[Path]:
+    """Write the convex pieces of the object set's non-convex meshes; return the files.
+
+    Into ``out_dir`` (default: the object set's ``pieces`` folder), each named by its mesh's
+    hash (:meth:`Mesh.convex_pieces` finds it there). Run ``python -c "from
+    exohand.grasp.objects import write_shipped_pieces; write_shipped_pieces()"`` after
+    changing a mesh, :data:`DECOMPOSITION` or CoACD's version (a regeneration test checks).
+    """
+    from ..models.objects import FOLDER, OBJECTS
+
+    out = Path(FOLDER / "pieces" if out_dir is None else out_dir)
+    files = []
+    for name, spec in OBJECTS.items():
+        if "mesh" not in spec:
+            continue
+        mesh = load(name)
+        if mesh.convex:
+            continue
+        path = out / _pieces_file(mesh.vertices, mesh.faces)
+        _write_pieces(path, mesh.convex_pieces())
+        files.append(path)
+    return files
 
 
 def _bvh(vertices, faces):

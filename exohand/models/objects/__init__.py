@@ -8,7 +8,9 @@ its axis of symmetry. :func:`exohand.grasp.objects.load` builds the object from 
 
 The two mesh files are written by :func:`exohand.models.objects.meshes.write_meshes` (an egg as
 a revolved Hügelschäffer profile, a mug with a handle as a watertight union); a regeneration
-test rebuilds them and compares.
+test rebuilds them and compares. ``pieces/`` holds the non-convex mug's convex pieces for
+MuJoCo (CoACD's, by :func:`exohand.grasp.objects.write_shipped_pieces`; a regeneration test
+reruns it), named by the mesh's hash.
 """
 
 from __future__ import annotations
