@@ -39,7 +39,10 @@ seed). What it builds from the URDF:
   it changes nothing in the parameter table.
 
 The object arrives as plain data so that the plant imports nothing from ``grasp``: any object
-with the attributes of ``exohand.types.ObjectSpec`` will do (:func:`object_spec_fields`).
+with the attributes of ``exohand.types.ObjectSpec`` will do (:func:`object_spec_fields`). A
+``"mesh"`` object is one MuJoCo mesh geom, which MuJoCo collides by its convex hull: a
+non-convex mesh (the mug) is its hull here, unlike in the grasp layer's physics check, which
+collides its convex pieces (``grasp.Mesh.convex_pieces``; an ``ObjectSpec`` carries one file).
 
 Frames: the world is the hand frame (the ``hand`` link is fixed at the world origin), x
 distal, y palmar, z radial; ``gravity_hand`` is gravity in it [m/s²].
