@@ -5,11 +5,12 @@ triangles, whose distance has no inside; :class:`~exohand.grasp.collisions.HandC
 takes a link's side from the mesh's own ``signed_distance`` (``collisions.signed_gap``).
 This script times ``HandCollisions.clearance`` with those checks and without them (the same
 object, the checks switched off on the instance), at a posture whose links sit round the mug,
-then CoACD's decomposition for MuJoCo (``Mesh.convex_pieces``) in a fresh cache folder, its
-read-back from that cache, and how far the pieces reach outside the mesh (sampled on their
-surfaces, seeded); last, the bare hand's lateral pinches of the mug (its mass set to 30 g;
-8 candidates, seed 0, μ = 0.8) checked in MuJoCo at 0.9× their claims, on the pieces and on
-the mug as one mesh geom (MuJoCo's hull, the check before the pieces):
+then CoACD's decomposition for MuJoCo (``Mesh.convex_pieces``, run anew: the shipped file
+and the cache bypassed), the mug loaded again with its shipped pieces, and how far the pieces
+reach outside the mesh (sampled on their surfaces, seeded); last, the bare hand's lateral
+pinches of the mug (its mass set to 30 g; 8 candidates, seed 0, μ = 0.8) checked in MuJoCo at
+0.9× their claims, on the pieces and on the mug as one mesh geom (MuJoCo's hull, the check
+before the pieces):
 
     python benchmarks/mesh_collisions.py
 """
@@ -17,26 +18,15 @@ the mug as one mesh geom (MuJoCo's hull, the check before the pieces):
 from __future__ import annotations
 
 import os
-import statistics
 import tempfile
 import time
 
 import numpy as np
+from _timing import per_call_us  # benchmarks/ is on sys.path when run as a script
 
 import exohand as eh
 from exohand.grasp import objects
 from exohand.grasp.collisions import HandCollisions
-
-
-def median_us(fn, calls: int = 300, warmup: int = 20) -> float:
-    for _ in range(warmup):
-        fn()
-    samples = []
-    for _ in range(calls):
-        t0 = time.perf_counter_ns()
-        fn()
-        samples.append(time.perf_counter_ns() - t0)
-    return statistics.median(samples) / 1e3
 
 
 def main() -> None:
@@ -49,19 +39,22 @@ def main() -> None:
     checks = HandCollisions(hand, mug, T, ("thumb", "index"))
     q = {f: np.full(len(hand.finger(f).joint_names), 0.3) for f in hand.finger_names}
     for run in range(3):
-        signed = median_us(lambda: checks.clearance(q))
+        signed = per_call_us(lambda: checks.clearance(q), 300, warmup=20)
         kept, checks._obj = checks._obj, None
-        unsigned = median_us(lambda: checks.clearance(q))
+        unsigned = per_call_us(lambda: checks.clearance(q), 300, warmup=20)
         checks._obj = kept
         print(f"run {run + 1}: clearance on the mug {signed:.0f} µs with the sign checks, "
               f"{unsigned:.0f} µs without")
     with tempfile.TemporaryDirectory() as cache:
         os.environ["EXOHAND_CACHE_DIR"] = cache
+        shipped = objects._read_pieces
+        objects._read_pieces = lambda path: None  # neither the shipped file nor the cache
         t0 = time.perf_counter()
         pieces = objects.load("mug").convex_pieces()
         fresh = time.perf_counter() - t0
+        objects._read_pieces = shipped
         t0 = time.perf_counter()
-        objects.load("mug").convex_pieces()
+        objects.load("mug").convex_pieces()  # (from the object set's shipped file)
         cached = time.perf_counter() - t0
     outside = np.array([mug.signed_distance(p) for V, F in pieces for p in
                         trimesh.sample.sample_surface(trimesh.Trimesh(V, F), 400, seed=0)[0]])
