@@ -46,6 +46,7 @@ def main() -> None:
         print(f"run {run + 1}: clearance on the mug {signed:.0f} µs with the sign checks, "
               f"{unsigned:.0f} µs without")
     with tempfile.TemporaryDirectory() as cache:
+        before = os.environ.get("EXOHAND_CACHE_DIR")
         os.environ["EXOHAND_CACHE_DIR"] = cache
         shipped = objects._read_pieces
         objects._read_pieces = lambda path: None  # neither the shipped file nor the cache
@@ -56,6 +57,10 @@ def main() -> None:
         t0 = time.perf_counter()
         objects.load("mug").convex_pieces()  # (from the object set's shipped file)
         cached = time.perf_counter() - t0
+        if before is None:
+            del os.environ["EXOHAND_CACHE_DIR"]
+        else:
+            os.environ["EXOHAND_CACHE_DIR"] = before
     outside = np.array([mug.signed_distance(p) for V, F in pieces for p in
                         trimesh.sample.sample_surface(trimesh.Trimesh(V, F), 400, seed=0)[0]])
     volume = sum(trimesh.Trimesh(V, F).volume for V, F in pieces)
@@ -69,10 +74,13 @@ def main() -> None:
         if shape == "hull":  # one mesh geom: MuJoCo collides its convex hull
             light.__dict__["_pieces"] = ((light.vertices, light.faces),)
         for k, plan in enumerate(plans, start=1):
+            t0 = time.perf_counter()
             check = eh.grasp.check_grasp(plan, light, hand=hand, mass=0.9 * plan.capacity.mass)
+            took = time.perf_counter() - t0
             held = [d for d, trial in check.directions.items() if trial.success]
             print(f"lateral plan {k} ({1e3 * plan.capacity.mass:.1f} g) on the {shape}: "
-                  f"{len(held)} of 6 trials held at 0.9x ({', '.join(held) or 'none'})")
+                  f"{len(held)} of 6 trials held at 0.9x ({', '.join(held) or 'none'}); "
+                  f"check_grasp {took:.2f} s")
 
 
 if __name__ == "__main__":

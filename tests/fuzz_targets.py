@@ -410,10 +410,18 @@ def cube_mesh() -> grasp.Mesh:
     return grasp.Mesh(CUBE_V, CUBE_F, mass=0.05)
 
 
+@functools.cache
+def l_mesh() -> grasp.Mesh:
+    from tests._solids import l_prism
+
+    return grasp.Mesh(*l_prism(0.03), mass=0.1)
+
+
 def t_mesh(rng):
     """Watertight meshes: Mesh.from_file on generated files (good and broken), the constructor
-    on arrays, and the nearest-point queries (coal's BVH)."""
-    which = int(rng.integers(4))
+    on arrays, the nearest-point queries (coal's BVH), a convex mesh's pieces (itself), and
+    the collision checks' signed gap against a non-convex one."""
+    which = int(rng.integers(5))
     if which == 0:
         files = mesh_files()
         path = files[pick(rng, *sorted(files))] if rng.random() < 0.9 else _junk(rng)
@@ -437,15 +445,17 @@ def t_mesh(rng):
         kw = variant(rng, good, bad, 0.3)
         return Call(grasp.Mesh, (kw.pop("vertices"), kw.pop("faces")), kw)
     mesh = cube_mesh()
-    if which == 2 and rng.random() < 0.5:  # its convex pieces (a convex mesh: itself)
+    if which == 2 and rng.random() < 0.3:  # its convex pieces (a convex mesh: itself)
         return Call(mesh.convex_pieces, ())
     if which == 2:  # the side of a shape that coal's distance gives unsigned
         from exohand.grasp.collisions import signed_gap
 
-        good = {"obj": mesh, "T": pose(rng, 0.02), "distance": num(rng, -0.01, 0.05),
-                "point": vec(rng, 3, -0.05, 0.05)}
+        good = {"obj": pick(rng, l_mesh(), l_mesh(), mesh), "T": pose(rng, 0.03),
+                "distance": num(rng, -0.01, 0.05), "centre": vec(rng, 3, -0.02, 0.1),
+                "radius": num(rng, 0.0, 0.02)}
         bad = {"obj": ["mug", None], "T": [2 * np.eye(4), "T", np.eye(3)],
-               "distance": [NAN, "d", 1e9], "point": [[0, 0], "p"]}
+               "distance": [NAN, "d", 1e9], "centre": [[0, 0], "p", [1e4, 0, 0]],
+               "radius": [-1.0, NAN, "r"]}
         return Call(signed_gap, (), variant(rng, good, bad, 0.6))
     p = vec(rng, 3, -0.05, 0.05) if rng.random() < 0.9 else pick(rng, [1e4, 0, 0], CUBE_V[0],
                                                                   np.zeros(3))

@@ -9,6 +9,7 @@ from exohand import assets
 from exohand.exo.urdf import worn_hand_urdf
 from exohand.grasp import Sphere, plan_grasps
 from exohand.grasp.collisions import HandCollisions
+from tests._solids import l_prism
 
 M = np.diag([1.0, 1.0, -1.0])  # the left hand is the right one mirrored through z = 0
 FINGERS = ("thumb", "index", "middle")
@@ -133,19 +134,19 @@ def test_couplings_are_checked(hand):
 
 def _l_block(a: float = 0.06) -> eh.grasp.Mesh:
     """A thick L-shaped prism (non-convex: a BVH of triangles): arms 2.5 a long, a wide and tall."""
-    outline = a * np.array([[0, 0], [2.5, 0], [2.5, 1], [1, 1], [1, 2.5], [0, 2.5]])
-    n = len(outline)
-    V = np.vstack([np.c_[outline, np.zeros(n)], np.c_[outline, np.full(n, a)]])
-    caps = [(0, 1, 2), (0, 2, 3), (0, 3, 4), (0, 4, 5)]  # a fan from the reflex corner's
-    F = [(a, c, b) for a, b, c in caps] + [(a + n, b + n, c + n) for a, b, c in caps]
-    for i in range(n):  # the sides, outward
-        j = (i + 1) % n
-        F += [(i, j, j + n), (i, j + n, i + n)]
-    return eh.grasp.Mesh(V, np.array(F), mass=0.5)
+    return eh.grasp.Mesh(*l_prism(a), mass=0.5)
 
 
-def test_a_link_wholly_inside_a_non_convex_mesh_penetrates_it(hand):
-    """The BVH's distance has no inside; the checks take the side from the mesh's own query."""
+def _centre_gap(block, T, centre, radius):
+    """-(depth of ``centre`` in the block + radius), from the block's own point query."""
+    p = T[:3, :3].T @ (centre - T[:3, 3])
+    depth = -block.signed_distance(p)
+    assert depth > 0.0
+    return -(depth + radius)
+
+
+def test_a_link_in_a_non_convex_mesh_penetrates_it(hand):
+    """The BVH's distance has no inside; the checks take the side at the link's centre."""
     block = _l_block()
     assert not block.convex and not block.collision_signed
     checks = HandCollisions(hand, block, np.eye(4), ("index", "thumb"))
@@ -153,25 +154,51 @@ def test_a_link_wholly_inside_a_non_convex_mesh_penetrates_it(hand):
     checks.pose_links(q)
     labels = [checks._pairs[k][1] for k in checks._object_pairs]
     j = labels.index("index_intermediate_0")
-    link = checks._gdata.oMg[checks._spheres[checks._object_pairs[j]][0]]
+    k = checks._object_pairs[j]
+    g = checks._geom.geometryObjects[checks._spheres[k][0]]
+    link = checks._gdata.oMg[checks._spheres[k][0]]
+    g.geometry.computeLocalAABB()  # (a capsule: its box's centre is its own)
+    centre = link.act(np.asarray(g.geometry.aabb_center))
+    radius = float(g.geometry.aabb_radius)
     T = np.eye(4)
     T[:3, :3] = link.rotation  # the arm along the link, whatever its axis
     T[:3, 3] = link.translation - link.rotation @ [0.03, 0.1, 0.03]  # its centre in the arm
     gaps, normals = checks.object_gaps(T)
-    raw = pin.computeDistance(checks._geom, checks._gdata, checks._object_pairs[j])
+    raw = pin.computeDistance(checks._geom, checks._gdata, k)
     assert raw.min_distance > 0.005  # coal: apart from the triangles (no inside)
-    assert gaps[j] == pytest.approx(-raw.min_distance, abs=1e-12)  # the sign flipped alone
-    assert np.allclose(normals[j], -np.asarray(raw.normal))  # out through the nearest face
+    assert gaps[j] == pytest.approx(_centre_gap(block, T, centre, radius), abs=1e-12)
+    eps = 1e-5  # moving the object along the way out frees the link at unit rate
+    T2 = T.copy()
+    T2[:3, 3] += eps * normals[j]
+    assert (checks.object_gaps(T2)[0][j] - gaps[j]) / eps == pytest.approx(1.0, abs=1e-4)
+    # clearance, every pair let through by coal's distance alone (allowed −1 m: the links
+    # crossing the block's faces pass): it refuses a link whose centre is in the solid, at
+    # that link's gap; without the side from the mesh it would refuse nothing
+    inside, pairs = gaps[gaps < 0.0], checks._pairs
+    checks._pairs = [(kind, label, -1.0) for kind, label, _ in pairs]
+    checks.move_object(T)
     d, reason = checks.clearance(q)
-    assert d < 0.0 and reason == "a hand link penetrates the object"
+    assert reason == "a hand link penetrates the object"
+    assert np.min(np.abs(inside - d)) < 1e-12
+    kept, checks._obj = checks._obj, None
+    assert checks.clearance(q)[1] == ""
+    checks._obj, checks._pairs = kept, pairs
+    # the same link in the L's notch: inside the block's box, outside the solid: coal's gap
+    T3 = np.eye(4)
+    T3[:3, :3] = link.rotation
+    T3[:3, 3] = link.translation - link.rotation @ [0.1, 0.1, 0.03]
+    gaps, _ = checks.object_gaps(T3)
+    raw = pin.computeDistance(checks._geom, checks._gdata, k)
+    assert raw.min_distance > 0.0 and gaps[j] == pytest.approx(raw.min_distance, abs=1e-12)
     # far off, every gap is coal's own distance, positive
     T[:3, 3] += [0.0, 0.0, 0.5]
     gaps, _ = checks.object_gaps(T)
     assert (gaps > 0.2).all()
 
 
-def test_the_palm_wholly_inside_a_non_convex_mesh_reads_a_negative_distance(hand):
-    """The pose search's palm distance takes its side from the mesh too (palm-opposed types)."""
+def test_the_palm_in_a_non_convex_mesh_reads_a_negative_distance_and_gets_out(hand):
+    """The pose search's palm (palm-opposed types): its side from the mesh at its centre,
+    and the search's resting step (object moved by −d along the normal) leaves the solid."""
     import coal
 
     from exohand.grasp.search import _Palm
@@ -179,11 +206,20 @@ def test_the_palm_wholly_inside_a_non_convex_mesh_reads_a_negative_distance(hand
     palm, block = _Palm(hand), _l_block(0.1)  # the palm's box: 85 x 19 x 63 mm
     centre = np.asarray(palm.placement.getTranslation())
     R = np.eye(3)
-    inside = centre - np.array([0.125, 0.05, 0.05])  # the box centred in the arm along x
-    d, normal = palm.distance(block, inside, R)
+    c = centre - np.array([0.125, 0.05, 0.05])  # the box centred in the arm along x
+    d, normal = palm.distance(block, c, R)
     raw = coal.distance(palm.shape, palm.placement, block.collision_geometry(),
-                        coal.Transform3s(R, inside), coal.DistanceRequest(),
-                        coal.DistanceResult())
-    assert raw > 0.0 and d == pytest.approx(-raw, abs=1e-12)
-    d, _ = palm.distance(block, inside + [0.0, 0.0, 0.5], R)
+                        coal.Transform3s(R, c), coal.DistanceRequest(), coal.DistanceResult())
+    T = np.eye(4)
+    T[:3, 3] = c
+    assert raw > 0.0 and d == pytest.approx(_centre_gap(block, T, centre, palm._radius),
+                                            abs=1e-12)
+    eps = 1e-5
+    assert (palm.distance(block, c + eps * normal, R)[0] - d) / eps == pytest.approx(1.0,
+                                                                                     abs=1e-4)
+    for _ in range(3):  # the object moved out along the normal, as the search rests it
+        c = c - d * normal
+        d, normal = palm.distance(block, c, R)
+    assert block.signed_distance(centre - c) > 0.0 and d >= 0.0  # out, not stalled inside
+    d, _ = palm.distance(block, c + [0.0, 0.0, 0.5], R)
     assert d > 0.3

@@ -10,6 +10,7 @@ import exohand as eh
 from exohand import grasp
 from exohand.grasp import objects
 from exohand.models.objects import OBJECTS
+from tests._solids import l_prism
 
 RHO = 1200.0  # [kg/m³]
 
@@ -292,7 +293,8 @@ def test_a_non_convex_mesh_goes_to_mujoco_as_convex_pieces_that_keep_its_holes()
     from exohand.grasp.physics import _spec
 
     mug, egg = objects.load("mug"), objects.load("egg")
-    assert egg.convex_pieces() == ((egg.vertices, egg.faces),)  # a convex mesh: itself
+    ((V, F),) = egg.convex_pieces()  # a convex mesh: itself
+    assert V is egg.vertices and F is egg.faces
     pieces = mug.convex_pieces()
     assert 2 <= len(pieces) <= 100
     for V, F in pieces:
@@ -322,33 +324,45 @@ def test_a_non_convex_mesh_goes_to_mujoco_as_convex_pieces_that_keep_its_holes()
     model = _spec(hand, mug, [0.0, 0.0, -9.81], [grasp.Contact([0, 0, 0], [0, 0, 1], mu=0.5)]
                   ).compile()
     body = model.body("object").id
-    assert int((model.geom_bodyid == body).sum()) == len(pieces)
+    geoms = np.flatnonzero(model.geom_bodyid == body)
+    assert len(geoms) == len(pieces)
+    for field in ("geom_contype", "geom_conaffinity", "geom_condim", "geom_friction",
+                  "geom_solref", "geom_solimp", "geom_margin", "geom_priority"):
+        values = getattr(model, field)[geoms]
+        assert (values == values[0]).all(), field  # every piece collides as the first
+    assert model.body_mass[body] == pytest.approx(mug.mass, rel=1e-12)  # the object's own
+    assert np.allclose(model.body_ipos[body], mug.com, atol=1e-12)
+    assert np.allclose(np.sort(model.body_inertia[body]), np.sort(np.linalg.eigvalsh(
+        mug.inertia)), rtol=1e-9)
 
 
 def test_convex_pieces_are_kept_on_disk(tmp_path, monkeypatch):
-    """A second Mesh of the same triangles reads its pieces back instead of decomposing."""
+    """A damaged cache file is decomposed again and replaced; a second Mesh of the same
+    triangles then reads its pieces back instead of decomposing."""
     import coacd
 
     monkeypatch.setenv("EXOHAND_CACHE_DIR", str(tmp_path))
-    outline = 0.05 * np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]])  # an L prism
-    n = len(outline)
-    V = np.vstack([np.c_[outline, np.zeros(n)], np.c_[outline, np.full(n, 0.05)]])
-    F = [(0, 2, 1), (0, 3, 2), (0, 4, 3), (0, 5, 4), (6, 7, 8), (6, 8, 9), (6, 9, 10),
-         (6, 10, 11)]
-    for i in range(n):
-        j = (i + 1) % n
-        F += [(i, j, j + n), (i, j + n, i + n)]
-    first = grasp.Mesh(V, np.array(F), mass=0.1).convex_pieces()
-    assert len(first) >= 2 and len(list((tmp_path / "pieces").glob("*.npz"))) == 1
+    V, F = l_prism(0.05)
+    path = tmp_path / "pieces" / objects._pieces_file(*_processed(V, F))
+    path.parent.mkdir()
+    path.write_bytes(b"PK\x03\x04 not a whole zip")  # (a cut-off write, say)
+    first = grasp.Mesh(V, F, mass=0.1).convex_pieces()
+    assert len(first) >= 2 and [p.name for p in (tmp_path / "pieces").iterdir()] == [path.name]
 
     def refuse(*args, **kwargs):
         raise AssertionError("decomposed again")
 
     monkeypatch.setattr(coacd, "run_coacd", refuse)
-    again = grasp.Mesh(V, np.array(F), mass=0.1).convex_pieces()
+    again = grasp.Mesh(V, F, mass=0.1).convex_pieces()
     assert len(again) == len(first)
     for (a, b), (c, d) in zip(first, again, strict=True):
         assert np.array_equal(a, c) and np.array_equal(b, d)
+
+
+def _processed(V, F):
+    """The triangles a Mesh keeps of (V, F) (what its pieces' file is named by)."""
+    m = grasp.Mesh(V, F, mass=0.1)
+    return m.vertices, m.faces
 
 
 def test_the_mug_ships_its_pieces(tmp_path, monkeypatch):
@@ -376,8 +390,10 @@ def test_the_shipped_pieces_are_what_coacd_gives(tmp_path, monkeypatch):
     from exohand.models.objects import FOLDER
 
     monkeypatch.setenv("EXOHAND_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setattr(objects, "_read_pieces", lambda path: None)  # compute them anew
-    for path in objects.write_shipped_pieces(tmp_path / "pieces"):
+    written = objects.write_shipped_pieces(tmp_path / "pieces")  # (CoACD run anew)
+    assert sorted(p.name for p in written) == sorted(
+        p.name for p in (FOLDER / "pieces").glob("*.npz"))  # one file per mesh, none stale
+    for path in written:
         with np.load(path) as new, np.load(FOLDER / "pieces" / path.name) as shipped:
             assert sorted(new.files) == sorted(shipped.files)
             for key in new.files:

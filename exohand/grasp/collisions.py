@@ -24,6 +24,8 @@ import warnings
 
 import numpy as np
 
+from ..errors import InvalidInputError
+
 __all__ = ["HandCollisions", "signed_gap", "urdf_configuration"]
 
 
@@ -95,6 +97,7 @@ class HandCollisions:
         # a non-convex mesh collides as its triangles, whose distance has no inside: the side
         # of a link that reads as apart is then asked of the object (signed_gap)
         self._obj, self._T = (None if obj.collision_signed else obj), np.array(T, dtype=float)
+        self._box = None
         if self._obj is not None:  # its box: a point outside it is outside, with no query
             V = obj.surface_mesh()[0]
             self._box = (V.min(axis=0), V.max(axis=0))
@@ -113,15 +116,22 @@ class HandCollisions:
             self._T = np.array(T, dtype=float)
             self._geom.geometryObjects[self._index].placement = self._pin.SE3(self._T)
 
-    def _signed(self, d: float, result) -> float:
-        """The distance of an object pair, negative where a link is wholly inside a mesh."""
-        if self._obj is None or d <= 0.0:
-            return d
-        T = self._T
-        p = T[:3, :3].T @ (np.asarray(result.getNearestPoint1()) - T[:3, 3])
-        if (p < self._box[0]).any() or (p > self._box[1]).any():
-            return d
-        return _signed_gap(self._obj, np.eye(4), d, p)
+    def _inside(self, k: int, d: float, result):
+        """None, or (gap, way out) when pair ``k``'s link is in a non-convex mesh's solid.
+
+        ``d``: coal's distance of the pair (a BVH's: no inside, see :func:`signed_gap`); the
+        way out is the direction in which moving the object frees the link.
+        """
+        if self._obj is None:
+            return None
+        i, centre, radius = self._spheres[k]
+        if type(self._geom.geometryObjects[i].geometry).__name__ in _CENTRED:
+            point = self._gdata.oMg[i].act(centre)  # a primitive's centre: inside it
+        elif d > 0.0:  # another shape: a point of it, its nearest (apart: wholly one side)
+            point, radius = np.asarray(result.getNearestPoint1()), 0.0
+        else:
+            return None
+        return _inside_gap(self._obj, self._T, self._box, point, radius)
 
     def links_clear(self, q: dict, hand_exo=None) -> bool:
         """Whether no two links that must not touch (the object aside) overlap at ``q``."""
@@ -173,10 +183,13 @@ class HandCollisions:
             k = pairs[j]
             r = pin.computeDistance(self._geom, self._gdata, k)
             d = float(r.min_distance)
-            signed = self._signed(d, r)
-            if signed < 0.0 < d:  # wholly inside: out through the nearest surface
-                gaps[j] = min(signed - self._pairs[k][2], signed)
-                normals[j] = -np.asarray(r.normal, dtype=float)
+            # Where coal says apart or touching, a link may be wholly in a mesh's solid; where
+            # it says crossing, its depth and normal (a triangle's) steer the search as
+            # before (the centre's depth here too lost the mug 3 of its 4 searched lateral
+            # plans in the sweep: benchmarks/README.md); clearance() asks the centre always.
+            inside = self._inside(k, d, r) if d >= 0.0 else None
+            if inside is not None:  # in the solid: no soft-tissue allowance, out of it
+                gaps[j], normals[j] = inside
             else:
                 gaps[j] = d - self._pairs[k][2]
                 normals[j] = np.asarray(r.normal, dtype=float)
@@ -196,8 +209,10 @@ class HandCollisions:
         worst = math.inf
         for k, (kind, _label, allowed) in enumerate(self._pairs):
             d = float(self._gdata.distanceResults[k].min_distance)
-            if kind == "object" and self._signed(d, self._gdata.distanceResults[k]) < 0.0 < d:
-                return -d, "a hand link penetrates the object"  # wholly inside a mesh
+            if kind == "object" and self._obj is not None:
+                inside = self._inside(k, d, self._gdata.distanceResults[k])
+                if inside is not None:  # in a non-convex mesh's solid
+                    return inside[0], "a hand link penetrates the object"
             if d < allowed:
                 if kind == "object":
                     return d, "a hand link penetrates the object"
@@ -206,16 +221,18 @@ class HandCollisions:
         return worst, ""
 
 
-def signed_gap(obj, T, distance: float, point) -> float:
-    """The distance of a shape from ``obj`` that coal gives, with the sign it lacks [m].
+def signed_gap(obj, T, distance: float, centre, radius: float = 0.0) -> float:
+    """The gap of a shape from ``obj`` [m], with the inside that coal's distance lacks.
 
     Against a non-convex mesh (the BVH of its triangles: no inside) coal's distance is the
-    distance from the surface, positive also for a shape wholly inside the solid. A shape
-    that does not cross the surface lies wholly on one side of it, so the side of any one
-    of its points decides: ``point`` (hand frame; e.g. the shape's nearest point) inside the
-    object (:meth:`signed_distance` < 0) gives ``−distance`` — its sign exact, its size a
-    lower bound on how deep the shape is in. Objects whose collision shape is signed
-    (``obj.collision_signed``), and distances ≤ 0, are returned as they are.
+    distance from the surface: negative where a shape crosses it (a penetration depth), but
+    positive for a shape wholly inside the solid. So the side is asked of the mesh at a point
+    inside the shape — ``centre``, a primitive's centre — with :meth:`signed_distance`
+    (exact for a watertight mesh): outside, the gap is ``distance``; inside, the shape is in
+    the solid (wholly, or crossing the surface with its centre in) and the gap is
+    ``−(depth of the centre + radius)`` — negative, and far enough that moving the object
+    that far along the way out frees a convex shape of bounding radius ``radius``. An object
+    whose collision shape is signed (``obj.collision_signed``) returns ``distance``.
 
     Parameters
     ----------
@@ -225,25 +242,48 @@ def signed_gap(obj, T, distance: float, point) -> float:
         The object's pose in the hand frame.
     distance : float
         coal's distance between the shape and ``obj.collision_geometry()`` [m].
-    point : ndarray, shape (3,)
-        A point of the shape, hand frame [m].
+    centre : array_like, shape (3,)
+        A point inside the shape, hand frame [m].
+    radius : float
+        The shape's bounding radius about ``centre`` [m] (0: a point, the old lower bound).
     """
     from .._validate import as_float, as_vector, instance, rigid_transform
-    from .objects import GraspObject
+    from .objects import _MAX_POINT, GraspObject
 
     instance(obj, GraspObject, "obj", "a grasp object (Sphere, Cylinder, Box, Ellipsoid, "
              "Capsule, Mesh)")
     T = rigid_transform(T, "T")
-    distance = as_float(distance, "distance", "m", lo=-1e3, hi=1e3)
-    return _signed_gap(obj, T, distance, as_vector(point, 3, "point", "m"))
-
-
-def _signed_gap(obj, T, distance: float, point) -> float:
-    """:func:`signed_gap` on checked inputs (the checks' hot path)."""
-    if distance <= 0.0 or obj.collision_signed:
+    distance = as_float(distance, "distance", "m", lo=-_MAX_POINT, hi=_MAX_POINT)
+    centre = as_vector(centre, 3, "centre", "m")
+    if float(np.abs(centre).max()) > _MAX_POINT:
+        raise InvalidInputError(f"centre must lie within ±{_MAX_POINT:g} m, got {centre!r}")
+    radius = as_float(radius, "radius", "m", lo=0.0, hi=_MAX_POINT)
+    if obj.collision_signed:
         return distance
+    inside = _inside_gap(obj, T, None, centre, radius)
+    return distance if inside is None else inside[0]
+
+
+# link shapes whose local box's centre is their own centre (inside them): exohand's hands'
+_CENTRED = ("Sphere", "Capsule", "Cylinder", "Box", "Ellipsoid", "Cone")
+
+
+def _inside_gap(obj, T, box, centre, radius):
+    """None if ``centre`` (hand frame) is outside ``obj``, else (gap, the way out) [m].
+
+    The way out: the unit direction (hand frame) in which moving the object takes the centre
+    out through the surface point nearest it. ``box``: the object's bounds (object frame),
+    outside which a point is outside without a query, or None.
+    """
     R, t = T[:3, :3], T[:3, 3]
-    return -distance if obj.signed_distance(R.T @ (point - t)) < 0.0 else distance
+    p = R.T @ (centre - t)
+    if box is not None and ((p < box[0]).any() or (p > box[1]).any()):
+        return None
+    depth = -obj.signed_distance(p)
+    if depth <= 0.0:
+        return None
+    _, inward = obj.closest(p)  # inside: from the nearest surface point towards p
+    return -(depth + radius), R @ inward
 
 
 _SPHERE_SLACK = 1e-9  # [m] taken off the spheres' distance: its rounding never makes it exceed

@@ -37,6 +37,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -771,9 +772,8 @@ class Mesh(GraspObject):
         them: they collide the triangles themselves (exact, the sign from
         :meth:`signed_distance`).
 
-        The decomposition takes seconds (the mug: 4.5–6.5 s on one core, CoACD remeshing
-        the solid at its fixed ``resolution`` first, so the time follows the shape's
-        complexity more than its faces' count); it is computed once per mesh and kept in
+        The decomposition takes seconds (the mug: 4.5–8 s with CoACD's threads on two cores,
+        8.4 s on one); it is computed once per mesh and kept in
         memory and on disk (:func:`pieces_cache_dir`, 120 kB for the mug), keyed by the
         mesh's triangles, the settings and CoACD's version. The object set's meshes ship
         their pieces (:func:`write_shipped_pieces`), so ``load("mug")`` never waits for it.
@@ -812,10 +812,13 @@ class Mesh(GraspObject):
 # CoACD's settings for Mesh.convex_pieces, fixed on the mug's geometry before any physics
 # check on a decomposed mesh (how far the pieces' union reaches outside the mesh, sampled on
 # their surfaces): concavity 0.02 (CoACD's default 0.05: 24 pieces, 3.0 mm outside; 0.02: 48,
-# 1.13 mm; 0.01: 165, 0.66 mm, 12 s); its tree search and remeshing resolution lowered for
-# time (CoACD's defaults at 0.02: 41 pieces, 1.20 mm, 9.5 s; these: 48, 1.13 mm, 6.2 s); seed
-# 0, so that every run gets the same pieces (measured: bit-identical).
-DECOMPOSITION = {"threshold": 0.02, "mcts_iterations": 50, "resolution": 1000, "seed": 0}
+# 1.13 mm; 0.01: 165, 0.66 mm, 12 s); its tree search and the sampling resolution of its
+# concavity measure lowered for time (CoACD's defaults at 0.02: 41 pieces, 1.20 mm, 9.5 s;
+# these: 48, 1.13 mm, 6.2 s); a manifold mesh is not remeshed first ("auto"); seed 0, so that
+# every run gets the same pieces (measured: bit-identical, on one thread or two).
+DECOMPOSITION = MappingProxyType({"threshold": 0.02, "mcts_iterations": 50, "resolution": 1000,
+                                  "preprocess_mode": "auto", "seed": 0})
+_PIECES_FORMAT = 1  # the pieces files' layout (a change invalidates every cached file)
 
 
 def pieces_cache_dir() -> Path:
@@ -825,32 +828,61 @@ def pieces_cache_dir() -> Path:
 
 
 def _pieces_file(vertices, faces) -> str:
-    """The name of a mesh's pieces file: its triangles', the settings' and CoACD's hash."""
+    """A mesh's pieces file name: the hash of its triangles, the settings and CoACD's version."""
     import hashlib
     from importlib.metadata import version
 
     V, F = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, np.int64)
-    key = hashlib.sha256(V.tobytes() + F.tobytes() + repr(
-        (sorted(DECOMPOSITION.items()), version("coacd"))).encode())
-    return f"{key.hexdigest()}.npz"
+    head = repr((_PIECES_FORMAT, V.shape, F.shape, sorted(DECOMPOSITION.items()),
+                 version("coacd"))).encode()
+    return f"{hashlib.sha256(head + V.tobytes() + F.tobytes()).hexdigest()}.npz"
 
 
 def _read_pieces(path: Path) -> list | None:
-    if not path.is_file():
-        return None
+    """The pieces in ``path``, or None if there is no such file or it is not a good one."""
     try:
-        with np.load(path) as z:
-            return [(z[f"v{i}"], z[f"f{i}"]) for i in range(int(z["count"]))]
-    except (OSError, ValueError, KeyError):  # a damaged file: decompose again
+        if not path.is_file():
+            return None
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:  # (closed on error)
+            pieces = [(np.array(z[f"v{i}"]), np.array(z[f"f{i}"]))
+                      for i in range(int(z["count"]))]
+    except Exception:  # noqa: BLE001 - a damaged or foreign file (zip, npy, ...): decompose again
         return None
+    for v, f in pieces:
+        if not (v.ndim == 2 and v.shape[1] == 3 and len(v) >= 4 and v.dtype == np.float64
+                and np.isfinite(v).all() and f.ndim == 2 and f.shape[1] == 3 and len(f) >= 4
+                and f.dtype.kind == "i" and f.min() >= 0 and f.max() < len(v)):
+            return None
+    return pieces or None
 
 
 def _write_pieces(path: Path, pieces) -> None:
+    """Write ``pieces`` to ``path`` by way of a temporary file there (then renamed)."""
+    import tempfile
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")  # then renamed: no half-written file
-    np.savez(tmp, count=len(pieces), **{f"v{i}": v for i, (v, _) in enumerate(pieces)},
-             **{f"f{i}": f for i, (_, f) in enumerate(pieces)})
-    os.replace(tmp, path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".pieces-", suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as out:
+            np.savez(out, count=len(pieces), **{f"v{i}": v for i, (v, _) in enumerate(pieces)},
+                     **{f"f{i}": f for i, (_, f) in enumerate(pieces)})
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _coacd(vertices, faces) -> list:
+    """CoACD's convex pieces of a closed mesh (computed now)."""
+    import coacd
+
+    coacd.set_log_level("error")
+    V, F = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces, np.int64)
+    pieces = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64))
+              for v, f in coacd.run_coacd(coacd.Mesh(V, F), **DECOMPOSITION)]
+    if not pieces:
+        raise ModelError("CoACD returned no convex pieces for this mesh")
+    return pieces
 
 
 def _decompose(vertices, faces) -> tuple:
@@ -858,7 +890,7 @@ def _decompose(vertices, faces) -> tuple:
 
     The object set's non-convex meshes ship theirs (``exohand/models/objects/pieces``,
     written by :func:`write_shipped_pieces`); any other mesh's are computed once and kept in
-    :func:`pieces_cache_dir`.
+    :func:`pieces_cache_dir` (a damaged file there is computed again and replaced).
     """
     from ..models.objects import FOLDER
 
@@ -867,15 +899,7 @@ def _decompose(vertices, faces) -> tuple:
     if pieces is None:
         pieces = _read_pieces(pieces_cache_dir() / "pieces" / name)
     if pieces is None:
-        import coacd
-
-        coacd.set_log_level("error")
-        V, F = np.ascontiguousarray(vertices, dtype=float), np.ascontiguousarray(faces,
-                                                                                   np.int64)
-        pieces = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64))
-                  for v, f in coacd.run_coacd(coacd.Mesh(V, F), **DECOMPOSITION)]
-        if not pieces:
-            raise ModelError("CoACD returned no convex pieces for this mesh")
+        pieces = _coacd(vertices, faces)
         try:  # a cache that cannot be written costs time only
             _write_pieces(pieces_cache_dir() / "pieces" / name, pieces)
         except OSError:
@@ -890,16 +914,19 @@ def _decompose(vertices, faces) -> tuple:
 
 
 def write_shipped_pieces(out_dir: str | os.PathLike | None = None) -> list[Path]:
-    """Write the convex pieces of the object set's non-convex meshes; return the files.
+    """Decompose the object set's non-convex meshes with CoACD; write and return the files.
 
     Into ``out_dir`` (default: the object set's ``pieces`` folder), each named by its mesh's
-    hash (:meth:`Mesh.convex_pieces` finds it there). Run ``python -c "from
-    exohand.grasp.objects import write_shipped_pieces; write_shipped_pieces()"`` after
+    hash (:meth:`Mesh.convex_pieces` finds it there); CoACD runs anew (no cache is read), and
+    files of that folder that name no shipped mesh any more are removed. Run ``python -c
+    "from exohand.grasp.objects import write_shipped_pieces; write_shipped_pieces()"`` after
     changing a mesh, :data:`DECOMPOSITION` or CoACD's version (a regeneration test checks).
     """
     from ..models.objects import FOLDER, OBJECTS
 
-    out = Path(FOLDER / "pieces" if out_dir is None else out_dir)
+    if out_dir is not None and not isinstance(out_dir, (str, os.PathLike)):
+        raise InvalidInputError(f"out_dir must be a folder path, got {out_dir!r}")
+    out = Path(FOLDER / "pieces" if out_dir is None else out_dir).resolve()
     files = []
     for name, spec in OBJECTS.items():
         if "mesh" not in spec:
@@ -908,8 +935,11 @@ def write_shipped_pieces(out_dir: str | os.PathLike | None = None) -> list[Path]
         if mesh.convex:
             continue
         path = out / _pieces_file(mesh.vertices, mesh.faces)
-        _write_pieces(path, mesh.convex_pieces())
+        _write_pieces(path, _coacd(mesh.vertices, mesh.faces))
         files.append(path)
+    for stale in out.glob("*.npz"):
+        if stale not in files:
+            stale.unlink()
     return files
 
 

@@ -603,9 +603,9 @@ def _spec(hand, obj, gravity, contacts):
     body.ipos = np.asarray(obj.com, dtype=float)
     I = np.asarray(obj.inertia, dtype=float)  # noqa: E741
     body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
-    geom = body.add_geom(name="object", contype=2, conaffinity=1, condim=1,
-                         friction=[0.0, 0.0, 0.0], solref=[CONTACT_TIMECONST, 1.0], mass=0.0)
-    _shape(spec, geom, obj, mujoco)
+    contact = {"contype": 2, "conaffinity": 1, "condim": 1, "friction": [0.0, 0.0, 0.0],
+               "solref": [CONTACT_TIMECONST, 1.0], "mass": 0.0}  # every geom of the object
+    _shape(spec, body, contact, obj, mujoco)
     return spec
 
 
@@ -650,8 +650,13 @@ def _distal_link(model, hand, finger: str) -> str:
     return model.body(model.jnt_bodyid[model.joint(last).id]).name
 
 
-def _shape(spec, geom, shape, mujoco) -> None:
-    """The object's MuJoCo geoms: the primitive (sizes are half lengths), or a mesh's pieces."""
+def _shape(spec, body, contact: dict, shape, mujoco) -> None:
+    """The object's MuJoCo geoms on ``body``, each with the ``contact`` attributes.
+
+    The primitive (MuJoCo's sizes are half lengths), or a mesh's convex pieces, one mesh geom
+    each (the first named ``object``).
+    """
+    geom = body.add_geom(name="object", **contact)
     kind = type(shape).__name__
     if kind == "Sphere":
         geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius, 0.0, 0.0]
@@ -667,11 +672,8 @@ def _shape(spec, geom, shape, mujoco) -> None:
         geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
         geom.size = [shape.radius, 0.5 * shape.length, 0.0]
     else:  # a mesh: its convex pieces (itself if convex), one mesh geom each
-        body = spec.body("object")
         for i, (V, F) in enumerate(shape.convex_pieces()):
-            g = geom if i == 0 else body.add_geom(
-                name=f"object_{i}", contype=geom.contype, conaffinity=geom.conaffinity,
-                condim=geom.condim, friction=geom.friction, solref=geom.solref, mass=0.0)
+            g = geom if i == 0 else body.add_geom(name=f"object_{i}", **contact)
             spec.add_mesh(name=f"object_mesh_{i}",
                           uservert=np.asarray(V, dtype=float).ravel().tolist(),
                           userface=np.asarray(F, dtype=int).ravel().tolist())

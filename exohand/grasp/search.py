@@ -64,7 +64,7 @@ import numpy as np
 
 from ..errors import AssemblyError, InvalidInputError, ModelError
 from ..hand.sites import PULP, point_of, site_frame, sites
-from .collisions import _signed_gap
+from .collisions import _inside_gap
 
 __all__ = ["POSITION_TOL", "STEP_TOL", "GraspIK", "GraspIKResult"]
 
@@ -1144,6 +1144,8 @@ class _Palm:
         self.shape = shapes[0].geometry
         self.placement = coal.Transform3s(shapes[0].placement.rotation,
                                           shapes[0].placement.translation)
+        self.shape.computeLocalAABB()  # (a box: its centre is the placement's origin)
+        self._radius = float(self.shape.aabb_radius)
 
     def distance(self, obj, c, R) -> tuple[float, np.ndarray]:
         """Signed distance palm → object at pose (R, c) [m], and its normal (palm to object)."""
@@ -1158,10 +1160,14 @@ class _Palm:
         coal.distance(self.shape, self.placement, obj.collision_geometry(),
                       coal.Transform3s(R, c), req, res)
         d, normal = float(res.min_distance), np.asarray(res.normal, dtype=float)
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R, c
-        if _signed_gap(obj, T, d, np.asarray(res.getNearestPoint1())) < 0.0 < d:
-            d, normal = -d, -normal  # the palm wholly inside a non-convex mesh
+        if not obj.collision_signed and d >= 0.0:  # a mesh's triangles (no inside): the
+            # side from the palm's centre; crossing (d < 0), coal's depth steers as before
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = R, c
+            inside = _inside_gap(obj, T, None, np.asarray(self.placement.getTranslation()),
+                                 self._radius)
+            if inside is not None:
+                d, normal = inside
         return d, normal, np.asarray(res.getNearestPoint2(), dtype=float)
 
 
