@@ -12,14 +12,18 @@ posture>, samples=1, spread=0)``), the best taken while it gains, the step halve
 to 2.5 mm, at most 30 evaluations. Prints each cell's capacity before and after, the
 evaluations and the time. ``--grid``: instead, the fixed-pose planner's best capacity (8
 candidates) for the tripod on the 50 mm sphere at 27 positions, ±10 mm round (90, 60, 10) mm
-(the ball of ``tests/test_grasp.py``):
+(the ball of ``tests/test_grasp.py``). ``--traces``: the searched tripod on that sphere (24
+candidates, exo and bare hand), each candidate's force-closure test (and the length of the sum
+of its three inward unit normals) and capacity (the ball's y, the thumb's CMC ab/ad), then the
+exo tripod with ``search.EXO_KEPT = 1.0`` on 40, 50 and 60 mm balls (8 candidates):
 
-    python benchmarks/pose_refine.py [--grid]
+    python benchmarks/pose_refine.py [--grid | --traces]
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 import sys
 import time
 
@@ -61,6 +65,53 @@ def grid(hand, hx) -> None:
         print(f"| {c[0]:.0f}, {c[1]:.0f}, {c[2]:.0f} | {m:.1f} | {n} |")
 
 
+def traces(hand, hx) -> None:
+    """What the searched tripod's candidates look like at the planner's checks."""
+    from exohand.grasp import planner
+    from exohand.grasp import search as S
+
+    seen = []
+    closure, capacity = planner.force_closure, planner.capacity
+
+    def traced_closure(contacts, **kw):
+        ok = closure(contacts, **kw)
+        size = float(np.linalg.norm(np.sum([c.normal for c in contacts], axis=0)))
+        seen.append(f"  force closure {ok}: |sum of the inward normals| {size:.2f}")
+        return ok
+
+    def traced_capacity(contacts, **kw):
+        out = capacity(contacts, **kw)
+        abad = math.degrees(kw["q"]["thumb"][0])
+        seen.append(f"  capacity {1e3 * out.mass:.1f} g: ball at y = "
+                    f"{1e3 * kw['T_hand_object'][1, 3]:.1f} mm, thumb CMC ab/ad {abad:.0f}°")
+        return out
+
+    planner.force_closure, planner.capacity = traced_closure, traced_capacity
+    try:
+        ball = grasp.Sphere(radius=0.025, mass=0.03)
+        for label, exo in (("exo", hx), ("bare", None)):
+            seen.clear()
+            plans = grasp.plan_grasps(hand, ball, grasp="tripod", hand_exo=exo, mu=0.8,
+                                      samples=24, seed=0, mass=0.0, keep=24)
+            print(f"{label}: {plans.why}")
+            print("\n".join(seen))
+        kept, S.EXO_KEPT = S.EXO_KEPT, 1.0
+        S._PRESHAPE_CACHE.__dict__.pop("entries", None)  # (libraries built with the old one)
+        try:
+            for r in (0.02, 0.025, 0.03):
+                plans = grasp.plan_grasps(hand, grasp.Sphere(radius=r, mass=0.03),
+                                          grasp="tripod", hand_exo=hx, mu=0.8, samples=8,
+                                          seed=0, mass=0.0, keep=8)
+                best = max((p.capacity.mass for p in plans), default=0.0)
+                print(f"EXO_KEPT 1.0, {2e3 * r:.0f} mm ball: best {1e3 * best:.1f} g; "
+                      f"{plans.why}")
+        finally:
+            S.EXO_KEPT = kept
+            S._PRESHAPE_CACHE.__dict__.pop("entries", None)
+    finally:
+        planner.force_closure, planner.capacity = closure, capacity
+
+
 def main() -> None:
     from exohand.grasp import sweep
 
@@ -68,6 +119,9 @@ def main() -> None:
     hx = eh.HandExo.maestro(hand)
     if "--grid" in sys.argv[1:]:
         grid(hand, hx)
+        return
+    if "--traces" in sys.argv[1:]:
+        traces(hand, hx)
         return
     shapes = sweep.sweep_objects()
     print("| object | type | searched best [g] | after the position search [g] | moved [mm] "
