@@ -1,0 +1,65 @@
+"""How far a left hand's searched grasps are from the mirror image of the right hand's.
+
+The same sphere (42 mm, μ = 0.8), the same seed and candidates (4), the pose searched, the
+right and the left hand of ``Hand.from_dimensions()`` (bare, and wearing the Maestro exo),
+the palmar pinch; plans paired by rank. Prints, per pair, the largest joint-angle difference,
+the largest distance between a left contact and the mirror image of the right one (hand
+frame), and both capacities; then, per candidate, how far the IK's start on the left is from
+the mirror image of the right one's (position, rotation, posture):
+
+    python benchmarks/mirror_search.py
+
+The fixed-pose planner is mirror-exact (``tests/test_grasp_collisions.py``: 1e-9 rad, 1e-6
+m); the pose search is not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import exohand as eh
+from exohand import grasp
+from exohand.grasp import search as S
+
+M = np.diag([1.0, 1.0, -1.0])  # the mirror through the hand frame's xy plane
+
+
+def main() -> None:
+    starts = {}
+    solve = S.GraspIK.solve
+
+    def traced(self, T0, q0, held, fingers, **kw):
+        starts.setdefault(self._hand.side, []).append(
+            (np.array(T0), {f: np.array(v) for f, v in q0.items()}))
+        return solve(self, T0, q0, held, fingers, **kw)
+
+    S.GraspIK.solve = traced
+    right, left = eh.Hand.from_dimensions(), eh.Hand.from_dimensions(side="left")
+    ball = grasp.Sphere(radius=0.021, mass=0.03)
+    try:
+        for exo in (False, True):
+            starts.clear()
+            plans = {h.side: grasp.plan_grasps(
+                h, ball, grasp="palmar_pinch", samples=4, seed=0, mu=0.8, mass=0.0, keep=4,
+                hand_exo=eh.HandExo.maestro(h) if exo else None) for h in (right, left)}
+            print(f"{'exo' if exo else 'bare'}: right {plans['right'].why}; left "
+                  f"{plans['left'].why}")
+            for pa, pb in zip(plans["right"], plans["left"], strict=False):  # (counts differ)
+                dq = max(float(np.abs(pa.q[f] - pb.q[f]).max()) for f in pa.q)
+                ha = [pa.T_hand_object[:3, :3] @ c.point + pa.T_hand_object[:3, 3]
+                      for c in pa.contacts]
+                hb = [pb.T_hand_object[:3, :3] @ c.point + pb.T_hand_object[:3, 3]
+                      for c in pb.contacts]
+                dp = max(float(np.linalg.norm(y - M @ x)) for x, y in zip(ha, hb, strict=True))
+                print(f"  plans: q {dq:.2e} rad, contacts {dp:.2e} m, capacity "
+                      f"{1e3 * pa.capacity.mass:.3f} vs {1e3 * pb.capacity.mass:.3f} g")
+            for (Ta, qa), (Tb, qb) in zip(starts["right"], starts["left"], strict=True):
+                print(f"  IK start: position {np.abs(Tb[:3, 3] - M @ Ta[:3, 3]).max():.1e} m, "
+                      f"rotation {np.abs(Tb[:3, :3] - M @ Ta[:3, :3] @ M).max():.2f}, posture "
+                      f"{max(float(np.abs(qa[f] - qb[f]).max()) for f in qa):.1e} rad")
+    finally:
+        S.GraspIK.solve = solve
+
+
+if __name__ == "__main__":
+    main()
