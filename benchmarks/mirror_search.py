@@ -9,8 +9,8 @@ the mirror image of the right one's (position, rotation, posture):
 
     python benchmarks/mirror_search.py
 
-The fixed-pose planner is mirror-exact (``tests/test_grasp_collisions.py``: 1e-9 rad, 1e-6
-m); the pose search is not.
+Both the fixed-pose planner and, since the left hand is solved as the mirrored right one, the
+pose search give mirror images (``tests/test_grasp_collisions.py``); this script measures it.
 """
 
 from __future__ import annotations

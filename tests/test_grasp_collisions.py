@@ -223,3 +223,31 @@ def test_the_palm_in_a_non_convex_mesh_reads_a_negative_distance_and_gets_out(ha
     assert block.signed_distance(centre - c) > 0.0 and d >= 0.0  # out, not stalled inside
     d, _ = palm.distance(block, c + [0.0, 0.0, 0.5], R)
     assert d > 0.3
+
+
+@pytest.mark.parametrize("exo", [False, True], ids=["bare", "exo"])
+def test_a_left_hand_s_searched_grasps_mirror_the_right_hand_s(exo):
+    """The pose searched (the planner's default): the same seed and candidates give a left hand
+    the right hand's plans mirrored — the same joint angles (1e-9 rad), the mirrored contacts
+    in the hand frame (1e-9 m), the same capacities (1e-7 relative). Before the left hand was
+    solved as the mirrored right one, they were up to 15 mm apart
+    (benchmarks/mirror_search.py)."""
+    right, left = eh.Hand.from_dimensions(), eh.Hand.from_dimensions(side="left")
+    ball = Sphere(radius=0.021, mass=0.03)
+    plans = [plan_grasps(h, ball, grasp="palmar_pinch", samples=3 if exo else 4, seed=0, mu=0.8,
+                         mass=0.0, keep=4, hand_exo=eh.HandExo.maestro(h) if exo else None)
+             for h in (right, left)]
+    a, b = plans
+    assert len(a) >= 2 and len(a) == len(b) and a.rejected == b.rejected
+    for pa, pb in zip(a, b, strict=True):  # ranked by capacity, which mirrors: pair by rank
+        for f in pa.q:
+            np.testing.assert_allclose(pb.q[f], pa.q[f], rtol=0, atol=1e-9)
+        for ca, cb in zip(pa.contacts, pb.contacts, strict=True):
+            hand_a = pa.T_hand_object[:3, :3] @ ca.point + pa.T_hand_object[:3, 3]
+            hand_b = pb.T_hand_object[:3, :3] @ cb.point + pb.T_hand_object[:3, 3]
+            np.testing.assert_allclose(hand_b, M @ hand_a, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(pb.T_hand_object[:3, :3] @ cb.normal,
+                                       M @ pa.T_hand_object[:3, :3] @ ca.normal, atol=1e-9)
+        # (the capacity's programs stop at Clarabel's 1e-8: the mirrored inputs' last bits
+        # move their answers by 1.4e-9 relative, measured)
+        assert pb.capacity.mass == pytest.approx(pa.capacity.mass, rel=1e-7)

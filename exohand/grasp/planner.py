@@ -422,6 +422,9 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
         return hand_exo is None or _exo_margin(hand_exo, q) is not None
 
     preshapes = S.preshapes(hand, gtype, held, hand_exo, rng, checker, rom, seed)
+    # A left exohand hand is the mirror image of a right one (z → −z): its candidates are the
+    # right hand's, mirrored (the preshapes and pads already are; the orientation is drawn so)
+    mirror = np.diag([1.0, 1.0, -1.0]) if hand.side == "left" else None
     axes = S._principal_axes(obj)
     rejected: dict[str, int] = {}
     plans = []
@@ -432,7 +435,11 @@ def _search_grasps(hand, obj, gtype, hand_exo, mass, mu, g, samples, seed, keep,
             noise[f] = spread * 0.5 * (finger.upper - finger.lower) * rng.uniform(
                 -1.0, 1.0, finger.nq)
             noise[f][[j for j, n in enumerate(finger.joint_names) if n in held]] = 0.0
-        R0 = S._orientation(rng, k, axes, gtype, preshapes.direction)
+        if mirror is None:
+            R0 = S._orientation(rng, k, axes, gtype, preshapes.direction)
+        else:  # a left hand: the right hand's draw, mirrored (the same numbers from rng)
+            R0 = mirror @ S._orientation(rng, k, axes, gtype, mirror @ preshapes.direction) \
+                @ mirror
         pose, q0 = S._fit(hand, obj, gtype, preshapes, noise, R0, None, palm, rng, checker,
                           hand_exo, aligned=k % 2 == 0 and not gtype.palm)
         if pose is None:

@@ -212,7 +212,18 @@ class GraspIK:
             extra += _cores(text, [H._pad_link(hand, f, text, point) for f in hand.finger_names],
                             soft_tissue + margin - _CORE_SLACK)
         text = text.replace("</robot>", extra + "</robot>")
-        self._palm_shape = _Palm(hand) if self._palm and PALM_REST else None
+        # A left exohand hand is solved as its mirror image (z → −z: a right hand), every pose
+        # and point mirrored on the way in and out, as HandIK does: coal's distances on the
+        # mirrored shapes differ by ≈ 1e-7 m, which the free object's IK amplified to plans 15
+        # mm apart (benchmarks/mirror_search.py). Not for an object that is not its own
+        # mirror image in its frame (a Mesh).
+        self._mirror = hand.side == "left" and H._self_mirror(obj)
+        self._M = np.diag([1.0, 1.0, -1.0, 1.0])  # (on poses; its 3 x 3 block on points)
+        if self._mirror:
+            text = H._mirror_urdf(text)
+        self._palm_shape = (_Palm(hand, urdf_text=H._mirror_urdf(hand.urdf_text)
+                                  if self._mirror else None)
+                            if self._palm and PALM_REST else None)
         self._robot = H._robot_with_pairs(text, self._pairs(text, H))
         for g in self._robot.collision_model.geometryObjects:
             if g.name.startswith(f"{H.OBSTACLE}_"):
@@ -349,6 +360,8 @@ class GraspIK:
                 name in hand.finger(f).joint_names for f in fingers) else s.unmask_dof)(name)
         q = np.array(robot.state.q, dtype=float)
         T0 = np.asarray(T0, dtype=float)
+        if self._mirror:  # placo's world is the hand frame mirrored
+            T0 = self._M @ T0 @ self._M
         quat = pin.Quaternion(T0[:3, :3])
         q[self._iq:self._iq + 3] = T0[:3, 3]
         q[self._iq + 3:self._iq + 7] = [quat.x, quat.y, quat.z, quat.w]
@@ -478,6 +491,10 @@ class GraspIK:
             gap, point = self._palm_contact(T)
             contacts[PALM_FRAME] = (point, self._obj.closest(point)[1], point)
             errors["palm"] = abs(gap)
+        if self._mirror:  # back from placo's mirrored world (object-frame points mirror too)
+            T = self._M @ T @ self._M
+            M = self._M[:3, :3]
+            contacts = {n: (M @ p, M @ nrm, M @ here) for n, (p, nrm, here) in contacts.items()}
         for n, (p, nrm, here) in contacts.items():
             key = "palm" if n == PALM_FRAME else n
             errors.setdefault(key, float(np.linalg.norm(here - p)))
@@ -1126,15 +1143,16 @@ def _rotation_between(a, b) -> np.ndarray:
 class _Palm:
     """The palm's collision shape (the hand URDF's root link) and its contacts with objects."""
 
-    def __init__(self, hand):
+    def __init__(self, hand, urdf_text: str | None = None):
         import coal
         import pinocchio as pin
 
         if hand.urdf_text is None:
             raise ModelError("a palm-opposed grasp needs the hand's palm geometry; a "
                              "Hand.from_model hand has none: choose a pad-opposition grasp")
-        model = pin.buildModelFromXML(hand.urdf_text)
-        geom = pin.buildGeomFromUrdfString(model, hand.urdf_text, pin.GeometryType.COLLISION)
+        text = hand.urdf_text if urdf_text is None else urdf_text  # (or its mirror image)
+        model = pin.buildModelFromXML(text)
+        geom = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.COLLISION)
         root = model.frames[1].name if model.nframes > 1 else ""
         shapes = [g for g in geom.geometryObjects if g.parentJoint == 0
                   and g.name.rsplit("_", 1)[0] == root]
