@@ -5,7 +5,8 @@ right and the left hand of ``Hand.from_dimensions()`` (bare, and wearing the Mae
 the palmar pinch; plans paired by rank. Prints, per pair, the largest joint-angle difference,
 the largest distance between a left contact and the mirror image of the right one (hand
 frame), and both capacities; then, per candidate, how far the IK's start on the left is from
-the mirror image of the right one's (position, rotation, posture):
+the mirror image of the right one's (position, rotation, posture); last, the worst pair on a
+cylinder's lateral pinch, a cube's palmar pinch and an ellipsoid's tip pinch (6 candidates):
 
     python benchmarks/mirror_search.py
 
@@ -57,6 +58,23 @@ def main() -> None:
                 print(f"  IK start: position {np.abs(Tb[:3, 3] - M @ Ta[:3, 3]).max():.1e} m, "
                       f"rotation {np.abs(Tb[:3, :3] - M @ Ta[:3, :3] @ M).max():.2f}, posture "
                       f"{max(float(np.abs(qa[f] - qb[f]).max()) for f in qa):.1e} rad")
+        # other primitives (6 candidates each, bare hand): the worst pair of each
+        for obj, kind in ((grasp.Cylinder(radius=0.01, length=0.1, mass=0.03), "lateral"),
+                          (grasp.Box(size=(0.04, 0.04, 0.04), mass=0.03), "palmar_pinch"),
+                          (grasp.Ellipsoid(radii=(0.02, 0.025, 0.03), mass=0.03),
+                           "tip_pinch")):
+            a, b = (grasp.plan_grasps(h, obj, grasp=kind, samples=6, seed=0, mu=0.8,
+                                      mass=0.0, keep=6) for h in (right, left))
+            dq = dp = 0.0
+            for pa, pb in zip(a, b, strict=False):
+                dq = max(dq, max(float(np.abs(pa.q[f] - pb.q[f]).max()) for f in pa.q))
+                for ca, cb in zip(pa.contacts, pb.contacts, strict=True):
+                    xa = pa.T_hand_object[:3, :3] @ ca.point + pa.T_hand_object[:3, 3]
+                    xb = pb.T_hand_object[:3, :3] @ cb.point + pb.T_hand_object[:3, 3]
+                    dp = max(dp, float(np.linalg.norm(xb - M @ xa)))
+            print(f"{type(obj).__name__} {kind}: {len(a)} and {len(b)} plans, rejections "
+                  f"{'the same' if a.rejected == b.rejected else 'differ'}; worst pair: q "
+                  f"{dq:.1e} rad, contacts {dp:.1e} m")
     finally:
         S.GraspIK.solve = solve
 
