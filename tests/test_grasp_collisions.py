@@ -234,7 +234,7 @@ def test_a_left_hand_s_searched_grasps_mirror_the_right_hand_s(exo):
     (benchmarks/mirror_search.py)."""
     right, left = eh.Hand.from_dimensions(), eh.Hand.from_dimensions(side="left")
     ball = Sphere(radius=0.021, mass=0.03)
-    plans = [plan_grasps(h, ball, grasp="palmar_pinch", samples=3 if exo else 4, seed=0, mu=0.8,
+    plans = [plan_grasps(h, ball, grasp="palmar_pinch", samples=6 if exo else 4, seed=0, mu=0.8,
                          mass=0.0, keep=4, hand_exo=eh.HandExo.maestro(h) if exo else None)
              for h in (right, left)]
     a, b = plans

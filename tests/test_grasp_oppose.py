@@ -77,8 +77,17 @@ def test_a_pen_pinched_from_either_side(pen_lateral):
         assert plan.capacity.mass >= 0.03
 
 
+def _before_the_closing_stage(monkeypatch):
+    """The search the tenth pass measured: before phase one's closing stage and the object's
+    trust region (twelfth pass), which leave the pen one lateral pinch without the chord, and
+    the marker 2 pinches with the aim's trust region against 3 without it."""
+    monkeypatch.setattr(search, "_CLOSE_WEIGHT", None)
+    monkeypatch.setattr(search, "_OBJECT_STEP", None)
+
+
 def test_without_the_switch_the_pen_gets_no_lateral_pinch(pen_lateral, monkeypatch):
     hand, pen, _ = pen_lateral
+    _before_the_closing_stage(monkeypatch)
     monkeypatch.setattr(search, "OPPOSE", False)
     plans = grasp.plan_grasps(hand, pen, grasp="lateral", mass=0.03, mu=0.8, samples=8,
                               seed=0)
@@ -90,6 +99,7 @@ def test_the_trust_region_keeps_more_marker_pinches(pen_lateral, monkeypatch):
     """Phase one aims each contact at most search._AIM_STEP away: without it a first step from
     the opened preshape carries a thin object through the pads (measured on the pen: 38 mm)."""
     hand = pen_lateral[0]
+    _before_the_closing_stage(monkeypatch)
     marker = load("marker")
     kept, shipped = {}, search._AIM_STEP
     for step in (shipped, None):

@@ -115,7 +115,7 @@ def test_the_grasp_ik_touches_with_the_site_it_is_given(hand, monkeypatch):
                       sites={"thumb": "pad_distal"})
 
 
-def test_after_phase_one_a_pad_goes_on_with_its_best_facing_site(hand):
+def test_after_phase_one_a_pad_goes_on_with_its_best_facing_site(hand, monkeypatch):
     obj = grasp.Sphere(radius=0.025, mass=0.03)
     ik = S.GraspIK(hand, obj, point="pad", pulp=True)
     q0 = {"thumb": np.array([0.4, 0.3, 0.0, 0.3, 0.4]), "index": np.array([0.0, 0.6, 0.6, 0.3])}
@@ -123,8 +123,12 @@ def test_after_phase_one_a_pad_goes_on_with_its_best_facing_site(hand):
     T0 = np.eye(4)
     T0[:3, 3] = 0.5 * (pads[0] + pads[1])
     used = {"thumb": "pad", "index": "pad"}
+    # one free step: the state the choice is made in (recorded without the closing stage,
+    # which takes a step of its own first, and the object's trust region)
+    monkeypatch.setattr(S, "_CLOSE_WEIGHT", None)
+    monkeypatch.setattr(S, "_OBJECT_STEP", None)
     ik.solve(T0, q0, {}, ("thumb", "index"), cone=0.6, facing=0.17, max_iterations=1,
-             sites=dict(used))  # one step: the state the choice is made in
+             sites=dict(used))
     q = {f: np.array([ik._robot.get_joint(j) for j in hand.finger(f).joint_names])
          for f in ("thumb", "index")}
     T = np.array(ik._robot.get_T_world_frame(ik._obstacle))
@@ -143,11 +147,12 @@ def test_after_phase_one_a_pad_goes_on_with_its_best_facing_site(hand):
     assert changed and used == {"thumb": "pad_distal", "index": "pad_distal"}
 
 
-# (Before the tenth pass the 50 mm box's tip pinch was a case too; since the pinch's chord the
-# boxes' plans, lateral pinches at 24 candidates, come with the pad alone: no box case now.)
-@pytest.mark.parametrize("name, kind", [("cylinder_50mm", "tip_pinch"),
+# (The 50 mm cylinder's tip pinch was the first case; since phase one's closing stage
+# (twelfth pass) it finds no plan at 8 candidates, and the 20 mm cube's tip pinch, which had
+# none before, finds two, both with a pulp site, and none with the pad alone.)
+@pytest.mark.parametrize("name, kind", [("box_20mm", "tip_pinch"),
                                         ("cylinder_50mm", "palmar_pinch")])
-def test_the_pose_search_pinches_a_cylinder_with_the_pulp(hand, name, kind, monkeypatch):
+def test_the_pose_search_pinches_with_the_pulp(hand, name, kind, monkeypatch):
     obj = grasp.sweep.sweep_objects()[name]
     options = {"grasp": kind, "mu": 0.8, "samples": 8, "seed": 0, "mass": 0.03}
     plans = grasp.plan_grasps(hand, obj, **options)

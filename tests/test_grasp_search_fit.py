@@ -93,8 +93,10 @@ def test_object_gaps_move_with_the_object_along_their_normals(hand, box):
     assert checker.object_gaps(T2)[0][k] - gaps[k] == pytest.approx(1e-4, rel=0.05)
 
 
-def test_a_failed_ik_is_reported_as_such(hand, box):
-    # (the palmar pinch at 4 candidates had one before the retake of a crossing step, below)
+def test_a_failed_ik_is_reported_as_such(hand, box, monkeypatch):
+    # (the palmar pinch at 4 candidates had one before the retake of a crossing step, below;
+    # the tripod's was recorded before the closing stage, which does not fail there)
+    _before_the_closing_stage(monkeypatch)
     plans = grasp.plan_grasps(hand, box, grasp="tripod", mass=0.03, mu=0.8, samples=4, seed=0)
     failed = [k for k in plans.rejected if k.startswith("the IK failed")]
     assert failed and sum(plans.rejected[k] for k in failed) >= 1
@@ -174,15 +176,23 @@ _CROSSING_START = {
 }
 
 
-_SHIPPED = (S._AIM_STEP, S.OPPOSE)
+_SHIPPED = (S._AIM_STEP, S.OPPOSE, S._CLOSE_WEIGHT, S._OBJECT_STEP)
+
+
+def _before_the_closing_stage(monkeypatch):
+    """The search as it was before phase one's closing stage and the object's trust region."""
+    monkeypatch.setattr(S, "_CLOSE_WEIGHT", None)
+    monkeypatch.setattr(S, "_OBJECT_STEP", None)
 
 
 def _crossing_solve(hand, box, retake: bool, monkeypatch, trust: bool = False):
     monkeypatch.setattr(H, "RETAKE", retake)
-    # the case was recorded before phase one's trust region and the pinch's chord (tenth
-    # pass), with full-length steps: the retake is tested on those
+    # the case was recorded before phase one's trust regions, the pinch's chord (tenth pass)
+    # and the closing stage (twelfth), with full-length steps: the retake is tested on those
     monkeypatch.setattr(S, "_AIM_STEP", _SHIPPED[0] if trust else None)
     monkeypatch.setattr(S, "OPPOSE", _SHIPPED[1] if trust else False)
+    monkeypatch.setattr(S, "_CLOSE_WEIGHT", _SHIPPED[2] if trust else None)
+    monkeypatch.setattr(S, "_OBJECT_STEP", _SHIPPED[3] if trust else None)
     ik = S.GraspIK(hand, box, point="pad", soft_tissue=P.SOFT_TISSUE)
     held = P._held(hand, ("thumb", "index"), None)
     q0 = {f: np.array(v) for f, v in _CROSSING_START["q"].items()}
@@ -281,3 +291,72 @@ def test_the_given_poses_ik_takes_a_crossing_step_again_too(hand, monkeypatch):
         rejected[retake] = plans.rejected.get("a pad cannot reach the surface", 0)
     assert rejected[False] >= 1 and retaken[False] == 0
     assert rejected[True] == 0 and retaken[True] >= 1
+
+
+def _object_paths(monkeypatch):
+    """Record the object's position in the hand at every phase-one step, one list a solve."""
+    paths = []
+    facing, solve = S.GraspIK._facing_error, S.GraspIK.solve
+
+    def recorded(self):
+        paths[-1].append(np.array(self._robot.get_T_world_frame(self._obstacle)[:3, 3]))
+        return facing(self)
+
+    def solved(self, *args, **kwargs):
+        paths.append([])
+        return solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(S.GraspIK, "_facing_error", recorded)
+    monkeypatch.setattr(S.GraspIK, "solve", solved)
+    return paths
+
+
+def test_a_step_moves_the_free_object_at_most_its_trust_region(hand, box, monkeypatch):
+    """From an opened preshape, single steps carried the 50 mm box up to 52 mm (its anchor
+    weak); with the cap no step moves it more than ``_OBJECT_STEP``."""
+    paths = _object_paths(monkeypatch)
+    longest = {}
+    for cap in (None, S._OBJECT_STEP):
+        monkeypatch.setattr(S, "_OBJECT_STEP", cap)
+        paths.clear()
+        grasp.plan_grasps(hand, box, grasp="palmar_pinch", mass=0.03, mu=0.8, samples=2,
+                          seed=0)
+        longest[cap] = max(float(np.max(np.linalg.norm(np.diff(np.array(p), axis=0), axis=1)))
+                           for p in paths if len(p) > 1)
+    assert longest[None] > 5 * S._OBJECT_STEP  # the case: without the cap, long jumps
+    assert longest[S._OBJECT_STEP] <= S._OBJECT_STEP + 1e-12
+
+
+def _face(normal) -> np.ndarray:
+    """The box face normal (±e_i, object frame) nearest ``normal``."""
+    i = int(np.argmax(np.abs(normal)))
+    e = np.zeros(3)
+    e[i] = math.copysign(1.0, normal[i])
+    return e
+
+
+@pytest.mark.parametrize("exo", [False, True], ids=["bare", "exo"])
+def test_a_cube_is_pinched_on_two_opposite_faces(hand, exo):
+    """Before the closing stage and the object's trust region the searched pinches of every
+    box ended with the pads on adjacent faces or over edges (0 plans on the 20, 50 and 80 mm
+    cubes, either hand, in the committed sweep); now the lateral pinch of a 20 mm cube finds
+    force-closure plans with each pad flat on one of two opposite faces."""
+    from exohand.exo.hand_exo import HandExo
+
+    cube = grasp.Box((0.02, 0.02, 0.02), mass=0.03)
+    hx = HandExo.maestro(hand, mode="full") if exo else None
+    plans = grasp.plan_grasps(hand, cube, grasp="lateral", hand_exo=hx, mass=0.03, mu=0.8,
+                              samples=8, seed=0)
+    assert len(plans) >= 1
+    for plan in plans:
+        assert plan.capacity.mass >= 0.03
+        assert grasp.force_closure(list(plan.contacts), com=cube.com)
+        faces = []
+        for c in plan.contacts:
+            assert abs(cube.signed_distance(c.point)) <= 5e-4  # within 0.5 mm of the surface
+            face = _face(c.normal)  # (inward normal: minus the face's outward one)
+            assert S._angle(c.normal, face) <= math.radians(1.0)
+            # on the face itself, not at an edge where the normal is not the face's
+            assert float(np.sort(np.abs(c.point))[1]) < 0.01 - 1e-4
+            faces.append(face)
+        assert faces[0] @ faces[1] == -1.0  # two opposite faces

@@ -104,8 +104,9 @@ def test_a_wrap_on_a_cylinder_rests_it_on_the_palm_and_holds_it(hand, cylinder, 
         assert abs(local[0]) <= half[0] and abs(local[2]) <= half[2]
         # its inward normal (into the object) is the face's outward normal, +y of the palm
         assert float((R_p.T @ T[:3, :3] @ c.normal)[1]) > 0.999
-        for f in WRAP.fingers:  # the pads by forward kinematics, on the surface
-            pad = hand.fingertip_in_hand(f, plan.q[f], point="pad")
+        for f in WRAP.fingers:  # the pads (each at its pulp site) by forward kinematics,
+            # on the surface
+            pad = hand.fingertip_in_hand(f, plan.q[f], point=plan.sites[f])
             assert abs(cylinder.signed_distance(T[:3, :3].T @ (pad - T[:3, 3]))) < 1e-6
         assert plan.capacity.mass >= 0.03
         assert grasp.force_closure(plan.contacts, com=cylinder.com)

@@ -24,25 +24,29 @@ position task, so that a target stays on the object while it moves):
 A hard placo collision constraint keeps links of different fingers, and the object with every
 link but the touching distal phalanges (and the palm, for a palm grasp), ``margin`` apart: a
 start inside the object pushes it out. It is linearised over the pairs within
-``margin + _TRIGGER`` only; a step that jumps a pair beyond that into contact leaves the next
-QP infeasible, and that step is taken again with every pair in
-(:func:`exohand.hand.hand_ik.retaken_step`). The
-touching distal phalanges press in no deeper than
-the planner's soft-tissue allowance: each has a core (its shapes that much thinner, a link of
-its own) that the constraint keeps ``margin`` off the object (:func:`_cores`). Two phases:
-every task until the contacts are within 0.1 mm and the pads within 1° of their facing targets,
-or neither the largest gap nor the largest facing error shrank by 1 % over 20 steps (it
-stalled: the limits, the collision constraint and the tasks balance; before this rule 32-34 %
-of phase ones ran to the 200-step cap, ``python benchmarks/grasp_ik_iterations.py``), or the
-posture stops moving; each contact aimed at most :data:`_AIM_STEP` from where it is (a trust
-region: from an opened preshape 45 mm off a pen, one step carried the pen 38 mm and the pads
-through it, onto its far side); then, the object pinned where phase one left it, the contacts
-alone until they are on the surface (:data:`POSITION_TOL`) or stop getting nearer, each on its
-own nearest point. A palm grasp's object is
-laid on the palm's face exactly before phase two (the pinned object cannot close phase one's
-last gap there); its palm contact is where the face touches it. The exoskeleton is not in this
-IK (its closed loops are not placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and
-collisions on the answer. Deterministic: the same start gives the same answer.
+``margin + _TRIGGER`` only; a step that jumps a pair beyond that into contact leaves the next QP
+infeasible, and that step is taken again with every pair in
+(:func:`exohand.hand.hand_ik.retaken_step`). A step moves the object at most
+:data:`_OBJECT_STEP` (a trust region: its weak anchor left the QP free to carry it tens of
+millimetres a step). The touching distal phalanges press in no deeper than the planner's
+soft-tissue allowance: each has a core (its shapes that much thinner, a link of its own) that
+the constraint keeps ``margin`` off the object (:func:`_cores`). Two phases. Phase one runs
+twice: the hand first closes on the object where the pose fit put it (its anchor weighted
+:data:`_CLOSE_WEIGHT`), then the object is let go (the weak anchor) to settle where the pads
+reach — free from the start, a box slid along its faces until the pads went over its edges.
+Each run takes every task until the contacts are within 0.1 mm and the pads within 1° of their
+facing targets, or neither the largest gap nor the largest facing error shrank by 1 % over 20
+steps (it stalled: the limits, the collision constraint and the tasks balance; before this rule
+32-34 % of phase ones ran to the 200-step cap, ``python benchmarks/grasp_ik_iterations.py``),
+or the posture stops moving; each contact aimed at most :data:`_AIM_STEP` from where it is (a
+trust region: from an opened preshape 45 mm off a pen, one step carried the pen 38 mm and the
+pads through it, onto its far side); then, the object pinned where phase one left it, the
+contacts alone until they are on the surface (:data:`POSITION_TOL`) or stop getting nearer,
+each on its own nearest point. A palm grasp's object is laid on the palm's face exactly before
+phase two (the pinned object cannot close phase one's last gap there); its palm contact is
+where the face touches it. The exoskeleton is not in this IK (its closed loops are not
+placo's): :func:`~exohand.grasp.plan_grasps` checks its ROM and collisions on the answer.
+Deterministic: the same start gives the same answer.
 
 A pad is a patch of skin: built with ``pulp=True`` (the planner, with :data:`PULP_SEARCH`),
 after phase one each finger touching with its pad goes on with whichever of its pulp's sites
@@ -77,6 +81,8 @@ PALM_FRAME = "palm_contact"
 _STALL, _STALL_GAIN = 20, 0.01  # steps, and the fraction the largest gap (in phase one, or
 # the largest facing error) must shrink over them
 _ANCHOR_WEIGHT = 1e-6  # the object's start pose against the contact tasks (phase one)
+_CLOSE_WEIGHT = 1.0  # the same while the hand first closes on it (None: no closing stage)
+_OBJECT_STEP = 3e-3  # [m] a step moves the object at most this far (None: no cap)
 _DRIFT = 0.1  # [m] an object moved this far from its start ends the solve (failed)
 _PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
 STALL_ONE = True  # phase one ends when it stalls too
@@ -442,10 +448,24 @@ class GraspIK:
             task.configure(f"{n}_direction", "soft", _INWARD_WEIGHT if n in names else 0.0)
         failed, its = False, [0, 0]
         phase_one = [True]  # (the pinch's chord and the trust region: phase one only)
+
+        def phase_one_steps() -> int:
+            # The hand first closes on the object where the pose fit put it (its anchor
+            # strong); then the object is let go (the anchor weak) to settle where the pads
+            # reach. With the object free from the start, it slid along a box's faces until
+            # the pads went over its edges onto adjacent faces (benchmarks/README.md, twelfth
+            # pass).
+            n = 0
+            if _CLOSE_WEIGHT is not None:
+                self._anchor.configure("object_anchor", "soft", _CLOSE_WEIGHT)
+                n = self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
+                self._anchor.configure("object_anchor", "soft", _ANCHOR_WEIGHT)
+            return n + self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
+
         try:
-            its[0] = self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
+            its[0] = phase_one_steps()
             if choose and self._face_with_pulp(used, fingers):
-                its[0] += self._iterate(aim, max_iterations, near=(_NEAR, facing + _NEAR_ANGLE))
+                its[0] += phase_one_steps()
             # Phase 2: the object pinned where phase one left it (the anchor, strong), the
             # contacts alone onto the surface, as HandIK.touch's second phase: a free object
             # would let the pads roll off their facing.
@@ -587,11 +607,34 @@ class GraspIK:
                     angles.pop()
             else:
                 prev = last
-            q = np.array(robot.state.q, dtype=float)
+            q = self._object_step_capped(start)
             if float(np.max(np.abs(q - start))) < STEP_TOL:
                 return it
             last = q
         return max_iterations
+
+    def _object_step_capped(self, start: np.ndarray) -> np.ndarray:
+        """The state after a step from ``start``, the object moved at most :data:`_OBJECT_STEP`.
+
+        A trust region on the free object, as :data:`_AIM_STEP` is on the targets: the object
+        costs the QP nothing to move (its anchor is weak), and from an opened preshape the
+        first steps carried a 50 mm box 52 mm, until the pads sat on its edges (measured,
+        ``benchmarks/README.md``, twelfth pass). A longer step is shortened, every coordinate
+        by the same factor (the quaternion renormalised: the cap is on the translation, linear
+        in the factor). Returns the (possibly shortened) state.
+        """
+        robot, i = self._robot, self._iq
+        q = np.array(robot.state.q, dtype=float)
+        if _OBJECT_STEP is None:
+            return q
+        moved = float(np.linalg.norm(q[i:i + 3] - start[i:i + 3]))
+        if moved <= _OBJECT_STEP:
+            return q
+        q = start + (_OBJECT_STEP / moved) * (q - start)
+        q[i + 3:i + 7] /= np.linalg.norm(q[i + 3:i + 7])
+        robot.state.q = q
+        robot.update_kinematics()
+        return q
 
 
 def _chord(obj, c, n, reach: float) -> tuple | None:
