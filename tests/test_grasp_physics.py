@@ -178,3 +178,25 @@ def test_the_physics_agrees_with_the_claimed_capacity_over_a_sweep(hand, planned
     print(table)
     share = sum(a.agrees for _, a in rows.values()) / len(rows)
     assert share >= 0.8, table
+
+
+def test_the_gaps_after_closing_are_the_pulps_distances_from_the_ball(hand, planned):
+    """``closed_gaps`` against the closed form: each pulp is a sphere of PULP_RADIUS and the
+    object a ball, so their distance is that of the centres less both radii; a finger touching
+    (force > 0) overlaps (gap < 0)."""
+    hx, ball, best = planned
+    check = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx, disturbances=False)
+    scene = physics._Scene(best, ball, hand)  # the same model, closed the same way, to read
+    scene.check(check.mass, physics._feedforwards(best, ball, hx, check.mass, ["gravity"],
+                                                  physics.DEFAULT_BUDGET, True, True),
+                physics.TRIAL_SECONDS)
+    model, data = scene.model, scene.data
+    assert check.closed_gaps.shape == (len(best.contacts),)
+    assert (check.closed_forces > 0.0).all() and (check.closed_gaps < 0.0).all()
+    # after the trial (gravity alone) each pulp's gap, by the closed form, against _gaps
+    centre = data.xpos[model.body("object").id]
+    expect = [float(np.linalg.norm(data.geom_xpos[model.geom(f"{c.finger}_pulp").id] - centre))
+              - physics.PULP_RADIUS - ball.radius for c in best.contacts]
+    got = physics._gaps(model, data, scene.bodies)
+    # the finger's other links are farther than its pulp here: the pulp sets each gap
+    np.testing.assert_allclose(got, expect, rtol=0, atol=1e-9)

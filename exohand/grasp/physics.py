@@ -132,6 +132,7 @@ MAX_DISPLACEMENT = 0.02  # [m] success: the object within this of its pose after
 MAX_ROTATION = math.radians(15.0)  # [rad] and within this rotation
 LOST = 0.05  # [m] a trial stops once the object is this far: it has left the grasp
 SAMPLE_SECONDS = 0.01  # [s] the object's position is sampled this often
+GAP_REACH = 0.05  # [m] GraspCheck.closed_gaps looks this far
 FACTORS = (0.9, 1.5, 2.0)  # capacity_agreement's masses, times the claimed capacity
 MAX_CHECK_MASS = 10.0  # [kg] the heaviest object check_grasp simulates
 
@@ -186,6 +187,11 @@ class GraspCheck(NamedTuple):
         Normal force on each contact's finger after closing, the object still held [N].
     contact_model : str
         The MuJoCo contact model of the check (condim and cone).
+    closed_gaps : ndarray, shape (k,)
+        After closing, the distance between each contact's finger (any of its geoms; the palm's
+        for a palm contact) and the object [m], MuJoCo's ``mj_geomDistance``: negative where
+        they overlap, :data:`GAP_REACH` where they are at least that far apart. A contact with
+        no force and a gap > 0 never touched (a planned contact the closing did not make).
     """
 
     directions: dict
@@ -194,6 +200,7 @@ class GraspCheck(NamedTuple):
     closed_pose: np.ndarray
     closed_forces: np.ndarray
     contact_model: str
+    closed_gaps: np.ndarray
 
     @property
     def drift(self) -> float:
@@ -525,6 +532,7 @@ class _Scene:
             self._hold_object()
         mj.mj_forward(model, data)
         closed_forces = _normal_forces(model, data, self.bodies)
+        closed_gaps = _gaps(model, data, self.bodies)
         state = np.zeros(mj.mj_stateSize(model, self.sig))
         mj.mj_getState(model, data, state, self.sig)
         every = max(1, int(round(SAMPLE_SECONDS / TIMESTEP)))
@@ -556,7 +564,7 @@ class _Scene:
                                        _normal_forces(model, data, self.bodies),
                                        np.array(positions))
         return GraspCheck(out, all(d.success for d in out.values()), float(mass),
-                          self.T.copy(), closed_forces, self.model_name)
+                          self.T.copy(), closed_forces, self.model_name, closed_gaps)
 
     def _hold_object(self) -> None:
         d = self.data
@@ -685,6 +693,26 @@ def _root(hand) -> str:
     import re
 
     return re.search(r'<link name="([^"]+)"', hand.urdf_text).group(1)
+
+
+def _gaps(model, data, fingers) -> np.ndarray:
+    """Least distance between each contact's bodies and the object [m].
+
+    ``fingers`` as for :func:`_normal_forces`; :data:`GAP_REACH` where it is at least that.
+    """
+    import mujoco
+
+    obj = model.body("object").id
+    mine = [g for g in range(model.ngeom) if model.geom_bodyid[g] == obj]
+    out = np.full(len(fingers), GAP_REACH)
+    for g in range(model.ngeom):
+        other = model.body(model.geom_bodyid[g]).name
+        for k, prefix in enumerate(fingers):
+            if other == prefix or (prefix.endswith("_") and other.startswith(prefix)):
+                for h in mine:
+                    out[k] = min(out[k], mujoco.mj_geomDistance(model, data, g, h, GAP_REACH,
+                                                                None))
+    return out
 
 
 def _normal_forces(model, data, fingers) -> np.ndarray:
