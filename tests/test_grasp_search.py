@@ -137,3 +137,24 @@ def test_bad_search_inputs_are_refused(hand, golf):
         grasp.plan_grasps(hand, golf, seed=None)
     with pytest.raises(eh.InvalidInputError, match="mass"):
         grasp.plan_grasps(hand, golf, mass=-1.0)
+
+
+def test_a_shipped_cylinder_gets_plans_of_two_types_through_the_exo(hand):
+    """The issue's minimum, for its cylinder: through the exo, force-closure plans of two grasp
+    types, each pad within 0.5 mm of the surface and facing its normal to 1°, each plan's
+    capacity recomputed by the exo's limits. (Its box — the 20 mm cube — gets lateral pinches
+    only, ``test_grasp_search_fit.py``; its mesh, the mug, the same: not met.)"""
+    obj = load("mug_body")  # an 82 mm cylinder, 95 mm tall
+    hx = eh.HandExo.maestro(hand, mode="full")
+    for kind in ("palmar_pinch", "lateral"):
+        plans = grasp.plan_grasps(hand, obj, grasp=kind, hand_exo=hx, mass=0.03, mu=0.8,
+                                  samples=8, seed=0)
+        assert len(plans) >= 1, (kind, plans.why)
+        for plan in plans:
+            _check_on_surface(hand, obj, plan, GRASP_TYPES[kind].fingers)
+            assert grasp.force_closure(plan.contacts, com=obj.com)
+            again = grasp.capacity(plan.contacts, com=obj.com, gravity=plan.gravity,
+                                   hand_exo=hx, q=plan.q, T_hand_object=plan.T_hand_object,
+                                   point=plan.sites)
+            assert again.mass == pytest.approx(plan.capacity.mass, rel=1e-6)
+            assert again.mass >= 0.03
