@@ -32,15 +32,17 @@ def main() -> None:
     shipped = S._CLOSE_WEIGHT, S._OBJECT_STEP
     print("| case | before | after |")
     print("|---|---|---|")
-    for label, hand, obj, kind, seed in cases():
-        row = []
-        for close, step in ((None, None), shipped):
-            S._CLOSE_WEIGHT, S._OBJECT_STEP = close, step
-            plans = grasp.plan_grasps(hand, obj, grasp=kind, mass=0.03, mu=0.8, samples=8,
-                                      seed=seed)
-            row.append(plans.why)
-        print(f"| {label} | {row[0]} | {row[1]} |")
-    S._CLOSE_WEIGHT, S._OBJECT_STEP = shipped
+    try:
+        for label, hand, obj, kind, seed in cases():
+            row = []
+            for close, step in ((None, None), shipped):
+                S._CLOSE_WEIGHT, S._OBJECT_STEP = close, step
+                plans = grasp.plan_grasps(hand, obj, grasp=kind, mass=0.03, mu=0.8,
+                                          samples=8, seed=seed)
+                row.append(plans.why)
+            print(f"| {label} | {row[0]} | {row[1]} |")
+    finally:
+        S._CLOSE_WEIGHT, S._OBJECT_STEP = shipped
 
 
 if __name__ == "__main__":

@@ -90,8 +90,9 @@ def main() -> None:
         speed = float(np.linalg.norm(w))
         along = abs(float(w @ line)) / speed if speed > 1e-9 else float("nan")
         moved = 1e3 * (data.qpos[scene.free:scene.free + 3] - scene.pose[:3])
-        print(f"t {0.01 * step:.2f} s: |w| {speed:.3f} rad/s, |cos(w, contact line)| "
-              f"{along:.2f}, moved {np.round(moved, 1)} mm")
+        t = Ph.SAMPLE_SECONDS * (step + 1)
+        print(f"t {t:.2f} s: |w| {speed:.3f} rad/s, |cos(w, contact line)| {along:.2f}, "
+              f"moved {np.round(moved, 1)} mm")
 
 
 if __name__ == "__main__":

@@ -181,9 +181,9 @@ def test_the_physics_agrees_with_the_claimed_capacity_over_a_sweep(hand, planned
 
 
 def test_the_gaps_after_closing_are_the_pulps_distances_from_the_ball(hand, planned):
-    """``closed_gaps`` against the closed form: each pulp is a sphere of PULP_RADIUS and the
-    object a ball, so their distance is that of the centres less both radii; a finger touching
-    (force > 0) overlaps (gap < 0)."""
+    """``closed_gaps``: a finger touching after closing (force > 0) overlaps (gap < 0); and the
+    function behind it against the closed form on the trial's end state (each pulp a sphere of
+    PULP_RADIUS, the object a ball: their distance is the centres' less both radii)."""
     hx, ball, best = planned
     check = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx, disturbances=False)
     scene = physics._Scene(best, ball, hand)  # the same model, closed the same way, to read

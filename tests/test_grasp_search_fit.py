@@ -293,38 +293,31 @@ def test_the_given_poses_ik_takes_a_crossing_step_again_too(hand, monkeypatch):
     assert rejected[True] == 0 and retaken[True] >= 1
 
 
-def _object_paths(monkeypatch):
-    """Record the object's position in the hand at every phase-one step, one list a solve."""
-    paths = []
-    facing, solve = S.GraspIK._facing_error, S.GraspIK.solve
-
-    def recorded(self):
-        paths[-1].append(np.array(self._robot.get_T_world_frame(self._obstacle)[:3, 3]))
-        return facing(self)
-
-    def solved(self, *args, **kwargs):
-        paths.append([])
-        return solve(self, *args, **kwargs)
-
-    monkeypatch.setattr(S.GraspIK, "_facing_error", recorded)
-    monkeypatch.setattr(S.GraspIK, "solve", solved)
-    return paths
-
-
 def test_a_step_moves_the_free_object_at_most_its_trust_region(hand, box, monkeypatch):
     """From an opened preshape, single steps carried the 50 mm box up to 52 mm (its anchor
-    weak); with the cap no step moves it more than ``_OBJECT_STEP``."""
-    paths = _object_paths(monkeypatch)
+    weak); with the cap no step moves it more than ``_OBJECT_STEP`` from where the step
+    started (a retaken step: from the state it was taken again from)."""
+    steps = []
+    capped = S.GraspIK._object_step_capped
+
+    def recorded(self, start):
+        q = capped(self, start)
+        i = self._iq
+        steps.append(float(np.linalg.norm(q[i:i + 3] - start[i:i + 3])))
+        # the robot's state is the step's end (what the next step starts from)
+        assert np.array_equal(np.array(self._robot.state.q), q)
+        return q
+
+    monkeypatch.setattr(S.GraspIK, "_object_step_capped", recorded)
     longest = {}
     for cap in (None, S._OBJECT_STEP):
         monkeypatch.setattr(S, "_OBJECT_STEP", cap)
-        paths.clear()
+        steps.clear()
         grasp.plan_grasps(hand, box, grasp="palmar_pinch", mass=0.03, mu=0.8, samples=2,
                           seed=0)
-        longest[cap] = max(float(np.max(np.linalg.norm(np.diff(np.array(p), axis=0), axis=1)))
-                           for p in paths if len(p) > 1)
+        longest[cap] = max(steps)
     assert longest[None] > 5 * S._OBJECT_STEP  # the case: without the cap, long jumps
-    assert longest[S._OBJECT_STEP] <= S._OBJECT_STEP + 1e-12
+    assert longest[S._OBJECT_STEP] <= S._OBJECT_STEP * (1.0 + 1e-12)
 
 
 def _face(normal) -> np.ndarray:
@@ -351,12 +344,20 @@ def test_a_cube_is_pinched_on_two_opposite_faces(hand, exo):
     for plan in plans:
         assert plan.capacity.mass >= 0.03
         assert grasp.force_closure(list(plan.contacts), com=cube.com)
+        T = plan.T_hand_object
         faces = []
         for c in plan.contacts:
-            assert abs(cube.signed_distance(c.point)) <= 5e-4  # within 0.5 mm of the surface
-            face = _face(c.normal)  # (inward normal: minus the face's outward one)
+            # the finger's site by forward kinematics, in the cube's frame: on the surface
+            site = hand.fingertip_in_hand(c.finger, plan.q[c.finger],
+                                          point=plan.sites[c.finger])
+            local = T[:3, :3].T @ (site - T[:3, 3])
+            assert abs(cube.signed_distance(local)) <= 5e-4  # within 0.5 mm of the surface
+            face = _face(c.normal)  # (the inward normal: minus the face's outward one)
             assert S._angle(c.normal, face) <= math.radians(1.0)
-            # on the face itself, not at an edge where the normal is not the face's
-            assert float(np.sort(np.abs(c.point))[1]) < 0.01 - 1e-4
+            # the site lies on that face (its coordinate along the face's axis at the face's
+            # half width), 1 mm or more inside its edges, where the normal is the face's
+            i = int(np.argmax(np.abs(face)))
+            assert abs(local[i] + 0.01 * face[i]) <= 5e-4
+            assert float(np.max(np.abs(np.delete(local, i)))) < 0.01 - 1e-3
             faces.append(face)
         assert faces[0] @ faces[1] == -1.0  # two opposite faces

@@ -188,10 +188,11 @@ class GraspCheck(NamedTuple):
     contact_model : str
         The MuJoCo contact model of the check (condim and cone).
     closed_gaps : ndarray, shape (k,)
-        After closing, the distance between each contact's finger (any of its geoms; the palm's
-        for a palm contact) and the object [m], MuJoCo's ``mj_geomDistance``: negative where
-        they overlap, :data:`GAP_REACH` where they are at least that far apart. A contact with
-        no force and a gap > 0 never touched (a planned contact the closing did not make).
+        After closing, the distance between each contact's finger (any of its geoms MuJoCo
+        collides with the object: a touching finger's pulp and its other links; the palm's for
+        a palm contact) and the object [m], MuJoCo's ``mj_geomDistance``: negative where they
+        overlap, :data:`GAP_REACH` where they are at least that far apart. A contact with no
+        force and a gap > 0 never touched (a planned contact the closing did not make).
     """
 
     directions: dict
@@ -699,6 +700,9 @@ def _gaps(model, data, fingers) -> np.ndarray:
     """Least distance between each contact's bodies and the object [m].
 
     ``fingers`` as for :func:`_normal_forces`; :data:`GAP_REACH` where it is at least that.
+    Only the geom pairs MuJoCo collides count (its contype/conaffinity rule): a touching
+    distal link's own shapes are switched off for its pulp (:func:`_add_pulps`) and may
+    overlap the object without a contact.
     """
     import mujoco
 
@@ -710,6 +714,9 @@ def _gaps(model, data, fingers) -> np.ndarray:
         for k, prefix in enumerate(fingers):
             if other == prefix or (prefix.endswith("_") and other.startswith(prefix)):
                 for h in mine:
+                    if not (model.geom_contype[g] & model.geom_conaffinity[h]
+                            or model.geom_contype[h] & model.geom_conaffinity[g]):
+                        continue
                     out[k] = min(out[k], mujoco.mj_geomDistance(model, data, g, h, GAP_REACH,
                                                                 None))
     return out

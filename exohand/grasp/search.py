@@ -342,7 +342,9 @@ class GraspIK:
         cone, facing : float
             The accepted and the pulled-to angle between pad and normal [rad].
         max_iterations : int
-            Cap on each phase's steps.
+            Cap on each run of a phase's steps (phase one runs twice, the closing stage and
+            the settling, and twice more after a pulp site is chosen; ``iterations[0]`` sums
+            them).
         sites : dict of str to str, optional
             The site each touching finger touches with (default the one it was built with);
             a pulp site needs ``pulp=True`` at construction.
