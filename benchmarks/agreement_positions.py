@@ -9,7 +9,11 @@ the pulp pressed into the ball; ``GraspCheck.closed_gaps``), and every trial tha
 search before the closing stage and the object's trust region (``S._CLOSE_WEIGHT = None;
 S._OBJECT_STEP = None``; benchmarks/README.md, twelfth pass).
 
+``--press``: the check's closing press (``exohand.grasp.physics.CLOSE_PRESS``; thirteenth
+pass).
+
     python benchmarks/agreement_positions.py [--diameter 60] [--before]
+                                             [--press normal|planned|normal_only]
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 
 import exohand as eh
 from exohand import grasp
+from exohand.grasp import physics as Ph
 from exohand.grasp import search as S
 
 
@@ -27,7 +32,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--diameter", type=float, default=60.0, help="[mm]")
     parser.add_argument("--before", action="store_true")
+    parser.add_argument("--press", default=Ph.CLOSE_PRESS,
+                        choices=("normal", "planned", "normal_only"))
     args = parser.parse_args()
+    Ph.CLOSE_PRESS = args.press
     if args.before:
         S._CLOSE_WEIGHT, S._OBJECT_STEP = None, None
     hand = eh.Hand.default()

@@ -9,10 +9,12 @@ process pool of ``--workers`` processes.
 
     python benchmarks/grasp_sweep.py [--samples 24] [--mass 0.03] [--workers 2] [--types ...]
                                      [--objects ...] [--settings "S.CORE = False"] [--seed 0]
-                                     [--json OUT.json]
+                                     [--agreement] [--json OUT.json]
 
 ``--settings``: Python statements run in every worker before it plans, with ``S`` the module
-:mod:`exohand.grasp.search` (its switches: a change's "before"). ``--json``: also write the
+:mod:`exohand.grasp.search` and ``P`` :mod:`exohand.grasp.physics` (their switches: a
+change's "before"). ``--agreement``: also MuJoCo's check of each cell's best plan (as ``exohand
+grasp-sweep`` does by default). ``--json``: also write the
 run as an ``exohand grasp-sweep`` result file, for ``benchmarks/compare_sweeps.py``
 (``--samples 8`` and every object and type: the docs page's sweep, with the settings).
 """
@@ -29,10 +31,14 @@ from exohand.grasp.types import GRASP_TYPES
 
 
 def _setting(statements: str) -> None:
-    """Run ``statements`` in this worker with ``S`` the search module (the pool's initializer)."""
+    """Run ``statements`` in this worker (the pool's initializer).
+
+    ``S`` is the search module, ``P`` the physics check's.
+    """
+    from exohand.grasp import physics as P
     from exohand.grasp import search as S
 
-    exec(statements, {"S": S})  # noqa: S102 (a benchmark's own command line)
+    exec(statements, {"S": S, "P": P})  # noqa: S102 (a benchmark's own command line)
 
 
 def main() -> None:
@@ -47,17 +53,21 @@ def main() -> None:
     parser.add_argument("--settings", default="",
                         help='statements on S = exohand.grasp.search, e.g. "S.CORE = False"')
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--agreement", action="store_true",
+                        help="also check each cell's best plan in MuJoCo")
     parser.add_argument("--json", default="", help="also write the run to this JSON file")
     args = parser.parse_args()
     objects = sw.sweep_objects()
     if args.objects:
         objects = {n: o for n, o in objects.items() if n in args.objects.split(",")}
-    settings = {"samples": args.samples, "mass": args.mass, "mu": 0.8, "seed": args.seed}
+    settings = {"samples": args.samples, "mass": args.mass, "mu": 0.8, "seed": args.seed,
+                "agreement": args.agreement}
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers, initializer=_setting,
                              initargs=(args.settings,)) as pool:
         rows = sw.plan_sweep(objects, grasps=args.types.split(","), samples=args.samples,
-                             mass=args.mass, mu=0.8, seed=args.seed, executor=pool)
+                             mass=args.mass, mu=0.8, seed=args.seed, executor=pool,
+                             agreement=args.agreement)
     if args.json:
         data = sw.to_json(rows, settings)
         data["wall_s"] = time.perf_counter() - t0

@@ -52,25 +52,14 @@ def main() -> None:
     limits, mass, names, _, _, budget = Ph._checked(plan, ball, hand, hx,
                                                     0.9 * plan.capacity.mass, True, True,
                                                     Ph.TRIAL_SECONDS, Ph.DEFAULT_BUDGET)
-    ff = Ph._feedforwards(plan, ball, limits, mass, names, budget, False, True)
+    ff = Ph._feedforwards(plan, ball, hand, limits, mass, names, budget, False, True)
     check = scene.check(mass, ff, Ph.TRIAL_SECONDS)
     print("trials at 0.9x:", {n: (round(1e3 * r.displacement, 1), round(np.degrees(r.rotation)))
                              for n, r in check.directions.items()})
     # the -z trial again, from the same closed state (check() leaves the model as it was
     # built: the closing is rerun the way it runs it)
     model, data = scene.model, scene.data
-    closing = scene._torques(ff[0])
-    mujoco.mj_resetData(model, data)
-    data.qpos[scene.qpos] = scene.start
-    scene._hold_object()
-    n_close = int(round(Ph.CLOSE_SECONDS / Ph.TIMESTEP))
-    for k in range(n_close + int(round(Ph.SETTLE_SECONDS / Ph.TIMESTEP))):
-        s = min(1.0, (k + 1) / n_close)
-        s = s * s * (3.0 - 2.0 * s)
-        data.ctrl[scene.acts] = scene.start + s * (scene.target - scene.start)
-        data.qfrc_applied[:] = s * closing
-        mujoco.mj_step(model, data)
-        scene._hold_object()
+    scene.close(ff[0])
     tau, _, a = ff[1]["-z"]
     data.qfrc_applied[:] = scene._torques(tau)
     data.xfrc_applied[:] = 0.0

@@ -363,6 +363,8 @@ def _parser() -> argparse.ArgumentParser:
                        help="comma-separated object names of the set (default: all of it)")
     sweep.add_argument("--workers", type=_int_at_least(1, MAX_WORKERS, "≈ 0.2 GB each"),
                        default=None, help="processes in the pool (default: every core)")
+    sweep.add_argument("--no-agreement", action="store_true",
+                       help="skip MuJoCo's check of each cell's best plan (capacity_agreement)")
     sweep.add_argument("--markdown", action="store_true",
                        help="print only the docs page's block to stdout")
     sweep.add_argument("--results", type=_file, default=None,
@@ -695,7 +697,8 @@ def _grasp_sweep(args: argparse.Namespace) -> int:
             raise CommandLineError("--results needs --markdown")
         given = [o for o, v in (("--out", args.out), ("--objects", args.objects),
                                 ("--workers", args.workers), ("--samples", args.samples),
-                                ("--mass", args.mass)) if v is not None]
+                                ("--mass", args.mass),
+                                ("--no-agreement", args.no_agreement or None)) if v is not None]
         if given:
             raise CommandLineError(f"--results formats a sweep file without rerunning: "
                                    f"{', '.join(given)} would be ignored")
@@ -717,14 +720,16 @@ def _grasp_sweep(args: argparse.Namespace) -> int:
     log = sys.stderr if args.markdown else sys.stdout
     workers = args.workers or os.cpu_count() or 1
     settings = {"samples": 8 if args.samples is None else args.samples,
-                "mass": 0.03 if args.mass is None else args.mass, "mu": 0.8, "seed": 0}
+                "mass": 0.03 if args.mass is None else args.mass, "mu": 0.8, "seed": 0,
+                "agreement": not args.no_agreement}
     print(f"planning {len(objects)} objects x every grasp type x (exo, bare): "
           f"{settings['samples']} candidates each, {workers} processes", file=log)
     t0 = time.perf_counter()
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
         rows = sw.plan_sweep(objects, samples=settings["samples"], mass=settings["mass"],
                              mu=settings["mu"], seed=settings["seed"], executor=pool,
-                             progress=_progress_bar("jobs"))
+                             progress=_progress_bar("jobs"),
+                             agreement=settings["agreement"])
     data = sw.to_json(rows, settings)
     data["wall_s"] = time.perf_counter() - t0
     _write_text(out / "grasp_sweep.json", json_text(data, "grasp_sweep.json"))

@@ -680,12 +680,12 @@ def t_plan_sweep(rng):
             # fuzz's hang limit on a loaded machine; the sweep's CI run covers it)
             "hands": ("bare",), "mass": float(rng.uniform(0.0, 0.2)),
             "mu": float(rng.uniform(0.3, 1.0)), "samples": 1, "seed": int(rng.integers(0, 99)),
-            "executor": _Serial()}
+            "executor": _Serial(), "agreement": False}  # (True: MuJoCo, the sweep test's)
     bad = {"objects": [{}, {"b": "ball"}, {3: ball()}, "ball", [ball()]],
            "hand": ["hand", hand_exo()], "grasps": [("fist",), (), "tripod", (3,)],
            "hands": [("glove",), (), "exo", ("exo", "glove")], "mass": [NAN, -1.0, 1e9, "0.1"],
            "mu": [NAN, -0.5, 1e300], "samples": [0, -1, 10 ** 6, 1.5, None],
-           "seed": [None, -1, "0"], "executor": ["pool"]}
+           "seed": [None, -1, "0"], "executor": ["pool"], "agreement": ["yes", None, 2]}
     kw = variant(rng, good, bad, 0.3)
     return Call(sw.plan_sweep, (kw.pop("objects"),), kw)
 

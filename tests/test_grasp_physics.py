@@ -187,7 +187,7 @@ def test_the_gaps_after_closing_are_the_pulps_distances_from_the_ball(hand, plan
     hx, ball, best = planned
     check = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx, disturbances=False)
     scene = physics._Scene(best, ball, hand)  # the same model, closed the same way, to read
-    scene.check(check.mass, physics._feedforwards(best, ball, hx, check.mass, ["gravity"],
+    scene.check(check.mass, physics._feedforwards(best, ball, hand, hx, check.mass, ["gravity"],
                                                   physics.DEFAULT_BUDGET, True, True),
                 physics.TRIAL_SECONDS)
     model, data = scene.model, scene.data
@@ -200,3 +200,37 @@ def test_the_gaps_after_closing_are_the_pulps_distances_from_the_ball(hand, plan
     got = physics._gaps(model, data, scene.bodies)
     # the finger's other links are farther than its pulp here: the pulp sets each gap
     np.testing.assert_allclose(got, expect, rtol=0, atol=1e-9)
+
+
+def test_closing_presses_each_pad_along_its_contact_normal(hand, planned, monkeypatch):
+    """While the hand closes, its feed-forward presses each pad with the planned normal force
+    along the contact normal only (a pad pushed along a leaning force can slide past the
+    surface without touching it: benchmarks/README.md, thirteenth pass); the trials keep the
+    planned forces. The pad force the closing torques imply — Jᵀ f = τ − (τ_planned −
+    Jᵀ f_planned), solved for f by least squares on the finger's own Jacobian — is f_n n."""
+    from exohand.hand.sites import point_of
+
+    hx, ball, best = planned
+    g = best.forces["gravity"]
+    R = best.T_hand_object[:3, :3]
+    (closing, settled), trials = physics._feedforwards(
+        best, ball, hand, hx, ball.mass, ["gravity"], physics.DEFAULT_BUDGET, True, True)
+    assert trials["gravity"][1] == "planned"
+    for c, row in zip(best.contacts, g.forces, strict=True):
+        finger = hand.finger(c.finger)
+        J = finger.T_hand_base[:3, :3] @ finger.jacobian(
+            best.q[c.finger], point=point_of(best.sites or "pad", c.finger))
+        f = R @ row[:3]
+        bias = g.tau_finger[c.finger] - J.T @ f
+        implied = np.linalg.lstsq(J.T, closing[c.finger] - bias, rcond=None)[0]
+        normal = (row[:3] @ c.normal) * (R @ c.normal)
+        np.testing.assert_allclose(implied, normal, atol=1e-12)
+        np.testing.assert_allclose(J.T @ implied, closing[c.finger] - bias, atol=1e-12)
+        assert np.linalg.norm(f - normal) > 1e-3  # the planned force leans: the test can fail
+        np.testing.assert_array_equal(trials["gravity"][0][c.finger], g.tau_finger[c.finger])
+        # the settling ends on the planned torques (the contacts then carry the planned forces)
+        np.testing.assert_array_equal(settled[c.finger], g.tau_finger[c.finger])
+    monkeypatch.setattr(physics, "CLOSE_PRESS", "planned")  # the switch's before
+    (before, _), _ = physics._feedforwards(best, ball, hand, hx, ball.mass, ["gravity"],
+                                           physics.DEFAULT_BUDGET, True, True)
+    assert all(np.array_equal(before[f], g.tau_finger[f]) for f in best.q)

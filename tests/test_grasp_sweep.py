@@ -20,13 +20,16 @@ def hand():
 
 def test_a_sweep_cell_is_the_planners_own_answer(hand):
     """Each job is plan_grasps with the sweep's settings: the same plans and capacity as
-    calling the planner directly, and the progress reports every job."""
+    calling the planner directly, and the progress reports every job; with agreement=True
+    its best plan's MuJoCo check is capacity_agreement's on that plan (the golf ball's own
+    45.9 g is not the 30 g its plans hold: capacity_agreement refused such a plan as "not the
+    object the plan grasps" before), and the docs block shows it."""
     objects = {"golf_ball": grasp.objects.load("golf_ball"),
                "box_20mm": grasp.Box((0.02, 0.02, 0.02), mass=0.05)}
     calls = []
     rows = sw.plan_sweep(objects, hand=hand, grasps=("palmar_pinch",), hands=("bare",),
                          samples=2, executor=_Serial(), progress=lambda d, n: calls.append(
-                             (d, n)))
+                             (d, n)), agreement=True)
     assert list(rows) == [("golf_ball", "palmar_pinch", "bare"), ("box_20mm", "palmar_pinch",
                                                                    "bare")]
     assert calls == [(1, 2), (2, 2)]
@@ -36,12 +39,23 @@ def test_a_sweep_cell_is_the_planners_own_answer(hand):
         assert cell.kept == len(plans)
         assert cell.capacity == (plans[0].capacity.mass if plans else 0.0)
         assert cell.rejected == plans.rejected
+        if not plans:
+            assert cell.agreement is None
+            continue
+        assert objects[name].mass != 0.03
+        direct = grasp.capacity_agreement(plans[0], objects[name], hand=hand)
+        a = cell.agreement
+        assert (a.holds_below, a.drops_above, a.holds_at_double, a.note) == (
+            direct.holds_below, direct.drops_above, direct.holds_at_double, "")
+        assert a.failed_below == direct.checks[0.9].failed
+        assert a.holds_below == (not a.failed_below) and a.agrees == direct.agrees
+        assert a.untouched == int((direct.checks[0.9].closed_forces <= 0.0).sum())
     assert rows["golf_ball", "palmar_pinch", "bare"].kept >= 1  # (the check can fail)
     settings = {"samples": 2, "mass": 0.03, "mu": 0.8, "seed": 0}
     data = json.loads(json.dumps(sw.to_json(rows, settings)))
     back, s = sw.from_json(data)
-    assert s == settings and {k: (c.kept, c.capacity) for k, c in back.items()} == {
-        k: (c.kept, c.capacity) for k, c in rows.items()}
+    assert s == settings and {k: (c.kept, c.capacity, c.agreement) for k, c in back.items()} == {
+        k: (c.kept, c.capacity, c.agreement) for k, c in rows.items()}
     text = sw.markdown(back, s)
     golf = rows["golf_ball", "palmar_pinch", "bare"]
     # a cell with plans, and one without (the box: no palmar pinch in two candidates)
@@ -49,6 +63,18 @@ def test_a_sweep_cell_is_the_planners_own_answer(hand):
     assert rows["box_20mm", "palmar_pinch", "bare"].kept == 0
     assert "| box_20mm | 0 |" in text
     assert "two types or more: 0 of 2" in text
+    # the agreement table: the golf ball's cell, the box's (no plan), and the count
+    a = golf.agreement
+    expect = ("agrees" if a.agrees else "holds at 1.5×" if a.holds_below
+              else "drops at 0.9× (" + ", ".join(a.failed_below) + ")")
+    assert f"| golf_ball | {expect}" in text and "| box_20mm | – |" in text
+    assert f"Best plans MuJoCo agrees with: {int(a.agrees)} of 1 " in text
+    # without agreement, no check and no table (an older file without the key reads as None)
+    old = json.loads(json.dumps(sw.to_json(rows, settings)))
+    for r in old["rows"]:
+        del r["agreement"]
+    assert all(c.agreement is None for c in sw.from_json(old)[0].values())
+    assert "MuJoCo" not in sw.markdown(sw.from_json(old)[0], s)
 
 
 def test_a_mesh_object_crosses_a_process_boundary():

@@ -12,8 +12,14 @@ far the object moves.
 angles, if the plan has one) or else with every flexion joint backed off by :data:`OPENING`
 (clipped to its range; ab/ad joints and the fingers not in the grasp stay where the plan has
 them). Over :data:`CLOSE_SECONDS` the joint position servos' targets move to the planned
-posture (a smooth step) and the feed-forward of the gravity entry ramps in with them; then
-:data:`SETTLE_SECONDS` at the planned posture. During closing the object is held at the
+posture (a smooth step) and a feed-forward ramps in with them that presses each pad with its
+planned normal force along the contact normal only (:data:`CLOSE_PRESS`: pushed along a
+planned force that leans in its cone, a free pad can run along the surface instead of onto it
+and never touch; measured in ``benchmarks/README.md``, thirteenth pass); then, over
+:data:`SETTLE_SECONDS` at the planned posture, that press is blended into the gravity entry's
+planned torques, so that the contacts carry the planned tangential forces before the object
+is let go (``CLOSE_PRESS = "planned"``: the planned torques from the start, as before). During
+closing the object is held at the
 plan's ``T_hand_object`` (its free joint reset every step): it cannot be pushed away while the
 fingers arrive, so the pose after closing is the planned pose, and the state then (positions,
 velocities, the solver's warm start) is saved. Each trial restores it, sets its own load and
@@ -133,6 +139,8 @@ MAX_ROTATION = math.radians(15.0)  # [rad] and within this rotation
 LOST = 0.05  # [m] a trial stops once the object is this far: it has left the grasp
 SAMPLE_SECONDS = 0.01  # [s] the object's position is sampled this often
 GAP_REACH = 0.05  # [m] GraspCheck.closed_gaps looks this far
+CLOSE_PRESS = "normal"  # closing presses along the contact normals, then settles into the
+# planned torques ("planned": those throughout; "normal_only": no settling into them)
 FACTORS = (0.9, 1.5, 2.0)  # capacity_agreement's masses, times the claimed capacity
 MAX_CHECK_MASS = 10.0  # [kg] the heaviest object check_grasp simulates
 
@@ -279,7 +287,7 @@ def check_grasp(plan, obj, *, hand, hand_exo=None, mass=None, disturbances: bool
     """
     limits, m, names, feedforward, duration, budget = _checked(
         plan, obj, hand, hand_exo, mass, disturbances, feedforward, duration, human_budget)
-    ff = _feedforwards(plan, obj, limits, m, names, budget, mass is None, feedforward)
+    ff = _feedforwards(plan, obj, hand, limits, m, names, budget, mass is None, feedforward)
     return _Scene(plan, obj, hand).check(m, ff, duration)
 
 
@@ -307,8 +315,11 @@ def capacity_agreement(plan, obj, *, hand, hand_exo=None,
     InvalidInputError
         The claim is 0 (nothing to hold) or infinite (nothing limits it: no claim to check).
     """
+    # (the masses checked are the claim's multiples: obj's own mass, or the mass the plan was
+    # asked to hold, does not enter)
     limits, _, names, _, duration, budget = _checked(
-        plan, obj, hand, hand_exo, None, True, True, TRIAL_SECONDS, human_budget)
+        plan, obj, hand, hand_exo, None, True, True, TRIAL_SECONDS, human_budget,
+        own_mass=False)
     cap = plan.capacity
     if cap is None:
         cap = capacity(plan.contacts, com=obj.com, gravity=plan.gravity, hand_exo=limits,
@@ -327,13 +338,14 @@ def capacity_agreement(plan, obj, *, hand, hand_exo=None,
     for factor in FACTORS:
         m = factor * claim
         checks[factor] = scene.check(
-            m, _feedforwards(plan, obj, limits, m, names, budget, False, True), duration)
+            m, _feedforwards(plan, obj, hand, limits, m, names, budget, False, True), duration)
     return CapacityAgreement(checks[0.9].held, not checks[1.5].held, checks, claim)
 
 
 # ---------------------------------------------------------------------- internals
-def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duration, budget):
-    """The inputs checked.
+def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duration, budget, *,
+             own_mass: bool = True):
+    """The inputs checked (``own_mass``: with ``mass=None``, the plan's forces hold obj.mass).
 
     Returns (limits, mass [kg], the trials' names, feedforward, duration, human budget).
     """
@@ -375,7 +387,7 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
     g_obj = T[:3, :3].T @ np.asarray(plan.gravity, dtype=float)
     m_plan = float(w[:3] @ g_obj / (g_obj @ g_obj))
     if not np.allclose(w, np.concatenate([m_plan * g_obj, np.zeros(3)]), rtol=1e-6,
-                       atol=1e-9) or (mass is None and not math.isclose(
+                       atol=1e-9) or (mass is None and own_mass and not math.isclose(
                            m_plan, obj.mass, rel_tol=1e-6, abs_tol=1e-9)):
         raise InvalidInputError("obj must be the object the plan grasps (its mass and centre "
                                 "of mass are what the plan's forces hold)")
@@ -392,7 +404,7 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
     return limits, m, names, feedforward, duration, budget
 
 
-def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
+def _feedforwards(plan, obj, hand, limits, mass, names, budget, own, on) -> tuple:
     """The closing torques, and per trial its feed-forward.
 
     Returns (torques by finger while closing, {trial: (torques by finger, what they are, the
@@ -400,7 +412,7 @@ def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
     """
     accelerations = disturbance_set(plan.gravity, True)
     if not on:
-        return {}, {n: ({}, "none (feedforward=False)", accelerations[n]) for n in names}
+        return ({}, {}), {n: ({}, "none (feedforward=False)", accelerations[n]) for n in names}
     options = {"com": obj.com, "hand_exo": limits, "q": plan.q,
                "T_hand_object": plan.T_hand_object, "human_budget": budget,
                "point": plan.sites or "pad"}
@@ -409,11 +421,12 @@ def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
     else:
         forces = distribute_forces(plan.contacts, mass=mass, gravity=plan.gravity,
                                    disturbances=names != ["gravity"], **options)
-    out = {}
+    out, pressed = {}, {}  # pressed: the contact forces each entry's torques press with
     for n in dict.fromkeys(["gravity", *names]):
         entry = forces[n]
         if entry.feasible:
             out[n] = (entry.tau_finger, "planned", accelerations[n])
+            pressed[n] = entry.forces
             continue
         # Infeasible at this mass: the forces at the nearest mass this disturbance (with
         # gravity) holds within every limit — the heaviest, or the lightest where the object
@@ -432,9 +445,37 @@ def _feedforwards(plan, obj, limits, mass, names, budget, own, on) -> tuple:
                          f"{'lightest' if mass < lo else 'heaviest'} mass held, "
                          f"{1e3 * near:.4g} g")
                 tau = best.tau_finger
+                pressed[n] = best.forces
         out[n] = (tau, label, accelerations[n])
-    closing = out["gravity"][0]  # closing presses with the gravity entry's torques
-    return closing, {n: out[n] for n in names}
+    settled = out["gravity"][0]  # closing ends pressing with the gravity entry's torques
+    press = settled
+    if CLOSE_PRESS != "planned" and "gravity" in pressed:
+        press = _normal_press(plan, hand, settled, pressed["gravity"])
+        if CLOSE_PRESS == "normal_only":  # (measured, not shipped: the trials then start
+            settled = press               # from normal forces, the tangential ones a step)
+    return (press, settled), {n: out[n] for n in names}
+
+
+def _normal_press(plan, hand, tau: dict, forces) -> dict:
+    """``tau`` less each contact's tangential force: the pads press along the normals only.
+
+    Where a planned force leans in its cone, the free finger's pad moves along J K⁻¹ Jᵀ f (K
+    the hold's stiffness), which can run along the surface instead of onto it: a pad that
+    has not touched yet may then never reach it (measured: benchmarks/README.md, thirteenth
+    pass). Along the normal alone, nᵀ J K⁻¹ Jᵀ n > 0: the pad moves onto the surface.
+    """
+    R = np.asarray(plan.T_hand_object, dtype=float)[:3, :3]
+    out = {f: np.array(t, dtype=float) for f, t in tau.items()}
+    for c, row in zip(plan.contacts, forces, strict=True):
+        if c.finger == PALM or c.finger not in out:
+            continue
+        f = np.asarray(row[:3], dtype=float)
+        tangential = R @ (f - (f @ c.normal) * c.normal)
+        finger = hand.finger(c.finger)
+        site = point_of(plan.sites or "pad", c.finger)
+        out[c.finger] -= finger.joint_torques(
+            plan.q[c.finger], finger.T_hand_base[:3, :3].T @ tangential, point=site)
+    return out
 
 
 class _Scene:
@@ -512,13 +553,16 @@ class _Scene:
                 out[self.dof_of[name]] = float(ti)
         return out
 
-    def check(self, mass: float, ff: tuple, duration: float) -> GraspCheck:
-        closing_tau, feedforwards = ff
+    def close(self, closing: tuple) -> None:
+        """Close the hand on the held object.
+
+        The targets and the press ramp in over :data:`CLOSE_SECONDS`, then over
+        :data:`SETTLE_SECONDS` the press is blended into the gravity entry's torques
+        (``closing`` = (press, settled) by finger; one and the same with
+        ``CLOSE_PRESS = "planned"``).
+        """
         mj, model, data = self._mj, self.model, self.data
-        self._set_mass(mass)
-        # Closing: the object held at its planned pose, the targets and the gravity entry's
-        # feed-forward (the first trial's, for gravity alone) ramped in.
-        closing = self._torques(closing_tau)
+        press, settled = (self._torques(t) for t in closing)
         mj.mj_resetData(model, data)
         data.qpos[self.qpos] = self.start
         self._hold_object()
@@ -528,10 +572,23 @@ class _Scene:
             s = min(1.0, (k + 1) / n_close)
             s = s * s * (3.0 - 2.0 * s)  # a smooth step
             data.ctrl[self.acts] = self.start + s * (self.target - self.start)
-            data.qfrc_applied[:] = s * closing
+            if k < n_close:
+                data.qfrc_applied[:] = s * press
+            else:  # the contacts made: the planned tangential forces taken up, still held
+                w = (k + 1 - n_close) / n_settle
+                w = w * w * (3.0 - 2.0 * w)
+                data.qfrc_applied[:] = (1.0 - w) * press + w * settled
             mj.mj_step(model, data)
             self._hold_object()
         mj.mj_forward(model, data)
+
+    def check(self, mass: float, ff: tuple, duration: float) -> GraspCheck:
+        closing, feedforwards = ff
+        mj, model, data = self._mj, self.model, self.data
+        self._set_mass(mass)
+        # Closing: the object held at its planned pose (the first trial's torques, for
+        # gravity alone).
+        self.close(closing)
         closed_forces = _normal_forces(model, data, self.bodies)
         closed_gaps = _gaps(model, data, self.bodies)
         state = np.zeros(mj.mj_stateSize(model, self.sig))

@@ -83,6 +83,8 @@ _STALL, _STALL_GAIN = 20, 0.01  # steps, and the fraction the largest gap (in ph
 _ANCHOR_WEIGHT = 1e-6  # the object's start pose against the contact tasks (phase one)
 _CLOSE_WEIGHT = 1.0  # the same while the hand first closes on it (None: no closing stage)
 _OBJECT_STEP = 3e-3  # [m] a step moves the object at most this far (None: no cap)
+RETARGET = False  # True: after a pulp switch the closing stage holds the object where it
+# settled (False: at the fit's pose; measured, benchmarks/README.md thirteenth pass)
 _DRIFT = 0.1  # [m] an object moved this far from its start ends the solve (failed)
 _PIN_WEIGHT = 1e3  # the object held where phase one left it (phase two)
 STALL_ONE = True  # phase one ends when it stalls too
@@ -467,6 +469,9 @@ class GraspIK:
         try:
             its[0] = phase_one_steps()
             if choose and self._face_with_pulp(used, fingers):
+                if RETARGET:
+                    self._anchor.T_world_frame = np.array(
+                        robot.get_T_world_frame(self._obstacle))
                 its[0] += phase_one_steps()
             # Phase 2: the object pinned where phase one left it (the anchor, strong), the
             # contacts alone onto the surface, as HandIK.touch's second phase: a free object

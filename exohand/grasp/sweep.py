@@ -5,14 +5,16 @@ every object × grasp type × hand (bare, or wearing the exoskeleton), one job e
 executor (a process pool on the machine's cores by default, or any
 :class:`concurrent.futures.Executor`; a Dask client's ``get_executor()`` has that interface,
 not tested here), and reports per job the plans kept,
-the best plan's capacity, the rejections by cause and the wall time. :func:`sweep_objects` is
+the best plan's capacity, the rejections by cause and the wall time, and (``agreement=True``)
+whether MuJoCo agrees with the best plan's claimed capacity
+(:func:`~exohand.grasp.physics.capacity_agreement`). :func:`sweep_objects` is
 the set the grasp-planner issue measures (the shipped objects and spheres, cylinders and
 boxes of 20, 50 and 80 mm); :func:`markdown` its tables. ``exohand grasp-sweep`` runs it and
 writes the docs page's block (``docs/grasp_sweep.md``).
 
-Cost: a job takes ≈ 0.3-2 s per candidate (``samples`` of them; meshes the slowest), so the
-default set (26 objects × 4 types × 2 hands at 8 candidates) took 736 s on two cores; memory
-is one planner per worker (the largest process of that run: 215 MB resident).
+Cost: a job takes ≈ 0.3-2 s per candidate (``samples`` of them; meshes the slowest), and the
+physics check of its best plan ≈ 0.3-2 s more (18 trials of at most 2 s simulated; a trial
+stops once the object is lost); memory is one planner per worker (≈ 0.2 GB resident).
 """
 
 from __future__ import annotations
@@ -24,18 +26,56 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any, NamedTuple
 
-from .._validate import as_float, as_seed, bounded_int, check_name, instance
+from .._validate import as_bool, as_float, as_seed, bounded_int, check_name, instance
 from ..errors import InvalidInputError
 from .contacts import MAX_MU
 from .forces import MAX_MASS
 from .objects import GraspObject
 from .planner import MAX_SAMPLES
 
-__all__ = ["HANDS", "SIZES", "SweepCell", "markdown", "plan_sweep", "sweep_objects"]
+__all__ = ["HANDS", "SIZES", "CellAgreement", "SweepCell", "markdown", "plan_sweep",
+           "sweep_objects"]
 
 SIZES = (0.020, 0.050, 0.080)  # [m] the primitives' diameter (cylinders twice as long)
 HANDS = ("exo", "bare")  # the hand wearing the exoskeleton (full mode), the bare hand
 PRIMITIVE_MASS = 0.05  # [kg] each primitive's own mass (the sweep's mass is what must hold)
+
+
+class CellAgreement(NamedTuple):
+    """MuJoCo's check of a job's best plan: :func:`~exohand.grasp.physics.capacity_agreement`.
+
+    Attributes
+    ----------
+    holds_below : bool
+        All six disturbance trials held at 0.9 × the claimed capacity.
+    drops_above : bool
+        At least one failed at 1.5 ×.
+    holds_at_double : bool
+        All six held at 2 × (the claim is conservative).
+    failed_below : tuple of str
+        The trials that failed at 0.9 × (``"+x"`` … ``"-z"``).
+    untouched : int
+        The plan's contacts with no force after the 0.9 × check's closing (a planned contact
+        the closing did not make: :attr:`~exohand.grasp.physics.GraspCheck.closed_gaps`).
+    note : str
+        Empty when checked; else why the plan was not checked (its claim beyond the masses
+        the check simulates); the flags are then False.
+    seconds : float
+        Wall time of the check [s].
+    """
+
+    holds_below: bool
+    drops_above: bool
+    holds_at_double: bool
+    failed_below: tuple
+    untouched: int
+    note: str
+    seconds: float
+
+    @property
+    def agrees(self) -> bool:
+        """Holds below and drops above."""
+        return self.holds_below and self.drops_above
 
 
 class SweepCell(NamedTuple):
@@ -51,13 +91,16 @@ class SweepCell(NamedTuple):
     rejected : dict of str to int
         The planner's rejections by cause.
     seconds : float
-        Wall time of the job [s].
+        Wall time of the job's planning [s].
+    agreement : CellAgreement or None
+        The physics check of the best plan (None: no plan kept, or not asked for).
     """
 
     kept: int
     capacity: float
     rejected: dict
     seconds: float
+    agreement: CellAgreement | None = None
 
 
 def sweep_objects() -> dict[str, GraspObject]:
@@ -80,7 +123,7 @@ def plan_sweep(objects: Mapping[str, GraspObject] | None = None, *, hand=None,
                mass: float = 0.03, mu: float = 0.8, samples: int = 8, seed: int = 0,
                executor: concurrent.futures.Executor | None = None,
                progress: Callable[[int, int], None] | None = None,
-               ) -> dict[tuple[str, str, str], SweepCell]:
+               agreement: bool = False) -> dict[tuple[str, str, str], SweepCell]:
     """Plan every object with every grasp type, on the bare hand and through the exo.
 
     Parameters
@@ -105,6 +148,10 @@ def plan_sweep(objects: Mapping[str, GraspObject] | None = None, *, hand=None,
         Where the jobs run (default: a process pool on every core, shut down at the end).
     progress : callable, optional
         Called with (jobs done, jobs in all) as each job ends.
+    agreement : bool
+        Also check each job's best plan in MuJoCo
+        (:func:`~exohand.grasp.physics.capacity_agreement`, with the job's hand and exo):
+        :attr:`SweepCell.agreement`.
 
     Returns
     -------
@@ -148,7 +195,8 @@ def plan_sweep(objects: Mapping[str, GraspObject] | None = None, *, hand=None,
     samples = bounded_int(samples, "samples", lo=1, hi=MAX_SAMPLES,
                           cost="each candidate ≈ 0.3-2 s, per job")
     seed = as_seed(seed)
-    jobs = [(name, obj, g, h, hand, mass, mu, samples, seed)
+    agreement = as_bool(agreement, "agreement")
+    jobs = [(name, obj, g, h, hand, mass, mu, samples, seed, agreement)
             for name, obj in objects.items() for g in grasps for h in hands]
     own = executor is None
     if own:
@@ -182,7 +230,7 @@ def _worker_hand(hand):
     return _WORKER.setdefault(("hand", hand.side, hand.finger_names, hand.urdf_text), hand)
 
 
-def _job(name, obj, kind, which, hand, mass, mu, samples, seed) -> SweepCell:
+def _job(name, obj, kind, which, hand, mass, mu, samples, seed, agreement) -> SweepCell:
     from ..exo.hand_exo import HandExo
     from .planner import plan_grasps
 
@@ -197,7 +245,25 @@ def _job(name, obj, kind, which, hand, mass, mu, samples, seed) -> SweepCell:
     plans = plan_grasps(hand, obj, grasp=kind, hand_exo=hx, mass=mass, mu=mu,
                         samples=samples, seed=seed)
     best = float(plans[0].capacity.mass) if plans else 0.0
-    return SweepCell(len(plans), best, dict(plans.rejected), time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
+    check = _agreement(plans[0], obj, hand, hx) if agreement and plans else None
+    return SweepCell(len(plans), best, dict(plans.rejected), seconds, check)
+
+
+def _agreement(plan, obj, hand, hx) -> CellAgreement:
+    """MuJoCo's check of one plan, or why it is not checked."""
+    from .physics import FACTORS, MAX_CHECK_MASS, capacity_agreement
+
+    claim = float(plan.capacity.mass)
+    t0 = time.perf_counter()
+    if not math.isfinite(claim) or FACTORS[-1] * claim > MAX_CHECK_MASS:
+        return CellAgreement(False, False, False, (), 0, f"not checked: {FACTORS[-1]:g} × the "
+                             f"claim is beyond the check's {MAX_CHECK_MASS:g} kg", 0.0)
+    a = capacity_agreement(plan, obj, hand=hand, hand_exo=hx)
+    below = a.checks[FACTORS[0]]
+    return CellAgreement(a.holds_below, a.drops_above, a.holds_at_double, below.failed,
+                         int((below.closed_forces <= 0.0).sum()), "",
+                         time.perf_counter() - t0)
 
 
 def to_json(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[str, Any]
@@ -208,7 +274,11 @@ def to_json(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[s
                       # JSON has no inf: an unbounded capacity is written as null
                       "capacity_kg": None if math.isinf(c.capacity) else c.capacity,
                       "rejected": c.rejected,
-                      "seconds": c.seconds} for (n, g, h), c in sweep.items()]}
+                      "seconds": c.seconds,
+                      "agreement": None if c.agreement is None else {
+                          **c.agreement._asdict(),
+                          "failed_below": list(c.agreement.failed_below)}}
+                     for (n, g, h), c in sweep.items()]}
 
 
 def from_json(data: Mapping[str, Any]) -> tuple[dict, dict]:
@@ -217,10 +287,35 @@ def from_json(data: Mapping[str, Any]) -> tuple[dict, dict]:
         rows = {(r["object"], r["grasp"], r["hand"]):
                 SweepCell(int(r["kept"]), math.inf if r["capacity_kg"] is None
                           else float(r["capacity_kg"]), dict(r["rejected"]),
-                          float(r["seconds"])) for r in data["rows"]}
+                          float(r["seconds"]), _agreement_from(r.get("agreement")))
+                for r in data["rows"]}
         return rows, dict(data["settings"])
     except (KeyError, TypeError, ValueError) as exc:
         raise InvalidInputError(f"not a grasp sweep's results: {exc!r}") from exc
+
+
+def _agreement_from(a) -> CellAgreement | None:
+    if a is None:
+        return None
+    return CellAgreement(bool(a["holds_below"]), bool(a["drops_above"]),
+                         bool(a["holds_at_double"]), tuple(a["failed_below"]),
+                         int(a["untouched"]), str(a["note"]), float(a["seconds"]))
+
+
+def _agreement_text(c: SweepCell) -> str:
+    """A cell of the agreement table."""
+    a = c.agreement
+    if a is None:
+        return "–"
+    if a.note:
+        return "not checked"
+    if not a.holds_below:
+        text = "drops at 0.9× (" + ", ".join(a.failed_below) + ")"
+        if not a.drops_above:
+            text += ", holds at 1.5×"
+    else:
+        text = "agrees" if a.drops_above else "holds at 1.5×"
+    return text + (", **holds at 2×**" if a.holds_at_double else "")
 
 
 def markdown(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[str, Any]
@@ -252,4 +347,28 @@ def markdown(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[
             one += types >= 1
         lines += ["", f"Objects with plans for two types or more: {two} of {len(objects)} "
                       f"({100.0 * two / len(objects):.0f} %); for one or more: {one}.", ""]
+    for h in hands:
+        checked = [sweep[n, g, h].agreement for n in objects for g in grasps]
+        checked = [a for a in checked if a is not None and not a.note]
+        if not checked:
+            continue
+        title = "through the exoskeleton" if h == "exo" else "on the bare hand"
+        lines += [f"**MuJoCo's check of each cell's best plan, {title}** (six 2 s disturbance "
+                  "trials at 0.9×, 1.5× and 2× its capacity: it agrees when it holds at 0.9× "
+                  "and drops at 1.5×; the trials that fail at 0.9× named)", "",
+                  "| object | " + " | ".join(grasps) + " |", "|---|" + "---|" * len(grasps)]
+        for n in objects:
+            lines.append(f"| {n} | " + " | ".join(_agreement_text(sweep[n, g, h])
+                                                  for g in grasps) + " |")
+        agree = sum(a.agrees for a in checked)
+        unchecked = sum(sweep[n, g, h].agreement is not None and bool(sweep[n, g, h].agreement
+                        .note) for n in objects for g in grasps)
+        lines += ["", f"Best plans MuJoCo agrees with: {agree} of {len(checked)} "
+                      f"({100.0 * agree / len(checked):.0f} %); held at 0.9×: "
+                      f"{sum(a.holds_below for a in checked)}; dropped at 1.5×: "
+                      f"{sum(a.drops_above for a in checked)}; held at 2×: "
+                      f"{sum(a.holds_at_double for a in checked)}; with a planned contact "
+                      f"the closing did not make: {sum(a.untouched > 0 for a in checked)}"
+                      + (f"; not checked (a claim beyond the check's masses): {unchecked}"
+                         if unchecked else "") + ".", ""]
     return "\n".join(lines)
