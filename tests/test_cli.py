@@ -105,6 +105,20 @@ def test_run_command_reports_bad_task(capsys):
     assert "unknown task 'juggling'" in capsys.readouterr().err
 
 
+def test_grasp_sweep_markdown_formats_a_results_file(capsys):
+    """`exohand grasp-sweep --markdown --results F` prints the committed run's block, its
+    agreement tables with it; options that would rerun the sweep are refused."""
+    from exohand.grasp import sweep as sw
+
+    path = ROOT / "docs" / "grasp_sweep.json"
+    assert main(["grasp-sweep", "--markdown", "--results", str(path)]) == 0
+    rows, settings = sw.from_json(json.loads(path.read_text(encoding="utf-8")))
+    out = capsys.readouterr().out
+    assert out == sw.markdown(rows, settings) and "MuJoCo's check of each cell's best plan" in out
+    assert main(["grasp-sweep", "--markdown", "--results", str(path), "--no-agreement"]) == 2
+    assert "--no-agreement would be ignored" in capsys.readouterr().err
+
+
 def test_reproduce_markdown_formats_a_results_file(tmp_path, capsys):
     from exohand.testbed.experiments import RESULT_METRICS, markdown
 
