@@ -51,7 +51,8 @@ def main() -> None:
     parser.add_argument("--objects", default="",
                         help="comma-separated object names (default: every one)")
     parser.add_argument("--settings", default="",
-                        help='statements on S = exohand.grasp.search, e.g. "S.CORE = False"')
+                        help='statements on S = exohand.grasp.search and P = '
+                             'exohand.grasp.physics, e.g. "S.CORE = False"')
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--agreement", action="store_true",
                         help="also check each cell's best plan in MuJoCo")

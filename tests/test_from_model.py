@@ -247,3 +247,15 @@ def test_a_from_model_hand_without_collision_shapes_plans_and_says_so(allegro_pa
         eh.Hand.from_model(model, fingers=spec, geometry="allegro.urdf")
     with pytest.raises(eh.InvalidInputError, match="palmar_axis must be"):
         eh.Finger.from_model(model, **{**spec["index"], "palmar_axis": [0.0, 0.0, 0.0]})
+
+
+def test_a_sweep_with_mujocos_check_refuses_a_hand_without_a_urdf(allegro):
+    """MuJoCo's check loads the hand's URDF: a Hand.from_model hand has none, so a sweep asking
+    for the check is refused before it plans (not from a worker after planning)."""
+    from exohand.errors import InvalidInputError
+    from exohand.grasp import sweep as sw
+
+    _, hand = allegro
+    with pytest.raises(InvalidInputError, match="agreement=True needs a hand with a URDF"):
+        sw.plan_sweep({"b": grasp.Sphere(0.02, mass=0.05)}, hand=hand, hands=("bare",),
+                      agreement=True)

@@ -5,6 +5,7 @@ import pytest
 
 import exohand as eh
 from exohand import grasp
+from exohand.errors import InvalidInputError
 from exohand.grasp import physics
 
 mujoco = pytest.importorskip("mujoco")
@@ -234,3 +235,24 @@ def test_closing_presses_each_pad_along_its_contact_normal(hand, planned, monkey
     (before, _), _ = physics._feedforwards(best, ball, hand, hx, ball.mass, ["gravity"],
                                            physics.DEFAULT_BUDGET, True, True)
     assert all(np.array_equal(before[f], g.tau_finger[f]) for f in best.q)
+    monkeypatch.setattr(physics, "CLOSE_PRESS", "Normal")  # a typo is not a silent "normal"
+    with pytest.raises(InvalidInputError, match="CLOSE_PRESS"):
+        physics._feedforwards(best, ball, hand, hx, ball.mass, ["gravity"],
+                              physics.DEFAULT_BUDGET, True, True)
+
+
+def test_a_trial_whose_simulation_diverges_is_lost(hand, planned):
+    """MuJoCo resets a diverged state to the model's start, finite again: the check reads the
+    clock and reports that trial lost (displacement inf), not the reset state as a pose."""
+    hx, ball, best = planned
+    closing, trials = physics._feedforwards(best, ball, hand, hx, ball.mass, ["gravity"],
+                                            physics.DEFAULT_BUDGET, True, True)
+    tau, _, a = trials["gravity"]
+    huge = {f: np.full_like(np.asarray(t, dtype=float), 1e12) for f, t in tau.items()}
+    scene = physics._Scene(best, ball, hand)
+    check = scene.check(ball.mass, (closing, {"gravity": (huge, "huge", a),
+                                              "calm": (tau, "planned", a)}), 0.05)
+    assert check.directions["gravity"].displacement == np.inf
+    assert not check.directions["gravity"].success
+    calm = check.directions["calm"]  # the next trial starts from the closed state again
+    assert calm.success and calm.displacement < 1e-3

@@ -77,6 +77,31 @@ def test_a_sweep_cell_is_the_planners_own_answer(hand):
     assert "MuJoCo" not in sw.markdown(sw.from_json(old)[0], s)
 
 
+def test_a_plan_the_check_cannot_simulate_is_reported_not_checked(hand, monkeypatch):
+    """A claim of 0, inf or (×2) beyond the check's heaviest mass is not sent to MuJoCo: the
+    cell says why, its flags are False, and the docs block counts it apart."""
+    from exohand.grasp import physics
+
+    ball = grasp.Sphere(0.025, mass=0.05)
+    plans = grasp.plan_grasps(hand, ball, grasp="palmar_pinch", mass=0.03, mu=0.8, samples=2,
+                              seed=0)
+    assert plans, plans.why
+    claim = plans[0].capacity.mass
+    monkeypatch.setattr(physics, "MAX_CHECK_MASS", 0.5 * claim)  # 2 × the claim beyond it
+    a = sw._agreement(plans[0], ball, hand, None)
+    assert a.note == (f"not checked: 2 × the claim is beyond the check's {0.5 * claim:g} kg")
+    assert (a.holds_below, a.drops_above, a.holds_at_double, a.failed_below) == (
+        False, False, False, ())
+    zero = plans[0]._replace(capacity=plans[0].capacity._replace(mass=0.0))
+    assert sw._agreement(zero, ball, hand, None).note.startswith("not checked: the claim is 0")
+    cell = sw.SweepCell(len(plans), claim, dict(plans.rejected), 1.0, a)
+    text = sw.markdown({("ball", "palmar_pinch", "bare"): cell},
+                       {"samples": 2, "mass": 0.03, "mu": 0.8, "seed": 0})
+    assert "| ball | not checked |" in text
+    assert "Best plans MuJoCo agrees with: 0 of 0; " in text
+    assert "not checked (a claim of 0, inf or beyond the check's masses): 1." in text
+
+
 def test_a_mesh_object_crosses_a_process_boundary():
     """A process pool pickles the objects it sends: a Mesh is rebuilt from its triangles."""
     egg = grasp.objects.load("egg")

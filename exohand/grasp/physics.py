@@ -56,7 +56,9 @@ finger joints exactly as planned.
 :data:`MAX_ROTATION` (15°) of its pose after closing at the end of the trial (DexGraspBench's
 six directions, REFERENCE §10, with a stricter test). A trial stops early once the object is
 :data:`LOST` (5 cm) away: it has left the grasp (its reported displacement is then the one at
-that moment, already a failure).
+that moment, already a failure). A trial whose simulation diverges (MuJoCo resets a diverged
+state to the model's start, finite again; the check reads its clock) is lost too, its
+displacement inf; a closing that diverges loses every trial.
 
 **Agreement with the capacity** (:func:`capacity_agreement`): the six trials at 0.9×, 1.5×
 and 2× the plan's claimed capacity (:data:`FACTORS`), each mass with its own recomputed
@@ -101,7 +103,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validate import as_bool, as_float, instance
+from .._validate import as_bool, as_float, check_name, instance
 from ..errors import InvalidInputError
 from ..exo.hand_exo import HandExo
 from ..hand.hand import Hand
@@ -141,6 +143,7 @@ SAMPLE_SECONDS = 0.01  # [s] the object's position is sampled this often
 GAP_REACH = 0.05  # [m] GraspCheck.closed_gaps looks this far
 CLOSE_PRESS = "normal"  # closing presses along the contact normals, then settles into the
 # planned torques ("planned": those throughout; "normal_only": no settling into them)
+CLOSE_PRESSES = ("normal", "planned", "normal_only")
 FACTORS = (0.9, 1.5, 2.0)  # capacity_agreement's masses, times the claimed capacity
 MAX_CHECK_MASS = 10.0  # [kg] the heaviest object check_grasp simulates
 
@@ -151,7 +154,8 @@ class DirectionCheck(NamedTuple):
     Attributes
     ----------
     displacement : float
-        How far the object's frame moved from its pose after closing, at the end [m].
+        How far the object's frame moved from its pose after closing, at the end [m]; inf
+        where the simulation diverged (MuJoCo reset its state).
     rotation : float
         Its rotation from that pose at the end [rad].
     success : bool
@@ -304,7 +308,8 @@ def capacity_agreement(plan, obj, *, hand, hand_exo=None,
         The claim is ``plan.capacity.mass``; a plan without a capacity gets one here
         (:func:`~exohand.grasp.capacity`, as the planner computes it).
     obj, hand, hand_exo, human_budget
-        As for :func:`check_grasp`.
+        As for :func:`check_grasp` (``obj.mass`` does not enter: the masses checked are the
+        claim's multiples, each with its forces recomputed).
 
     Returns
     -------
@@ -313,7 +318,8 @@ def capacity_agreement(plan, obj, *, hand, hand_exo=None,
     Raises
     ------
     InvalidInputError
-        The claim is 0 (nothing to hold) or infinite (nothing limits it: no claim to check).
+        The claim is 0 (nothing to hold) or infinite (nothing limits it: no claim to check),
+        or 2 × it is beyond :data:`MAX_CHECK_MASS`.
     """
     # (the masses checked are the claim's multiples: obj's own mass, or the mass the plan was
     # asked to hold, does not enter)
@@ -407,9 +413,12 @@ def _checked(plan, obj, hand, hand_exo, mass, disturbances, feedforward, duratio
 def _feedforwards(plan, obj, hand, limits, mass, names, budget, own, on) -> tuple:
     """The closing torques, and per trial its feed-forward.
 
-    Returns (torques by finger while closing, {trial: (torques by finger, what they are, the
-    load per kg [m/s²])}).
+    Returns ((the press, the settled torques) by finger while closing, {trial: (torques by
+    finger, what they are, the load per kg [m/s²])}). The press (:data:`CLOSE_PRESS`) acts
+    only while the object is held: like the settled torques it is not checked against the
+    exo's SEA ranges here (the SEAs are not simulated; the planned torques are within them).
     """
+    check_name(CLOSE_PRESS, CLOSE_PRESSES, "physics.CLOSE_PRESS")
     accelerations = disturbance_set(plan.gravity, True)
     if not on:
         return ({}, {}), {n: ({}, "none (feedforward=False)", accelerations[n]) for n in names}
@@ -553,8 +562,8 @@ class _Scene:
                 out[self.dof_of[name]] = float(ti)
         return out
 
-    def close(self, closing: tuple) -> None:
-        """Close the hand on the held object.
+    def close(self, closing: tuple) -> bool:
+        """Close the hand on the held object; True if MuJoCo's simulation diverged meanwhile.
 
         The targets and the press ramp in over :data:`CLOSE_SECONDS`, then over
         :data:`SETTLE_SECONDS` the press is blended into the gravity entry's torques
@@ -581,14 +590,16 @@ class _Scene:
             mj.mj_step(model, data)
             self._hold_object()
         mj.mj_forward(model, data)
+        # (a diverged state is reset to the start, the clock with it)
+        return abs(data.time - (n_close + n_settle) * TIMESTEP) > 1e-9
 
     def check(self, mass: float, ff: tuple, duration: float) -> GraspCheck:
         closing, feedforwards = ff
         mj, model, data = self._mj, self.model, self.data
         self._set_mass(mass)
-        # Closing: the object held at its planned pose (the first trial's torques, for
-        # gravity alone).
-        self.close(closing)
+        # Closing: the object held at its planned pose, pressed on, then the gravity entry's
+        # torques (also for a trial of gravity alone).
+        diverged = self.close(closing)
         closed_forces = _normal_forces(model, data, self.bodies)
         closed_gaps = _gaps(model, data, self.bodies)
         state = np.zeros(mj.mj_stateSize(model, self.sig))
@@ -603,15 +614,21 @@ class _Scene:
             data.xfrc_applied[:] = 0.0
             data.xfrc_applied[self.body, :3] = mass * (np.asarray(a) - self.gravity)
             positions = [data.qpos[self.free:self.free + 3].copy()]
-            for _ in range(chunks):
+            lost = diverged
+            for _ in range(chunks if not diverged else 0):
+                start = data.time
                 mj.mj_step(model, data, nstep=every)
                 p = data.qpos[self.free:self.free + 3].copy()
                 positions.append(p)
-                if not np.isfinite(p).all() or np.linalg.norm(p - self.pose[:3]) > LOST:
+                # MuJoCo resets a diverged state to the model's start (its qpos then finite):
+                # the clock, set back, says so
+                lost = abs(data.time - start - every * TIMESTEP) > 1e-9
+                if lost or not np.isfinite(p).all() or np.linalg.norm(
+                        p - self.pose[:3]) > LOST:
                     break
             p = positions[-1]
             quat = data.qpos[self.free + 3:self.free + 7]
-            if np.isfinite(p).all() and np.isfinite(quat).all():
+            if not lost and np.isfinite(p).all() and np.isfinite(quat).all():
                 disp = float(np.linalg.norm(p - self.pose[:3]))
                 dot = abs(float(quat @ q0)) / max(float(np.linalg.norm(quat)), 1e-300)
                 rot = 2.0 * math.acos(min(1.0, dot))

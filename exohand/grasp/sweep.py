@@ -13,7 +13,7 @@ boxes of 20, 50 and 80 mm); :func:`markdown` its tables. ``exohand grasp-sweep``
 writes the docs page's block (``docs/grasp_sweep.md``).
 
 Cost: a job takes ≈ 0.3-2 s per candidate (``samples`` of them; meshes the slowest), and the
-physics check of its best plan ≈ 0.3-2 s more (18 trials of at most 2 s simulated; a trial
+physics check of its best plan ≈ 0.1-3 s more (18 trials of at most 2 s simulated; a trial
 stops once the object is lost); memory is one planner per worker (≈ 0.2 GB resident).
 """
 
@@ -58,8 +58,8 @@ class CellAgreement(NamedTuple):
         The plan's contacts with no force after the 0.9 × check's closing (a planned contact
         the closing did not make: :attr:`~exohand.grasp.physics.GraspCheck.closed_gaps`).
     note : str
-        Empty when checked; else why the plan was not checked (its claim beyond the masses
-        the check simulates); the flags are then False.
+        Empty when checked; else why the plan was not checked (a claim of 0 or inf, or 2 × it
+        beyond the masses the check simulates); the flags are then False.
     seconds : float
         Wall time of the check [s].
     """
@@ -67,7 +67,7 @@ class CellAgreement(NamedTuple):
     holds_below: bool
     drops_above: bool
     holds_at_double: bool
-    failed_below: tuple
+    failed_below: tuple[str, ...]
     untouched: int
     note: str
     seconds: float
@@ -196,6 +196,10 @@ def plan_sweep(objects: Mapping[str, GraspObject] | None = None, *, hand=None,
                           cost="each candidate ≈ 0.3-2 s, per job")
     seed = as_seed(seed)
     agreement = as_bool(agreement, "agreement")
+    if agreement and hand.urdf_text is None:  # (before any planning, not in a worker after it)
+        raise InvalidInputError("agreement=True needs a hand with a URDF (hand.urdf_text: what "
+                                "MuJoCo's check loads); this one was built from a Pinocchio "
+                                "model (Hand.from_model)")
     jobs = [(name, obj, g, h, hand, mass, mu, samples, seed, agreement)
             for name, obj in objects.items() for g in grasps for h in hands]
     own = executor is None
@@ -256,9 +260,12 @@ def _agreement(plan, obj, hand, hx) -> CellAgreement:
 
     claim = float(plan.capacity.mass)
     t0 = time.perf_counter()
-    if not math.isfinite(claim) or FACTORS[-1] * claim > MAX_CHECK_MASS:
-        return CellAgreement(False, False, False, (), 0, f"not checked: {FACTORS[-1]:g} × the "
-                             f"claim is beyond the check's {MAX_CHECK_MASS:g} kg", 0.0)
+    why = ("the claim is 0 (the plan holds no mass under every disturbance)" if claim <= 0.0
+           else "the claim is infinite (nothing bounds it)" if not math.isfinite(claim)
+           else f"{FACTORS[-1]:g} × the claim is beyond the check's {MAX_CHECK_MASS:g} kg"
+           if FACTORS[-1] * claim > MAX_CHECK_MASS else "")
+    if why:
+        return CellAgreement(False, False, False, (), 0, f"not checked: {why}", 0.0)
     a = capacity_agreement(plan, obj, hand=hand, hand_exo=hx)
     below = a.checks[FACTORS[0]]
     return CellAgreement(a.holds_below, a.drops_above, a.holds_at_double, below.failed,
@@ -295,6 +302,7 @@ def from_json(data: Mapping[str, Any]) -> tuple[dict, dict]:
 
 
 def _agreement_from(a) -> CellAgreement | None:
+    """A :class:`CellAgreement` from its JSON form (None stays None)."""
     if a is None:
         return None
     return CellAgreement(bool(a["holds_below"]), bool(a["drops_above"]),
@@ -348,9 +356,10 @@ def markdown(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[
         lines += ["", f"Objects with plans for two types or more: {two} of {len(objects)} "
                       f"({100.0 * two / len(objects):.0f} %); for one or more: {one}.", ""]
     for h in hands:
-        checked = [sweep[n, g, h].agreement for n in objects for g in grasps]
-        checked = [a for a in checked if a is not None and not a.note]
-        if not checked:
+        given = [sweep[n, g, h].agreement for n in objects for g in grasps]
+        checked = [a for a in given if a is not None and not a.note]
+        unchecked = sum(a is not None and bool(a.note) for a in given)
+        if not checked and not unchecked:
             continue
         title = "through the exoskeleton" if h == "exo" else "on the bare hand"
         lines += [f"**MuJoCo's check of each cell's best plan, {title}** (six 2 s disturbance "
@@ -361,14 +370,13 @@ def markdown(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[
             lines.append(f"| {n} | " + " | ".join(_agreement_text(sweep[n, g, h])
                                                   for g in grasps) + " |")
         agree = sum(a.agrees for a in checked)
-        unchecked = sum(sweep[n, g, h].agreement is not None and bool(sweep[n, g, h].agreement
-                        .note) for n in objects for g in grasps)
-        lines += ["", f"Best plans MuJoCo agrees with: {agree} of {len(checked)} "
-                      f"({100.0 * agree / len(checked):.0f} %); held at 0.9×: "
+        share = f" ({100.0 * agree / len(checked):.0f} %)" if checked else ""
+        lines += ["", f"Best plans MuJoCo agrees with: {agree} of {len(checked)}{share}; "
+                      "held at 0.9×: "
                       f"{sum(a.holds_below for a in checked)}; dropped at 1.5×: "
                       f"{sum(a.drops_above for a in checked)}; held at 2×: "
                       f"{sum(a.holds_at_double for a in checked)}; with a planned contact "
                       f"the closing did not make: {sum(a.untouched > 0 for a in checked)}"
-                      + (f"; not checked (a claim beyond the check's masses): {unchecked}"
-                         if unchecked else "") + ".", ""]
+                      + (f"; not checked (a claim of 0, inf or beyond the check's masses): "
+                         f"{unchecked}" if unchecked else "") + ".", ""]
     return "\n".join(lines)
