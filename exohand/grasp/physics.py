@@ -79,6 +79,9 @@ every finger joint. Measured on the default test tripod with the first version: 
 the no-slip pass (without it soft friction creeps: a least-force plan dropped, 555 mm over
 1 s), a soft hold (5 N·m/rad holds, 20 drops: a stiff hold takes part of the feed-forward the
 pads need) and stiff contacts (2 ms holds, 5 ms drops); ``impratio`` 1 holds too (0.09 mm).
+These are unchanged; the closing's feed-forward (:data:`CLOSE_PRESS`) was changed after
+agreement runs, for a planned contact the closing did not make, with every variant's
+agreement reported (``benchmarks/README.md``, thirteenth pass).
 
 **Contact model.** The plan's μ per contact; ``condim`` 3 for a point contact with friction,
 4 for a soft finger, whose MuJoCo geom friction is ``[μ, γ, 0]`` — MuJoCo's sliding and
