@@ -343,6 +343,10 @@ def _parser() -> argparse.ArgumentParser:
                             "default 1)")
     grasp.add_argument("--mu", type=_at_most(10.0, "a friction coefficient"), default=0.8,
                        help="an object's friction coefficient (default %(default)s)")
+    grasp.add_argument("--check", action="store_true",
+                       help="an object's plans: also MuJoCo's check of each claimed capacity "
+                            "(six 2 s disturbance trials at 0.9x, 1.5x and 2x; ≈ 0.1-3 s a "
+                            "plan)")
     _output_options(grasp, "show the best grasp in meshcat (hand, exo, object, contacts, "
                            "friction cones, forces)")
     grasp.set_defaults(func=_grasp)
@@ -597,7 +601,12 @@ def _grasp_object(args: argparse.Namespace, mesh: bool) -> int:
         rows.append([str(rank + 1), f"({x:.0f}, {y:.0f}, {z:.0f})",
                      f"{plan.quality['epsilon_l1']:.3f}", f"{1e3 * plan.capacity.mass:.0f}",
                      plan.capacity.direction, (plan.capacity.binding or ("—",))[0]])
-    print(_table(["rank", "object at [mm]", "ε_L1", "capacity [g]", "under", "limited by"],
+        if args.check:  # MuJoCo's verdict on the claim (grasp.sweep.check_plan)
+            from .grasp.sweep import check_plan
+
+            rows[-1].append(check_plan(plan, obj, hand=hand, hand_exo=hx).verdict)
+    header = ["rank", "object at [mm]", "ε_L1", "capacity [g]", "under", "limited by"]
+    print(_table(header + (["MuJoCo at 0.9x / 1.5x / 2x the capacity"] if args.check else []),
                  rows))
     return 0
 
@@ -605,6 +614,11 @@ def _grasp_object(args: argparse.Namespace, mesh: bool) -> int:
 def _grasp_task(task, args: argparse.Namespace) -> int:
     """``exohand grasp`` (and ``exohand run`` on a grasp task): plan, evaluate, save, view."""
     from .tasks.grasp import run_grasp_task
+
+    if getattr(args, "check", False):
+        raise CommandLineError("--check checks an object's plans (exohand grasp OBJECT, e.g. "
+                               "exohand grasp mug --check); a grasp task's best plans: "
+                               "exohand.grasp.capacity_agreement")
 
     samples = task.samples if args.samples is None else args.samples
     poses = task.search_poses

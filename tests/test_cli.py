@@ -119,6 +119,28 @@ def test_grasp_sweep_markdown_formats_a_results_file(capsys):
     assert "--no-agreement would be ignored" in capsys.readouterr().err
 
 
+def test_grasp_an_object_with_mujocos_check(capsys):
+    """`exohand grasp OBJECT --check` prints each plan's MuJoCo verdict, the one check_plan
+    gives for the plan the planner returns; a grasp task refuses --check."""
+    from exohand import grasp
+    from exohand.grasp.sweep import check_plan
+
+    assert main(["grasp", "golf_ball", "--grasp", "lateral", "--exo", "none", "--samples",
+                 "2", "--check"]) == 0
+    out = capsys.readouterr().out
+    hand, ball = eh.Hand.default(), grasp.objects.load("golf_ball")
+    plans = grasp.plan_grasps(hand, ball, grasp="lateral", mu=0.8, samples=2, seed=0)
+    assert "MuJoCo at 0.9x / 1.5x / 2x the capacity" in out and len(plans) >= 1
+    table = out.split("----", 1)[1].splitlines()[1:]  # the rows below the header's rule
+    assert len(table) == len(plans)
+    for rank, (plan, line) in enumerate(zip(plans, table, strict=True), start=1):
+        verdict = check_plan(plan, ball, hand=hand).verdict
+        assert line.split()[0] == str(rank)
+        assert f"{1e3 * plan.capacity.mass:.0f}" in line and line.rstrip().endswith(verdict)
+    assert main(["grasp", "grasp_tripod", "--check"]) == 2
+    assert "--check checks an object's plans" in capsys.readouterr().err
+
+
 def test_reproduce_markdown_formats_a_results_file(tmp_path, capsys):
     from exohand.testbed.experiments import RESULT_METRICS, markdown
 

@@ -88,12 +88,12 @@ def test_a_plan_the_check_cannot_simulate_is_reported_not_checked(hand, monkeypa
     assert plans, plans.why
     claim = plans[0].capacity.mass
     monkeypatch.setattr(physics, "MAX_CHECK_MASS", 0.5 * claim)  # 2 × the claim beyond it
-    a = sw._agreement(plans[0], ball, hand, None)
+    a = sw.check_plan(plans[0], ball, hand=hand)
     assert a.note == (f"not checked: 2 × the claim is beyond the check's {0.5 * claim:g} kg")
     assert (a.holds_below, a.drops_above, a.holds_at_double, a.failed_below) == (
         False, False, False, ())
     zero = plans[0]._replace(capacity=plans[0].capacity._replace(mass=0.0))
-    assert sw._agreement(zero, ball, hand, None).note.startswith("not checked: the claim is 0")
+    assert sw.check_plan(zero, ball, hand=hand).note.startswith("not checked: the claim is 0")
     cell = sw.SweepCell(len(plans), claim, dict(plans.rejected), 1.0, a)
     text = sw.markdown({("ball", "palmar_pinch", "bare"): cell},
                        {"samples": 2, "mass": 0.03, "mu": 0.8, "seed": 0})

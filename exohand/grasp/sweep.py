@@ -33,8 +33,8 @@ from .forces import MAX_MASS
 from .objects import GraspObject
 from .planner import MAX_SAMPLES
 
-__all__ = ["HANDS", "SIZES", "CellAgreement", "SweepCell", "markdown", "plan_sweep",
-           "sweep_objects"]
+__all__ = ["HANDS", "SIZES", "CellAgreement", "SweepCell", "check_plan", "markdown",
+           "plan_sweep", "sweep_objects"]
 
 SIZES = (0.020, 0.050, 0.080)  # [m] the primitives' diameter (cylinders twice as long)
 HANDS = ("exo", "bare")  # the hand wearing the exoskeleton (full mode), the bare hand
@@ -76,6 +76,23 @@ class CellAgreement(NamedTuple):
     def agrees(self) -> bool:
         """Holds below and drops above."""
         return self.holds_below and self.drops_above
+
+    @property
+    def verdict(self) -> str:
+        """The verdict in words.
+
+        "agrees", "drops at 0.9× (the trials)" or "holds at 1.5×", with ", holds at 2×" where
+        it does; "not checked".
+        """
+        if self.note:
+            return "not checked"
+        if not self.holds_below:
+            text = "drops at 0.9× (" + ", ".join(self.failed_below) + ")"
+            if not self.drops_above:
+                text += ", holds at 1.5×"
+        else:
+            text = "agrees" if self.drops_above else "holds at 1.5×"
+        return text + (", holds at 2×" if self.holds_at_double else "")
 
 
 class SweepCell(NamedTuple):
@@ -250,13 +267,36 @@ def _job(name, obj, kind, which, hand, mass, mu, samples, seed, agreement) -> Sw
                         samples=samples, seed=seed)
     best = float(plans[0].capacity.mass) if plans else 0.0
     seconds = time.perf_counter() - t0
-    check = _agreement(plans[0], obj, hand, hx) if agreement and plans else None
+    check = check_plan(plans[0], obj, hand=hand, hand_exo=hx) if agreement and plans else None
     return SweepCell(len(plans), best, dict(plans.rejected), seconds, check)
 
 
-def _agreement(plan, obj, hand, hx) -> CellAgreement:
-    """MuJoCo's check of one plan, or why it is not checked."""
+def check_plan(plan, obj: GraspObject, *, hand, hand_exo=None) -> CellAgreement:
+    """MuJoCo's check of one plan's claimed capacity, or why it is not checked.
+
+    :func:`~exohand.grasp.physics.capacity_agreement` (six 2 s disturbance trials at 0.9×,
+    1.5× and 2× the claim), summed up; a claim of 0 or inf, or one whose double is beyond the
+    check's :data:`~exohand.grasp.physics.MAX_CHECK_MASS`, is not simulated (``note`` says
+    why). Wall time ≈ 0.1-3 s.
+
+    Parameters
+    ----------
+    plan : GraspPlan
+        A plan of :func:`~exohand.grasp.plan_grasps`, with its capacity.
+    obj : GraspObject
+        The object it grasps (any mass: the masses checked are the claim's multiples).
+    hand : Hand
+        The hand it is for, with a URDF.
+    hand_exo : HandExo, optional
+        The exo it was planned through (its limits bound the recomputed forces).
+
+    Returns
+    -------
+    CellAgreement
+    """
     from .physics import FACTORS, MAX_CHECK_MASS, capacity_agreement
+
+    hx = hand_exo
 
     claim = float(plan.capacity.mass)
     t0 = time.perf_counter()
@@ -311,19 +351,10 @@ def _agreement_from(a) -> CellAgreement | None:
 
 
 def _agreement_text(c: SweepCell) -> str:
-    """A cell of the agreement table."""
-    a = c.agreement
-    if a is None:
+    """A cell of the agreement table (a plan held at 2× its claim in bold: flagged)."""
+    if c.agreement is None:
         return "–"
-    if a.note:
-        return "not checked"
-    if not a.holds_below:
-        text = "drops at 0.9× (" + ", ".join(a.failed_below) + ")"
-        if not a.drops_above:
-            text += ", holds at 1.5×"
-    else:
-        text = "agrees" if a.drops_above else "holds at 1.5×"
-    return text + (", **holds at 2×**" if a.holds_at_double else "")
+    return c.agreement.verdict.replace(", holds at 2×", ", **holds at 2×**")
 
 
 def markdown(sweep: Mapping[tuple[str, str, str], SweepCell], settings: Mapping[str, Any]
