@@ -10,8 +10,10 @@ forces, 24 torque rows (12 exo joints, both ends) and 3 second-order cones (Clar
 would: "fixed posture" takes the next of 64 loads (the object's weight turning) at the same
 posture (the torque maps kept), "posture moving" also the next of 64 postures near the grasp
 (every Jacobian and exo map recomputed), so no call repeats the one before. ``capacity`` runs
-its programs on the mass (one per disturbance, and one for the lower ends). Targets (issue
-20): reused solve ≤ 200 µs fixed, ≤ 400 µs moving; capacity ≤ 1 ms per grasp.
+its programs on the mass (the joint program of the upper ends; one per disturbance where the
+intervals do not meet), on the tripod each call, and on the next of 64 perturbed tripods
+(``_grasps.tripod_variants``: a new grasp each call). Targets (issue 20): reused solve
+≤ 200 µs fixed, ≤ 400 µs moving; capacity ≤ 1 ms per grasp.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import argparse
 import platform
 
 import numpy as np
-from _grasps import tripod  # benchmarks/ is on sys.path when run as a script
+from _grasps import tripod, tripod_variants  # benchmarks/ is on sys.path as a script
 from _timing import per_call_us
 
 from exohand import grasp
@@ -61,6 +63,13 @@ def main() -> None:
         i = k[0] = (k[0] + 1) % 64
         return egg.closest(points[i])
 
+    hx_v, T_v, variants = tripod_variants()  # 64 grasps of the tripod's signature
+
+    def new_grasp():
+        i = k[0] = (k[0] + 1) % 64
+        q_i, cs_i = variants[i]
+        return grasp.capacity(cs_i, gravity=g, hand_exo=hx_v, q=q_i, T_hand_object=T_v)
+
     ik = HandIK(hand)
     rows = [
         ("grasp_matrix (3 contacts)", per_call_us(lambda: grasp.grasp_matrix(contacts),
@@ -77,6 +86,8 @@ def main() -> None:
         ("capacity, 7 disturbances (target 1000)",
          per_call_us(lambda: grasp.capacity(contacts, **options), max(args.calls // 10, 10),
                      warmup=3)),
+        ("capacity, 7 disturbances, a new grasp each call (target 1000)",
+         per_call_us(new_grasp, max(args.calls, 64), warmup=64)),
         ("force_closure (LP)", per_call_us(lambda: grasp.force_closure(contacts), args.calls)),
         ("ferrari_canny L1, m = 8", per_call_us(lambda: grasp.ferrari_canny(contacts),
                                                 args.calls)),

@@ -1,90 +1,76 @@
-"""One joint program for the capacity, against the six it solves now (issue 20's 1 ms lever).
+"""The capacity's joint program against its programs one by one (issue 20's 1 ms target).
 
-``grasp.capacity`` solves one Clarabel program per disturbance (max m under that load). Its
-answer is the least of those upper ends, which one program gives too: every disturbance's
-forces as a block of their own, the mass shared, max m. This script captures the six programs
-``capacity`` builds for the benchmark's tripod (``compare_grasp.py``'s grasp through the exo),
-stacks them into that joint program, checks that it gives the same capacity, and times, on the
-same machine in the same run, a Clarabel build and a solve of each:
+``grasp.capacity`` solves the upper ends of the disturbances' intervals of held masses as one
+joint program (each disturbance's forces a block, the mass shared, max m: one Clarabel
+solve), and falls back to one program per disturbance where the intervals do not meet. This
+script times both ways in one process, interleaved in blocks of 25 calls (so that a machine
+whose speed drifts, as this shared one does by 2× within minutes, slows both alike), each
+call on the next of 64 grasps of the benchmarks' tripod through the exo (postures within
+±0.02 rad, pads within ≈ 1 mm, normals turned by ≈ 3°: a new grasp each call, as a planner or
+a controller gives them), and checks that the two give the same answers:
 
-    python benchmarks/capacity_joint_program.py
+    python benchmarks/capacity_joint_program.py [--blocks 40]
 """
 
 from __future__ import annotations
 
-import clarabel
-import numpy as np
-import scipy.sparse as sp
-from _grasps import tripod  # benchmarks/ is on sys.path when run as a script
-from _timing import per_call_us
+import argparse
+import platform
+import time
 
-from exohand import grasp
+import numpy as np
+from _grasps import tripod_variants  # benchmarks/ is on sys.path when run as a script
+
 from exohand.grasp import forces as F
 
-CALLS = 50  # timed calls per number (after 5 warm-up calls)
+BLOCK = 25  # calls per timed block
 
 
 def main() -> None:
-    _, hx, q, T, cs = tripod()
-    options = {"gravity": [0, -9.81, 0], "hand_exo": hx, "q": q, "T_hand_object": T}
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--blocks", type=int, default=40, help="timed blocks per way")
+    args = parser.parse_args()
+    hx, T, cases = tripod_variants()
+    g = np.array([0.0, -9.81, 0.0])
 
-    captured = []  # (program, A's values, b) of every solve capacity() makes
-    run = F._Program.run
+    def call(i: int, joint: bool):
+        q, cs = cases[i % len(cases)]
+        program = F._capacity_program(cs, com=(0.0, 0.0, 0.0), hand_exo=hx,
+                                      human_budget=F.DEFAULT_BUDGET, min_normal=F.MIN_NORMAL,
+                                      point="pad", branch="up")
+        program.joint = joint
+        t0 = time.perf_counter()
+        out = program.capacity(gravity=g, q=q, T_hand_object=T, disturbances=True)
+        return time.perf_counter() - t0, out, program.solved
 
-    def capture(self, data, b, pdata, qv, A=None, *, check=True):
-        captured.append((self, data.copy(), b.copy(), qv.copy()))
-        return run(self, data, b, pdata, qv, A, check=check)
+    # the answers first: the same capacity, range, direction and binding both ways
+    worst, programs = 0.0, {True: set(), False: set()}
+    for i in range(len(cases)):
+        (_, a, na), (_, b, nb) = call(i, True), call(i, False)
+        assert (a.direction, a.binding) == (b.direction, b.binding), (i, a, b)
+        worst = max(worst, abs(a.mass - b.mass) / b.mass, *(
+            abs(x - y) / b.mass for x, y in zip(a.range, b.range, strict=True)))
+        programs[True].add(na)
+        programs[False].add(nb)
+    times = {True: [], False: []}
+    k = 0
+    for block in range(2 * args.blocks):
+        joint = block % 2 == 0
+        for _ in range(BLOCK):
+            times[joint].append(call(k, joint)[0])
+            k += 1
+    print(f"{platform.machine()}, Python {platform.python_version()}; {len(cases)} grasps, "
+          f"{args.blocks} interleaved blocks of {BLOCK} calls per way\n")
+    print(f"answers: the same direction and binding on all {len(cases)}; capacity and range "
+          f"within {worst:.1e} relative\n")
+    print("| capacity, 7 disturbances, a new grasp each call | programs solved | median [µs] "
+          "| quartiles [µs] |\n| --- | ---: | ---: | ---: |")
+    for joint, label in ((False, "one program per disturbance"), (True, "the joint program")):
+        us = 1e6 * np.array(times[joint])
+        q1, q2, q3 = np.percentile(us, [25, 50, 75])
+        print(f"| {label} | {', '.join(map(str, sorted(programs[joint])))} | {q2:.0f} "
+              f"| {q1:.0f}–{q3:.0f} |")
 
-    F._Program.run = capture
-    try:
-        cap = grasp.capacity(cs, **options)
-    finally:
-        F._Program.run = run
-    prog = captured[0][0]
-    n, (rows, cols) = prog.base.n, prog.shape
-    highs = [(d, b) for p, d, b, qv in captured if p is prog and qv[n] < 0.0]  # the max m ones
-    others = [j for j in range(cols) if j != n]
-    k = len(highs)
-    A = np.zeros((k * rows, k * (cols - 1) + 1))
-    b = np.zeros(k * rows)
-    for i, (data, bi) in enumerate(highs):
-        Ai = sp.csc_matrix((data, prog.rows, prog.indptr), shape=prog.shape).toarray()
-        A[i * rows:(i + 1) * rows, i * (cols - 1):(i + 1) * (cols - 1)] = Ai[:, others]
-        A[i * rows:(i + 1) * rows, -1] = Ai[:, n]  # the shared mass
-        b[i * rows:(i + 1) * rows] = bi
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.presolve_enable = False  # as grasp.forces builds its solvers
-    settings.iterative_refinement_enable = False
-    nj = A.shape[1]
-    qj = np.zeros(nj)
-    qj[-1] = -1.0
-    Pj, Aj = sp.csc_matrix((nj, nj)), sp.csc_matrix(A)
-    cones = list(prog.cones) * k
-    joint = clarabel.DefaultSolver(Pj, qj, Aj, b, cones, settings)
-    sol = joint.solve()
-    qs = np.zeros(cols)
-    qs[n] = -1.0
-    A0 = sp.csc_matrix((highs[0][0], prog.rows, prog.indptr), shape=prog.shape)
-    single = clarabel.DefaultSolver(sp.csc_matrix((cols, cols)), qs, A0, highs[0][1],
-                                    prog.cones, settings)
-    print(f"capacity(): {1e3 * cap.mass:.6f} g ({cap.direction}), {len(captured)} programs "
-          f"({k} on the upper ends); the joint program: {1e3 * sol.x[-1]:.6f} g, "
-          f"{sol.status}, {sol.iterations} iterations; {k} blocks of {rows} rows × {cols - 1} "
-          f"forces, one mass")
-    Z = sp.csc_matrix((cols, cols))
-    times = {
-        "build": (per_call_us(lambda: clarabel.DefaultSolver(Z, qs, A0, highs[0][1], prog.cones,
-                                                             settings), CALLS, warmup=5),
-                  per_call_us(lambda: clarabel.DefaultSolver(Pj, qj, Aj, b, cones, settings),
-                              CALLS, warmup=5)),
-        "solve": (per_call_us(single.solve, CALLS, warmup=5),
-                  per_call_us(joint.solve, CALLS, warmup=5)),
-    }
-    print("| Clarabel | one program (of the six) [µs] | the joint program [µs] |")
-    print("| --- | ---: | ---: |")
-    for what, (one, both) in times.items():
-        print(f"| {what} | {one:.0f} | {both:.0f} |")
 
 if __name__ == "__main__":
     main()

@@ -227,16 +227,19 @@ def test_binding_does_not_change_with_the_units_of_the_torque_rows(tripod):
     assert answers[0].mass == pytest.approx(answers[1].mass, rel=1e-6)
 
 
-def test_the_programs_capacity_skips_are_implied(hand, tripod):
-    """Six programs under Earth's gravity (gravity alone implied by ±x, a massless object
-    held because +z and −z are opposite); under 12 m/s² ±z both point down, so one min-m
-    program decides the lower ends — and both answers match the independent LP."""
+@pytest.mark.parametrize("joint", [True, False])
+def test_the_programs_capacity_skips_are_implied(hand, tripod, joint):
+    """One by one, six programs under Earth's gravity (gravity alone implied by ±x, a massless
+    object held because +z and −z are opposite); under 12 m/s² ±z both point down, so one
+    min-m program decides the lower ends. The joint program: one, then that min-m one. Every
+    answer matches the independent LP."""
     q, T, cs, hx = tripod
-    for g0, programs in ((G0, 6), (12.0, 7)):
+    for g0, programs in ((G0, 1 if joint else 6), (12.0, 2 if joint else 7)):
         g = np.array([0.0, -g0, 0.0])
         prog = F._CapacityProgram(cs, com=(0, 0, 0), hand_exo=hx,
                                   human_budget=F.DEFAULT_BUDGET, min_normal=0.1, point="pad",
                                   branch="up")
+        prog.joint = joint
         cap = prog.capacity(gravity=g, q=q, T_hand_object=T, disturbances=True)
         assert prog.solved == programs
         rows = torque_rows(hand, hx, cs, q, T, g)
@@ -434,6 +437,42 @@ def test_kept_programs_answer_as_a_fresh_one(hand, tripod):
     assert grasp.capacity(cs, gravity=[0, -G0, 0], hand_exo=other, q=q,
                           T_hand_object=T) == _fresh(cs, other, [0, -G0, 0], q, T)
     assert len(F._CAPACITY_CACHE.programs) <= F.CAPACITY_CACHE_SIZE
+
+
+def _one_by_one(cs, h, g, q, T):
+    prog = F._CapacityProgram(cs, com=(0.0, 0.0, 0.0), hand_exo=h,
+                              human_budget=F.DEFAULT_BUDGET, min_normal=0.1, point="pad",
+                              branch="up")
+    prog.joint = False
+    return prog.capacity(gravity=g, q=q, T_hand_object=T, disturbances=True)
+
+
+def test_the_joint_program_answers_as_the_programs_one_by_one(hand, tripod):
+    """The joint program (every disturbance a block, the mass shared) gives the capacity,
+    its range, direction and binding that the disturbances' programs solved one by one give,
+    on grasps of several signatures through the exo and on the bare hand, under two hand
+    orientations and under 12 m/s² (no opposite loads: the lower ends solved)."""
+    _, _, _, hx = tripod
+    grasps = _variants(hand, tripod)
+    gravities = ([0.0, -G0, 0.0], [G0 / math.sqrt(2), 0.0, -G0 / math.sqrt(2)],
+                 [0.0, 0.0, -12.0])
+    finite = answered = 0
+    for g, h in itertools.product(gravities, (hx, hand)):
+        for q, T, cs in grasps:
+            prog = F._CapacityProgram(cs, com=(0.0, 0.0, 0.0), hand_exo=h,
+                                      human_budget=F.DEFAULT_BUDGET, min_normal=0.1,
+                                      point="pad", branch="up")
+            joint = prog.capacity(gravity=g, q=q, T_hand_object=T, disturbances=True)
+            single = _one_by_one(cs, h, g, q, T)
+            answered += prog.solved <= 2  # by the joint program (and one min-m one)
+            assert joint.direction == single.direction
+            assert joint.binding == single.binding
+            assert joint.mass == pytest.approx(single.mass, rel=1e-7, abs=1e-12)
+            assert (joint.range is None) == (single.range is None)
+            if joint.range is not None:
+                assert joint.range == pytest.approx(single.range, rel=1e-7, abs=1e-12)
+            finite += 0.0 < joint.mass < math.inf
+    assert answered == finite >= 24  # each finite one by the joint program
 
 
 def test_kept_programs_still_check_every_input(tripod):

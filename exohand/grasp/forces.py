@@ -28,8 +28,11 @@ exist (each disturbance its own) within all of the above. The load is m·a_d, so
 jointly convex in (f, m): max m and min m per disturbance give the ends of its feasible
 interval of masses (never a bisection), and the capacity's interval is their intersection.
 Convexity also says which of those programs are implied (:class:`_CapacityProgram`): under
-Earth's gravity with the six directions, six programs in all. ``binding`` lists the
-constraints active at the binding disturbance's upper end, read from the program's duals
+Earth's gravity with the six directions, six programs one by one. Where the intervals meet
+(every grasp that holds something), the upper ends are one **joint program** instead
+(:class:`_JointProgram`: each disturbance's forces a block, the mass shared, max m): its
+answer is the least upper end, and its duals say which disturbance that is. ``binding`` lists
+the constraints active at the binding disturbance's upper end, read from the program's duals
 (each constraint's ‖Aᵀz‖: unchanged by scaling its rows).
 
 **Forces** (:func:`distribute_forces`, :class:`ForceQP`): the least-force answer that keeps a
@@ -580,9 +583,11 @@ class ForceQP:
 class _CapacityProgram:
     """The capacity's programs of one grasp, on the mass: no bisection anywhere.
 
-    Per disturbance one program for the upper end of its interval of masses (max m). Two
-    facts of convexity (the forces that hold a load form a convex set, jointly in (f, m))
-    save programs:
+    First the joint program of the upper ends (:meth:`_joint`, one solve): where it holds a
+    mass (the disturbances' intervals meet) it is the answer. Otherwise, or with one
+    disturbance, per disturbance one program for the upper end of its interval of masses
+    (max m), one by one. Two facts of convexity (the forces that hold a load form a convex
+    set, jointly in (f, m)) save programs:
 
     * gravity alone is implied where the set holds an opposite pair (g ± d: DexGraspBench's
       ±x, ±y, ±z): its load per kg is their mean, so a mass both hold, it holds too — its
@@ -599,13 +604,15 @@ class _CapacityProgram:
         self._prog = _Program(self._base, "m")
         self._values = None  # A's values and b at this call's posture, but for the load
         self._loads = None  # the last call's loads per kg (for its disturbances and pose)
+        self._joints = {}  # the joint programs (_JointProgram), by their number of loads
+        self.joint = True  # tests, benchmarks: False solves the disturbances one by one
         self.row_scale = 1.0  # tests: the torque rows (and their bounds) times this
         self.solved = 0  # programs solved by the last capacity() (the benchmark reports it)
 
     def rebind(self, cs, com, fmin: float) -> None:
         """Take another grasp of the same signature (checked contacts, ``com``, f_min)."""
         self._base.bind(cs, com, fmin)
-        self._prog.rebind()
+        self._prog.rebind()  # (a joint program takes every value per call: nothing kept)
 
     def capacity(self, *, gravity, q, T_hand_object, disturbances) -> Capacity:
         b = self._base
@@ -631,14 +638,23 @@ class _CapacityProgram:
                      for name, a in accelerations.items()}
             implied = len(loads) > 1 and _has_opposite_pair(
                 [a - g for a in accelerations.values()])
-            self._loads = kept = (accelerations, R, loads, implied)
-        loads, implied = dict(kept[2]), kept[3]
+            pairs = _opposite_pairs({n: w for n, w in loads.items()
+                                     if not (implied and n == "gravity")})
+            self._loads = kept = (accelerations, R, loads, implied, pairs)
+        loads, implied, pairs = dict(kept[2]), kept[3], kept[4]
         if implied:
             gravity_load = loads.pop("gravity")
         self.solved = 0
-        highs = {name: self._end(w, torque, "max") for name, w in loads.items()}
+        if self.joint and len(loads) > 1:
+            out = self._joint(loads, pairs, torque)
+            if out is not None:
+                return out
+        highs = {name: self._end(w, torque, "max", check=False) for name, w in loads.items()}
+        self._prog.met_all(list(highs.values()), [loads[name] for name in highs])
         feasible = {name: float(h.x[b.n]) for name, h in highs.items() if h.ok}
-        shared = _opposite_held(loads, feasible)
+        # two held upper ends on opposite loads: a massless object is held (_opposite_pairs)
+        shared = any(feasible.get(u, 0.0) > 0.0 and feasible.get(v, 0.0) > 0.0
+                     for u, v in pairs)
         lows = {}
         if not shared and feasible:
             name = next(iter(feasible))
@@ -659,7 +675,9 @@ class _CapacityProgram:
                     continue
                 m_lo = max(float(low.x[b.n]), 0.0)
             m_hi = _clean(feasible[name], 1.0)  # an upper end at the tolerance of 0 is 0
-            if m_hi >= MAX_MASS * (1.0 - 1e-6):  # nothing bounds it
+            # nothing bounds it: the bound's row alone (un-equilibrated, Clarabel stops at
+            # 1e4 × (1 − 4e-6) on a tray: 1e-4, so within 1 kg of 10 t reads as unbounded)
+            if m_hi >= MAX_MASS * (1.0 - 1e-4):
                 intervals[name], bindings[name] = (_clean(m_lo, 1.0), math.inf), ()
             else:
                 intervals[name] = (_clean(m_lo, m_hi), max(m_hi, m_lo))
@@ -679,14 +697,59 @@ class _CapacityProgram:
             out = out._replace(binding=b.dual_groups(out.binding))
         return out
 
-    def _end(self, w, torque, objective):
-        """The program max m (or min m) with the load m·w: the rest of A and b as kept."""
+    def _joint(self, loads: dict, pairs, torque) -> Capacity | None:
+        """The capacity from one joint program (:class:`_JointProgram`), or None.
+
+        Its max t is the least upper end when the disturbances' intervals of held masses
+        meet; the block whose duals carry the objective is the binding disturbance, and its
+        duals say what binds (as that disturbance's own program's would). None where the
+        programs one by one must say more: no mass held under all (the intervals do not
+        meet, or one is empty: which, and why), a capacity at the tolerance of 0, or none
+        bounded (the caller then solves them one by one, as before the joint program).
+        """
+        b = self._base
+        names = list(loads)
+        joint = self._joints.get(len(names))
+        if joint is None:
+            joint = self._joints[len(names)] = _JointProgram(self._prog, len(names))
+        W = np.array([loads[name] for name in names])
+        data, rhs = self._values
+        self.solved += 1
+        sol = joint.run(data, rhs, W, "max")
+        if sol is None:
+            return None
+        t, beta, z = sol
+        m_hi = _clean(t, 1.0)
+        if m_hi == 0.0 or m_hi >= MAX_MASS * (1.0 - 1e-4):
+            return None
+        k = int(np.flatnonzero(beta >= 1e-3 * float(beta.max()))[0])  # the first of equals
+        binding = b.dual_groups(joint.block(k, data, W[k], z))
+        # every disturbance holds m_hi > 0, so two opposite ones mean a massless object is
+        # held (_opposite_pairs); otherwise the lower ends, as one by one
+        m_lo = 0.0
+        if not pairs:
+            first = self._end(W[0], torque, "min")
+            if not first.ok:
+                return None
+            if float(first.x[b.n]) > 1e-9:  # m = 0 is not held: every lower end
+                lows = [first] + [self._end(w, torque, "min") for w in W[1:]]
+                if not all(low.ok for low in lows):
+                    return None
+                m_lo = max(_clean(max(float(low.x[b.n]), 0.0), m_hi) for low in lows)
+        if m_lo > m_hi * (1.0 + 1e-9):  # (not expected: the joint program held m_hi)
+            return None
+        return Capacity(m_hi, (m_lo, m_hi), binding, names[k])
+
+    def _end(self, w, torque, objective, *, check: bool = True):
+        """The program max m (or min m) with the load m·w: the rest of A and b as kept.
+
+        ``check=False``: the answer is not yet checked against the program (``ok`` the
+        solver's status and a finite x): :meth:`_Program.met_all` does, for several at once.
+        """
         self.solved += 1
         prog = self._prog
         data, b = self._values
-        data = data.copy()
-        data[prog.load_pos] = w
-        return prog.run(data, b, *prog.lp_terms(objective))
+        return prog.run_load(data, b, w, *prog.lp_terms(objective), check=check)
 
 
 # The capacity's programs of the last few grasp signatures, per thread (:func:`_capacity_program`).
@@ -715,13 +778,14 @@ def _capacity_program(contacts, *, com, hand_exo, human_budget, min_normal, poin
     ≈ 0.7 ms and depends on the signature only (:func:`_signature`), but for a few arrays.
     The last :data:`CAPACITY_CACHE_SIZE` signatures' programs are kept per thread
     (``threading.local``: a solver or a Pinocchio ``Data`` is never shared between threads)
-    and rebound to the new contacts' values (their Clarabel solver built anew: the answers
-    are those of a new program, bit for bit). Every input is checked as for a new
-    one: the checks that a kept program skips (the fingers against the hand, the number of
-    rows) depend on the signature only, and passed when it was built. Memory: per thread at
-    most CAPACITY_CACHE_SIZE programs, each O(contacts × torque rows) numbers with its
-    finger models' copies and its solver (≈ 0.4 MB of resident memory for a three-finger
-    grasp, measured), so ≈ 3 MB per thread that calls capacity().
+    and rebound to the new contacts' values (their Clarabel solvers kept, given every value
+    anew and not equilibrating: the answers are those of a new program, bit for bit). Every
+    input is checked as for a new one: the checks that a kept program skips (the fingers
+    against the hand, the number of rows) depend on the signature only, and passed when it
+    was built. Memory: per thread at most CAPACITY_CACHE_SIZE programs, each O(disturbances
+    × contacts × torque rows) numbers with its finger models' copies and its two solvers
+    (≈ 0.5 MB of resident memory for a three-finger grasp, measured with 40 kept: 0.3 MB
+    before the joint program), so ≈ 4 MB per thread that calls capacity().
     """
     cs, com_v, fmin = _Structure.inputs(contacts, com, hand_exo, min_normal, point, branch)
     budget = None if hand_exo is None else _budget(hand_exo, human_budget)
@@ -754,23 +818,22 @@ def _has_opposite_pair(vectors) -> bool:
     return False
 
 
-def _opposite_held(loads: dict, held: dict) -> bool:
-    """Whether two held upper ends lie on opposite loads (then a massless object is held).
+def _opposite_pairs(loads: dict) -> list[tuple[str, str]]:
+    """The pairs of loads (per kg) that are opposite, w₂ = −k w₁ with k > 0 (to 1e-12).
 
-    m₁ w₁ and m₂ w₂ held with w₂ = −k w₁ (k > 0, both forces only): the mix λ m₁ w₁ +
-    (1 − λ) m₂ w₂ = 0 at λ = k m₂ / (m₁ + k m₂) is held too (the set is convex).
+    Held upper ends m₁ w₁ and m₂ w₂ of such a pair (both m > 0, forces only) mean a massless
+    object is held: the mix λ m₁ w₁ + (1 − λ) m₂ w₂ = 0 at λ = k m₂ / (m₁ + k m₂) is held
+    too (the set is convex).
     """
-    units = []
-    for name, m in held.items():
-        u = loads[name][:3].tolist()
+    units = {}
+    for name, w in loads.items():
+        u = w[:3].tolist()
         n = math.hypot(*u)
-        if m > 0.0 and n > 0.0:
-            units.append([x / n for x in u])
-    for i, u in enumerate(units):
-        for v in units[i + 1:]:
-            if math.hypot(u[0] + v[0], u[1] + v[1], u[2] + v[2]) <= 1e-12:
-                return True
-    return False
+        if n > 0.0:
+            units[name] = [x / n for x in u]
+    names = list(units)
+    return [(a, b) for i, a in enumerate(names) for b in names[i + 1:]
+            if math.hypot(*(x + y for x, y in zip(units[a], units[b], strict=True))) <= 1e-12]
 
 
 def _clean(m_lo: float, scale: float) -> float:
@@ -1553,6 +1616,15 @@ class _Solution:
         return self._program.extra is not None
 
 
+# Whether a program's Clarabel solver equilibrates its data (Ruiz scaling, at build time). The
+# capacity's programs on the mass ("m") do not: their rows are already of unit scale (G's force
+# rows, the cones' μn, t₁, t₂, the torque rows normalised by torque_values) but for G's moment
+# rows [m] and the load column [m/s²], and without it a kept solver's data update answers a
+# grasp bit for bit as a new solver does, so one solver serves every grasp of a signature
+# (tests/test_grasp_capacity.py; the same iterations on the tripod's six programs, 74 vs 77).
+_EQUILIBRATE = {None: True, "t": True, "m": False}
+
+
 class _Program:
     """One conic program of a grasp, kept in a Clarabel solver and re-solved with new values.
 
@@ -1605,21 +1677,26 @@ class _Program:
         self.force_cols, self.trow_index = force_cols, np.arange(2 * base.k)[:, None]
         if ext:
             self.load_pos = pos[np.arange(6), n]
+            self._load_idx = np.ascontiguousarray(self.load_pos, dtype=np.int64)
             self.cone_pos, self.trow_pos = pos[self.first, n], pos[t, n]
         self.solver, self.P_last, self.q_last, self._lp = None, None, None, {}
-        self._data_last, self._csc = None, None
+        self._data_last, self._csc, self._load_base, self._b_last = None, None, None, None
+        self._dense_kept = None
 
     def rebind(self) -> None:
         """Take the constant values of the structure's grasp now (:meth:`_Structure.bind`).
 
-        The solver is built anew at the next solve: Clarabel's data update keeps the
-        equilibration of the data it was built with, so a kept solver would answer another
-        grasp to its tolerance only (measured: 7e-9 relative), and differently after
-        different grasps; a new one answers exactly as a new program does.
+        The kept solver takes the new grasp's values at the next solve (a data update, not a
+        new solver: ≈ 90 µs saved). That answers exactly as a new program does because this
+        program does not equilibrate (:data:`_EQUILIBRATE`): Clarabel's update keeps the
+        equilibration of the data a solver was built with, so an equilibrating kept solver
+        answered another grasp 7e-9 relative off, and differently after different grasps.
         """
         A, self.b0 = self.base.constant_rows(self.extra is not None)
         self.data0 = A[self.rows, self.cols]
-        self.solver, self.P_last, self.q_last, self._data_last = None, None, None, None
+        if _EQUILIBRATE[self.extra]:
+            self.solver = None
+        self.P_last, self.q_last, self._data_last, self._load_base = None, None, None, None
 
     def values(self, torque, *, mass_column=None, extra_column=None) -> np.ndarray:
         """A's values (CSC order) with the torque rows and the extra column filled in."""
@@ -1697,6 +1774,7 @@ class _Program:
                 s.verbose = False
                 s.presolve_enable = False  # every row kept: later solves only change values
                 s.iterative_refinement_enable = False  # 30 % faster here, the same answers
+                s.equilibrate_enable = _EQUILIBRATE[self.extra]
                 if self.extra is None:
                     # the forces' program: 1e-10, not Clarabel's 1e-8 — a re-solve agrees
                     # with a fresh solver to 3e-8 N, not 4e-7 N (measured on the tripod); 1-2
@@ -1721,6 +1799,83 @@ class _Program:
             else:
                 self.solver.update(P=pdata, q=q, A=data, b=b)
         self.P_last, self.q_last, self._data_last = pdata, q, data
+        self._load_base = None
+        return self._solved(data, b, A, check)
+
+    def run_load(self, base, b, w, pdata, q, *, check: bool = True) -> _Solution:
+        """:meth:`run` with A's ``base`` values but for the load column (:attr:`load_pos`): w.
+
+        A kept solver that last solved with this same ``base`` and ``b`` (the arrays, by
+        identity) gets the load column alone (and q if it changed), a partial data update
+        (3 µs against 14 µs for all of A and b); the answer is the same, bit for bit, where the
+        program does not equilibrate (:data:`_EQUILIBRATE`: the capacity's, its one user).
+        """
+        data = base.copy()
+        data[self.load_pos] = w
+        if (self.solver is None or self._load_base is not base or self._b_last is not b
+                or pdata is not self.P_last and not np.array_equal(pdata, self.P_last)):
+            out = self.run(data, b, pdata, q, check=check)
+            self._load_base, self._b_last = base, b
+            return out
+        if q is self.q_last or np.array_equal(q, self.q_last):
+            self.solver.update(A=(self._load_idx, w))
+        else:
+            self.solver.update(q=q, A=(self._load_idx, w))
+        self.q_last, self._data_last = q, data
+        return self._solved(data, b, None, check)
+
+    def met_all(self, solutions, loads) -> None:
+        """:meth:`_met` for several answers of :meth:`run_load` at once (one stacked check).
+
+        Each solution's load column was ``loads[i]``, the rest of A and b those of the last
+        :meth:`run_load`; an answer that does not meet its program within _TOL gets
+        ``ok = False`` (as :meth:`run` with ``check=True`` gives it). ≈ 15 µs for six,
+        against ≈ 12 µs each one at a time.
+        """
+        todo = [i for i, sol in enumerate(solutions) if sol.ok]
+        if not todo:
+            return
+        bad = self.unmet(np.array([solutions[i].x for i in todo]),
+                         np.array([loads[i] for i in todo]), self._load_base, self._b_last)
+        for i, b in zip(todo, bad.tolist(), strict=True):
+            if b:
+                solutions[i].ok = False
+
+    def dense_of(self, base) -> np.ndarray:
+        """:meth:`dense` of ``base``, kept for the last array passed (read-only).
+
+        By identity: the capacity's values, made anew per call and never changed.
+        """
+        kept = self._dense_kept
+        if kept is None or kept[0] is not base:
+            A = self.dense(base)
+            A.flags.writeable = False
+            self._dense_kept = kept = (base, A)
+        return kept[1]
+
+    def unmet(self, X, W, base, b) -> np.ndarray:
+        """Per row of X (answers (f, m)), whether it misses A x + s = b, s in the cones (_TOL).
+
+        A: ``base`` (A's values but for the load column) with the load column ``W``'s row
+        (the answer's load per kg); b: ``b``.
+        """
+        m = self.shape[0]
+        S = np.zeros((len(X), m + 1))  # the slacks, and a padded zero for the tails
+        S[:, :m] = b - X @ self.dense_of(base).T
+        S[:, :6] -= W * X[:, self.base.n, None]
+        nz, nn = self._zero_end, self._nonneg_end
+        bad = np.zeros(len(X), dtype=bool)
+        if nz:
+            bad |= np.abs(S[:, :nz]).max(axis=1) > 1e-6
+        if nn > nz:
+            bad |= S[:, nz:nn].min(axis=1) < -_TOL
+        if self.first.size:
+            tails = S[:, self.tails]
+            bad |= (np.sqrt((tails * tails).sum(axis=2)) - S[:, self.first]).max(axis=1) > _TOL
+        return bad
+
+    def _solved(self, data, b, A, check) -> _Solution:
+        """Solve the kept solver's program (``data``, ``b``: its values) and read the answer."""
         sol = self.solver.solve()
         status = str(sol.status)
         xs = sol.x
@@ -1745,6 +1900,117 @@ class _Program:
             if float((np.sqrt((tails * tails).sum(axis=1)) - s[self.first]).max()) > _TOL:
                 return False
         return True
+
+
+class _BlockDual(NamedTuple):
+    """One block of a joint program's answer, read as its own program's (:meth:`dual_groups`)."""
+
+    A: np.ndarray
+    z: np.ndarray
+    extra: bool = True
+
+
+class _JointProgram:
+    """The capacity's programs on the mass under K loads as one: max t (or min t).
+
+    Variables (f₁, …, f_K, t): block k is the single program on the mass (``prog``, a
+    :class:`_Program` with ``extra="m"``) with its own forces f_k and the load t·w_k, the mass t
+    shared. Its max t is the least of the K upper ends when the K intervals of held masses
+    meet (then no other block limits t), in one Clarabel solve instead of K: 499 µs against
+    653 µs for the six programs one after the other (interleaved, the benchmarks' tripod;
+    ``benchmarks/README.md``). By LP duality the blocks' shares of the objective, β_k =
+    A_k[:, t]·z_k, sum to 1 and vanish where a block does not bind. Kept per grasp signature
+    with the single program; every value is passed per call and nothing equilibrates
+    (:data:`_EQUILIBRATE`), so the answer does not depend on the grasps solved before.
+    """
+
+    def __init__(self, prog: _Program, K: int):
+        import clarabel
+
+        n, m = prog.base.n, prog.shape[0]
+        ip, rows = prog.indptr, prog.rows
+        self.prog, self.K, self.n, self.m = prog, K, n, m
+        self._nf = int(ip[n])  # the single program's values in its force columns (CSC order)
+        f_counts, t_rows = np.diff(ip[:n + 1]), rows[ip[n]:ip[n + 1]]
+        # CSC: every block's force columns (rows shifted by k·m), then t's one column
+        self.rows = np.concatenate([rows[:self._nf] + k * m for k in range(K)]
+                                   + [t_rows + k * m for k in range(K)])
+        self.indptr = np.concatenate(
+            [[0], np.cumsum(np.concatenate([np.tile(f_counts, K), [K * len(t_rows)]]))])
+        self.shape = (K * m, K * n + 1)
+        self._load_in_t = prog.load_pos - ip[n]  # the load's places in one block's t column
+        self.cones = list(prog.cones) * K
+        N = self.shape[1]
+        self._q = {"max": np.zeros(N), "min": np.zeros(N)}
+        self._q["max"][-1], self._q["min"][-1] = -1.0, 1.0
+        self._P = np.zeros(0)
+        self.solver, self._q_last = None, None
+        s = clarabel.DefaultSettings()
+        s.verbose = False
+        s.presolve_enable = False  # every row kept: later solves only change values
+        s.iterative_refinement_enable = False
+        s.equilibrate_enable = _EQUILIBRATE["m"]  # False: a data update answers bit for bit
+        self._settings = s
+
+    def values(self, base, W) -> np.ndarray:
+        """A's values (CSC order): every block's force columns, then t's (the loads ``W``)."""
+        T = np.tile(base[self._nf:], (self.K, 1))
+        T[:, self._load_in_t] = W
+        return np.concatenate([np.tile(base[:self._nf], self.K), T.ravel()])
+
+    def run(self, base, b, W, objective: str):
+        """Solve with the single program's ``base`` values and ``b``, loads ``W`` (K, 6).
+
+        Returns (t, β (K,), z), or None if the solver did not solve it (infeasible: no mass
+        held under every load) or its answer misses a block's program (checked as
+        :meth:`_Program.unmet`).
+        """
+        import scipy.sparse as sp
+
+        q = self._q[objective]
+        if self.solver is None:
+            import clarabel
+
+            N = self.shape[1]
+            P = sp.csc_matrix((self._P, np.zeros(0, dtype=np.int64),
+                               np.zeros(N + 1, dtype=np.int64)), shape=(N, N))
+            A = sp.csc_matrix((self.values(base, W), self.rows, self.indptr), shape=self.shape)
+            self.solver = clarabel.DefaultSolver(P, q, A, np.tile(b, self.K), self.cones,
+                                                 self._settings)
+        else:
+            # As lists: Clarabel reads a list of floats 4× faster than an array of them (14
+            # against 56 µs for A's 1182 values); the same values, in the order of values().
+            T = np.tile(base[self._nf:], (self.K, 1))
+            T[:, self._load_in_t] = W
+            data, bj = base[:self._nf].tolist() * self.K + T.ravel().tolist(), b.tolist() * self.K
+            if q is self._q_last:
+                self.solver.update(A=data, b=bj)
+            else:
+                self.solver.update(q=q, A=data, b=bj)
+        self._q_last = q
+        sol = self.solver.solve()
+        if str(sol.status) not in ("Solved", "AlmostSolved"):
+            return None
+        x = np.array(sol.x)
+        if not math.isfinite(float(x.sum())):
+            return None
+        n, K = self.n, self.K
+        X = np.empty((K, n + 1))
+        X[:, :n] = x[:-1].reshape(K, n)
+        X[:, n] = x[-1]
+        if self.prog.unmet(X, W, base, b).any():
+            return None
+        z = np.array(sol.z)
+        C = np.tile(self.prog.dense_of(base)[:, n], (K, 1))
+        C[:, :6] = W
+        beta = (C * z.reshape(K, self.m)).sum(axis=1)
+        return float(x[-1]), beta, z
+
+    def block(self, k: int, base, w, z) -> _BlockDual:
+        """Block k's A (its own program's, the load ``w``) and duals."""
+        A = self.prog.dense_of(base).copy()
+        A[:6, self.n] = w
+        return _BlockDual(A, z[k * self.m:(k + 1) * self.m])
 
 
 # ---------------------------------------------------------------------- internals
