@@ -132,6 +132,28 @@ def test_couplings_are_checked(hand):
                  held={"index_dip": 0.0})
 
 
+def test_the_kept_configuration_is_the_postures_own(hand):
+    """HandCollisions keeps the last posture's configuration: a posture changed in one angle,
+    or in place in the same array, or the same posture on another exo object, gets its own."""
+    from exohand.grasp.collisions import urdf_configuration
+
+    hx = eh.HandExo.maestro(hand)
+    checker = HandCollisions(hand, Sphere(radius=0.02, mass=0.01), np.eye(4),
+                             ("index", "thumb"), hx)
+    q = {"index": np.radians([0.0, 30.0, 40.0, 20.0]),
+         "thumb": np.radians([30.0, 15.0, 0.0, 25.0, 20.0])}
+    first = checker._configuration(q, hx)
+    assert np.array_equal(first, urdf_configuration(checker._model, hand, q, hx))
+    assert checker._configuration(q, hx) is first  # kept
+    q["index"][2] += 1e-9  # in place: the same array, another value
+    moved = checker._configuration(q, hx)
+    assert moved is not first
+    assert np.array_equal(moved, urdf_configuration(checker._model, hand, q, hx))
+    other = eh.HandExo.maestro(hand)  # another exo object: not the kept one's
+    again = checker._configuration(q, other)
+    assert again is not moved and np.array_equal(again, moved)
+
+
 def _l_block(a: float = 0.06) -> eh.grasp.Mesh:
     """A thick L-shaped prism (non-convex: a BVH of triangles): arms 2.5 a long, a wide and tall."""
     return eh.grasp.Mesh(*l_prism(a), mass=0.5)

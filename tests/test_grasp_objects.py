@@ -398,3 +398,33 @@ def test_the_shipped_pieces_are_what_coacd_gives(tmp_path, monkeypatch):
             assert sorted(new.files) == sorted(shipped.files)
             for key in new.files:
                 assert np.array_equal(new[key], shipped[key]), key
+
+
+def test_the_objects_norm_is_numpys_bit_for_bit():
+    """objects._norm (the distance queries' ‖v‖) equals np.linalg.norm exactly, strided views
+    included: the searches' answers do not move with it."""
+    from exohand.grasp.objects import _norm
+
+    rng = np.random.default_rng(3)
+    for n in (2, 3):
+        V = rng.normal(size=(2000, n)) * 10.0 ** rng.uniform(-6, 2, (2000, 1))
+        assert all(_norm(v) == float(np.linalg.norm(v)) for v in V)
+        assert all(_norm(V[:8, j]) == float(np.linalg.norm(V[:8, j])) for j in range(n))
+
+
+def test_closest_signed_is_closest_and_signed_distance_exactly():
+    """The fits' one-query _closest_signed equals closest() and signed_distance() bit for bit
+    on every primitive and a mesh (inside, outside, on the surface)."""
+    rng = np.random.default_rng(4)
+    shapes = [grasp.Sphere(radius=0.02, mass=0.05), grasp.Cylinder(radius=0.015, length=0.06,
+              mass=0.05), grasp.Box(size=(0.03, 0.02, 0.05), mass=0.05),
+              grasp.Ellipsoid(radii=(0.02, 0.025, 0.03), mass=0.05),
+              grasp.Capsule(radius=0.01, length=0.04, mass=0.05), grasp.objects.load("egg")]
+    for obj in shapes:
+        points = rng.normal(size=(60, 3)) * 0.03
+        points[:10] = [obj.closest(p)[0] for p in points[:10]]  # on the surface
+        for p in points:
+            point, normal, sd = obj._closest_signed(p)
+            ref_point, ref_normal = obj.closest(p)
+            assert np.array_equal(point, ref_point) and np.array_equal(normal, ref_normal)
+            assert sd == obj.signed_distance(p)

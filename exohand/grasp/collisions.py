@@ -109,6 +109,24 @@ class HandCollisions:
         self._reach = np.array([self._spheres[k][2] + self._pairs[k][2]
                                 for k in self._object_pairs])
         self._centres = None
+        self._kept_q = None  # (hand_exo, q's bytes, its configuration): _configuration
+
+    def _configuration(self, q: dict, hand_exo) -> np.ndarray:
+        """:func:`urdf_configuration` at ``q``, kept for the last ``q`` and ``hand_exo``.
+
+        The pose search asks for the same posture three times in a row (a fit's clearance,
+        the links placed to clear it, its clearance after): 2 of 3 calls of the modules'
+        closed forms saved. Kept by value (every angle's bytes), so the answer is the one a
+        new call gives; read-only.
+        """
+        key = tuple((f, np.asarray(v, dtype=float).tobytes()) for f, v in q.items())
+        kept = self._kept_q
+        if kept is not None and kept[0] is hand_exo and kept[1] == key:
+            return kept[2]
+        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        qv.flags.writeable = False
+        self._kept_q = (hand_exo, key, qv)
+        return qv
 
     def move_object(self, T) -> None:
         """Put the object at ``T`` (hand frame) for the next :meth:`clearance`."""
@@ -136,7 +154,7 @@ class HandCollisions:
     def links_clear(self, q: dict, hand_exo=None) -> bool:
         """Whether no two links that must not touch (the object aside) overlap at ``q``."""
         pin = self._pin
-        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        qv = self._configuration(q, hand_exo)
         pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
         self._centres = None
         return not any(kind != "object" and pin.computeCollision(self._geom, self._gdata, k)
@@ -144,7 +162,7 @@ class HandCollisions:
 
     def pose_links(self, q: dict, hand_exo=None) -> None:
         """Place the links at ``q`` for the next :meth:`object_gaps` (the object moves alone)."""
-        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        qv = self._configuration(q, hand_exo)
         self._pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
         self._centres = None
 
@@ -202,7 +220,7 @@ class HandCollisions:
     def clearance(self, q: dict, hand_exo=None) -> tuple[float, str]:
         """Smallest distance beyond what is allowed [m], and a rejection reason ("" if clear)."""
         pin = self._pin
-        qv = urdf_configuration(self._model, self._hand, q, hand_exo)
+        qv = self._configuration(q, hand_exo)
         pin.updateGeometryPlacements(self._model, self._data, self._geom, self._gdata, qv)
         self._centres = None
         pin.computeDistances(self._model, self._data, self._geom, self._gdata, qv)

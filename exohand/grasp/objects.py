@@ -71,10 +71,27 @@ def _positive(v, name: str) -> float:
 
 
 def _point(p) -> np.ndarray:
+    if type(p) is np.ndarray and p.dtype == np.float64 and p.shape == (3,):
+        # the searches' inner loops (35 k calls a tripod search): plain floats, no numpy
+        # reductions; NaN and inf fail the comparison and reach the checks below
+        x, y, z = p.tolist()
+        if (-_MAX_POINT <= x <= _MAX_POINT and -_MAX_POINT <= y <= _MAX_POINT
+                and -_MAX_POINT <= z <= _MAX_POINT):
+            return p
     v = as_vector(p, 3, "p", "m")
     if float(np.max(np.abs(v))) > _MAX_POINT:
         raise InvalidInputError(f"p must lie within ±{_MAX_POINT:g} m, got {v.tolist()}")
     return v
+
+
+def _norm(v: np.ndarray) -> float:
+    """‖v‖ of a 1-D float array, bit for bit ``np.linalg.norm``'s own sqrt(v·v).
+
+    Without its wrapper: ≈ 5 µs a call saved in the searches' inner loops. (``ravel("K")``
+    as numpy does: a strided view's dot product could sum in another order.)
+    """
+    v = v.ravel(order="K")
+    return math.sqrt(v.dot(v))
 
 
 def _mass_from(mass, density, volume: float, what: str) -> tuple[float, float]:
@@ -134,6 +151,16 @@ class GraspObject(abc.ABC):
     @abc.abstractmethod
     def signed_distance(self, p) -> float:
         """Distance of ``p`` (object frame) from the surface [m]: negative inside."""
+
+    def _closest_signed(self, p) -> tuple[np.ndarray, np.ndarray, float]:
+        """(:meth:`closest`'s point and normal, :meth:`signed_distance`) of ``p`` at once.
+
+        The searches' fits ask both of every pad in every iteration; a shape that computes
+        them from one query (a sphere's norm, a mesh's nearest triangle) overrides this with
+        the very same formulas, so the answers are those of the two calls.
+        """
+        point, normal = self.closest(p)
+        return point, normal, self.signed_distance(p)
 
     def collision_geometry(self):
         """The object's coal shape (built once: the same object on every call)."""
@@ -264,13 +291,19 @@ class Sphere(_Primitive):
     def closest(self, p):
         """Surface point nearest ``p`` (object frame) [m] and the inward normal there."""
         v = _point(p)
-        n = float(np.linalg.norm(v))
+        n = _norm(v)
         u = v / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
         return self.radius * u, -u
 
     def signed_distance(self, p) -> float:
         """|p| − r [m]."""
-        return float(np.linalg.norm(_point(p))) - self.radius
+        return _norm(_point(p)) - self.radius
+
+    def _closest_signed(self, p):
+        v = _point(p)
+        n = _norm(v)
+        u = v / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
+        return self.radius * u, -u, n - self.radius
 
     def _make_collision(self):
         import coal
@@ -320,7 +353,7 @@ class Cylinder(_Primitive):
         radial = v[:2] / rho if rho > 1e-12 else np.array([1.0, 0.0])
         side = np.array([*(self.radius * radial), min(max(v[2], -h), h)])
         cap = np.array([*(min(rho, self.radius) * radial), math.copysign(h, v[2])])
-        if np.linalg.norm(side - v) <= np.linalg.norm(cap - v):
+        if _norm(side - v) <= _norm(cap - v):
             return side, -np.array([radial[0], radial[1], 0.0])
         return cap, np.array([0.0, 0.0, -math.copysign(1.0, v[2])])
 
@@ -328,7 +361,7 @@ class Cylinder(_Primitive):
         """The exact distance to the finite cylinder [m], negative inside."""
         v = _point(p)
         d = np.array([math.hypot(v[0], v[1]) - self.radius, abs(v[2]) - 0.5 * self.length])
-        return float(min(max(d[0], d[1]), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
+        return float(min(max(d[0], d[1]), 0.0) + _norm(np.maximum(d, 0.0)))
 
     def _make_collision(self):
         import coal
@@ -389,7 +422,7 @@ class Box(_Primitive):
     def signed_distance(self, p) -> float:
         """The exact distance to the box [m], negative inside."""
         q = np.abs(_point(p)) - 0.5 * np.asarray(self.size)
-        return float(np.linalg.norm(np.maximum(q, 0.0)) + min(float(np.max(q)), 0.0))
+        return float(_norm(np.maximum(q, 0.0)) + min(float(np.max(q)), 0.0))
 
     def _make_collision(self):
         import coal
@@ -440,13 +473,13 @@ class Ellipsoid(_Primitive):
         v = _point(p)
         x = _ellipsoid_closest(np.asarray(self.radii), v)
         g = x / np.asarray(self.radii) ** 2
-        return x, -g / np.linalg.norm(g)
+        return x, -g / _norm(g)
 
     def signed_distance(self, p) -> float:
         """The exact distance to the ellipsoid surface [m], negative inside."""
         v = _point(p)
         x = _ellipsoid_closest(np.asarray(self.radii), v)
-        d = float(np.linalg.norm(v - x))
+        d = _norm(v - x)
         return -d if float(np.sum((v / np.asarray(self.radii)) ** 2)) < 1.0 else d
 
     def _make_collision(self):
@@ -500,7 +533,7 @@ class Capsule(_Primitive):
         v = _point(p)
         c = np.array([0.0, 0.0, min(max(v[2], -0.5 * self.length), 0.5 * self.length)])
         d = v - c
-        n = float(np.linalg.norm(d))
+        n = _norm(d)
         u = d / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
         return c + self.radius * u, -u
 
@@ -508,7 +541,7 @@ class Capsule(_Primitive):
         """Distance from the axis segment minus the radius [m]."""
         v = _point(p)
         c = np.array([0.0, 0.0, min(max(v[2], -0.5 * self.length), 0.5 * self.length)])
-        return float(np.linalg.norm(v - c)) - self.radius
+        return _norm(v - c) - self.radius
 
     def _make_collision(self):
         import coal
@@ -747,6 +780,11 @@ class Mesh(GraspObject):
         """Distance from the surface [m], negative inside (exact for a watertight mesh)."""
         _, d, sign, _ = self._prox.query(_point(p))
         return sign * d
+
+    def _closest_signed(self, p):  # one query (≈ 20 µs) for both
+        v = _point(p)
+        q, d, sign, pseudo = self._prox.query(v)
+        return q, (-sign * (v - q) / d if d > 1e-9 else -pseudo), sign * d
 
     @property
     def convex(self) -> bool:

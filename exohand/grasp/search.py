@@ -1059,11 +1059,10 @@ def _fit_position(obj, R, pads, inward, palm, clear=None, push=None):
     for _ in range(_FIT_ITERATIONS):
         rows, res = [], []
         for p in pads:
-            local = R.T @ (p - c)
-            point, n_in = obj.closest(local)
+            _, n_in, sd = obj._closest_signed(R.T @ (p - c))
             # d sd(p − c)/dc = −(outward normal) = +n_in (inward), in the hand frame
             rows.append(R @ n_in)
-            res.append(obj.signed_distance(local))
+            res.append(sd)
         for a, Pk in lines:  # (centre − a) off the line, centre = c + R com
             rows.extend(w * Pk)
             res.extend(w * Pk @ (c + R @ obj.com - a))
@@ -1130,9 +1129,9 @@ def _fit_clear(obj, pose, pads, inward, palm, checker, push=None):
             break
         rows, res = [], []
         for p in pads:
-            local = R.T @ (p - c)
-            rows.append(R @ obj.closest(local)[1])
-            res.append(obj.signed_distance(local))
+            _, n_in, sd = obj._closest_signed(R.T @ (p - c))
+            rows.append(R @ n_in)
+            res.append(sd)
         for a, Pk in lines:
             rows.extend(w * Pk)
             res.extend(w * Pk @ (c + R @ obj.com - a))
@@ -1239,6 +1238,10 @@ class _Palm:
         return d, normal, np.asarray(res.getNearestPoint2(), dtype=float)
 
 
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
+
+
 def _damped_step(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
     """A Levenberg–Marquardt step of the position fit [m] and its length before the cap.
 
@@ -1246,8 +1249,8 @@ def _damped_step(A: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, float]:
     Gauss–Newton's step long: a damped step, at most _FIT_STEP long, stays where the
     linearisation holds.
     """
-    step = np.linalg.solve(A.T @ A + _FIT_DAMPING * np.eye(3), -A.T @ r)
-    length = float(np.linalg.norm(step))
+    step = np.linalg.solve(A.T @ A + _FIT_DAMPING * _EYE3, -A.T @ r)
+    length = math.sqrt(step.dot(step))  # np.linalg.norm's own sum, bit for bit
     if length > _FIT_STEP:
         step *= _FIT_STEP / length
     return step, length
