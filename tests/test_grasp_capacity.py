@@ -475,6 +475,52 @@ def test_the_joint_program_answers_as_the_programs_one_by_one(hand, tripod):
     assert answered == finite >= 24  # each finite one by the joint program
 
 
+def test_unequilibrated_joint_programs_answer_as_equilibrated_ones_on_random_grasps(hand,
+                                                                                   tripod):
+    """Random grasps (μ 0.1–1.5, point and soft contacts with and without torsion, minimum
+    normal forces 0–1 N, any hand orientation, through the exo and bare): the capacity's
+    programs as shipped (the joint program, no equilibration) give the zero or non-zero
+    capacity, the direction and (to 1e-6) the mass that the equilibrated programs one by one
+    give, the solver's settings of before the joint program."""
+    q0, _, _, hx = tripod
+    rng = np.random.default_rng(7)
+    equilibrate = F._EQUILIBRATE["m"]
+
+    def capacity(cs, h, g, q, T, fmin, *, old):
+        F._EQUILIBRATE["m"] = old
+        try:
+            prog = F._CapacityProgram(cs, com=(0.0, 0.0, 0.0), hand_exo=h,
+                                      human_budget=F.DEFAULT_BUDGET, min_normal=fmin,
+                                      point="pad", branch="up")
+            prog.joint = not old
+            return prog.capacity(gravity=g, q=q, T_hand_object=T, disturbances=True)
+        finally:
+            F._EQUILIBRATE["m"] = equilibrate
+
+    finite = 0
+    for i in range(60):
+        q = {f: v + rng.uniform(-0.1, 0.1, v.size) for f, v in q0.items()}
+        q["thumb"][2] = 0.0  # the brace
+        pads = hand.fingertips_in_hand(q, point="pad")
+        c = np.mean(list(pads.values()), axis=0)
+        T = np.eye(4)
+        T[:3, 3] = c
+        model = ("point", "soft")[i % 2]
+        torsion = (0.0, 0.002, 0.01)[i % 3] if model == "soft" else 0.0
+        cs = [grasp.Contact(p - c, c - p + rng.normal(0, 0.004, 3), mu=rng.uniform(0.1, 1.5),
+                            finger=n, model=model, torsion=torsion) for n, p in pads.items()]
+        fmin = (0.0, 0.1, 1.0)[i % 3]
+        g = rng.normal(size=3)
+        g *= G0 / np.linalg.norm(g)
+        h = hx if i % 4 < 2 else hand
+        old = capacity(cs, h, g, q, T, fmin, old=True)
+        new = capacity(cs, h, g, q, T, fmin, old=False)
+        assert (old.mass == 0.0) == (new.mass == 0.0) and old.direction == new.direction
+        assert new.mass == pytest.approx(old.mass, rel=1e-6)
+        finite += 0.0 < new.mass < math.inf
+    assert finite >= 20
+
+
 def test_kept_programs_still_check_every_input(tripod):
     """After a good grasp, bad input of the same signature raises what a fresh call raises."""
     q, T, cs, hx = tripod
