@@ -521,6 +521,34 @@ def test_unequilibrated_joint_programs_answer_as_equilibrated_ones_on_random_gra
     assert finite >= 20
 
 
+def test_the_answer_checks_refuse_an_answer_that_misses_its_program(tripod):
+    """The capacity trusts a solver's answer only where it meets its program: the one-answer
+    check (_met) and the stacked one (unmet) accept the six upper ends as solved, and refuse
+    each answer moved out of a friction cone, off the wrench balance or past a torque limit,
+    each alone in the stack."""
+    q, T, cs, hx = tripod
+    prog = F._CapacityProgram(cs, com=(0.0, 0.0, 0.0), hand_exo=hx,
+                              human_budget=F.DEFAULT_BUDGET, min_normal=0.1, point="pad",
+                              branch="up")
+    prog.joint = False
+    prog.capacity(gravity=[0.0, -G0, 0.0], q=q, T_hand_object=T, disturbances=True)
+    p = prog._prog
+    base, b = prog._values
+    W = np.array([w for name, w in prog._loads[2].items() if name != "gravity"])
+    X = np.array([p.run_load(base, b, w, *p.lp_terms("max")).x for w in W])
+    assert not p.unmet(X, W, base, b).any()
+    n = prog._base.n
+    bad = X.copy()
+    bad[0, 1] += 5.0  # contact 0's tangential force: out of its cone, off the balance
+    bad[2, :n] *= 1.0 + 1e-5  # every force a little larger: off the wrench balance
+    bad[4, n] *= 1.5  # half as much mass again: off the balance, past a torque limit
+    assert p.unmet(bad, W, base, b).tolist() == [True, False, True, False, True, False]
+    for k, x in enumerate(bad):
+        data = base.copy()
+        data[p.load_pos] = W[k]
+        assert p._met(data, b, x) == (k in (1, 3, 5))
+
+
 def test_kept_programs_still_check_every_input(tripod):
     """After a good grasp, bad input of the same signature raises what a fresh call raises."""
     q, T, cs, hx = tripod

@@ -1863,16 +1863,7 @@ class _Program:
         S = np.zeros((len(X), m + 1))  # the slacks, and a padded zero for the tails
         S[:, :m] = b - X @ self.dense_of(base).T
         S[:, :6] -= W * X[:, self.base.n, None]
-        nz, nn = self._zero_end, self._nonneg_end
-        bad = np.zeros(len(X), dtype=bool)
-        if nz:
-            bad |= np.abs(S[:, :nz]).max(axis=1) > 1e-6
-        if nn > nz:
-            bad |= S[:, nz:nn].min(axis=1) < -_TOL
-        if self.first.size:
-            tails = S[:, self.tails]
-            bad |= (np.sqrt((tails * tails).sum(axis=2)) - S[:, self.first]).max(axis=1) > _TOL
-        return bad
+        return self._misses(S)
 
     def _solved(self, data, b, A, check) -> _Solution:
         """Solve the kept solver's program (``data``, ``b``: its values) and read the answer."""
@@ -1890,16 +1881,24 @@ class _Program:
         s = self._slack
         s[:-1] = b - (A @ x if A is not None else np.bincount(
             self.rows, weights=data * x[self.cols], minlength=self.shape[0]))
+        return not bool(self._misses(s[None, :])[0])
+
+    def _misses(self, S) -> np.ndarray:
+        """Per row of S (the slacks b − A x, then a padded zero), whether they leave the cones.
+
+        The zero rows within 1e-6, the nonnegative ones and each second-order cone within
+        _TOL (:meth:`_met` for one answer, :meth:`unmet` for several).
+        """
         nz, nn = self._zero_end, self._nonneg_end  # the zero rows, then the nonnegative ones
-        if nz and float(np.abs(s[:nz]).max()) > 1e-6:
-            return False
-        if nn > nz and float(s[nz:nn].min()) < -_TOL:
-            return False
+        bad = np.zeros(len(S), dtype=bool)
+        if nz:
+            bad |= np.abs(S[:, :nz]).max(axis=1) > 1e-6
+        if nn > nz:
+            bad |= S[:, nz:nn].min(axis=1) < -_TOL
         if self.first.size:
-            tails = s[self.tails]
-            if float((np.sqrt((tails * tails).sum(axis=1)) - s[self.first]).max()) > _TOL:
-                return False
-        return True
+            tails = S[:, self.tails]
+            bad |= (np.sqrt((tails * tails).sum(axis=2)) - S[:, self.first]).max(axis=1) > _TOL
+        return bad
 
 
 class _BlockDual(NamedTuple):
