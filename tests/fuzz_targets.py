@@ -532,13 +532,13 @@ def t_distribute(rng):
             "torque_margin": float(rng.uniform(0, 0.3)), "objective": "force",
             "human_budget": float(rng.uniform(0, 0.1)),
             "point": pick(rng, "pad", "tip", "pad_distal", "pad_radial", "pad_ulnar"),
-            "branch": pick(rng, "up", "down")}
+            "branch": pick(rng, "up", "down"), "friction_reserve": float(rng.uniform(0, 3))}
     bad = {"mass": [NAN, -1.0, 1e300, "0.1", None], "gravity": [gravity(rng, 0.0)],
            "com": [[NAN] * 3, [1e9] * 3, "c"], "disturbances": BAD_DISTURBANCES,
            "min_normal": [NAN, -1.0, 1e9], "friction_margin": [NAN, -0.1, 1e9],
            "torque_margin": [NAN, -0.1, 0.5, 2.0], "objective": ["effort", "x"],
            "human_budget": [NAN, -0.1], "point": [3, "x", "pad_middle"], "branch": ["sideways"],
-           "T_hand_object": [2 * np.eye(4), "T"]}
+           "T_hand_object": [2 * np.eye(4), "T"], "friction_reserve": [NAN, -0.5, 1e9, "1"]}
     kw = variant(rng, good, bad)
     return Call(grasp.distribute_forces, (kw.pop("contacts"),), kw)
 

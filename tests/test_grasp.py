@@ -140,14 +140,44 @@ def test_force_qp_balances_the_wrench_inside_every_cone():
         for c, f in zip(cs, res.forces, strict=True):
             assert grasp.in_cone(c, f)  # the exact cone
             assert f @ c.normal >= 0.2 - 1e-9
-        # the stated margin: 0.05 N of friction in reserve at every contact
-        assert np.all(res.friction_margins >= 0.05 - 1e-9) and res.margin == (1.0, 1.0)
+        # the stated margin: 0.05 N of friction in reserve at every contact, and the load's
+        # force (0.2 kg × 9.81 m/s²) on top (FRICTION_RESERVE = 1)
+        assert np.all(res.friction_margins >= 0.05 + 0.2 * 9.81 - 1e-9)
+        assert res.margin == (1.0, 1.0)
     # every disturbance of the set: its own forces, each balancing its own load
     out = grasp.distribute_forces(cs, mass=0.05, gravity=[0, 0, -9.81])
     assert list(out) == list(grasp.forces.DISTURBANCES)
     for name, a in grasp.disturbance_set([0, 0, -9.81]).items():
         np.testing.assert_allclose(grasp.grasp_matrix(cs) @ out[name].forces.ravel(),
                                    -np.concatenate([0.05 * a, np.zeros(3)]), atol=1e-9)
+
+
+def test_friction_reserve_grows_with_the_load_and_gives_way_where_it_does_not_fit(hand, tripod):
+    """The friction each contact keeps is 0.05 N + ρ‖m a‖: least force within it (the tightest
+    contact exactly on it), ρ = 0 the fixed 0.05 N alone; where the limits do not leave it
+    (a bare hand's torque budget under a heavy load), the largest fraction that fits, still
+    more than the fixed part; bad values are refused by name."""
+    cs = ring(0.5, 4)
+    g = np.array([0.0, 0.0, -9.81])
+    for mass, rho in ((0.05, 1.0), (0.5, 1.0), (0.5, 0.25), (0.5, 0.0)):
+        res = grasp.distribute_forces(cs, mass=mass, gravity=g, disturbances=False,
+                                      friction_reserve=rho)["gravity"]
+        want = 0.05 + rho * mass * 9.81
+        assert res.feasible and res.margin == (1.0, 1.0)
+        assert res.friction_margins.min() == pytest.approx(want, abs=1e-7)  # least force: on it
+    assert grasp.forces.FRICTION_RESERVE == 1.0  # the default these numbers are for
+    # a bare hand's budget: the heavy tripod keeps what fits of the reserve, and no more force
+    q, T, tri = tripod
+    options = {"hand_exo": hand, "q": q, "T_hand_object": T, "gravity": g,
+               "disturbances": False}
+    cap = grasp.capacity(tri, **options)
+    res = grasp.distribute_forces(tri, mass=0.9 * cap.mass, **options)["gravity"]
+    assert res.feasible and res.margin[1] == 0.0 and 0.0 < res.margin[0] < 1.0
+    kept = res.margin[0] * (0.05 + 0.9 * cap.mass * 9.81)
+    assert kept > 0.05 and res.friction_margins.min() == pytest.approx(kept, rel=1e-5)
+    for bad in (-0.1, float("nan"), 101.0, "1"):
+        with pytest.raises(eh.InvalidInputError, match="friction_reserve"):
+            grasp.ForceQP(cs, friction_reserve=bad)
 
 
 def test_force_qp_infeasible_is_detected_and_named():
@@ -435,8 +465,8 @@ def test_plan_grasps_finds_collision_free_force_closure_tripods(hand, planned_tr
 
 def test_reused_force_qp_equals_distribute_forces(hand, tripod, rng):
     """One ForceQP re-solved (its solver's values updated) across hand orientations,
-    postures and an infeasible weight in between answers as distribute_forces does, to the
-    solver's tolerance (1e-7 N: an interior-point answer, not a vertex)."""
+    postures and an infeasible weight in between answers as distribute_forces does, bit for
+    bit (its programs do not equilibrate: a data update is a new solver's data)."""
     q, T, cs = tripod
     hx = eh.HandExo.maestro(hand)
     problem = grasp.ForceQP(cs, hand_exo=hx)
@@ -451,11 +481,11 @@ def test_reused_force_qp_equals_distribute_forces(hand, tripod, rng):
                                     T_hand_object=T, disturbances=False)["gravity"]
         assert a.feasible == b.feasible and a.binding == b.binding
         assert a.feasible == (k != 5)
-        np.testing.assert_allclose(a.forces, b.forces, atol=1e-7)
+        np.testing.assert_array_equal(a.forces, b.forces)
         for f in q:
-            np.testing.assert_allclose(a.tau_exo[f], b.tau_exo[f], atol=1e-8)
-            np.testing.assert_allclose([c.motor for c in a.commands[f]],
-                                       [c.motor for c in b.commands[f]], atol=1e-6)
+            np.testing.assert_array_equal(a.tau_exo[f], b.tau_exo[f])
+            np.testing.assert_array_equal([c.motor for c in a.commands[f]],
+                                          [c.motor for c in b.commands[f]])
 
 
 def test_infeasible_load_names_what_stops_its_largest_fraction(hand, tripod):

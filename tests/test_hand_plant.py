@@ -217,9 +217,11 @@ def test_no_slip_friction_stops_the_held_ball_creeping_where_soft_friction_lets_
             m = plant.step(cmd)
         drift[friction] = float(np.linalg.norm(m.true_object_pose[:3, 3] - settled))
         assert all(np.linalg.norm(F) > 0.05 for F in m.pad_forces.values())  # still held
-    # measured: soft 0.68 mm in that 0.5 s, no-slip < 1 µm
-    assert drift["soft"] > 0.2e-3
-    assert drift["no_slip"] < 0.02e-3
+    # measured with the planned forces' load-proportional friction reserve (FRICTION_RESERVE):
+    # soft 2.65 mm in that 0.5 s, no-slip 28 µm (still settling: 12, 8, 6 µm in the next three
+    # half-seconds); with the fixed 0.05 N reserve before, 1.95 mm and 1.2 µm
+    assert drift["soft"] > 0.5e-3
+    assert drift["no_slip"] < 0.05e-3 and drift["no_slip"] < 0.02 * drift["soft"]
 
 
 def test_the_no_slip_settings_are_the_grasp_physics_checks():

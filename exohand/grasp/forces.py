@@ -37,13 +37,16 @@ the constraints active at the binding disturbance's upper end, read from the pro
 
 **Forces** (:func:`distribute_forces`, :class:`ForceQP`): the least-force answer that keeps a
 stated margin from every cone and range — each contact's friction margin μ f_n − ‖f_t‖ at
-least :data:`FRICTION_MARGIN`, each torque at least :data:`TORQUE_MARGIN` of its range from
-either end. Where the load does not leave that much, the torque margin gives way first (the
-largest fraction of it that fits: one more program), then the friction margin (a slip drops
-the object; a torque at its range's end is still delivered); ``margin`` reports the fractions
-kept. Not least force on the cone edge: a plan there slips at the first disturbance (and, in
-MuJoCo's soft contacts, drops: measured on the README's tripod, the least-force plan drops, the
-one with 0.05 N of friction in reserve holds).
+least :data:`FRICTION_MARGIN` + :data:`FRICTION_RESERVE` × ‖m a‖ (a fixed part, and a part
+that grows with the load: a reserve of 0.05 N alone is the cone's edge under a heavy load),
+each torque at least :data:`TORQUE_MARGIN` of its range from either end. Where the load does
+not leave that much, the torque margin gives way first (the largest fraction of it that fits:
+one more program), then the friction margin (a slip drops the object; a torque at its range's
+end is still delivered); ``margin`` reports the fractions kept. Not least force on the cone
+edge: a plan there slips at the first disturbance (and, in MuJoCo's soft contacts, drops:
+measured on the README's tripod, the least-force plan drops, the one with 0.05 N of friction
+in reserve holds; over the grasp sweep, heavy plans with 0.05 N alone drop, and hold with a
+reserve that grows with the load: ``benchmarks/README.md``, fifteenth pass).
 
 Left out (and said so in the README's limitations): the weight of the exo links (carried by the exo
 structure and its cuff straps, not by the fingers' joints), the soft finger's torsional moment
@@ -76,7 +79,8 @@ from ..hand.hand import Hand
 from ..hand.sites import POINTS, point_of
 from .contacts import _contacts, grasp_matrix, reference_point
 
-__all__ = ["DEFAULT_BUDGET", "DISTURBANCE", "DISTURBANCES", "FRICTION_MARGIN", "GRAVITY_RANGE",
+__all__ = ["DEFAULT_BUDGET", "DISTURBANCE", "DISTURBANCES", "FRICTION_MARGIN", "FRICTION_RESERVE",
+           "GRAVITY_RANGE",
            "HUMAN_BUDGET", "HUMAN_PINCH_FORCE", "MAX_MASS", "MAX_QP_ROWS", "MIN_NORMAL",
            "OBJECTIVES", "PASSIVE_STIFFNESS", "REST_POSTURE", "TORQUE_MARGIN", "Capacity",
            "ForceDistribution", "ForceQP", "GraspForces", "capacity", "disturbance_set",
@@ -94,6 +98,12 @@ MIN_NORMAL = 0.1  # [N] every contact presses at least this much [E]: the finger
 # every contact (a tangential disturbance it takes before slipping; 0 where μ = 0, which has
 # none), and a tenth of each torque range at either end (a tenth of the motor's range).
 FRICTION_MARGIN = 0.05  # [N]
+# ... and a reserve that grows with the load [E]: each contact keeps a further FRICTION_RESERVE
+# × the load's force [N] of friction (one more load the size of the object's own on any single
+# contact before it slips; the capacity's disturbance, 10 m/s² × m, is about the weight). A
+# fixed reserve vanishes next to heavy forces: least force with 0.05 N alone sits on the cone
+# edge under a heavy load, and MuJoCo's check drops it (benchmarks/README.md, fifteenth pass).
+FRICTION_RESERVE = 1.0  # [-] fraction of the load's force |m a|
 TORQUE_MARGIN = 0.1  # [-] fraction of each torque range's width
 # The disturbance of the capacity (DexGraspBench, REFERENCE §10): 10 m/s² × m along each world
 # axis, both ways, on top of gravity.
@@ -361,8 +371,8 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
                       human_budget=DEFAULT_BUDGET, disturbances=True,
                       min_normal: float = MIN_NORMAL, friction_margin: float = FRICTION_MARGIN,
                       torque_margin: float = TORQUE_MARGIN, objective: str = "force",
-                      point: str | Mapping[str, str] = "pad",
-                      branch: str = "up") -> GraspForces:
+                      point: str | Mapping[str, str] = "pad", branch: str = "up",
+                      friction_reserve: float = FRICTION_RESERVE) -> GraspForces:
     """Contact forces that hold an object of ``mass`` under each disturbance, within every limit.
 
     Parameters
@@ -390,6 +400,9 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
         one per finger (a dict).
     branch : str
         Backlash branch of the motor commands (``"up"``: tension rising).
+    friction_reserve : float
+        Friction kept in reserve at every contact with μ > 0 on top of ``friction_margin``,
+        as a fraction of the load's force ‖m a‖ [-] in [0, 100] (0: the fixed margin alone).
 
     Returns
     -------
@@ -401,7 +414,7 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
     problem = ForceQP(contacts, hand_exo=hand_exo, com=com, min_normal=min_normal,
                       friction_margin=friction_margin, torque_margin=torque_margin,
                       objective=objective, human_budget=human_budget, point=point,
-                      branch=branch)
+                      branch=branch, friction_reserve=friction_reserve)
     accelerations = disturbance_set(gravity, disturbances)
     g = accelerations["gravity"]
     R = _rotation(T_hand_object)
@@ -438,7 +451,7 @@ class ForceQP:
                  min_normal: float = MIN_NORMAL, friction_margin: float = FRICTION_MARGIN,
                  torque_margin: float = TORQUE_MARGIN, objective: str = "force",
                  human_budget=DEFAULT_BUDGET, point: str | Mapping[str, str] = "pad",
-                 branch: str = "up"):
+                 branch: str = "up", friction_reserve: float = FRICTION_RESERVE):
         check_name(objective, OBJECTIVES, "objective")
         self._base = _Structure(contacts, com=com, hand_exo=hand_exo, human_budget=human_budget,
                                 min_normal=min_normal, point=point, branch=branch)
@@ -446,6 +459,7 @@ class ForceQP:
             raise InvalidInputError("objective='effort' needs hand_exo (the actuators' limits)")
         self._fmargin = _nonnegative(friction_margin, "friction_margin", "N")
         self._tmargin = as_float(torque_margin, "torque_margin", lo=0.0, hi=0.499)
+        self._reserve = as_float(friction_reserve, "friction_reserve", lo=0.0, hi=100.0)
         self._objective = objective
         self._least = _Program(self._base, None)  # least force (or effort), margins in b
         self._max_t = None  # the largest fraction of the margins (built when first needed)
@@ -493,11 +507,17 @@ class ForceQP:
         # The least-force program at this posture: only the load changes its values.
         rhs = post.b_margins.copy()
         rhs[:6] = -w
+        # the load's share of the friction reserve, on every cone alike [N]
+        w1, w2, w3 = w[:3].tolist()
+        reserve = self._reserve * math.sqrt(w1 * w1 + w2 * w2 + w3 * w3) if len(d_cone) else 0.0
+        if reserve > 0.0:
+            d_cone = d_cone + reserve
+            rhs[self._least.first] -= reserve
         first = sol = self._least.run(post.data, rhs, post.pdata, qv, check=False)
         if sol.ok:  # checked on the answer returned: the balance exact, then every row
-            answer, sol.ok, active = b.checked_answer(post, sol.x[:n], w)
+            answer, sol.ok, active = b.checked_answer(post, sol.x[:n], w, reserve)
         kept = (1.0, 1.0)
-        if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0):
+        if not sol.ok and (self._fmargin > 0.0 or self._tmargin > 0.0 or reserve > 0.0):
             # The margins do not fit. Friction first (a slip drops the object; a torque at
             # its range's end is still delivered): the largest fraction of the torque margin
             # with all of the friction margin, else the largest fraction of the friction
@@ -1444,8 +1464,10 @@ class _Structure:
             post.spring_l = post.spring.tolist()
             post.t_lo_l, post.t_hi_l = post.t_lo.tolist(), post.t_hi.tolist()
 
-    def checked_answer(self, post, x, w) -> tuple:
+    def checked_answer(self, post, x, w, reserve: float = 0.0) -> tuple:
         """(:class:`_Answer`, whether it meets the margins, what binds) for a solver's x.
+
+        ``reserve``: friction [N] each cone keeps on top of the posture's margins.
 
         :meth:`answer`, :meth:`within` and :meth:`active_at` in two products (the projection,
         then the rows :meth:`prepare` stacks; the same numbers to rounding) and plain floats
@@ -1464,7 +1486,7 @@ class _Structure:
         answer = _Answer(u[:n], z[:a], np.array(rooms), z[a:c], z[c:d], self._finger_cuts,
                          z[d:r_end])
         if min(zl[a_end:]) < -_TOL or any(
-                r - h < -_TOL for r, h in zip(rooms, post.head_shift, strict=True)):
+                r - h - reserve < -_TOL for r, h in zip(rooms, post.head_shift, strict=True)):
             return answer, False, None
         act = [i for i, v in enumerate(zl[r_end:a_end]) if v <= _TOL]
         k = a_end - r_end
@@ -1616,13 +1638,16 @@ class _Solution:
         return self._program.extra is not None
 
 
-# Whether a program's Clarabel solver equilibrates its data (Ruiz scaling, at build time). The
-# capacity's programs on the mass ("m") do not: their rows are already of unit scale (G's force
-# rows, the cones' μn, t₁, t₂, the torque rows normalised by torque_values) but for G's moment
-# rows [m] and the load column [m/s²], and without it a kept solver's data update answers a
-# grasp bit for bit as a new solver does, so one solver serves every grasp of a signature
-# (tests/test_grasp_capacity.py; the same iterations on the tripod's six programs, 74 vs 77).
-_EQUILIBRATE = {None: True, "t": True, "m": False}
+# Whether a program's Clarabel solver equilibrates its data (Ruiz scaling, at build time). None of
+# them does: their rows are already of unit scale (G's force rows, the cones' μn, t₁, t₂, the
+# torque rows normalised by torque_values) but for G's moment rows [m] and the load column [m/s²],
+# and without it a kept solver's data update answers bit for bit as a new solver does, so one
+# solver serves every grasp of a signature and every posture (tests/test_grasp_capacity.py,
+# tests/test_grasp.py; the same iterations on the tripod's six capacity programs, 74 vs 77; the
+# force solves' time the same, interleaved). With it a kept least-force solver answered 4e-7 N off
+# a new one once a friction reserve grew the forces (the stale scaling of its first data), the
+# capacity's 7e-9 relative.
+_EQUILIBRATE = {None: False, "t": False, "m": False}
 
 
 class _Program:
