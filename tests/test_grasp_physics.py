@@ -203,6 +203,64 @@ def test_the_gaps_after_closing_are_the_pulps_distances_from_the_ball(hand, plan
     np.testing.assert_allclose(got, expect, rtol=0, atol=1e-9)
 
 
+def test_a_preshape_inside_the_held_object_is_not_where_closing_starts(hand, planned):
+    """A preshape that puts the index's links inside the held ball (its planned posture flexed
+    30° further at the PIP and DIP) moves that finger's closing start back along the default
+    opening, where the whole path to the planned posture clears the ball (sampled, by MuJoCo's
+    own collision); the other fingers keep theirs, and the check then closes and holds as it
+    does from the plan's own start: the same contacts made, forces within 2 %, every trial held.
+    """
+    hx, ball, best = planned
+    own = physics._Scene(best, ball, hand)  # the plan's own closing start clears the ball
+    assert own.moved_starts == ()
+    sl = own._finger_slices(hand)
+    flexed = np.array(best.q["index"], dtype=float)
+    flexed[2:] += np.radians(30.0)
+    inside = {f: own.start[sl[f]].copy() for f in best.q}
+    inside["index"] = flexed
+    q_bad = own.start.copy()
+    q_bad[sl["index"]] = flexed
+    assert own._penetration(q_bad, ["index"])["index"] > 5e-3  # it starts inside the ball
+    scene = physics._Scene(best._replace(preshape=inside), ball, hand)
+    assert scene.moved_starts == ("index",)
+    for f in hand.finger_names:
+        if f != "index":
+            np.testing.assert_array_equal(scene.start[sl[f]], own.start[sl[f]])
+    # the new start's path is clear: no sample overlaps more than the planned posture does
+    at_target = scene._penetration(scene.target, ["index"])["index"]
+    for s in np.linspace(0.0, 1.0, 41):
+        q = scene.target + s * (scene.start - scene.target)
+        assert scene._penetration(q, ["index"])["index"] <= at_target + physics.CLEAR_TOLERANCE
+    bad = best._replace(preshape=inside)
+    a = grasp.check_grasp(bad, ball, hand=hand, hand_exo=hx)
+    b = grasp.check_grasp(best, ball, hand=hand, hand_exo=hx)
+    assert a.held and b.held
+    np.testing.assert_allclose(a.closed_forces, b.closed_forces, rtol=0.02)
+    assert (a.closed_gaps < 0.0).all()
+
+
+def test_the_golf_balls_bare_tripod_closes_from_outside_the_ball(hand):
+    """The sweep's case: the bare hand's searched tripod on the golf ball. Its type's preshape
+    puts the index and middle fingers' links inside the ball where the plan holds it (measured
+    before: the index jammed 6 mm in at 245 N, the thumb never touched, every trial dropped);
+    from starts that clear the ball the closing makes all three contacts with about the planned
+    normal forces, and the ball is held at 0.9× the claim under gravity."""
+    golf = grasp.objects.load("golf_ball")
+    plan = grasp.plan_grasps(hand, golf, grasp="tripod", mass=0.03, mu=0.8, samples=4,
+                             seed=0)[0]
+    scene = physics._Scene(plan, golf, hand)
+    assert set(scene.moved_starts) >= {"index", "middle"}
+    mass = 0.9 * plan.capacity.mass
+    check = grasp.check_grasp(plan, golf, hand=hand, mass=mass, disturbances=False)
+    assert (check.closed_gaps < 0.0).all() and check.held
+    planned = grasp.distribute_forces(plan.contacts, mass=mass, gravity=plan.gravity,
+                                      com=golf.com, hand_exo=hand, q=plan.q,
+                                      T_hand_object=plan.T_hand_object, disturbances=False,
+                                      point=plan.sites or "pad")["gravity"]
+    normal = [f[:3] @ c.normal for f, c in zip(planned.forces, plan.contacts, strict=True)]
+    np.testing.assert_allclose(check.closed_forces, normal, rtol=0.1)
+
+
 def test_closing_presses_each_pad_along_its_contact_normal(hand, planned, monkeypatch):
     """While the hand closes, its feed-forward presses each pad with the planned normal force
     along the contact normal only (a pad pushed along a leaning force can slide past the

@@ -11,7 +11,11 @@ far the object moves.
 **Closing.** The grasping fingers start opened: from ``plan.preshape`` (a dict finger →
 angles, if the plan has one) or else with every flexion joint backed off by :data:`OPENING`
 (clipped to its range; ab/ad joints and the fingers not in the grasp stay where the plan has
-them). Over :data:`CLOSE_SECONDS` the joint position servos' targets move to the planned
+them). A preshape is the grasp type's, not fitted to where the object sits: a finger whose
+straight path from it to the planned posture passes through the held object (MuJoCo's own
+collision test, sampled) starts instead from the planned posture backed off along that
+opening, as far as its path stays clear (:meth:`_Scene._clear_starts`).
+Over :data:`CLOSE_SECONDS` the joint position servos' targets move to the planned
 posture (a smooth step) and a feed-forward ramps in with them that presses each pad with its
 planned normal force along the contact normal only (:data:`CLOSE_PRESS`: pushed along a
 planned force that leans in its cone, a free pad can run along the surface instead of onto it
@@ -139,6 +143,11 @@ TRIAL_SECONDS = 2.0  # [s] each disturbance's trial (DexGraspBench, REFERENCE §
 CLOSE_SECONDS = 0.3  # [s] the fingers' ramp from open to the planned posture [E]
 SETTLE_SECONDS = 0.1  # [s] at the planned posture before the object is released [E]
 OPENING = math.radians(20.0)  # [rad] flexion backed off at the start of closing [E]
+# A closing's path is sampled at this many points from the planned posture to its start; a
+# finger whose links overlap the held object by more than at the planned posture plus this
+# starts elsewhere (:meth:`_Scene._clear_starts`).
+CLEAR_SAMPLES = 21
+CLEAR_TOLERANCE = 2e-4  # [m]
 MAX_DISPLACEMENT = 0.02  # [m] success: the object within this of its pose after closing
 MAX_ROTATION = math.radians(15.0)  # [rad] and within this rotation
 LOST = 0.05  # [m] a trial stops once the object is this far: it has left the grasp
@@ -545,12 +554,92 @@ class _Scene:
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, T[:3, :3].ravel())
         self.pose = np.concatenate([T[:3, 3], quat])
+        self.moved_starts = self._clear_starts(plan, hand)
         self.gravity = np.asarray(plan.gravity, dtype=float)
         self.sig = mujoco.mjtState.mjSTATE_INTEGRATION
         self.model_name = ("condim 4 (soft finger, MuJoCo's coupled elliptic cone "
                            "(|f_t|/mu)^2 + (tau_n/gamma)^2 <= f_n^2)"
                            if contacts[0].model == "soft" and contacts[0].torsion > 0.0
                            else "condim 3 (point contact with friction, elliptic cone)")
+
+    def _finger_slices(self, hand) -> dict:
+        """Each finger's entries in :attr:`qpos` / :attr:`target` / :attr:`start`."""
+        out, k = {}, 0
+        for finger in hand.finger_names:
+            n = len(hand.finger(finger).joint_names)
+            out[finger] = slice(k, k + n)
+            k += n
+        return out
+
+    def _penetration(self, q: np.ndarray, fingers) -> dict:
+        """Deepest overlap [m] (≥ 0) of each finger's links with the held object at ``q``."""
+        mj, model, data = self._mj, self.model, self.data
+        mj.mj_resetData(model, data)
+        data.qpos[self.qpos] = q
+        self._hold_object()
+        mj.mj_forward(model, data)
+        out = dict.fromkeys(fingers, 0.0)
+        for i in range(data.ncon):
+            con = data.contact[i]
+            b1, b2 = model.geom_bodyid[con.geom1], model.geom_bodyid[con.geom2]
+            if self.body not in (b1, b2):
+                continue
+            name = model.body(b2 if b1 == self.body else b1).name
+            for f in fingers:
+                if name.startswith(f"{f}_"):
+                    out[f] = max(out[f], -float(con.dist))
+        return out
+
+    def _clear_starts(self, plan, hand) -> tuple[str, ...]:
+        """Move each grasping finger's closing start where its path clears the held object.
+
+        The closing runs every finger along the straight line from its start to the planned
+        posture, with the object held at its planned pose. A preshape is the grasp type's box,
+        not fitted to where the object sits, and may put a finger's links inside the object
+        (measured: the golf ball's bare tripod started its index 14 mm inside the ball; the
+        closing jammed it there at 245 N and never made the thumb's contact). Where any of
+        :data:`CLEAR_SAMPLES` points of that line overlaps the object by more than the
+        planned posture does (plus :data:`CLEAR_TOLERANCE`), the finger starts instead from
+        the planned posture backed off along the default opening (:data:`OPENING` on its
+        flexion joints), as far as the line stays clear. Returns the fingers moved.
+        """
+        slices = self._finger_slices(hand)
+        fingers = [f for f in hand.finger_names if f in plan.q]
+        flex = {}
+        for f in fingers:
+            fg = hand.finger(f)
+            v = np.array([0.0 if n.endswith("_abad") else 1.0 for n in fg.joint_names])
+            if point_of(plan.sites or "pad", f) == "side":
+                v[[n.endswith("_mcp_abad") for n in fg.joint_names]] = 1.0
+            flex[f] = v
+        steps = np.linspace(0.0, 1.0, CLEAR_SAMPLES)
+        at_target = self._penetration(self.target, fingers)
+
+        def blocked(start: np.ndarray) -> dict:
+            """Per finger, the first step along target → start that overlaps (None: clear)."""
+            out = dict.fromkeys(fingers)
+            for s in steps[1:]:
+                pen = self._penetration(self.target + s * (start - self.target), fingers)
+                for f in fingers:
+                    if out[f] is None and pen[f] > at_target[f] + CLEAR_TOLERANCE:
+                        out[f] = s
+            return out
+
+        first = blocked(self.start)
+        moved = tuple(f for f in fingers if first[f] is not None)
+        if not moved:
+            return ()
+        opened = self.start.copy()
+        for f in moved:
+            fg, sl = hand.finger(f), slices[f]
+            q = self.target[sl]
+            opened[sl] = np.clip(q - OPENING * flex[f], np.minimum(fg.lower, q), q)
+        again = blocked(opened)
+        for f in moved:
+            sl = slices[f]
+            s = 1.0 if again[f] is None else float(steps[np.searchsorted(steps, again[f]) - 1])
+            self.start[sl] = self.target[sl] + s * (opened[sl] - self.target[sl])
+        return moved
 
     def _set_mass(self, mass: float) -> None:
         m = self.model
