@@ -178,6 +178,32 @@ def test_friction_reserve_grows_with_the_load_and_gives_way_where_it_does_not_fi
     for bad in (-0.1, float("nan"), 101.0, "1"):
         with pytest.raises(eh.InvalidInputError, match="friction_reserve"):
             grasp.ForceQP(cs, friction_reserve=bad)
+    for bad in (-1.0, float("nan"), 1e9):
+        with pytest.raises(eh.InvalidInputError, match="reserve_load"):
+            grasp.ForceQP(cs).solve(grasp.gravity_wrench(0.1, g), reserve_load=bad)
+
+
+def test_every_disturbance_of_a_set_keeps_the_reserve_of_its_largest_load():
+    """Under the six disturbances the reserve is sized by the set's largest load, ‖g − 10 ẑ‖
+    m (here −z), for every entry: +z, whose load g + 10 ẑ nearly vanishes, keeps it too."""
+    cs = ring(0.5, 4)
+    g = np.array([0.0, 0.0, -9.81])
+    mass = 0.2
+    out = grasp.distribute_forces(cs, mass=mass, gravity=g)
+    loads = grasp.disturbance_set(g)
+    largest = mass * max(np.linalg.norm(a) for a in loads.values())
+    assert largest == pytest.approx(mass * 19.81)
+    assert np.linalg.norm(loads["+z"]) < 0.2  # the nearly weightless entry
+    for name, res in out.items():
+        assert res.feasible and res.margin == (1.0, 1.0), name
+        assert res.friction_margins.min() == pytest.approx(0.05 + largest, abs=1e-7), name
+    # one wrench alone sizes the reserve by itself, or by the load it is given
+    qp = grasp.ForceQP(cs)
+    w = np.concatenate([mass * loads["+z"], np.zeros(3)])
+    assert qp.solve(w).friction_margins.min() == pytest.approx(
+        0.05 + mass * np.linalg.norm(loads["+z"]), abs=1e-7)
+    assert qp.solve(w, reserve_load=largest).friction_margins.min() == pytest.approx(
+        0.05 + largest, abs=1e-7)
 
 
 def test_force_qp_infeasible_is_detected_and_named():

@@ -156,8 +156,9 @@ def test_a_lateral_pinch_holds_the_plate_with_the_index_side(hand, lateral_plans
 def test_a_lateral_plans_finger_torques_are_taken_at_the_side(hand, lateral_plans):
     obj, T, plans = lateral_plans
     plan = plans[0]
+    # the plan's disturbance set (its forces' friction reserve is sized by the set's largest load)
     options = {"mass": obj.mass, "com": obj.com, "gravity": plan.gravity, "hand_exo": hand,
-               "q": plan.q, "T_hand_object": T, "disturbances": False}
+               "q": plan.q, "T_hand_object": T}
     at_side = grasp.distribute_forces(plan.contacts, point=plan.sites, **options)["gravity"]
     at_pad = grasp.distribute_forces(plan.contacts, point="pad", **options)["gravity"]
     np.testing.assert_allclose(at_side.tau_finger["thumb"], plan.forces["gravity"].tau_finger[

@@ -38,7 +38,8 @@ the constraints active at the binding disturbance's upper end, read from the pro
 **Forces** (:func:`distribute_forces`, :class:`ForceQP`): the least-force answer that keeps a
 stated margin from every cone and range — each contact's friction margin μ f_n − ‖f_t‖ at
 least :data:`FRICTION_MARGIN` + :data:`FRICTION_RESERVE` × ‖m a‖ (a fixed part, and a part
-that grows with the load: a reserve of 0.05 N alone is the cone's edge under a heavy load),
+that grows with the load: a reserve of 0.05 N alone is the cone's edge under a heavy load; in
+:func:`distribute_forces` the set's largest ‖m a‖ for every disturbance),
 each torque at least :data:`TORQUE_MARGIN` of its range from either end. Where the load does
 not leave that much, the torque margin gives way first (the largest fraction of it that fits:
 one more program), then the friction margin (a slip drops the object; a torque at its range's
@@ -100,10 +101,11 @@ MIN_NORMAL = 0.1  # [N] every contact presses at least this much [E]: the finger
 FRICTION_MARGIN = 0.05  # [N]
 # ... and a reserve that grows with the load [E]: each contact keeps a further FRICTION_RESERVE
 # × the load's force [N] of friction (one more load the size of the object's own on any single
-# contact before it slips; the capacity's disturbance, 10 m/s² × m, is about the weight). A
-# fixed reserve vanishes next to heavy forces: least force with 0.05 N alone sits on the cone
-# edge under a heavy load, and MuJoCo's check drops it (benchmarks/README.md, fifteenth pass).
-FRICTION_RESERVE = 1.0  # [-] fraction of the load's force |m a|
+# contact before it slips; the capacity's disturbance, 10 m/s² × m, is about the weight), the
+# largest load of the set for each of its disturbances (distribute_forces). A fixed reserve
+# vanishes next to heavy forces: least force with 0.05 N alone sits on the cone edge under a
+# heavy load, and MuJoCo's check drops it (benchmarks/README.md, fifteenth to seventeenth pass).
+FRICTION_RESERVE = 1.0  # [-] fraction of the (largest) load's force |m a|
 TORQUE_MARGIN = 0.1  # [-] fraction of each torque range's width
 # The disturbance of the capacity (DexGraspBench, REFERENCE §10): 10 m/s² × m along each world
 # axis, both ways, on top of gravity.
@@ -402,7 +404,8 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
         Backlash branch of the motor commands (``"up"``: tension rising).
     friction_reserve : float
         Friction kept in reserve at every contact with μ > 0 on top of ``friction_margin``,
-        as a fraction of the load's force ‖m a‖ [-] in [0, 100] (0: the fixed margin alone).
+        as a fraction of the largest load's force of the set, max ‖m a‖ [-] in [0, 100] (0:
+        the fixed margin alone).
 
     Returns
     -------
@@ -419,9 +422,17 @@ def distribute_forces(contacts, *, mass: float, gravity, com=(0.0, 0.0, 0.0), ha
     g = accelerations["gravity"]
     R = _rotation(T_hand_object)
     out = GraspForces()
-    for name, a in accelerations.items():
-        w = np.concatenate([mass * (R.T @ a), np.zeros(3)])  # about com: no torque
-        out[name] = problem.solve(w, q=q, T_hand_object=T_hand_object, gravity=g)
+    # One reserve for the whole set, sized by its largest load: the object meets any of the set
+    # from any other, and under a load that nearly cancels gravity (g + 10 m/s² upwards) a
+    # reserve of its own would vanish with it (measured: the trial the sweep's plans dropped
+    # most, benchmarks/README.md, seventeenth pass).
+    loads = {name: np.concatenate([mass * (R.T @ a), np.zeros(3)])  # about com: no torque
+             for name, a in accelerations.items()}
+    # (each ‖m a‖ as ForceQP.solve takes it: one wrench alone answers bit for bit as there)
+    largest = max(math.sqrt(sum(x * x for x in w[:3].tolist())) for w in loads.values())
+    for name, w in loads.items():
+        out[name] = problem.solve(w, q=q, T_hand_object=T_hand_object, gravity=g,
+                                  reserve_load=largest)
     return out
 
 
@@ -474,7 +485,7 @@ class ForceQP:
                 f"objective={self._objective!r})")
 
     def solve(self, wrench, *, q: dict | None = None, T_hand_object=None,
-              gravity=None) -> ForceDistribution:
+              gravity=None, reserve_load: float | None = None) -> ForceDistribution:
         """Contact forces that hold the object against ``wrench`` (about ``com``).
 
         Parameters
@@ -486,6 +497,10 @@ class ForceQP:
             As for :func:`distribute_forces` (``q`` with ``hand_exo``).
         gravity : array_like, shape (3,), optional
             Gravity in the hand frame [m/s²] for the finger links' weight (default: none).
+        reserve_load : float, optional
+            The force [N] the friction reserve is sized by (``friction_reserve`` times it at
+            every contact): default the wrench's own ‖m a‖; :func:`distribute_forces` gives
+            every disturbance of a set the set's largest.
 
         Returns
         -------
@@ -508,8 +523,12 @@ class ForceQP:
         rhs = post.b_margins.copy()
         rhs[:6] = -w
         # the load's share of the friction reserve, on every cone alike [N]
-        w1, w2, w3 = w[:3].tolist()
-        reserve = self._reserve * math.sqrt(w1 * w1 + w2 * w2 + w3 * w3) if len(d_cone) else 0.0
+        if reserve_load is None:
+            w1, w2, w3 = w[:3].tolist()
+            reserve_load = math.sqrt(w1 * w1 + w2 * w2 + w3 * w3)
+        else:
+            reserve_load = as_float(reserve_load, "reserve_load", "N", lo=0.0, hi=MAX_EFFORT)
+        reserve = self._reserve * reserve_load if len(d_cone) else 0.0
         if reserve > 0.0:
             d_cone = d_cone + reserve
             rhs[self._least.first] -= reserve
